@@ -1,0 +1,174 @@
+//! `tunnelscan model | locate | frame | profile`: the centreline and BIM sweep.
+
+use anyhow::Context;
+use serde_json::json;
+use std::path::PathBuf;
+use tunnelscan::alignment::{Alignment, Plane};
+use tunnelscan::io;
+use tunnelscan::math::Point3;
+use tunnelscan::model::{sweep, SweepOptions};
+use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
+
+/// Sweep the design profile along the centreline into the BIM lining model.
+///
+/// Splits the centreline into units of length S along the stations (the last
+/// unit shorter), places the front and rear sections of each unit normal to the
+/// tangent, lofts each into a closed lining solid (intrados, extrados, end
+/// caps) and writes the whole model. Prints
+/// {"units","length","vertices","triangles","volume","watertight"}.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Example:\n  tunnelscan model --piles piles.csv --unit-length 5 --out tunnel.ply")]
+pub struct ModelArgs {
+    /// Piles CSV: header `station,x,y,z` (metres), strictly increasing stations.
+    #[arg(long, value_name = "P.csv")]
+    piles: PathBuf,
+    /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
+    #[arg(long, value_name = "PROFILE.toml")]
+    profile: Option<PathBuf>,
+    /// Unit length S along the stations, metres.
+    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    unit_length: f64,
+    /// Maximum chord error of tessellated arcs, metres.
+    #[arg(long, value_name = "M", default_value_t = 0.001)]
+    chord_tolerance: f64,
+    /// Output mesh: `.obj` (one group per unit) or `.ply` (binary, face property `unit`).
+    #[arg(long, value_name = "M.obj|M.ply")]
+    out: PathBuf,
+}
+
+/// Locate a 3D point: its station, lateral and vertical offsets, and distance
+/// from the centreline.
+///
+/// The station is the one whose section plane holds the point; `lateral` is
+/// positive to the left looking towards increasing station, `vertical` is
+/// along the section's up axis. Prints {"station","lateral","vertical","distance"}.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Example:\n  tunnelscan locate --piles piles.csv --point 1034.2,2088.9,312.5")]
+pub struct LocateArgs {
+    /// Piles CSV: header `station,x,y,z`.
+    #[arg(long, value_name = "P.csv")]
+    piles: PathBuf,
+    /// The point, `X,Y,Z` in the piles' coordinate system.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    point: String,
+    /// Cutting plane: `normal` (to the tangent, the paper's) or `vertical`.
+    #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
+    plane: String,
+}
+
+/// Print the section frame at a station: the centreline point, the unit
+/// tangent, the lateral axis (horizontal, pointing left) and the up axis.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Example:\n  tunnelscan frame --piles piles.csv --at 250")]
+pub struct FrameArgs {
+    /// Piles CSV: header `station,x,y,z`.
+    #[arg(long, value_name = "P.csv")]
+    piles: PathBuf,
+    /// Station, metres.
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    at: f64,
+    /// Cutting plane: `normal` or `vertical`.
+    #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
+    plane: String,
+}
+
+/// Draw the design profile with its adaptive points and dimensions as SVG, to
+/// check the parameters by eye; prints the parameters, areas and points as JSON.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Example:\n  tunnelscan profile --profile profile.toml --svg profile.svg")]
+pub struct ProfileArgs {
+    /// Profile TOML (default: the paper's straight-wall arch).
+    #[arg(long, value_name = "PROFILE.toml")]
+    profile: Option<PathBuf>,
+    /// Station whose profile to draw, when the profile varies along the tunnel.
+    #[arg(long, value_name = "S", default_value_t = 0.0, allow_hyphen_values = true)]
+    at: f64,
+    /// Output SVG.
+    #[arg(long, value_name = "OUT.svg")]
+    svg: PathBuf,
+}
+
+fn load_alignment(path: &std::path::Path) -> anyhow::Result<Alignment> {
+    Ok(io::piles::read_alignment(path)?)
+}
+
+fn load_profiles(path: Option<&std::path::Path>) -> anyhow::Result<ProfileTable> {
+    Ok(match path {
+        Some(p) => io::profile::read_profile(p)?,
+        None => ProfileTable::constant(Profile::Arch(ArchParams::PAPER)),
+    })
+}
+
+fn parse_plane(s: &str) -> anyhow::Result<Plane> {
+    Ok(s.parse::<Plane>()?)
+}
+
+pub fn model(a: ModelArgs) -> anyhow::Result<()> {
+    let alignment = load_alignment(&a.piles)?;
+    let profiles = load_profiles(a.profile.as_deref())?;
+    let opts = SweepOptions { unit_length: a.unit_length, chord_tolerance: a.chord_tolerance };
+    let m = sweep(&alignment, &profiles, &opts)?;
+    io::mesh::write_model(&a.out, &m).with_context(|| format!("writing {}", a.out.display()))?;
+    super::print_json(&json!({
+        "units": m.units.len(),
+        "length": m.length(),
+        "vertices": m.mesh.vertices.len(),
+        "triangles": m.mesh.triangles.len(),
+        "volume": m.mesh.volume(),
+        "watertight": m.mesh.is_watertight(),
+    }))
+}
+
+pub fn locate(a: LocateArgs) -> anyhow::Result<()> {
+    let c: Vec<f64> = a
+        .point
+        .split(',')
+        .map(|s| s.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .ok()
+        .filter(|c: &Vec<f64>| c.len() == 3 && c.iter().all(|x| x.is_finite()))
+        .with_context(|| format!("--point `{}`: expected three finite numbers X,Y,Z", a.point))?;
+    let alignment = load_alignment(&a.piles)?;
+    let loc = alignment.locate(&Point3::new(c[0], c[1], c[2]), parse_plane(&a.plane)?)?;
+    super::print_json(&json!({
+        "station": loc.station,
+        "lateral": loc.lateral,
+        "vertical": loc.vertical,
+        "distance": loc.distance,
+    }))
+}
+
+pub fn frame(a: FrameArgs) -> anyhow::Result<()> {
+    let alignment = load_alignment(&a.piles)?;
+    let f = alignment.frame(a.at, parse_plane(&a.plane)?)?;
+    let v = |v: &nalgebra::Vector3<f64>| json!([v.x, v.y, v.z]);
+    super::print_json(&json!({
+        "station": f.station,
+        "point": [f.origin.x, f.origin.y, f.origin.z],
+        "tangent": v(&f.tangent),
+        "lateral_axis": v(&f.lateral),
+        "up_axis": v(&f.up),
+    }))
+}
+
+pub fn profile(a: ProfileArgs) -> anyhow::Result<()> {
+    let table = load_profiles(a.profile.as_deref())?;
+    let p = table.at(a.at);
+    let svg = tunnelscan::svg::profile_drawing(&p);
+    io::write_atomic(&a.svg, |w| {
+        use std::io::Write;
+        w.write_all(svg.as_bytes()).map_err(|e| tunnelscan::Error::io(&a.svg, e))
+    })?;
+    let params = match &p {
+        Profile::Arch(ap) => serde_json::to_value(ap)?,
+        Profile::Polyline(pl) => json!({"kind": "polyline", "vertices": pl.intrados_vertices().len(), "lining_thickness": pl.thickness()}),
+    };
+    super::print_json(&json!({
+        "station": a.at,
+        "parameters": params,
+        "intrados_area": p.intrados().area(),
+        "extrados_area": p.extrados().area(),
+        "lining_area": p.lining_area(),
+        "adaptive_points": serde_json::to_value(p.adaptive_points())?,
+    }))
+}

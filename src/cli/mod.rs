@@ -1,0 +1,76 @@
+//! Command-line front end: argument parsing, file loading and JSON output.
+//! No geometry lives here; every subcommand calls the library.
+//!
+//! Conventions: machine-readable results are JSON on stdout, messages go to
+//! stderr prefixed `tunnelscan:`, and the exit code is 0 on success, 1 when the
+//! command failed (bad input, I/O), 2 for a usage error (from clap).
+
+mod geometry;
+mod register;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Scan-vs-BIM monitoring of tunnels: centreline, BIM sweep, registration,
+/// cross-sections.
+///
+/// Stations (chainage) are metres along the centreline, as given by the piles
+/// file (`station,x,y,z`). Section coordinates are `u` (lateral, positive to the
+/// left looking towards increasing station) and `v` (up), metres from the road
+/// centreline. Deviations are positive outside the design intrados (overbreak,
+/// outward displacement) and negative inside (underbreak, convergence).
+#[derive(Debug, Parser)]
+#[command(name = "tunnelscan", version, about, long_about, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    Model(geometry::ModelArgs),
+    Locate(geometry::LocateArgs),
+    Frame(geometry::FrameArgs),
+    Profile(geometry::ProfileArgs),
+    Register(register::RegisterArgs),
+}
+
+/// Parses the command line, runs the command and maps the outcome to an exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            if is_broken_pipe(&err) {
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("tunnelscan: {err:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Model(a) => geometry::model(a),
+        Command::Locate(a) => geometry::locate(a),
+        Command::Frame(a) => geometry::frame(a),
+        Command::Profile(a) => geometry::profile(a),
+        Command::Register(a) => register::run(a),
+    }
+}
+
+fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    err.chain().any(|e| {
+        e.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// Prints one JSON value on stdout, followed by a newline.
+fn print_json(value: &serde_json::Value) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    serde_json::to_writer(&mut out, value)?;
+    writeln!(out)?;
+    Ok(())
+}

@@ -1,0 +1,1 @@
+//! LAS/LAZ point clouds through the `las` crate.

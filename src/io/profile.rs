@@ -1,0 +1,250 @@
+//! Profile files: `PROFILE.toml` and the `u v` vertex files it may point to.
+//!
+//! ```toml
+//! kind = "straight-wall-arch"   # the default
+//! wall_height = 1.56            # h, metres (defaults: the paper's values)
+//! arch_radius = 4.2             # r
+//! road_width = 7.0              # l
+//! lining_thickness = 0.2        # d
+//!
+//! [[at]]                        # optional: parameters keyed by station,
+//! station = 250.0               # interpolated linearly between keys;
+//! wall_height = 1.8             # unnamed keys take the top-level values
+//! ```
+//!
+//! or a user-drawn intrados:
+//!
+//! ```toml
+//! kind = "polyline"
+//! file = "design_curve.txt"     # `u v` per line, '#' comments; relative to this file
+//! lining_thickness = 0.3        # extrados = intrados offset outward by this
+//! origin = [10.99, 0.52]        # file coordinates of the road centre (subtracted)
+//! order = "auto"                # "as-is", "angle" (sort about the centroid) or "auto"
+//! ```
+
+use crate::math::{Point2, Real};
+use crate::profile::{ArchParams, PolylineProfile, Profile, ProfileTable};
+use crate::{Error, Result};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProfileFile {
+    kind: Option<String>,
+    wall_height: Option<Real>,
+    arch_radius: Option<Real>,
+    road_width: Option<Real>,
+    lining_thickness: Option<Real>,
+    file: Option<PathBuf>,
+    origin: Option<[Real; 2]>,
+    order: Option<String>,
+    #[serde(default)]
+    at: Vec<AtTable>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AtTable {
+    station: Real,
+    wall_height: Option<Real>,
+    arch_radius: Option<Real>,
+    road_width: Option<Real>,
+    lining_thickness: Option<Real>,
+}
+
+/// How the vertices of a drawn profile are ordered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VertexOrder {
+    /// Use the file's order.
+    AsIs,
+    /// Sort by polar angle about the centroid (digitised point sets).
+    Angle,
+    /// The file's order if it makes a simple polygon, else by angle.
+    Auto,
+}
+
+/// Reads a profile TOML file into a table of profiles by station.
+///
+/// # Errors
+/// Unreadable file, TOML syntax, an unknown key or kind, invalid parameters
+/// (named, with the `[[at]]` entry when it is one), or a bad vertex file.
+pub fn read_profile(path: &Path) -> Result<ProfileTable> {
+    let text = super::read_text(path)?;
+    let file: ProfileFile = toml::from_str(&text).map_err(|e| Error::parse(path, line_of(&text, e.span()), e.message().to_string()))?;
+    let named = |e: Error| Error::parse(path, None, e.to_string());
+    match file.kind.as_deref().unwrap_or("straight-wall-arch") {
+        "straight-wall-arch" => {
+            for key in [("file", file.file.is_some()), ("origin", file.origin.is_some()), ("order", file.order.is_some())] {
+                if key.1 {
+                    return Err(Error::parse(path, None, format!("`{}` is only for kind = \"polyline\"", key.0)));
+                }
+            }
+            let d = ArchParams::PAPER;
+            let base = ArchParams {
+                wall_height: file.wall_height.unwrap_or(d.wall_height),
+                arch_radius: file.arch_radius.unwrap_or(d.arch_radius),
+                road_width: file.road_width.unwrap_or(d.road_width),
+                lining_thickness: file.lining_thickness.unwrap_or(d.lining_thickness),
+            };
+            base.validate().map_err(named)?;
+            if file.at.is_empty() {
+                return Ok(ProfileTable::constant(Profile::Arch(base)));
+            }
+            let keys = file
+                .at
+                .iter()
+                .enumerate()
+                .map(|(i, at)| {
+                    let p = ArchParams {
+                        wall_height: at.wall_height.unwrap_or(base.wall_height),
+                        arch_radius: at.arch_radius.unwrap_or(base.arch_radius),
+                        road_width: at.road_width.unwrap_or(base.road_width),
+                        lining_thickness: at.lining_thickness.unwrap_or(base.lining_thickness),
+                    };
+                    p.validate().map_err(|e| {
+                        Error::parse(path, None, format!("[[at]] entry {} (station {}): {e}", i + 1, at.station))
+                    })?;
+                    Ok((at.station, Profile::Arch(p)))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            ProfileTable::keyed(keys).map_err(named)
+        }
+        "polyline" => {
+            for (key, set) in [
+                ("wall_height", file.wall_height.is_some()),
+                ("arch_radius", file.arch_radius.is_some()),
+                ("road_width", file.road_width.is_some()),
+                ("[[at]]", !file.at.is_empty()),
+            ] {
+                if set {
+                    return Err(Error::parse(path, None, format!("`{key}` is only for kind = \"straight-wall-arch\"")));
+                }
+            }
+            let rel = file.file.ok_or_else(|| Error::parse(path, None, "kind = \"polyline\" needs `file = \"…\"` (u v vertices)"))?;
+            let vertex_path = path.parent().map(|d| d.join(&rel)).unwrap_or(rel);
+            let order = match file.order.as_deref().unwrap_or("auto") {
+                "as-is" => VertexOrder::AsIs,
+                "angle" => VertexOrder::Angle,
+                "auto" => VertexOrder::Auto,
+                other => return Err(Error::parse(path, None, format!("order = \"{other}\": expected \"as-is\", \"angle\" or \"auto\""))),
+            };
+            let [u0, v0] = file.origin.unwrap_or([0.0, 0.0]);
+            let mut vertices = read_vertices(&vertex_path)?;
+            for p in &mut vertices {
+                *p -= crate::math::Vector2::new(u0, v0);
+            }
+            let vertices = order_vertices(vertices, order);
+            let thickness = file.lining_thickness.unwrap_or(ArchParams::PAPER.lining_thickness);
+            let p = PolylineProfile::new(vertices, thickness).map_err(|e| Error::parse(&vertex_path, None, e.to_string()))?;
+            Ok(ProfileTable::constant(Profile::Polyline(p)))
+        }
+        other => Err(Error::parse(path, None, format!("kind = \"{other}\": expected \"straight-wall-arch\" or \"polyline\""))),
+    }
+}
+
+fn line_of(text: &str, span: Option<std::ops::Range<usize>>) -> Option<u64> {
+    span.map(|s| text[..s.start.min(text.len())].matches('\n').count() as u64 + 1)
+}
+
+/// Reads `u v` vertices (whitespace- or comma-separated), skipping blank lines
+/// and `#` comments (which may be in any encoding).
+///
+/// # Errors
+/// Unreadable file, or a line that is not two finite numbers (named by line).
+pub fn read_vertices(path: &Path) -> Result<Vec<Point2>> {
+    let text = super::read_text(path)?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let nums: Vec<&str> = line.split(|c: char| c.is_whitespace() || c == ',').filter(|s| !s.is_empty()).collect();
+        let parse = |s: &str| s.parse::<Real>().ok().filter(|v| v.is_finite());
+        match nums.as_slice() {
+            [u, v] => match (parse(u), parse(v)) {
+                (Some(u), Some(v)) => out.push(Point2::new(u, v)),
+                _ => return Err(Error::parse(path, Some(i as u64 + 1), format!("`{line}` is not two finite numbers `u v`"))),
+            },
+            _ => return Err(Error::parse(path, Some(i as u64 + 1), format!("expected `u v`, found `{line}`"))),
+        }
+    }
+    Ok(out)
+}
+
+/// Orders vertices as asked (see [`VertexOrder`]).
+pub fn order_vertices(mut vertices: Vec<Point2>, order: VertexOrder) -> Vec<Point2> {
+    let sort = match order {
+        VertexOrder::AsIs => false,
+        VertexOrder::Angle => true,
+        VertexOrder::Auto => !crate::profile::is_simple_polygon(&vertices),
+    };
+    if sort && !vertices.is_empty() {
+        let n = vertices.len() as Real;
+        let c = vertices.iter().fold(crate::math::Vector2::zeros(), |acc, p| acc + p.coords) / n;
+        vertices.sort_by(|a, b| {
+            let ta = (a.y - c.y).atan2(a.x - c.x);
+            let tb = (b.y - c.y).atan2(b.x - c.x);
+            ta.total_cmp(&tb).then((a - Point2::from(c)).norm_squared().total_cmp(&(b - Point2::from(c)).norm_squared()))
+        });
+    }
+    vertices
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn defaults_are_the_paper_template() {
+        let d = tempfile::tempdir().unwrap();
+        let t = read_profile(&write(d.path(), "p.toml", "")).unwrap();
+        assert_eq!(t.at(0.0), Profile::Arch(ArchParams::PAPER));
+    }
+
+    #[test]
+    fn at_tables_override_and_interpolate() {
+        let d = tempfile::tempdir().unwrap();
+        let t = read_profile(&write(
+            d.path(),
+            "p.toml",
+            "wall_height = 1.5\n[[at]]\nstation = 0\n[[at]]\nstation = 100\nwall_height = 2.5\n",
+        ))
+        .unwrap();
+        let Profile::Arch(p) = t.at(50.0) else { panic!() };
+        assert!((p.wall_height - 2.0).abs() < 1e-12 && p.arch_radius == 4.2);
+    }
+
+    #[test]
+    fn bad_keys_and_values_are_named() {
+        let d = tempfile::tempdir().unwrap();
+        let e = read_profile(&write(d.path(), "a.toml", "arch_radius = 4.2\nlining_thickness = 4.2\n")).unwrap_err().to_string();
+        assert!(e.contains("a.toml") && e.contains("lining_thickness"), "{e}");
+        let e = read_profile(&write(d.path(), "b.toml", "wall_hieght = 1\n")).unwrap_err().to_string();
+        assert!(e.contains("b.toml") && e.contains("wall_hieght"), "{e}");
+        let e = read_profile(&write(d.path(), "c.toml", "kind = \"circle\"\n")).unwrap_err().to_string();
+        assert!(e.contains("circle"), "{e}");
+        let e = read_profile(&write(d.path(), "e.toml", "road_width = 9\n")).unwrap_err().to_string();
+        assert!(e.contains("road_width"), "{e}");
+    }
+
+    #[test]
+    fn polyline_profile_reads_vertices_relative_to_the_toml() {
+        let d = tempfile::tempdir().unwrap();
+        write(d.path(), "v.txt", "# a square, unordered\n12 0\n8 0\n12 4\n8 4\n");
+        let t = read_profile(&write(d.path(), "p.toml", "kind = \"polyline\"\nfile = \"v.txt\"\norigin = [10, 0]\nlining_thickness = 0.5\n"))
+            .unwrap();
+        let p = t.at(0.0);
+        assert!((p.intrados().area() - 16.0).abs() < 1e-12);
+        assert!((p.deviation(&Point2::new(0.0, 4.25)) - 0.25).abs() < 1e-12);
+        let e = read_vertices(&write(d.path(), "bad.txt", "1 2\n3\n")).unwrap_err().to_string();
+        assert!(e.contains("line 2"), "{e}");
+    }
+}

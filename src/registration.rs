@@ -1,0 +1,1 @@
+//! Rigid scan→BIM registration (being written).
