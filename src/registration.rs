@@ -1,1 +1,896 @@
-//! Rigid scan→BIM registration (being written).
+//! Scan→BIM registration: the transform that carries the point cloud (the
+//! *source*, paper's `J`) onto the BIM model (the *target*, paper's `K`).
+//!
+//! This module owns the control-point solution of paper §3.1 and what the paper
+//! leaves out: weights, the reflection fix, an optional scale, residuals and
+//! conditioning checks, outlier rejection ([`register_robust`]) and a
+//! surface-based refinement ([`refine_icp`]).
+//!
+//! # The closed-form solution (paper eqs. 1–8, Arun et al. 1987, Umeyama 1991)
+//! With pairs `(J_i, K_i)` and weights `w_i > 0` (all 1 in the paper), normalised
+//! to mean 1 (`ŵ_i = n w_i / Σw`, so the unit-weight case is exactly the paper's):
+//!
+//! 1. centroids `J_s = Σ ŵ_i J_i / n`, `K_s = Σ ŵ_i K_i / n` (eqs. 1, 2);
+//! 2. demeaned points `ΔJ_i = J_i − J_s`, `ΔK_i = K_i − K_s` (eqs. 3, 4);
+//! 3. the 3×3 cross-covariance `H = Σ ŵ_i ΔJ_i ΔK_iᵀ` (eq. 5, see below);
+//! 4. its SVD `H = U Σ Vᵀ` (eq. 6), singular values in descending order;
+//! 5. `R = V D Uᵀ` with `D = diag(1, 1, sign det(V Uᵀ))` (eq. 7 plus the
+//!    reflection fix, always applied) and `t = K_s − s R J_s` (eq. 8).
+//!
+//! **Transpose convention of eq. 5.** We use column vectors, so `ΔJ_i ΔK_iᵀ` is
+//! an outer product (source × targetᵀ), as in Arun et al. The paper prints
+//! `ΔK_iᵀ ΔJ_i`; read with row vectors that is `Σ ΔK_i ΔJ_iᵀ = Hᵀ`, and `V Uᵀ`
+//! of that matrix is `Rᵀ`, the BIM→scan rotation. Eq. 7 only gives the
+//! scan→BIM rotation with the `H` used here.
+//!
+//! **Reflection fix.** Eq. 7 alone returns an orthogonal matrix that may be a
+//! reflection (`det = −1`) when the pairs are coplanar or noisy. `D` flips the
+//! direction of the smallest singular value, giving the best *proper* rotation
+//! (Umeyama 1991, Lemma); [`Registration::reflection_corrected`] says whether
+//! that changed the result.
+//!
+//! **Scale** (off by default, [`RegistrationOptions::estimate_scale`]):
+//! `s = tr(Σ D) / Σ ŵ_i |ΔJ_i|²` (Umeyama 1991, eq. 42); otherwise `s = 1`.
+//!
+//! **Residuals** are `r_i = s R J_i + t − K_i` (transformed scan minus BIM),
+//! metres. `σ0 = sqrt(Σ ŵ_i |r_i|² / dof)` with `dof = 3n − 6` (rigid) or
+//! `3n − 7` (with scale); for `n = 3` rigid that is 3.
+//!
+//! **Conditioning.** The singular values `σ1 ≥ σ2 ≥ σ3` of the centred, weighted
+//! scan points (rows `sqrt(ŵ_i) ΔJ_iᵀ`) measure their spread along their
+//! principal axes. Pairs along a line (`σ2/σ1 <` [`RegistrationOptions::collinear_tolerance`])
+//! leave the rotation about that line free and are refused. A long tunnel makes
+//! the roll about its axis weakly determined: a warning is issued when
+//! `σ2/σ1 <` [`RegistrationOptions::weak_roll_ratio`] or the RMS distance of the
+//! pairs from the principal axis, `sqrt((σ2² + σ3²)/n)`, is below
+//! [`RegistrationOptions::weak_roll_spread`].
+//!
+//! All arithmetic is `f64`; centroids are accumulated relative to the first
+//! pair so georeferenced coordinates (x ≈ 500 000 m) lose no precision.
+
+mod icp;
+mod robust;
+mod surface;
+
+pub use icp::{refine_icp, refine_icp_on, DirectionKind, IcpOptions, IcpReport, UnobservableDirection};
+pub use robust::{register_robust, RobustOptions};
+pub use surface::{MeshSurface, SurfacePoint};
+
+use crate::math::{Iso3, Matrix3, Matrix4, Point3, Real, Vector3};
+use crate::{Error, Result};
+use nalgebra::{DMatrix, Rotation3, Translation3, UnitQuaternion, SVD};
+use std::collections::HashMap;
+
+/// Median of the norm of a 3D standard normal vector: `sqrt(χ²₃ median)`
+/// = sqrt(2.365 974). The robust σ of isotropic residuals is `median|r| / this`.
+const CHI3_MEDIAN: Real = 1.538_172;
+
+/// One control-point pair: the same physical feature seen in the scan and in
+/// the BIM model, in metres, in each data set's own frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlPair {
+    /// A unique name, reported in residuals and errors (e.g. `"portal-N-left"`).
+    pub id: String,
+    /// The feature in the point cloud (source, paper's `J_i`).
+    pub scan: Point3,
+    /// The feature in the BIM model (target, paper's `K_i`).
+    pub bim: Point3,
+    /// Relative weight, finite and `> 0` (1 by default). Weights are normalised
+    /// to mean 1, so only their ratios matter; use `1/σ²` of each pair.
+    pub weight: Real,
+}
+
+impl ControlPair {
+    /// A pair with weight 1.
+    pub fn new(id: impl Into<String>, scan: Point3, bim: Point3) -> Self {
+        ControlPair { id: id.into(), scan, bim, weight: 1.0 }
+    }
+}
+
+/// A similarity transform `x' = s R x + t` (rigid when `s = 1`): `rotation` is a
+/// proper rotation matrix, `translation` in metres, `scale` unitless.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform {
+    /// The rotation `R` (orthonormal, `det = +1`).
+    pub rotation: Matrix3,
+    /// The translation `t`, metres.
+    pub translation: Vector3,
+    /// The uniform scale `s` (1 for a rigid transform).
+    pub scale: Real,
+}
+
+impl Default for Transform {
+    fn default() -> Self {
+        Transform::identity()
+    }
+}
+
+impl Transform {
+    /// The identity.
+    pub fn identity() -> Self {
+        Transform { rotation: Matrix3::identity(), translation: Vector3::zeros(), scale: 1.0 }
+    }
+
+    /// The rigid transform of an isometry.
+    pub fn from_isometry(iso: &Iso3) -> Self {
+        Transform {
+            rotation: *iso.rotation.to_rotation_matrix().matrix(),
+            translation: iso.translation.vector,
+            scale: 1.0,
+        }
+    }
+
+    /// The isometry of a rigid transform, or `None` when the scale is not 1.
+    pub fn to_isometry(&self) -> Option<Iso3> {
+        if self.scale != 1.0 {
+            return None;
+        }
+        let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(self.rotation));
+        Some(Iso3::from_parts(Translation3::from(self.translation), rotation))
+    }
+
+    /// Applies the transform to a point: `s R p + t`.
+    pub fn apply(&self, p: &Point3) -> Point3 {
+        Point3::from(self.rotation * p.coords * self.scale + self.translation)
+    }
+
+    /// The transform that applies `self` first, then `next`: `next ∘ self`.
+    pub fn then(&self, next: &Transform) -> Transform {
+        Transform {
+            rotation: next.rotation * self.rotation,
+            translation: next.rotation * self.translation * next.scale + next.translation,
+            scale: next.scale * self.scale,
+        }
+    }
+
+    /// The inverse transform `x = R⁻¹ (x' − t) / s`.
+    pub fn inverse(&self) -> Transform {
+        let rt = self.rotation.transpose();
+        Transform { rotation: rt, translation: -(rt * self.translation) / self.scale, scale: 1.0 / self.scale }
+    }
+
+    /// The rotation angle, radians in `[0, π]`.
+    pub fn rotation_angle(&self) -> Real {
+        ((self.rotation.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
+    }
+
+    /// The homogeneous 4×4 matrix `[[sR, t], [0, 1]]`.
+    pub fn to_matrix4(&self) -> Matrix4 {
+        let mut m = Matrix4::identity();
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&(self.rotation * self.scale));
+        m.fixed_view_mut::<3, 1>(0, 3).copy_from(&self.translation);
+        m
+    }
+
+    /// The 16 numbers of the 4×4 matrix in row-major order, exactly as PDAL's
+    /// `filters.transformation` takes its `matrix` option:
+    /// `x' = m0 x + m1 y + m2 z + m3`, `y' = m4 x + … + m7`, `z' = m8 x + … + m11`,
+    /// and `m12..m15 = 0 0 0 1`.
+    ///
+    /// ```
+    /// use tunnelscan::registration::Transform;
+    /// use tunnelscan::math::{Matrix3, Vector3};
+    /// let t = Transform { rotation: Matrix3::identity(), translation: Vector3::new(1.0, 2.0, 3.0), scale: 1.0 };
+    /// assert_eq!(t.to_pdal_matrix()[3], 1.0);
+    /// assert_eq!(t.to_pdal_matrix()[15], 1.0);
+    /// ```
+    pub fn to_pdal_matrix(&self) -> [Real; 16] {
+        let m = self.to_matrix4();
+        let mut out = [0.0; 16];
+        for (r, row) in out.chunks_exact_mut(4).enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = m[(r, c)];
+            }
+        }
+        out
+    }
+
+    /// The PDAL `matrix` option string: the 16 row-major numbers separated by
+    /// spaces, each printed with enough digits to round-trip exactly.
+    pub fn to_pdal_string(&self) -> String {
+        self.to_pdal_matrix().iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(" ")
+    }
+
+    /// Reads a row-major 4×4 matrix (PDAL layout) back into a transform.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if a value is not finite, the last row is not
+    /// `0 0 0 1`, or the upper 3×3 block is not a positive multiple of a proper
+    /// rotation (to within `1e-9` relative).
+    pub fn from_pdal_matrix(m: &[Real; 16]) -> Result<Transform> {
+        if !crate::math::all_finite(m) {
+            return Err(Error::invalid("matrix", format!("{m:?}"), "all 16 values must be finite"));
+        }
+        if m[12] != 0.0 || m[13] != 0.0 || m[14] != 0.0 || m[15] != 1.0 {
+            return Err(Error::invalid("matrix", format!("{m:?}"), "the last row must be 0 0 0 1"));
+        }
+        let a = Matrix3::new(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]);
+        let det = a.determinant();
+        if det <= 0.0 {
+            return Err(Error::invalid("matrix", format!("{m:?}"), "the 3×3 block must have a positive determinant"));
+        }
+        let scale = det.cbrt();
+        let rotation = a / scale;
+        let err = (rotation.transpose() * rotation - Matrix3::identity()).abs().max();
+        if err > 1e-9 {
+            return Err(Error::invalid(
+                "matrix",
+                format!("{m:?}"),
+                format!("the 3×3 block is not a scaled rotation (|RᵀR − I| = {err:.1e})"),
+            ));
+        }
+        Ok(Transform { rotation, translation: Vector3::new(m[3], m[7], m[11]), scale })
+    }
+}
+
+/// When a residual counts as a gross error: larger than
+/// `max(sigma_multiplier · σ_robust, min_threshold)`, where `σ_robust` is the
+/// median residual norm of the consensus fit divided by 1.538 (the median of the
+/// norm of a 3D standard normal vector), i.e. a per-axis σ that ignores up to
+/// half the pairs being wrong.
+///
+/// The defaults, `3 σ` and 5 cm: with a correct σ, a 3σ norm cut wrongly rejects
+/// ~3 % of good pairs (χ²₃ > 9), so the 5 cm floor decides for survey-grade
+/// control (mm to cm): only blunders — a wrong target, a swapped id, a decimetre
+/// typo — are rejected, never ordinary scatter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutlierRule {
+    /// Multiple of the robust per-axis σ (default 3).
+    pub sigma_multiplier: Real,
+    /// Smallest threshold, metres (default 0.05).
+    pub min_threshold: Real,
+}
+
+impl Default for OutlierRule {
+    fn default() -> Self {
+        OutlierRule { sigma_multiplier: 3.0, min_threshold: 0.05 }
+    }
+}
+
+impl OutlierRule {
+    /// The threshold for a robust σ.
+    pub fn threshold(&self, robust_sigma: Real) -> Real {
+        (self.sigma_multiplier * robust_sigma).max(self.min_threshold)
+    }
+
+    fn validate(&self) -> Result<()> {
+        if !(self.sigma_multiplier.is_finite() && self.sigma_multiplier > 0.0) {
+            return Err(Error::invalid("outlier.sigma_multiplier", self.sigma_multiplier, "must be finite and > 0"));
+        }
+        if !(self.min_threshold.is_finite() && self.min_threshold >= 0.0) {
+            return Err(Error::invalid("outlier.min_threshold", self.min_threshold, "must be finite and ≥ 0 (metres)"));
+        }
+        Ok(())
+    }
+}
+
+/// Options of the closed-form solution; every threshold is a parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RegistrationOptions {
+    /// Estimate a uniform scale (Umeyama 1991) as well; off by default, since
+    /// scan and BIM share the metre (paper §3.1).
+    pub estimate_scale: bool,
+    /// Refuse the pairs when `σ2/σ1` of the centred scan (or BIM) points is
+    /// below this: they are collinear and the rotation about their line is free
+    /// (default `1e-6`).
+    pub collinear_tolerance: Real,
+    /// Warn that the roll about the principal axis is weakly determined when
+    /// `σ2/σ1` is below this (default `1e-2`).
+    pub weak_roll_ratio: Real,
+    /// Warn likewise when the RMS distance of the pairs from their principal
+    /// axis is below this, metres (default 0.3).
+    pub weak_roll_spread: Real,
+    /// Which residuals are flagged (plain fit: as warnings) or rejected
+    /// ([`register_robust`]).
+    pub outlier: OutlierRule,
+    /// Iteration cap of the 3×3 SVD (default 1000; it needs a handful).
+    pub svd_max_iterations: usize,
+}
+
+impl Default for RegistrationOptions {
+    fn default() -> Self {
+        RegistrationOptions {
+            estimate_scale: false,
+            collinear_tolerance: 1e-6,
+            weak_roll_ratio: 1e-2,
+            weak_roll_spread: 0.3,
+            outlier: OutlierRule::default(),
+            svd_max_iterations: 1000,
+        }
+    }
+}
+
+impl RegistrationOptions {
+    fn validate(&self) -> Result<()> {
+        let unit = |name: &str, v: Real| {
+            if v.is_finite() && (0.0..1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(Error::invalid(name, v, "must be finite, ≥ 0 and < 1 (a ratio of singular values)"))
+            }
+        };
+        unit("collinear_tolerance", self.collinear_tolerance)?;
+        unit("weak_roll_ratio", self.weak_roll_ratio)?;
+        if !(self.weak_roll_spread.is_finite() && self.weak_roll_spread >= 0.0) {
+            return Err(Error::invalid("weak_roll_spread", self.weak_roll_spread, "must be finite and ≥ 0 (metres)"));
+        }
+        if self.svd_max_iterations == 0 {
+            return Err(Error::invalid("svd_max_iterations", 0, "must be ≥ 1"));
+        }
+        self.outlier.validate()
+    }
+}
+
+/// The residual of one pair, `r = s R J + t − K` (transformed scan minus BIM).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairResidual {
+    /// The pair's id.
+    pub id: String,
+    /// The residual vector, metres.
+    pub residual: Vector3,
+    /// Its length, metres.
+    pub norm: Real,
+    /// False for a pair rejected by [`register_robust`] (its residual is still
+    /// measured against the final transform).
+    pub inlier: bool,
+}
+
+/// A pair left out of the final fit, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rejection {
+    /// The pair's id.
+    pub id: String,
+    /// Its residual norm in the final (consensus) fit, metres.
+    pub residual: Real,
+    /// The threshold it exceeded, metres.
+    pub threshold: Real,
+    /// A sentence for the report.
+    pub reason: String,
+}
+
+/// How well the pairs fix the transform.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The pairs spread in at least two directions.
+    Good,
+    /// The pairs lie close to a line (a long tunnel's axis): the roll about
+    /// it is weakly determined; add pairs on the walls or vault.
+    WeakRoll,
+}
+
+/// Geometry of the pairs, from the centred scan points.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Conditioning {
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Unit direction of largest spread (the tunnel axis for pairs along a tunnel).
+    pub principal_axis: Vector3,
+    /// `σ2/σ1`.
+    pub ratio: Real,
+    /// RMS distance of the pairs from the principal axis, metres.
+    pub perpendicular_spread: Real,
+    /// Approximate standard deviation of the roll about the principal axis,
+    /// radians: `σ0 / sqrt(σ2² + σ3²)`.
+    pub roll_std_dev: Real,
+}
+
+/// The result of a registration, with its quality report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Registration {
+    /// Scan→BIM transform.
+    pub transform: Transform,
+    /// `det R` of the final rotation (+1 up to rounding).
+    pub det: Real,
+    /// True if `V Uᵀ` was a reflection and the correction `D` changed it.
+    pub reflection_corrected: bool,
+    /// Residuals of every pair, in input order.
+    pub residuals: Vec<PairResidual>,
+    /// RMS of the residual norms over the pairs used in the fit, metres.
+    pub rms: Real,
+    /// Largest residual norm over the pairs used in the fit, metres.
+    pub max_residual: Real,
+    /// A-posteriori σ of unit weight, metres per axis: `sqrt(Σ ŵ|r|² / dof)`.
+    pub sigma0: Real,
+    /// Degrees of freedom: `3n − 6`, or `3n − 7` with scale (`n` pairs used).
+    pub dof: usize,
+    /// Weighted centroid of the scan points used (`J_s`).
+    pub source_centroid: Point3,
+    /// Weighted centroid of the BIM points used (`K_s`).
+    pub target_centroid: Point3,
+    /// `σ1 ≥ σ2 ≥ σ3` of the centred, weighted scan points, metres.
+    pub singular_values: [Real; 3],
+    /// Geometry verdict.
+    pub conditioning: Conditioning,
+    /// Pairs left out by [`register_robust`] (empty for [`register`]).
+    pub rejected: Vec<Rejection>,
+    /// Human-readable warnings (weak roll, suspicious residuals, …).
+    pub warnings: Vec<String>,
+}
+
+/// The bare closed-form solution on a set of points.
+#[derive(Debug, Clone, Copy)]
+struct Solution {
+    transform: Transform,
+    det: Real,
+    reflection_corrected: bool,
+    source_centroid: Point3,
+    target_centroid: Point3,
+    singular_values: [Real; 3],
+    principal_axis: Vector3,
+}
+
+/// Computes the scan→BIM transform from control pairs by weighted SVD (paper
+/// §3.1 with the reflection fix), with residuals and conditioning.
+///
+/// ```
+/// use tunnelscan::registration::{register, ControlPair, RegistrationOptions};
+/// use tunnelscan::math::Point3;
+/// let shift = |p: Point3| Point3::new(p.x + 10.0, p.y - 5.0, p.z + 1.0);
+/// let scan = [Point3::new(0.0, 0.0, 0.0), Point3::new(100.0, 0.0, 0.0), Point3::new(50.0, 4.0, 6.0)];
+/// let pairs: Vec<_> = scan.iter().enumerate()
+///     .map(|(i, p)| ControlPair::new(format!("P{i}"), *p, shift(*p))).collect();
+/// let reg = register(&pairs, &RegistrationOptions::default()).unwrap();
+/// assert!((reg.transform.translation.x - 10.0).abs() < 1e-9);
+/// assert!(reg.rms < 1e-9);
+/// ```
+///
+/// # Errors
+/// - [`Error::InvalidParameter`]: fewer than 3 pairs, an empty or duplicated id,
+///   a non-finite coordinate, a weight that is not finite and `> 0`, or an
+///   option out of range — each message names the pair id or the option;
+/// - [`Error::Degenerate`]: the scan or BIM points are collinear (or coincide);
+/// - [`Error::NoConvergence`]: the SVD did not converge.
+pub fn register(pairs: &[ControlPair], options: &RegistrationOptions) -> Result<Registration> {
+    options.validate()?;
+    validate_pairs(pairs)?;
+    let all = vec![true; pairs.len()];
+    let mut reg = report(pairs, &all, options)?;
+    flag_suspicious(&mut reg, options);
+    Ok(reg)
+}
+
+/// Checks the count, ids, finiteness and weights of the pairs.
+fn validate_pairs(pairs: &[ControlPair]) -> Result<()> {
+    if pairs.len() < 3 {
+        return Err(Error::invalid(
+            "number of pairs",
+            pairs.len(),
+            "at least 3 non-collinear control pairs are needed to fix a rotation and a translation",
+        ));
+    }
+    let mut seen: HashMap<&str, usize> = HashMap::with_capacity(pairs.len());
+    for (i, p) in pairs.iter().enumerate() {
+        if p.id.trim().is_empty() {
+            return Err(Error::invalid("pair id", format!("'' (pair #{})", i + 1), "must not be empty"));
+        }
+        if let Some(first) = seen.insert(p.id.as_str(), i) {
+            return Err(Error::invalid(
+                "pair id",
+                format!("'{}'", p.id),
+                format!("is used by pairs #{} and #{}; ids must be unique", first + 1, i + 1),
+            ));
+        }
+        for (what, q) in [("scan", &p.scan), ("bim", &p.bim)] {
+            if !crate::math::all_finite(q.coords.as_slice()) {
+                return Err(Error::invalid(
+                    format!("{what} coordinates of pair '{}'", p.id),
+                    format!("({}, {}, {})", q.x, q.y, q.z),
+                    "must be finite numbers",
+                ));
+            }
+        }
+        if !(p.weight.is_finite() && p.weight > 0.0) {
+            return Err(Error::invalid(format!("weight of pair '{}'", p.id), p.weight, "must be finite and > 0"));
+        }
+    }
+    Ok(())
+}
+
+/// Fits on the pairs marked in `used` and measures every pair's residual.
+fn report(pairs: &[ControlPair], used: &[bool], options: &RegistrationOptions) -> Result<Registration> {
+    let (mut src, mut dst, mut w) = (Vec::new(), Vec::new(), Vec::new());
+    for p in pairs.iter().zip(used).filter(|(_, &u)| u).map(|(p, _)| p) {
+        src.push(p.scan);
+        dst.push(p.bim);
+        w.push(p.weight);
+    }
+    let sol = solve(&src, &dst, &w, options, options.collinear_tolerance)?;
+    let n = src.len();
+    let mean_w = w.iter().sum::<Real>() / n as Real;
+    let residuals: Vec<PairResidual> = pairs
+        .iter()
+        .zip(used)
+        .map(|(p, &inlier)| {
+            let r = sol.transform.apply(&p.scan) - p.bim;
+            PairResidual { id: p.id.clone(), residual: r, norm: r.norm(), inlier }
+        })
+        .collect();
+    let used_res = || residuals.iter().zip(pairs).filter(|(r, _)| r.inlier);
+    let sum_sq: Real = used_res().map(|(r, _)| r.norm * r.norm).sum();
+    let weighted_sq: Real = used_res().map(|(r, p)| p.weight / mean_w * r.norm * r.norm).sum();
+    let max_residual = used_res().map(|(r, _)| r.norm).fold(0.0, Real::max);
+    let dof = 3 * n - if options.estimate_scale { 7 } else { 6 };
+    let sigma0 = (weighted_sq / dof as Real).sqrt();
+    let [s1, s2, s3] = sol.singular_values;
+    let ratio = s2 / s1;
+    let perpendicular_spread = ((s2 * s2 + s3 * s3) / n as Real).sqrt();
+    let roll_info = (s2 * s2 + s3 * s3).sqrt();
+    let roll_std_dev = if roll_info > 0.0 { sigma0 / roll_info } else { Real::INFINITY };
+    let mut warnings = Vec::new();
+    let weak = ratio < options.weak_roll_ratio || perpendicular_spread < options.weak_roll_spread;
+    if weak {
+        let a = sol.principal_axis;
+        warnings.push(format!(
+            "roll about the principal axis ({:.3}, {:.3}, {:.3}) is weakly determined: σ2/σ1 = {:.2e} \
+             (warn below {:.0e}), RMS spread off the axis {:.3} m (warn below {:.2} m), roll σ ≈ {:.2e} rad; \
+             add pairs on the walls or vault, away from the axis",
+            a.x, a.y, a.z, ratio, options.weak_roll_ratio, perpendicular_spread, options.weak_roll_spread, roll_std_dev
+        ));
+    }
+    if sol.reflection_corrected {
+        warnings.push(
+            "the unconstrained SVD solution V·Uᵀ was a reflection (det −1); the best proper rotation was used \
+             instead (pairs nearly coplanar or inconsistent)"
+                .to_string(),
+        );
+    }
+    if n == 3 {
+        warnings.push("only 3 pairs: σ0 rests on 3 degrees of freedom and no blunder can be detected".to_string());
+    }
+    Ok(Registration {
+        transform: sol.transform,
+        det: sol.det,
+        reflection_corrected: sol.reflection_corrected,
+        residuals,
+        rms: (sum_sq / n as Real).sqrt(),
+        max_residual,
+        sigma0,
+        dof,
+        source_centroid: sol.source_centroid,
+        target_centroid: sol.target_centroid,
+        singular_values: sol.singular_values,
+        conditioning: Conditioning {
+            verdict: if weak { Verdict::WeakRoll } else { Verdict::Good },
+            principal_axis: sol.principal_axis,
+            ratio,
+            perpendicular_spread,
+            roll_std_dev,
+        },
+        rejected: Vec::new(),
+        warnings,
+    })
+}
+
+/// In a plain fit, warns about residuals above the outlier threshold.
+fn flag_suspicious(reg: &mut Registration, options: &RegistrationOptions) {
+    if reg.residuals.len() < 4 {
+        return;
+    }
+    let norms: Vec<Real> = reg.residuals.iter().map(|r| r.norm).collect();
+    let sigma = robust_sigma(&norms);
+    let threshold = options.outlier.threshold(sigma);
+    for r in reg.residuals.iter().filter(|r| r.norm > threshold) {
+        reg.warnings.push(format!(
+            "pair '{}' has residual {:.3} m > {:.3} m (max({}·robust σ {:.4} m, {} m)); it may be a blunder: \
+             check it or run the robust mode",
+            r.id, r.norm, threshold, options.outlier.sigma_multiplier, sigma, options.outlier.min_threshold
+        ));
+    }
+}
+
+/// Per-axis robust σ of isotropic 3D residuals: the median norm (the upper
+/// median for an even count, as in least-median-of-squares) over 1.538.
+fn robust_sigma(norms: &[Real]) -> Real {
+    order_statistic(norms, norms.len() / 2) / CHI3_MEDIAN
+}
+
+/// The `k`-th smallest value (0-based) of finite values.
+fn order_statistic(values: &[Real], k: usize) -> Real {
+    let mut v = values.to_vec();
+    let (_, x, _) = v.select_nth_unstable_by(k, Real::total_cmp);
+    *x
+}
+
+/// The weighted closed-form solution (paper eqs. 1–8 with the reflection fix and
+/// optional scale). `collinear_tolerance` is the `σ2/σ1` below which the
+/// points are refused. Inputs are validated by the caller.
+fn solve(
+    src: &[Point3],
+    dst: &[Point3],
+    w: &[Real],
+    options: &RegistrationOptions,
+    collinear_tolerance: Real,
+) -> Result<Solution> {
+    let n = src.len();
+    let mean_w = w.iter().sum::<Real>() / n as Real;
+    // Eqs. 1–2 (weighted), accumulated about the first pair for precision.
+    let (o_s, o_d) = (src[0], dst[0]);
+    let mut js = Vector3::zeros();
+    let mut ks = Vector3::zeros();
+    for i in 0..n {
+        let wi = w[i] / mean_w;
+        js += (src[i] - o_s) * wi;
+        ks += (dst[i] - o_d) * wi;
+    }
+    js /= n as Real;
+    ks /= n as Real;
+    // Eqs. 3–5: demeaned points, cross-covariance H = Σ ŵ ΔJ ΔKᵀ, and the
+    // rows sqrt(ŵ) ΔJᵀ / sqrt(ŵ) ΔKᵀ for the conditioning SVDs.
+    let mut h = Matrix3::zeros();
+    let mut sum_sq_src = 0.0;
+    let mut xs = DMatrix::<Real>::zeros(n, 3);
+    let mut xd = DMatrix::<Real>::zeros(n, 3);
+    for i in 0..n {
+        let wi = w[i] / mean_w;
+        let dj = src[i] - o_s - js;
+        let dk = dst[i] - o_d - ks;
+        h += dj * dk.transpose() * wi;
+        sum_sq_src += wi * dj.norm_squared();
+        let sw = wi.sqrt();
+        for c in 0..3 {
+            xs[(i, c)] = sw * dj[c];
+            xd[(i, c)] = sw * dk[c];
+        }
+    }
+    let magnitude = |pts: &[Point3]| pts.iter().map(|p| p.coords.amax()).fold(0.0, Real::max);
+    let (singular_values, principal_axis) = spread(xs, magnitude(src), options, "scan", collinear_tolerance)?;
+    spread(xd, magnitude(dst), options, "BIM", collinear_tolerance)?;
+    // Eq. 6.
+    let svd = SVD::try_new(h, true, true, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
+        Error::NoConvergence {
+            what: "SVD of the 3×3 cross-covariance H".to_string(),
+            iterations: options.svd_max_iterations,
+        }
+    })?;
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+        return Err(Error::Degenerate("SVD returned no singular vectors".to_string()));
+    };
+    let v = v_t.transpose();
+    // Eq. 7 with D = diag(1, 1, sign det(V Uᵀ)); the singular values are in
+    // descending order, so D flips the least significant direction.
+    let d = if (v * u.transpose()).determinant() < 0.0 { -1.0 } else { 1.0 };
+    let dm = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d));
+    let rotation = v * dm * u.transpose();
+    let sv = svd.singular_values;
+    let scale = if options.estimate_scale {
+        let s = (sv[0] + sv[1] + d * sv[2]) / sum_sq_src;
+        if !(s.is_finite() && s > 0.0) {
+            return Err(Error::Degenerate(format!("estimated scale {s} is not positive")));
+        }
+        s
+    } else {
+        1.0
+    };
+    // Eq. 8, t = K_s − s R J_s, with both centroids relative to their origins.
+    let source_centroid = o_s + js;
+    let target_centroid = o_d + ks;
+    let translation = target_centroid.coords - rotation * source_centroid.coords * scale;
+    Ok(Solution {
+        transform: Transform { rotation, translation, scale },
+        det: rotation.determinant(),
+        reflection_corrected: d < 0.0,
+        source_centroid,
+        target_centroid,
+        singular_values,
+        principal_axis,
+    })
+}
+
+/// Singular values (descending) and principal direction of centred, weighted
+/// points (one point per row); refuses coincident or collinear points.
+/// `magnitude` is the largest absolute input coordinate: spreads below the
+/// rounding noise of such coordinates count as coincident points.
+fn spread(
+    x: DMatrix<Real>,
+    magnitude: Real,
+    options: &RegistrationOptions,
+    which: &str,
+    tol: Real,
+) -> Result<([Real; 3], Vector3)> {
+    let noise = 1e-14 * (1.0 + magnitude) * (x.nrows() as Real).sqrt();
+    let svd = SVD::try_new(x, false, true, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
+        Error::NoConvergence { what: format!("SVD of the centred {which} points"), iterations: options.svd_max_iterations }
+    })?;
+    let s = &svd.singular_values;
+    let sv = [s[0], s[1], s[2]];
+    if sv[0] <= noise {
+        return Err(Error::Degenerate(format!("all {which} points of the pairs coincide: no rotation can be fixed")));
+    }
+    let ratio = sv[1] / sv[0];
+    if ratio < tol {
+        return Err(Error::Degenerate(format!(
+            "the {which} points of the pairs are collinear (σ2/σ1 = {ratio:.2e} < collinear_tolerance {tol:.0e}): \
+             the rotation about their line is undetermined; add pairs off that line (walls, vault)"
+        )));
+    }
+    let axis = svd
+        .v_t
+        .map(|vt| Vector3::new(vt[(0, 0)], vt[(0, 1)], vt[(0, 2)]))
+        .unwrap_or_else(Vector3::x);
+    // A deterministic sign: the largest component positive.
+    let axis = if axis[axis.iamax()] < 0.0 { -axis } else { axis };
+    Ok((sv, axis))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rot(axis: Vector3, angle: Real) -> Matrix3 {
+        *Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle).matrix()
+    }
+
+    fn pairs_from(scan: &[Point3], t: &Transform) -> Vec<ControlPair> {
+        scan.iter().enumerate().map(|(i, p)| ControlPair::new(format!("P{i}"), *p, t.apply(p))).collect()
+    }
+
+    fn tetra() -> Vec<Point3> {
+        vec![
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(10.0, 0.0, 0.0),
+            Point3::new(0.0, 8.0, 0.0),
+            Point3::new(0.0, 0.0, 6.0),
+            Point3::new(3.0, 2.0, 1.0),
+        ]
+    }
+
+    #[test]
+    fn transform_algebra_round_trips() {
+        let t = Transform { rotation: rot(Vector3::new(1.0, 2.0, 3.0), 0.7), translation: Vector3::new(1.0, -2.0, 3.0), scale: 1.5 };
+        let p = Point3::new(0.3, -4.0, 2.0);
+        assert!((t.inverse().apply(&t.apply(&p)) - p).norm() < 1e-12);
+        let u = Transform { rotation: rot(Vector3::z(), -0.2), translation: Vector3::new(5.0, 0.0, 0.0), scale: 1.0 };
+        assert!((t.then(&u).apply(&p) - u.apply(&t.apply(&p))).norm() < 1e-12);
+        let back = Transform::from_pdal_matrix(&t.to_pdal_matrix()).unwrap();
+        assert!((back.rotation - t.rotation).abs().max() < 1e-12);
+        assert!((back.scale - 1.5).abs() < 1e-12);
+        assert!(t.to_isometry().is_none());
+        let iso = u.to_isometry().unwrap();
+        assert!((Transform::from_isometry(&iso).apply(&p) - u.apply(&p)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn pdal_string_round_trips_exactly() {
+        let t = Transform { rotation: rot(Vector3::new(0.1, 1.0, 0.0), 0.3), translation: Vector3::new(500_000.123, 4e6, 0.1), scale: 1.0 };
+        let parsed: Vec<Real> = t.to_pdal_string().split(' ').map(|s| s.parse().unwrap()).collect();
+        assert_eq!(parsed.as_slice(), t.to_pdal_matrix().as_slice());
+    }
+
+    #[test]
+    fn from_pdal_matrix_rejects_non_rigid_matrices() {
+        let mut m = Transform::identity().to_pdal_matrix();
+        m[1] = 0.5;
+        assert!(matches!(Transform::from_pdal_matrix(&m), Err(Error::InvalidParameter { .. })));
+        let mut m = Transform::identity().to_pdal_matrix();
+        m[14] = 1.0;
+        assert!(Transform::from_pdal_matrix(&m).is_err());
+        let mut m = Transform::identity().to_pdal_matrix();
+        m[0] = -1.0;
+        assert!(Transform::from_pdal_matrix(&m).is_err());
+        let mut m = Transform::identity().to_pdal_matrix();
+        m[5] = Real::NAN;
+        assert!(Transform::from_pdal_matrix(&m).is_err());
+    }
+
+    #[test]
+    fn exact_pairs_give_zero_residuals_and_full_dof() {
+        let t = Transform { rotation: rot(Vector3::new(0.3, -1.0, 0.5), 2.0), translation: Vector3::new(7.0, 8.0, -9.0), scale: 1.0 };
+        let reg = register(&pairs_from(&tetra(), &t), &RegistrationOptions::default()).unwrap();
+        assert!((reg.transform.rotation - t.rotation).abs().max() < 1e-12);
+        assert!((reg.transform.translation - t.translation).abs().max() < 1e-11);
+        assert!(reg.rms < 1e-11 && reg.max_residual < 1e-11 && reg.sigma0 < 1e-11);
+        assert_eq!(reg.dof, 9);
+        assert!((reg.det - 1.0).abs() < 1e-12);
+        assert!(!reg.reflection_corrected);
+    }
+
+    #[test]
+    fn scale_is_estimated_only_when_asked() {
+        let t = Transform { rotation: rot(Vector3::y(), 0.4), translation: Vector3::new(1.0, 2.0, 3.0), scale: 1.002 };
+        let pairs = pairs_from(&tetra(), &t);
+        let rigid = register(&pairs, &RegistrationOptions::default()).unwrap();
+        assert_eq!(rigid.transform.scale, 1.0);
+        assert!(rigid.rms > 1e-3);
+        let opts = RegistrationOptions { estimate_scale: true, ..Default::default() };
+        let sim = register(&pairs, &opts).unwrap();
+        assert!((sim.transform.scale - 1.002).abs() < 1e-12);
+        assert!(sim.rms < 1e-11);
+        assert_eq!(sim.dof, 3 * 5 - 7);
+    }
+
+    #[test]
+    fn georeferenced_coordinates_keep_precision() {
+        let origin = Vector3::new(512_345.678, 4_123_456.789, 321.0);
+        let scan: Vec<Point3> = tetra().iter().map(|p| p + origin).collect();
+        let t = Transform { rotation: rot(Vector3::z(), 0.01), translation: Vector3::new(0.5, -0.25, 0.1), scale: 1.0 };
+        // The truth about the georeferenced origin: rotate about it, then shift.
+        let about = Transform { rotation: t.rotation, translation: origin - t.rotation * origin + t.translation, scale: 1.0 };
+        let reg = register(&pairs_from(&scan, &about), &RegistrationOptions::default()).unwrap();
+        // The BIM coordinates themselves carry ~5e-10 m of rounding at 4e6 m.
+        assert!(reg.rms < 1e-8, "rms {}", reg.rms);
+        assert!((reg.transform.rotation - t.rotation).abs().max() < 1e-10);
+    }
+
+    #[test]
+    fn weights_act_like_repeated_pairs() {
+        let t = Transform { rotation: rot(Vector3::x(), 0.2), translation: Vector3::new(0.0, 1.0, 0.0), scale: 1.0 };
+        let mut pairs = pairs_from(&tetra(), &t);
+        pairs[1].bim.x += 0.01;
+        pairs[3].bim.z -= 0.02;
+        let mut weighted = pairs.clone();
+        weighted[1].weight = 2.0;
+        let mut repeated = pairs.clone();
+        repeated.push(ControlPair { id: "P1-again".into(), ..pairs[1].clone() });
+        let a = register(&weighted, &RegistrationOptions::default()).unwrap();
+        let b = register(&repeated, &RegistrationOptions::default()).unwrap();
+        assert!((a.transform.rotation - b.transform.rotation).abs().max() < 1e-13);
+        assert!((a.transform.translation - b.transform.translation).abs().max() < 1e-12);
+    }
+
+    #[test]
+    fn invalid_pairs_are_refused_by_name() {
+        let t = Transform::identity();
+        let opts = RegistrationOptions::default();
+        let err = register(&pairs_from(&tetra()[..2], &t), &opts).unwrap_err().to_string();
+        assert!(err.contains("number of pairs"), "{err}");
+        let mut dup = pairs_from(&tetra(), &t);
+        dup[3].id = "P1".into();
+        let err = register(&dup, &opts).unwrap_err().to_string();
+        assert!(err.contains("'P1'") && err.contains("#2") && err.contains("#4"), "{err}");
+        let mut nan = pairs_from(&tetra(), &t);
+        nan[2].bim.y = Real::NAN;
+        let err = register(&nan, &opts).unwrap_err().to_string();
+        assert!(err.contains("bim coordinates of pair 'P2'"), "{err}");
+        let mut w = pairs_from(&tetra(), &t);
+        w[4].weight = 0.0;
+        let err = register(&w, &opts).unwrap_err().to_string();
+        assert!(err.contains("weight of pair 'P4'"), "{err}");
+        w[4].weight = Real::INFINITY;
+        assert!(register(&w, &opts).is_err());
+        let mut empty = pairs_from(&tetra(), &t);
+        empty[0].id = " ".into();
+        assert!(register(&empty, &opts).unwrap_err().to_string().contains("pair id"));
+    }
+
+    #[test]
+    fn bad_options_are_refused_by_name() {
+        let pairs = pairs_from(&tetra(), &Transform::identity());
+        let o = RegistrationOptions { collinear_tolerance: -1.0, ..Default::default() };
+        assert!(register(&pairs, &o).unwrap_err().to_string().contains("collinear_tolerance"));
+        let o = RegistrationOptions { outlier: OutlierRule { sigma_multiplier: Real::NAN, min_threshold: 0.05 }, ..Default::default() };
+        assert!(register(&pairs, &o).unwrap_err().to_string().contains("sigma_multiplier"));
+        let o = RegistrationOptions { svd_max_iterations: 0, ..Default::default() };
+        assert!(register(&pairs, &o).unwrap_err().to_string().contains("svd_max_iterations"));
+    }
+
+    #[test]
+    fn collinear_and_coincident_points_are_degenerate() {
+        let line: Vec<Point3> = (0..5).map(|i| Point3::new(i as Real * 10.0, 2.0 * i as Real, 0.5)).collect();
+        let err = register(&pairs_from(&line, &Transform::identity()), &RegistrationOptions::default()).unwrap_err();
+        assert!(matches!(err, Error::Degenerate(ref m) if m.contains("scan points") && m.contains("collinear")), "{err}");
+        let same = vec![Point3::new(1.0, 2.0, 3.0); 4];
+        let mut pairs = pairs_from(&same, &Transform::identity());
+        for (i, p) in pairs.iter_mut().enumerate() {
+            p.bim.x += i as Real;
+            p.bim.y += (i * i) as Real;
+        }
+        let err = register(&pairs, &RegistrationOptions::default()).unwrap_err();
+        assert!(matches!(err, Error::Degenerate(ref m) if m.contains("coincide")), "{err}");
+    }
+
+    #[test]
+    fn collinear_bim_points_are_degenerate_too() {
+        let mut pairs = pairs_from(&tetra(), &Transform::identity());
+        for (i, p) in pairs.iter_mut().enumerate() {
+            p.bim = Point3::new(i as Real, 0.0, 0.0);
+        }
+        let err = register(&pairs, &RegistrationOptions::default()).unwrap_err();
+        assert!(matches!(err, Error::Degenerate(ref m) if m.contains("BIM points")), "{err}");
+    }
+
+    #[test]
+    fn order_statistic_and_robust_sigma() {
+        assert_eq!(order_statistic(&[3.0, 1.0, 2.0], 1), 2.0);
+        assert!((robust_sigma(&[CHI3_MEDIAN; 5]) - 1.0).abs() < 1e-15);
+    }
+}

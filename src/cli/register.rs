@@ -1,9 +1,230 @@
-//! `tunnelscan register` (being written).
+//! `tunnelscan register`: the scan→BIM transform from control pairs (paper
+//! §3.1, eqs. 1–8, with the reflection fix), optionally robust and refined by
+//! ICP against the model, optionally applied to a LAS/LAZ file. Prints one JSON
+//! object on stdout; nothing is printed or written unless the whole command
+//! succeeds.
+
+use anyhow::Context;
+use serde_json::{json, Value};
+use std::path::PathBuf;
+use tunnelscan::math::{Point3, Vector3};
+use tunnelscan::registration::{
+    self, DirectionKind, IcpOptions, IcpReport, OutlierRule, Registration, RegistrationOptions, RobustOptions,
+    Transform, Verdict,
+};
 
 /// Compute the rigid scan→BIM transform from control-point pairs (SVD).
+///
+/// The SCAN is the point cloud (the source); the BIM is the design model (the
+/// target). Each row of the pairs CSV is one feature — a portal corner, a
+/// vault target, a centreline mark — measured in both, in metres:
+///
+///     id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z[,weight]
+///
+/// The result is the transform x_bim = s·R·x_scan + t (s = 1 unless --scale)
+/// that carries the scan onto the model, by weighted SVD (Kabsch/Umeyama) with
+/// the reflection correction, so det R = +1 always. Residuals r = transformed
+/// scan − BIM, per pair, with RMS, maximum and σ0 = sqrt(Σ|r|²/(3n−6))
+/// (3n−7 with --scale). Pairs along a line are refused; pairs close to a line
+/// (a long tunnel) make the roll about the tunnel axis weak, and say so in
+/// "warnings": add pairs on the walls and vault, spread along the tunnel.
+///
+/// "matrix" holds 16 numbers, the 4×4 matrix in row-major order:
+/// x' = m0·x + m1·y + m2·z + m3, y' = m4·x + …, z' = m8·x + …, last row 0 0 0 1.
+/// It is exactly what PDAL's filters.transformation takes as its "matrix"
+/// option ("pdal_matrix" is the same as a ready-to-paste string), and what
+/// --apply uses.
+///
+/// --robust rejects blunders (a wrong target, a swapped id) before fitting:
+/// a pair whose residual in the consensus fit exceeds
+/// max(--outlier-sigmas × robust σ, --outlier-floor) is left out and named in
+/// "rejected" with the reason.
+///
+/// --icp then refines the pair-based transform by point-to-plane ICP of the
+/// --scan points against the --model surface (OBJ or PLY, BIM frame). The model
+/// may be the whole lining (intrados, extrados, end caps): each scan point is
+/// matched to the nearest surface within --icp-max-distance, which inside the
+/// tunnel is the intrados. Motions the surface cannot fix (sliding along a
+/// straight tunnel) are reported under "icp.unobservable" and keep their
+/// pair-based value. With --icp, --apply uses the refined "icp.matrix".
+///
+/// Exit status: 0 on success, 1 on bad input or I/O failure, 2 on a usage error.
 #[derive(Debug, clap::Args)]
-pub struct RegisterArgs {}
+pub struct RegisterArgs {
+    /// Control pairs CSV: id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z[,weight]
+    /// (metres; weight optional, relative, e.g. 1/σ²).
+    #[arg(long, value_name = "PAIRS.csv")]
+    pairs: PathBuf,
+    /// Also estimate a uniform scale (Umeyama); off by default since scan and
+    /// BIM are both in metres.
+    #[arg(long)]
+    scale: bool,
+    /// Reject gross outliers by consensus before fitting.
+    #[arg(long)]
+    robust: bool,
+    /// Smallest outlier threshold, metres (with --robust; also flags
+    /// suspicious pairs in a plain fit).
+    #[arg(long, value_name = "METRES", default_value_t = 0.05)]
+    outlier_floor: f64,
+    /// Outlier threshold in robust σ (per axis) of the consensus fit.
+    #[arg(long, value_name = "K", default_value_t = 3.0)]
+    outlier_sigmas: f64,
+    /// Refine by point-to-plane ICP of --scan against --model.
+    #[arg(long, requires_all = ["model", "scan"])]
+    icp: bool,
+    /// BIM model mesh (OBJ or PLY, BIM coordinates) for --icp.
+    #[arg(long, value_name = "M.ply|M.obj", requires = "icp")]
+    model: Option<PathBuf>,
+    /// Scan point cloud (LAS/LAZ, scan coordinates) for --icp.
+    #[arg(long, value_name = "IN.las", requires = "icp")]
+    scan: Option<PathBuf>,
+    /// ICP: ignore scan points farther than this from the model, metres.
+    #[arg(long, value_name = "METRES", default_value_t = 0.5)]
+    icp_max_distance: f64,
+    /// ICP: iteration cap.
+    #[arg(long, value_name = "N", default_value_t = 50)]
+    icp_max_iterations: usize,
+    /// ICP: use at most this many scan points (every k-th point is kept).
+    #[arg(long, value_name = "N", default_value_t = 200_000)]
+    icp_max_points: usize,
+    /// ICP: sample spacing of the model's search tree, metres.
+    #[arg(long, value_name = "METRES", default_value_t = 0.5)]
+    icp_spacing: f64,
+    /// Apply the transform to this LAS/LAZ file (every attribute is kept).
+    #[arg(long, value_name = "IN.las", requires = "out")]
+    apply: Option<PathBuf>,
+    /// Output of --apply (LAZ if it ends in .laz); written only on success.
+    #[arg(long, value_name = "OUT.las", requires = "apply")]
+    out: Option<PathBuf>,
+}
 
-pub fn run(_args: RegisterArgs) -> anyhow::Result<()> {
-    anyhow::bail!("register is not implemented yet")
+/// Runs `tunnelscan register`.
+pub fn run(args: RegisterArgs) -> anyhow::Result<()> {
+    let pairs = tunnelscan::io::pairs::read_pairs(&args.pairs)?;
+    let options = RegistrationOptions {
+        estimate_scale: args.scale,
+        outlier: OutlierRule { sigma_multiplier: args.outlier_sigmas, min_threshold: args.outlier_floor },
+        ..Default::default()
+    };
+    let reg = if args.robust {
+        registration::register_robust(&pairs, &options, &RobustOptions::default())
+    } else {
+        registration::register(&pairs, &options)
+    }
+    .with_context(|| format!("registering the pairs of {}", args.pairs.display()))?;
+    let mut out = registration_json(&reg);
+    let mut applied = reg.transform;
+    let mut source = "pairs";
+    if let (true, Some(model), Some(scan)) = (args.icp, &args.model, &args.scan) {
+        let mesh = tunnelscan::io::mesh::read_mesh(model)?;
+        let points = tunnelscan::io::las::read_xyz(scan, args.icp_max_points)?;
+        let icp_options = IcpOptions {
+            max_iterations: args.icp_max_iterations,
+            max_distance: args.icp_max_distance,
+            sample_spacing: args.icp_spacing,
+            ..Default::default()
+        };
+        let icp = registration::refine_icp(&points, &mesh, &reg.transform, &icp_options)
+            .with_context(|| format!("ICP of {} against {}", scan.display(), model.display()))?;
+        out["icp"] = icp_json(&icp, points.len());
+        applied = icp.transform;
+        source = "icp";
+    }
+    if let (Some(input), Some(output)) = (&args.apply, &args.out) {
+        let summary = tunnelscan::io::las::transform_las(input, output, &applied)
+            .with_context(|| format!("applying the transform to {}", input.display()))?;
+        out["applied"] = json!({
+            "input": input.display().to_string(),
+            "output": output.display().to_string(),
+            "transform": source,
+            "points": summary.points,
+            "scale": summary.scale,
+            "offset": summary.offset,
+        });
+    }
+    super::print_json(&out)
+}
+
+fn v3(v: &Vector3) -> Value {
+    json!([v.x, v.y, v.z])
+}
+
+fn p3(p: &Point3) -> Value {
+    json!([p.x, p.y, p.z])
+}
+
+fn transform_json(t: &Transform) -> Value {
+    let r = &t.rotation;
+    json!({
+        "matrix": t.to_pdal_matrix(),
+        "pdal_matrix": t.to_pdal_string(),
+        "rotation": [[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]],
+        "translation": v3(&t.translation),
+        "scale": t.scale,
+    })
+}
+
+fn registration_json(reg: &Registration) -> Value {
+    let mut out = transform_json(&reg.transform);
+    let c = &reg.conditioning;
+    let extra = json!({
+        "det": reg.det,
+        "reflection_corrected": reg.reflection_corrected,
+        "rms": reg.rms,
+        "max_residual": reg.max_residual,
+        "sigma0": reg.sigma0,
+        "dof": reg.dof,
+        "residuals": reg.residuals.iter().map(|r| json!({
+            "id": r.id, "residual": v3(&r.residual), "norm": r.norm, "inlier": r.inlier,
+        })).collect::<Vec<_>>(),
+        "rejected": reg.rejected.iter().map(|r| r.id.clone()).collect::<Vec<_>>(),
+        "rejected_reasons": reg.rejected.iter().map(|r| json!({
+            "id": r.id, "residual": r.residual, "threshold": r.threshold, "reason": r.reason,
+        })).collect::<Vec<_>>(),
+        "singular_values": reg.singular_values,
+        "conditioning": {
+            "verdict": match c.verdict { Verdict::Good => "good", Verdict::WeakRoll => "weak_roll" },
+            "principal_axis": v3(&c.principal_axis),
+            "ratio": c.ratio,
+            "perpendicular_spread": c.perpendicular_spread,
+            "roll_std_dev": c.roll_std_dev,
+        },
+        "centroids": { "scan": p3(&reg.source_centroid), "bim": p3(&reg.target_centroid) },
+        "warnings": reg.warnings,
+    });
+    if let (Value::Object(o), Value::Object(e)) = (&mut out, extra) {
+        o.extend(e);
+    }
+    out
+}
+
+fn icp_json(icp: &IcpReport, scan_points: usize) -> Value {
+    let mut out = transform_json(&icp.transform);
+    let extra = json!({
+        "iterations": icp.iterations,
+        "scan_points": scan_points,
+        "correspondences": icp.correspondences,
+        "initial_rms": icp.initial_rms,
+        "rms": icp.rms,
+        "increment": transform_json(&icp.increment),
+        "eigenvalues": icp.eigenvalues,
+        "lever_arm": icp.lever_arm,
+        "unobservable": icp.unobservable.iter().map(|u| json!({
+            "kind": match u.kind {
+                DirectionKind::Translation => "translation",
+                DirectionKind::Rotation => "rotation",
+                DirectionKind::Screw => "screw",
+            },
+            "rotation": v3(&u.rotation),
+            "translation": v3(&u.translation),
+            "centre": p3(&u.centre),
+            "relative_eigenvalue": u.relative_eigenvalue,
+            "description": u.describe(),
+        })).collect::<Vec<_>>(),
+        "warnings": icp.warnings,
+    });
+    if let (Value::Object(o), Value::Object(e)) = (&mut out, extra) {
+        o.extend(e);
+    }
+    out
 }

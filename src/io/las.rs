@@ -1,1 +1,695 @@
-//! LAS/LAZ point clouds through the `las` crate.
+//! LAS/LAZ point clouds through the `las` crate (0.11): a streaming reader, a
+//! writer that never leaves a partial file, `f64` extra-bytes dimensions, and
+//! [`transform_las`], which applies the scan→BIM transform of paper §3.1
+//! (eq. 8 and the rotation of eq. 7) to every point.
+//!
+//! # What is preserved
+//! Every per-point attribute the `las` crate decodes (intensity, returns,
+//! classification and flags, scan angle and direction, user data, point source
+//! id, GPS time, colour, NIR, waveform packet, existing extra bytes) is copied
+//! unchanged; only `x, y, z` are rewritten. The header keeps the version, point
+//! format, GPS time type, GUID, file source id, system identifier, date and every
+//! VLR/EVLR (CRS records are copied as they are: after a scan→BIM transform the
+//! points are in the BIM's frame, so re-assign the CRS if that frame differs).
+//! The LASzip record is rebuilt, and the output is compressed when its name ends
+//! in `.laz`.
+//!
+//! # Scale and offset (DESIGN.md)
+//! Output keeps the input's scale per axis unless it is coarser than
+//! [`LasWriterOptions::finest_scale`] (0.1 mm), which is then used instead, so a
+//! transformed point is rounded by at most 0.05 mm. Offsets are the centre of the
+//! expected output bounds rounded to whole metres, so georeferenced coordinates
+//! (x ≈ 500 000 m) keep their resolution. If the span does not fit the 32-bit
+//! integers at that scale, the scale is coarsened by powers of ten, never beyond
+//! the coarser of the input scale and `finest_scale`.
+//!
+//! # Extra bytes
+//! [`LasWriterOptions::extra_dimensions`] adds named `double` dimensions
+//! (LAS 1.4 R15 §2.5.2, data type 10) after any extra bytes the input already
+//! has, and describes them in the `LASF_Spec` record 4 VLR (192 bytes per
+//! field), so laspy and PDAL see them by name. A dimension whose name already
+//! exists as a `double` in the input is overwritten in place. Input extra bytes
+//! without a description are described as undocumented bytes (data type 0) so
+//! the offsets of the new fields stay right.
+
+use crate::math::{Point3, Real};
+use crate::registration::Transform;
+use crate::{Error, Result};
+use std::fs::File;
+use std::io::{BufWriter, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Points per chunk read by [`transform_las`] and [`read_xyz`].
+pub const CHUNK_POINTS: usize = 65_536;
+
+const EXTRA_BYTES_USER_ID: &str = "LASF_Spec";
+const EXTRA_BYTES_RECORD_ID: u16 = 4;
+const DESCRIPTOR_LEN: usize = 192;
+const DOUBLE: u8 = 10;
+const LASZIP_USER_ID: &str = "laszip encoded";
+const LASZIP_RECORD_ID: u16 = 22204;
+
+fn las_error(path: &Path, e: las::Error) -> Error {
+    Error::Las { path: path.to_path_buf(), message: e.to_string() }
+}
+
+/// A streaming LAS/LAZ reader: points come in chunks through a reused buffer.
+pub struct LasReader {
+    reader: las::Reader,
+    buffer: las::PointData,
+    path: PathBuf,
+}
+
+impl std::fmt::Debug for LasReader {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LasReader").field("path", &self.path).finish()
+    }
+}
+
+impl LasReader {
+    /// Opens a LAS or LAZ file (compression is read from the header).
+    ///
+    /// # Errors
+    /// [`Error::Io`] if the file cannot be opened, [`Error::Las`] if its header
+    /// is invalid.
+    pub fn open(path: &Path) -> Result<LasReader> {
+        let file = File::open(path).map_err(|e| Error::io(path, e))?;
+        let reader = las::Reader::new(std::io::BufReader::with_capacity(1 << 20, file)).map_err(|e| las_error(path, e))?;
+        let buffer = las::PointDataBuilder::new().for_header(reader.header()).build();
+        Ok(LasReader { reader, buffer, path: path.to_path_buf() })
+    }
+
+    /// The file's header.
+    pub fn header(&self) -> &las::Header {
+        self.reader.header()
+    }
+
+    /// The file's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Replaces the contents of `out` with the next (up to) `max` points and
+    /// returns how many were read: 0 at the end of the file.
+    ///
+    /// # Errors
+    /// [`Error::Las`] for a truncated or corrupt point record.
+    pub fn read_chunk(&mut self, max: usize, out: &mut Vec<las::Point>) -> Result<usize> {
+        out.clear();
+        let n = self.reader.fill_points(max as u64, &mut self.buffer).map_err(|e| las_error(&self.path, e))?;
+        out.reserve(n as usize);
+        for p in self.buffer.points() {
+            out.push(p.map_err(|e| las_error(&self.path, e))?);
+        }
+        Ok(out.len())
+    }
+}
+
+/// Reads the `x, y, z` of a LAS/LAZ file, keeping every `k`-th point so that at
+/// most `max_points` are returned (`k = ⌈N / max_points⌉`), streaming.
+///
+/// # Errors
+/// As [`LasReader::open`] and [`LasReader::read_chunk`];
+/// [`Error::InvalidParameter`] if `max_points` is 0.
+pub fn read_xyz(path: &Path, max_points: usize) -> Result<Vec<Point3>> {
+    if max_points == 0 {
+        return Err(Error::invalid("max_points", 0, "must be ≥ 1"));
+    }
+    let mut reader = LasReader::open(path)?;
+    let total = reader.header().number_of_points();
+    let stride = total.div_ceil(max_points as u64).max(1);
+    let mut out = Vec::with_capacity(total.min(max_points as u64) as usize);
+    let mut chunk = Vec::new();
+    let mut index = 0u64;
+    while reader.read_chunk(CHUNK_POINTS, &mut chunk)? > 0 {
+        for p in &chunk {
+            if index % stride == 0 {
+                out.push(Point3::new(p.x, p.y, p.z));
+            }
+            index += 1;
+        }
+    }
+    Ok(out)
+}
+
+/// One described extra-bytes field of a point record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExtraBytesField {
+    /// The field's name (`""` for undocumented bytes).
+    pub name: String,
+    /// Its description.
+    pub description: String,
+    /// LAS data type (0 undocumented, 1–10 scalars, 10 = `double`, 11–30 arrays).
+    pub data_type: u8,
+    /// Byte offset within the point's extra bytes.
+    pub offset: usize,
+    /// Size in bytes.
+    pub size: usize,
+}
+
+impl ExtraBytesField {
+    /// The field's value in `point` when it is a `double` (data type 10).
+    pub fn read_f64(&self, point: &las::Point) -> Option<Real> {
+        if self.data_type != DOUBLE {
+            return None;
+        }
+        let bytes = point.extra_bytes.get(self.offset..self.offset + 8)?;
+        Some(Real::from_le_bytes(bytes.try_into().ok()?))
+    }
+}
+
+/// Size of a LAS extra-bytes data type; `options` is the byte count of type 0.
+fn data_type_size(data_type: u8, options: u8) -> Option<usize> {
+    const BASE: [usize; 10] = [1, 1, 2, 2, 4, 4, 8, 8, 4, 8];
+    match data_type {
+        0 => Some(usize::from(options)),
+        1..=10 => Some(BASE[usize::from(data_type - 1)]),
+        11..=20 => Some(2 * BASE[usize::from(data_type - 11)]),
+        21..=30 => Some(3 * BASE[usize::from(data_type - 21)]),
+        _ => None,
+    }
+}
+
+fn is_extra_bytes_vlr(v: &las::Vlr) -> bool {
+    v.user_id == EXTRA_BYTES_USER_ID && v.record_id == EXTRA_BYTES_RECORD_ID
+}
+
+fn c_string(bytes: &[u8]) -> String {
+    let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    String::from_utf8_lossy(&bytes[..end]).into_owned()
+}
+
+/// The fields described by the header's extra-bytes VLR, with their offsets.
+///
+/// # Errors
+/// [`Error::Las`] (labelled `path`) when the record is malformed or describes
+/// more bytes than the points carry.
+pub fn extra_bytes_fields(header: &las::Header, path: &Path) -> Result<Vec<ExtraBytesField>> {
+    Ok(parse_descriptors(header, path)?.into_iter().map(|(f, _)| f).collect())
+}
+
+/// Fields with their raw 192-byte descriptors.
+fn parse_descriptors(header: &las::Header, path: &Path) -> Result<Vec<(ExtraBytesField, Vec<u8>)>> {
+    let bad = |message: String| Error::Las { path: path.to_path_buf(), message };
+    let Some(vlr) = header.all_vlrs().find(|v| is_extra_bytes_vlr(v)) else { return Ok(Vec::new()) };
+    if vlr.data.len() % DESCRIPTOR_LEN != 0 {
+        return Err(bad(format!("extra-bytes VLR has {} bytes, not a multiple of 192", vlr.data.len())));
+    }
+    let mut offset = 0;
+    let mut fields = Vec::new();
+    for d in vlr.data.chunks_exact(DESCRIPTOR_LEN) {
+        let size = data_type_size(d[2], d[3]).ok_or_else(|| bad(format!("extra-bytes data type {} is unknown", d[2])))?;
+        fields.push((
+            ExtraBytesField { name: c_string(&d[4..36]), description: c_string(&d[160..192]), data_type: d[2], offset, size },
+            d.to_vec(),
+        ));
+        offset += size;
+    }
+    let available = usize::from(header.point_format().extra_bytes);
+    if offset > available {
+        return Err(bad(format!("extra-bytes VLR describes {offset} bytes but each point has {available}")));
+    }
+    Ok(fields)
+}
+
+/// A 192-byte extra-bytes descriptor.
+fn descriptor(data_type: u8, options: u8, name: &str, description: &str) -> Vec<u8> {
+    let mut d = vec![0u8; DESCRIPTOR_LEN];
+    d[2] = data_type;
+    d[3] = options;
+    let n = name.len().min(32);
+    d[4..4 + n].copy_from_slice(&name.as_bytes()[..n]);
+    let desc: Vec<u8> = description.bytes().filter(u8::is_ascii).take(32).collect();
+    d[160..160 + desc.len()].copy_from_slice(&desc);
+    d
+}
+
+/// A named `double` dimension to add to every written point.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ExtraDimension {
+    /// Name as tools show it (ASCII, 1–32 bytes), e.g. `"Station"`.
+    pub name: String,
+    /// Free text, up to 32 ASCII bytes (longer text is cut), e.g. `"chainage (m)"`.
+    pub description: String,
+}
+
+impl ExtraDimension {
+    /// A dimension with a name and description.
+    pub fn new(name: impl Into<String>, description: impl Into<String>) -> Self {
+        ExtraDimension { name: name.into(), description: description.into() }
+    }
+}
+
+/// How [`LasWriter::create`] lays out the output.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LasWriterOptions {
+    /// `double` dimensions appended to every point, in this order; values are
+    /// passed to [`LasWriter::write`].
+    pub extra_dimensions: Vec<ExtraDimension>,
+    /// Expected bounds `(min, max)` of the points to write, used to place the
+    /// offsets; `None` uses the template header's bounds. A point outside the
+    /// representable range is refused by [`LasWriter::write`].
+    pub bounds: Option<(Point3, Point3)>,
+    /// The coarsest scale kept from the input, metres (default 1e-4).
+    pub finest_scale: Real,
+    /// Compress as LAZ; `None` decides from the extension (`.laz`).
+    pub compress: Option<bool>,
+}
+
+impl Default for LasWriterOptions {
+    fn default() -> Self {
+        LasWriterOptions { extra_dimensions: Vec::new(), bounds: None, finest_scale: 1e-4, compress: None }
+    }
+}
+
+/// Scale and offset per axis under the DESIGN.md policy (module docs).
+///
+/// # Errors
+/// [`Error::InvalidParameter`] when `finest_scale` is not finite and `> 0`, or
+/// the bounds do not fit 32-bit integers even at the coarsest allowed scale.
+pub fn output_transforms(
+    input: &las::Vector<las::Transform>,
+    bounds: Option<(Point3, Point3)>,
+    finest_scale: Real,
+) -> Result<las::Vector<las::Transform>> {
+    if !(finest_scale.is_finite() && finest_scale > 0.0) {
+        return Err(Error::invalid("finest_scale", finest_scale, "must be finite and > 0 (metres)"));
+    }
+    let valid = bounds.filter(|(lo, hi)| {
+        crate::math::all_finite(lo.coords.as_slice()) && crate::math::all_finite(hi.coords.as_slice())
+            && (0..3).all(|k| lo[k] <= hi[k])
+    });
+    let axis = |t: &las::Transform, k: usize, name: &str| -> Result<las::Transform> {
+        let input_scale = if t.scale.is_finite() && t.scale > 0.0 { t.scale } else { finest_scale };
+        let mut scale = input_scale.min(finest_scale);
+        let coarsest = input_scale.max(finest_scale);
+        let Some((lo, hi)) = valid else {
+            let offset = if t.offset.is_finite() { t.offset } else { 0.0 };
+            return Ok(las::Transform { scale, offset });
+        };
+        let offset = (0.5 * (lo[k] + hi[k])).round();
+        let reach = (hi[k] - offset).abs().max((lo[k] - offset).abs());
+        let limit = Real::from(i32::MAX) - 1.0;
+        while reach / scale > limit {
+            if scale * 10.0 > coarsest * (1.0 + 1e-9) {
+                return Err(Error::invalid(
+                    format!("{name} range"),
+                    format!("{} .. {}", lo[k], hi[k]),
+                    format!("does not fit 32-bit LAS integers at scale {coarsest} about offset {offset}"),
+                ));
+            }
+            scale *= 10.0;
+        }
+        Ok(las::Transform { scale, offset })
+    };
+    Ok(las::Vector { x: axis(&input.x, 0, "x")?, y: axis(&input.y, 1, "y")?, z: axis(&input.z, 2, "z")? })
+}
+
+/// The writer's stream: a buffered file that can be told to swallow everything
+/// once the output is abandoned, so closing the `las` writer then cannot fail
+/// (its `Drop` panics on a failed close).
+struct Sink {
+    file: BufWriter<File>,
+    discard: Arc<AtomicBool>,
+}
+
+impl Write for Sink {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.discard.load(Ordering::Relaxed) {
+            return Ok(buf.len());
+        }
+        self.file.write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        if self.discard.load(Ordering::Relaxed) {
+            return Ok(());
+        }
+        self.file.flush()
+    }
+}
+
+impl Seek for Sink {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        if self.discard.load(Ordering::Relaxed) {
+            return Ok(0);
+        }
+        self.file.seek(pos)
+    }
+}
+
+/// A LAS/LAZ writer that writes to a hidden temporary sibling of the target
+/// ([`crate::io::temp_path`]) and renames it into place in [`LasWriter::finish`].
+/// Dropped without `finish` (or after an error), it removes the temporary file
+/// and leaves the target untouched.
+pub struct LasWriter {
+    writer: Option<las::Writer<Sink>>,
+    discard: Arc<AtomicBool>,
+    tmp: PathBuf,
+    path: PathBuf,
+    transforms: las::Vector<las::Transform>,
+    input_extra: usize,
+    output_extra: usize,
+    slots: Vec<usize>,
+    written: u64,
+}
+
+impl std::fmt::Debug for LasWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LasWriter").field("path", &self.path).field("written", &self.written).finish()
+    }
+}
+
+impl LasWriter {
+    /// Starts writing `path` with the layout of `template` (usually the input's
+    /// header), the scale/offset policy and the extra dimensions of `options`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for an extra dimension name that is empty,
+    /// longer than 32 bytes, not ASCII, repeated, or already present in the
+    /// input with a type other than `double`, or too many extra bytes;
+    /// [`Error::Io`]/[`Error::Las`] if the file cannot be created.
+    pub fn create(path: &Path, template: &las::Header, options: &LasWriterOptions) -> Result<LasWriter> {
+        let transforms = output_transforms(template.transforms(), options.bounds.or_else(|| header_bounds(template)), options.finest_scale)?;
+        let existing = parse_descriptors(template, path)?;
+        let input_extra = usize::from(template.point_format().extra_bytes);
+        let described: usize = existing.iter().map(|(f, _)| f.size).sum();
+        let mut records: Vec<Vec<u8>> = existing.iter().map(|(_, raw)| raw.clone()).collect();
+        let mut rest = input_extra - described;
+        while rest > 0 {
+            let n = rest.min(255);
+            records.push(descriptor(0, n as u8, "", "undocumented extra bytes"));
+            rest -= n;
+        }
+        let mut slots = Vec::with_capacity(options.extra_dimensions.len());
+        let mut output_extra = input_extra;
+        for (i, dim) in options.extra_dimensions.iter().enumerate() {
+            let name = &dim.name;
+            if name.is_empty() || name.len() > 32 || !name.is_ascii() || name.contains('\0') {
+                return Err(Error::invalid("extra dimension name", format!("'{name}'"), "must be 1–32 ASCII characters"));
+            }
+            if options.extra_dimensions[..i].iter().any(|d| &d.name == name) {
+                return Err(Error::invalid("extra dimension name", format!("'{name}'"), "is listed twice"));
+            }
+            match existing.iter().find(|(f, _)| &f.name == name) {
+                Some((f, _)) if f.data_type == DOUBLE => slots.push(f.offset),
+                Some((f, _)) => {
+                    return Err(Error::invalid(
+                        "extra dimension name",
+                        format!("'{name}'"),
+                        format!("exists in the input with LAS data type {} (not double)", f.data_type),
+                    ))
+                }
+                None => {
+                    slots.push(output_extra);
+                    output_extra += 8;
+                    records.push(descriptor(DOUBLE, 0, name, &dim.description));
+                }
+            }
+        }
+        let record_len = usize::from(template.point_format().len()) - input_extra + output_extra;
+        if record_len > usize::from(u16::MAX) {
+            return Err(Error::invalid("extra dimensions", options.extra_dimensions.len(), "make the point record longer than 65535 bytes"));
+        }
+        let compress = options.compress.unwrap_or_else(|| {
+            path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"))
+        });
+        let mut builder = las::Builder::from(template.clone());
+        builder.point_format.extra_bytes = output_extra as u16;
+        builder.point_format.is_compressed = compress;
+        builder.transforms = transforms;
+        builder.generating_software = format!("tunnelscan {}", env!("CARGO_PKG_VERSION"));
+        builder.point_padding.clear();
+        let keep = |v: &las::Vlr| !is_extra_bytes_vlr(v) && !(v.user_id == LASZIP_USER_ID && v.record_id == LASZIP_RECORD_ID);
+        builder.vlrs.retain(keep);
+        builder.evlrs.retain(keep);
+        if !records.is_empty() {
+            builder.vlrs.push(las::Vlr {
+                user_id: EXTRA_BYTES_USER_ID.to_string(),
+                record_id: EXTRA_BYTES_RECORD_ID,
+                description: "Extra Bytes Record".to_string(),
+                data: records.concat(),
+            });
+        }
+        let header = builder.into_header().map_err(|e| las_error(path, e))?;
+        let tmp = crate::io::temp_path(path);
+        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let discard = Arc::new(AtomicBool::new(false));
+        let sink = Sink { file: BufWriter::with_capacity(1 << 20, file), discard: Arc::clone(&discard) };
+        let writer = match las::Writer::new(sink, header) {
+            Ok(w) => w,
+            Err(e) => {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(las_error(path, e));
+            }
+        };
+        Ok(LasWriter {
+            writer: Some(writer),
+            discard,
+            tmp,
+            path: path.to_path_buf(),
+            transforms,
+            input_extra,
+            output_extra,
+            slots,
+            written: 0,
+        })
+    }
+
+    /// The output's scale and offset per axis.
+    pub fn transforms(&self) -> &las::Vector<las::Transform> {
+        &self.transforms
+    }
+
+    /// Writes one point; `extra` holds one value per
+    /// [`LasWriterOptions::extra_dimensions`], in order. The point's own
+    /// attributes must match the template's point format.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a wrong number of extra values, a
+    /// non-finite coordinate or one outside the representable range, or a point
+    /// whose attributes do not match the format; [`Error::Las`]/[`Error::Io`]
+    /// from the writer. After an error the output is abandoned.
+    pub fn write(&mut self, mut point: las::Point, extra: &[Real]) -> Result<()> {
+        let index = self.written;
+        if extra.len() != self.slots.len() {
+            return Err(Error::invalid(
+                "extra values",
+                extra.len(),
+                format!("point {index} needs one value per extra dimension ({})", self.slots.len()),
+            ));
+        }
+        let t = &self.transforms;
+        for (v, tr, axis) in [(point.x, &t.x, "x"), (point.y, &t.y, "y"), (point.z, &t.z, "z")] {
+            let n = ((v - tr.offset) / tr.scale).round();
+            if !(n.is_finite() && n.abs() < Real::from(i32::MAX)) {
+                return Err(Error::invalid(
+                    format!("{axis} of point {index}"),
+                    v,
+                    format!("is not representable with scale {} and offset {} (outside the expected bounds)", tr.scale, tr.offset),
+                ));
+            }
+        }
+        if point.extra_bytes.len() != self.input_extra {
+            return Err(Error::invalid(
+                format!("extra bytes of point {index}"),
+                point.extra_bytes.len(),
+                format!("the template's points carry {}", self.input_extra),
+            ));
+        }
+        point.extra_bytes.resize(self.output_extra, 0);
+        for (&slot, v) in self.slots.iter().zip(extra) {
+            point.extra_bytes[slot..slot + 8].copy_from_slice(&v.to_le_bytes());
+        }
+        let Some(w) = self.writer.as_mut() else {
+            return Err(Error::invalid("LAS writer", self.path.display(), "was abandoned after an earlier error"));
+        };
+        if !point.matches(w.header().point_format()) {
+            return Err(Error::invalid(
+                format!("attributes of point {index}"),
+                format!("{point:?}"),
+                format!("do not match point format {}", w.header().point_format()),
+            ));
+        }
+        if let Err(e) = w.write_point(point) {
+            self.abandon();
+            return Err(las_error(&self.path, e));
+        }
+        self.written += 1;
+        Ok(())
+    }
+
+    /// Closes the file, syncs it and renames it over the target; returns the
+    /// number of points written.
+    ///
+    /// # Errors
+    /// [`Error::Las`]/[`Error::Io`]; the temporary file is removed on error.
+    pub fn finish(mut self) -> Result<u64> {
+        let Some(mut w) = self.writer.take() else {
+            return Err(Error::invalid("LAS writer", self.path.display(), "was abandoned after an earlier error"));
+        };
+        let result = (|| {
+            w.close().map_err(|e| las_error(&self.path, e))?;
+            let sink = w.into_inner().map_err(|e| las_error(&self.path, e))?;
+            let file = sink.file.into_inner().map_err(|e| Error::io(&self.tmp, e.into_error()))?;
+            file.sync_all().map_err(|e| Error::io(&self.tmp, e))?;
+            std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+        })();
+        match result {
+            Ok(()) => Ok(self.written),
+            Err(e) => {
+                let _ = std::fs::remove_file(&self.tmp);
+                Err(e)
+            }
+        }
+    }
+
+    /// Gives up the output: the `las` writer is closed into a sink that
+    /// discards everything (or, should even that fail, leaked rather than
+    /// dropped, since its `Drop` would panic), and the temporary file removed.
+    fn abandon(&mut self) {
+        if let Some(mut w) = self.writer.take() {
+            self.discard.store(true, Ordering::Relaxed);
+            if w.close().is_err() {
+                std::mem::forget(w);
+            }
+        }
+        let _ = std::fs::remove_file(&self.tmp);
+    }
+}
+
+impl Drop for LasWriter {
+    fn drop(&mut self) {
+        if self.writer.is_some() {
+            self.abandon();
+        }
+    }
+}
+
+/// The header's bounds as points, when they describe a non-empty box.
+fn header_bounds(header: &las::Header) -> Option<(Point3, Point3)> {
+    let b = header.bounds();
+    let lo = Point3::new(b.min.x, b.min.y, b.min.z);
+    let hi = Point3::new(b.max.x, b.max.y, b.max.z);
+    (header.number_of_points() > 0).then_some((lo, hi))
+}
+
+/// What [`transform_las`] wrote.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LasSummary {
+    /// Points written.
+    pub points: u64,
+    /// Output scale per axis.
+    pub scale: [Real; 3],
+    /// Output offset per axis.
+    pub offset: [Real; 3],
+}
+
+/// Applies `transform` (`x' = s R x + t`) to every point of `input` and writes
+/// `output` (LAZ if it ends in `.laz`), streaming in chunks and preserving every
+/// attribute (module docs). Offsets are placed near the transformed header
+/// bounds.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for a non-finite transform, a non-positive
+/// scale, or `output` naming the input file; otherwise as [`LasReader`] and
+/// [`LasWriter`]. On error `output` is left as it was.
+pub fn transform_las(input: &Path, output: &Path, transform: &Transform) -> Result<LasSummary> {
+    let finite = crate::math::all_finite(transform.rotation.as_slice())
+        && crate::math::all_finite(transform.translation.as_slice())
+        && transform.scale.is_finite();
+    if !finite || transform.scale <= 0.0 {
+        return Err(Error::invalid("transform", format!("{:?}", transform.to_pdal_matrix()), "must be finite with scale > 0"));
+    }
+    if same_file(input, output) {
+        return Err(Error::invalid("output", output.display(), "is the input file; write to a new file"));
+    }
+    let mut reader = LasReader::open(input)?;
+    let bounds = header_bounds(reader.header()).map(|(lo, hi)| {
+        let mut out = (Point3::from([Real::INFINITY; 3]), Point3::from([Real::NEG_INFINITY; 3]));
+        for k in 0..8 {
+            let c = Point3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            );
+            let p = transform.apply(&c);
+            out = (out.0.inf(&p), out.1.sup(&p));
+        }
+        out
+    });
+    let options = LasWriterOptions { bounds, ..Default::default() };
+    let mut writer = LasWriter::create(output, reader.header(), &options)?;
+    let mut chunk = Vec::with_capacity(CHUNK_POINTS);
+    while reader.read_chunk(CHUNK_POINTS, &mut chunk)? > 0 {
+        for mut p in chunk.drain(..) {
+            let q = transform.apply(&Point3::new(p.x, p.y, p.z));
+            (p.x, p.y, p.z) = (q.x, q.y, q.z);
+            writer.write(p, &[])?;
+        }
+    }
+    let t = *writer.transforms();
+    let points = writer.finish()?;
+    Ok(LasSummary { points, scale: [t.x.scale, t.y.scale, t.z.scale], offset: [t.x.offset, t.y.offset, t.z.offset] })
+}
+
+/// True if both paths name the same existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn policy_refines_coarse_scales_and_centres_offsets() {
+        let input = las::Vector {
+            x: las::Transform { scale: 0.01, offset: 0.0 },
+            y: las::Transform { scale: 1e-5, offset: 0.0 },
+            z: las::Transform { scale: 0.001, offset: 0.0 },
+        };
+        let lo = Point3::new(500_000.2, 4_100_000.0, 300.0);
+        let hi = Point3::new(500_515.7, 4_100_010.0, 310.0);
+        let t = output_transforms(&input, Some((lo, hi)), 1e-4).unwrap();
+        assert_eq!((t.x.scale, t.y.scale, t.z.scale), (1e-4, 1e-5, 1e-4));
+        assert_eq!((t.x.offset, t.y.offset, t.z.offset), (500_258.0, 4_100_005.0, 305.0));
+    }
+
+    #[test]
+    fn policy_coarsens_only_up_to_the_input_scale() {
+        let input = las::Vector {
+            x: las::Transform { scale: 0.01, offset: 0.0 },
+            y: las::Transform { scale: 0.01, offset: 0.0 },
+            z: las::Transform { scale: 1e-4, offset: 0.0 },
+        };
+        let lo = Point3::new(0.0, 0.0, 0.0);
+        let hi = Point3::new(1.0e6, 1.0, 1.0);
+        let t = output_transforms(&input, Some((lo, hi)), 1e-4).unwrap();
+        assert_eq!(t.x.scale, 1e-3);
+        // z may not be coarsened beyond its input scale of 1e-4.
+        let err = output_transforms(&input, Some((lo, Point3::new(1.0, 1.0, 1.0e6))), 1e-4).unwrap_err();
+        assert!(err.to_string().contains("z range"), "{err}");
+        let keep = output_transforms(&input, None, 1e-4).unwrap();
+        assert_eq!(keep.x.scale, 1e-4);
+        assert!(output_transforms(&input, None, 0.0).is_err());
+    }
+
+    #[test]
+    fn descriptors_have_the_spec_layout() {
+        let d = descriptor(DOUBLE, 0, "Deviation", "signed distance (m)");
+        assert_eq!(d.len(), 192);
+        assert_eq!(d[2], 10);
+        assert_eq!(c_string(&d[4..36]), "Deviation");
+        assert_eq!(c_string(&d[160..192]), "signed distance (m)");
+        assert_eq!(data_type_size(10, 0), Some(8));
+        assert_eq!(data_type_size(0, 7), Some(7));
+        assert_eq!(data_type_size(23, 0), Some(6));
+        assert_eq!(data_type_size(31, 0), None);
+    }
+}
