@@ -11,20 +11,30 @@
 //!   length `S` (paper Fig. 3);
 //! - [`registration`] — the rigid scan→BIM transform from feature-point pairs by
 //!   SVD (paper §3.1, eqs. 1–8, with the reflection fix);
+//! - [`section`] — the cut at any station: scan, BIM and terrain in one frame,
+//!   scan-vs-design deviations (paper §3.2, Fig. 11);
+//! - [`terrain`] — the mountain TIN and its cut by a section plane;
+//! - [`simulate`] — synthetic laser scans with known truth, for tests and the demo;
 //! - [`mesh`] — triangle meshes and their closed-form checks;
 //! - [`io`] — files in and out (CSV, TOML, OBJ, PLY, LAS/LAZ);
 //! - [`svg`] — drawings of profiles and sections.
+//!
+//! [`ffi`] is the C ABI over all of these (header `include/tunnelscan.h`).
 //!
 //! Geometry never reads files or prints: [`io`] turns records into domain types.
 
 pub mod alignment;
 pub mod error;
+pub mod ffi;
 pub mod io;
 pub mod math;
 pub mod mesh;
 pub mod model;
 pub mod profile;
 pub mod registration;
+pub mod section;
+pub mod simulate;
 pub mod svg;
+pub mod terrain;
 
 pub use error::{Error, Result};

@@ -1,0 +1,78 @@
+# tunnelscan: CMake build of the Rust static library, its C/C++ tests, the
+# PCL cross-checks and (when PDAL is installed) the PDAL plugin.
+#
+#   cmake -S . -B build && cmake --build build && ctest --test-dir build
+#   cmake --install build --prefix /usr/local
+#
+# The library is built by cargo (no network beyond the crates registry); CMake
+# wraps it as the imported target tunnelscan::tunnelscan.
+cmake_minimum_required(VERSION 3.16)
+project(tunnelscan VERSION 0.1.0 LANGUAGES C CXX)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(TUNNELSCAN_BUILD_TESTS "Build the C/C++ tests and PCL cross-checks" ON)
+option(TUNNELSCAN_BUILD_PDAL_PLUGIN "Build the PDAL plugin when PDAL is found" ON)
+
+find_package(Threads REQUIRED)
+find_program(CARGO cargo REQUIRED)
+
+set(TUNNELSCAN_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo" CACHE PATH "cargo target directory for the CMake build")
+set(TUNNELSCAN_STATIC_LIB "${TUNNELSCAN_CARGO_TARGET_DIR}/release/${CMAKE_STATIC_LIBRARY_PREFIX}tunnelscan${CMAKE_STATIC_LIBRARY_SUFFIX}")
+file(GLOB_RECURSE TUNNELSCAN_RUST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.rs")
+
+add_custom_command(
+  OUTPUT "${TUNNELSCAN_STATIC_LIB}"
+  COMMAND "${CMAKE_COMMAND}" -E env "CARGO_TARGET_DIR=${TUNNELSCAN_CARGO_TARGET_DIR}"
+          "${CARGO}" build --release --lib --locked
+  WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
+  DEPENDS ${TUNNELSCAN_RUST_SOURCES} "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml" "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.lock"
+  COMMENT "cargo build --release --lib (libtunnelscan.a)"
+  USES_TERMINAL)
+add_custom_target(tunnelscan_cargo ALL DEPENDS "${TUNNELSCAN_STATIC_LIB}")
+
+# The native libraries a Rust static library needs on Linux
+# (`cargo rustc -- --print native-static-libs`).
+set(TUNNELSCAN_NATIVE_LIBS Threads::Threads ${CMAKE_DL_LIBS} m)
+
+add_library(tunnelscan STATIC IMPORTED GLOBAL)
+set_target_properties(tunnelscan PROPERTIES
+  IMPORTED_LOCATION "${TUNNELSCAN_STATIC_LIB}"
+  INTERFACE_INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/include"
+  INTERFACE_LINK_LIBRARIES "${TUNNELSCAN_NATIVE_LIBS}")
+add_dependencies(tunnelscan tunnelscan_cargo)
+add_library(tunnelscan::tunnelscan ALIAS tunnelscan)
+
+# Install: lib, headers, CMake package and pkg-config file.
+install(FILES "${TUNNELSCAN_STATIC_LIB}" DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+install(DIRECTORY include/ DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
+set(TUNNELSCAN_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/tunnelscan")
+configure_package_config_file(cmake/tunnelscanConfig.cmake.in
+  "${CMAKE_BINARY_DIR}/tunnelscanConfig.cmake"
+  INSTALL_DESTINATION "${TUNNELSCAN_CMAKE_DIR}"
+  PATH_VARS CMAKE_INSTALL_LIBDIR CMAKE_INSTALL_INCLUDEDIR)
+write_basic_package_version_file("${CMAKE_BINARY_DIR}/tunnelscanConfigVersion.cmake"
+  VERSION "${PROJECT_VERSION}" COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_BINARY_DIR}/tunnelscanConfig.cmake" "${CMAKE_BINARY_DIR}/tunnelscanConfigVersion.cmake"
+  DESTINATION "${TUNNELSCAN_CMAKE_DIR}")
+configure_file(cmake/tunnelscan.pc.in "${CMAKE_BINARY_DIR}/tunnelscan.pc" @ONLY)
+install(FILES "${CMAKE_BINARY_DIR}/tunnelscan.pc" DESTINATION "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
+
+if(TUNNELSCAN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(TUNNELSCAN_BUILD_PDAL_PLUGIN)
+  find_package(PDAL 2.8 CONFIG QUIET)
+  if(PDAL_FOUND)
+    message(STATUS "PDAL ${PDAL_VERSION} found: building the PDAL plugin (filters.tunnelstation, filters.tunnelsection, filters.tunnelregister)")
+    add_subdirectory(pdal-plugin)
+  else()
+    message(WARNING
+      "\n*** PDAL (>= 2.8, CMake config) NOT FOUND: the PDAL plugin is SKIPPED. ***\n"
+      "Everything else builds and is tested. To build the plugin, install PDAL and pass\n"
+      "-DCMAKE_PREFIX_PATH=/path/to/pdal-prefix (see README, 'PDAL plugin').\n")
+  endif()
+endif()

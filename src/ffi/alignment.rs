@@ -1,0 +1,359 @@
+//! C ABI of the centreline and the design profile: handles, frames, batched
+//! `locate` and per-point deviation.
+
+use super::{
+    boundary, free_box, invalid, null, path_arg, read_points, to_boxed_ptr, try_ref, write_out, Castable, Failure,
+    tunnelscan_plane, tunnelscan_status,
+};
+use crate::alignment::{Alignment, LocateOptions, Pile, Plane};
+use crate::math::{Point2, Point3};
+use crate::profile::{ArchParams, Profile, ProfileTable};
+use std::ffi::c_char;
+
+/// A tunnel centreline (piecewise cubic Hermite through piles). Create with
+/// `tunnelscan_alignment_from_piles_csv` or `tunnelscan_alignment_from_arrays`,
+/// release with `tunnelscan_alignment_free`. Immutable and safe to share
+/// between threads once built.
+pub struct tunnelscan_alignment {
+    _private: [u8; 0],
+}
+
+impl Castable for tunnelscan_alignment {
+    type Rust = Alignment;
+}
+
+/// A design profile, possibly varying by station. Create with
+/// `tunnelscan_profile_from_toml` or `tunnelscan_profile_new_arch`, release
+/// with `tunnelscan_profile_free`.
+pub struct tunnelscan_profile {
+    _private: [u8; 0],
+}
+
+impl Castable for tunnelscan_profile {
+    type Rust = ProfileTable;
+}
+
+/// The section frame at a station (world coordinates, metres; unit vectors).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct tunnelscan_frame {
+    /// The station.
+    pub station: f64,
+    /// `C(s)`, the road-centreline point.
+    pub origin: [f64; 3],
+    /// Unit tangent, towards increasing station.
+    pub tangent: [f64; 3],
+    /// Lateral axis `u`: horizontal, pointing left.
+    pub lateral: [f64; 3],
+    /// Up axis `v` of the section plane.
+    pub up: [f64; 3],
+    /// Normal of the section plane.
+    pub normal: [f64; 3],
+}
+
+/// Where a point sits relative to the centreline. All fields are NaN for a
+/// point that could not be located (outside the alignment, non-finite).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct tunnelscan_location {
+    /// The station whose section plane holds the point.
+    pub station: f64,
+    /// Lateral offset `u`, positive left, metres.
+    pub lateral: f64,
+    /// Vertical offset `v` in the section plane, metres.
+    pub vertical: f64,
+    /// Distance from `C(station)`, metres.
+    pub distance: f64,
+}
+
+pub(crate) fn plane_arg(plane: u32) -> Result<Plane, Failure> {
+    match plane {
+        x if x == tunnelscan_plane::TUNNELSCAN_PLANE_NORMAL as u32 => Ok(Plane::Normal),
+        x if x == tunnelscan_plane::TUNNELSCAN_PLANE_VERTICAL as u32 => Ok(Plane::Vertical),
+        other => Err(invalid(format!("plane = {other}: expected TUNNELSCAN_PLANE_NORMAL (0) or TUNNELSCAN_PLANE_VERTICAL (1)"))),
+    }
+}
+
+/// Reads a piles CSV (`station,x,y,z`) and builds the centreline into `*out`.
+///
+/// # Safety
+/// `path` is a NUL-terminated UTF-8 path; `out` is valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_alignment_from_piles_csv(
+    path: *const c_char,
+    out: *mut *mut tunnelscan_alignment,
+) -> tunnelscan_status {
+    boundary(|| {
+        let path = path_arg(path, "path")?;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        let a = crate::io::piles::read_alignment(&path)?;
+        write_out(out, to_boxed_ptr::<tunnelscan_alignment>(a));
+        Ok(())
+    })
+}
+
+/// Builds the centreline from `count` piles: `stations[i]` (strictly
+/// increasing) and `xyz[3i..3i+3]`.
+///
+/// # Safety
+/// `stations` holds `count` doubles, `xyz` holds `3·count`; `out` is valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_alignment_from_arrays(
+    stations: *const f64,
+    xyz: *const f64,
+    count: usize,
+    out: *mut *mut tunnelscan_alignment,
+) -> tunnelscan_status {
+    boundary(|| {
+        if stations.is_null() {
+            return Err(null("stations"));
+        }
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        let points = read_points(xyz, count, 0, "xyz")?;
+        let s = std::slice::from_raw_parts(stations, count);
+        let piles = s.iter().zip(points).map(|(&station, point)| Pile { station, point }).collect();
+        let a = Alignment::new(piles)?;
+        write_out(out, to_boxed_ptr::<tunnelscan_alignment>(a));
+        Ok(())
+    })
+}
+
+/// Releases an alignment. NULL is ignored.
+///
+/// # Safety
+/// `alignment` is NULL or a live handle, not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_alignment_free(alignment: *mut tunnelscan_alignment) {
+    free_box(alignment);
+}
+
+/// Writes the first and last stations.
+///
+/// # Safety
+/// Pointers valid.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_alignment_range(
+    alignment: *const tunnelscan_alignment,
+    out_start: *mut f64,
+    out_end: *mut f64,
+) -> tunnelscan_status {
+    boundary(|| {
+        let a = try_ref(alignment, "alignment")?;
+        if out_start.is_null() || out_end.is_null() {
+            return Err(null(if out_start.is_null() { "out_start" } else { "out_end" }));
+        }
+        write_out(out_start, a.start());
+        write_out(out_end, a.end());
+        Ok(())
+    })
+}
+
+/// The section frame at `station` for `plane` (a `tunnelscan_plane`).
+///
+/// # Safety
+/// Pointers valid.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_alignment_frame(
+    alignment: *const tunnelscan_alignment,
+    station: f64,
+    plane: u32,
+    out: *mut tunnelscan_frame,
+) -> tunnelscan_status {
+    boundary(|| {
+        let a = try_ref(alignment, "alignment")?;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        let f = a.frame(station, plane_arg(plane)?)?;
+        let v = |v: crate::math::Vector3| [v.x, v.y, v.z];
+        write_out(
+            out,
+            tunnelscan_frame {
+                station: f.station,
+                origin: [f.origin.x, f.origin.y, f.origin.z],
+                tangent: v(f.tangent),
+                lateral: v(f.lateral),
+                up: v(f.up),
+                normal: v(f.normal),
+            },
+        );
+        Ok(())
+    })
+}
+
+fn locate_all(a: &Alignment, points: &[Point3], plane: Plane, out: &mut [tunnelscan_location]) -> usize {
+    let opts = LocateOptions::default();
+    let mut hint = None;
+    let mut located = 0;
+    for (p, o) in points.iter().zip(out.iter_mut()) {
+        *o = match a.locate_from(p, plane, hint, &opts) {
+            Ok(l) => {
+                hint = Some(l.station);
+                located += 1;
+                tunnelscan_location { station: l.station, lateral: l.lateral, vertical: l.vertical, distance: l.distance }
+            }
+            Err(_) => tunnelscan_location { station: f64::NAN, lateral: f64::NAN, vertical: f64::NAN, distance: f64::NAN },
+        };
+    }
+    located
+}
+
+unsafe fn locate_strided<T: Copy + Into<f64>>(
+    alignment: *const tunnelscan_alignment,
+    xyz: *const T,
+    count: usize,
+    stride: usize,
+    plane: u32,
+    out: *mut tunnelscan_location,
+    out_located: *mut usize,
+) -> tunnelscan_status {
+    boundary(|| {
+        let a = try_ref(alignment, "alignment")?;
+        let plane = plane_arg(plane)?;
+        let points = read_points(xyz, count, stride, "xyz")?;
+        if out.is_null() && count > 0 {
+            return Err(null("out"));
+        }
+        let mut results = vec![tunnelscan_location::default(); count];
+        let located = locate_all(a, &points, plane, &mut results);
+        if count > 0 {
+            std::ptr::copy_nonoverlapping(results.as_ptr(), out, count);
+        }
+        if !out_located.is_null() {
+            write_out(out_located, located);
+        }
+        Ok(())
+    })
+}
+
+/// Locates `count` points (`double x, y, z` at the start of each `stride`-byte
+/// record; `stride` 0 means packed) into `out[count]`. Points that cannot be
+/// located get NaN fields; the number located is written to `out_located`
+/// (may be NULL). Consecutive points warm-start each other, so pass scan order.
+///
+/// # Safety
+/// `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_alignment_locate_d(
+    alignment: *const tunnelscan_alignment,
+    xyz: *const f64,
+    count: usize,
+    stride: usize,
+    plane: u32,
+    out: *mut tunnelscan_location,
+    out_located: *mut usize,
+) -> tunnelscan_status {
+    locate_strided(alignment, xyz, count, stride, plane, out, out_located)
+}
+
+/// As `tunnelscan_alignment_locate_d` for `float` coordinates (e.g. PCL
+/// `PointXYZ`, stride 16).
+///
+/// # Safety
+/// As `tunnelscan_alignment_locate_d`.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_alignment_locate_f(
+    alignment: *const tunnelscan_alignment,
+    xyz: *const f32,
+    count: usize,
+    stride: usize,
+    plane: u32,
+    out: *mut tunnelscan_location,
+    out_located: *mut usize,
+) -> tunnelscan_status {
+    locate_strided(alignment, xyz, count, stride, plane, out, out_located)
+}
+
+/// Reads a profile TOML file (see README) into `*out`.
+///
+/// # Safety
+/// `path` NUL-terminated UTF-8; `out` valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_profile_from_toml(path: *const c_char, out: *mut *mut tunnelscan_profile) -> tunnelscan_status {
+    boundary(|| {
+        let path = path_arg(path, "path")?;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        let t = crate::io::profile::read_profile(&path)?;
+        write_out(out, to_boxed_ptr::<tunnelscan_profile>(t));
+        Ok(())
+    })
+}
+
+/// The straight-wall arch template with wall height `h`, outer arch radius `r`,
+/// road width `l` and lining thickness `d` (metres; the paper's values are
+/// 1.56, 4.2, 7.0, 0.2), constant along the tunnel.
+///
+/// # Safety
+/// `out` valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_profile_new_arch(
+    h: f64,
+    r: f64,
+    l: f64,
+    d: f64,
+    out: *mut *mut tunnelscan_profile,
+) -> tunnelscan_status {
+    boundary(|| {
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        let p = ArchParams { wall_height: h, arch_radius: r, road_width: l, lining_thickness: d };
+        p.validate()?;
+        write_out(out, to_boxed_ptr::<tunnelscan_profile>(ProfileTable::constant(Profile::Arch(p))));
+        Ok(())
+    })
+}
+
+/// Releases a profile. NULL is ignored.
+///
+/// # Safety
+/// `profile` is NULL or a live handle, not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_profile_free(profile: *mut tunnelscan_profile) {
+    free_box(profile);
+}
+
+/// Signed distance of `count` section points `(u, v)` (packed or strided
+/// doubles) from the design intrados at `station`: positive outside.
+///
+/// # Safety
+/// `uv` holds `count` records of `stride` bytes; `out` holds `count` doubles.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_profile_deviation(
+    profile: *const tunnelscan_profile,
+    station: f64,
+    uv: *const f64,
+    count: usize,
+    stride: usize,
+    out: *mut f64,
+) -> tunnelscan_status {
+    boundary(|| {
+        let t = try_ref(profile, "profile")?;
+        if count == 0 {
+            return Ok(());
+        }
+        if uv.is_null() {
+            return Err(null("uv"));
+        }
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        let stride = if stride == 0 { 16 } else { stride };
+        if stride < 16 || stride % 8 != 0 {
+            return Err(invalid(format!("stride {stride} of `uv` is below 16 bytes or misaligned")));
+        }
+        let p = t.at(station);
+        let base = uv.cast::<u8>();
+        for i in 0..count {
+            let q = base.add(i * stride).cast::<f64>();
+            *out.add(i) = p.deviation(&Point2::new(*q, *q.add(1)));
+        }
+        Ok(())
+    })
+}
