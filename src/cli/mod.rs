@@ -7,6 +7,8 @@
 
 mod geometry;
 mod register;
+mod section;
+mod simulate;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -33,6 +35,9 @@ enum Command {
     Frame(geometry::FrameArgs),
     Profile(geometry::ProfileArgs),
     Register(register::RegisterArgs),
+    Section(section::SectionArgs),
+    Deviation(section::DeviationArgs),
+    Simulate(simulate::SimulateArgs),
 }
 
 /// Parses the command line, runs the command and maps the outcome to an exit code.
@@ -57,6 +62,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Frame(a) => geometry::frame(a),
         Command::Profile(a) => geometry::profile(a),
         Command::Register(a) => register::run(a),
+        Command::Section(a) => section::section(a),
+        Command::Deviation(a) => section::deviation(a),
+        Command::Simulate(a) => simulate::run(a),
     }
 }
 

@@ -1,0 +1,1 @@
+//! Cross-sections at any station (being written).

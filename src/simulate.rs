@@ -1,0 +1,1 @@
+//! Synthetic terrestrial laser scans of a BIM model (being written).

@@ -1,0 +1,1 @@
+//! Terrain TINs (being written).
