@@ -50,6 +50,9 @@ fn locate_inverts_frame_from_the_command_line() {
     let p: Vec<f64> = f["point"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
     let u: Vec<f64> = f["lateral_axis"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
     let up: Vec<f64> = f["up_axis"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let n: Vec<f64> = f["normal"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let dot = |a: &[f64], b: &[f64]| (0..3).map(|k| a[k] * b[k]).sum::<f64>();
+    assert!((dot(&n, &n) - 1.0).abs() < 1e-12 && dot(&n, &u).abs() < 1e-12 && dot(&n, &up).abs() < 1e-12);
     let q: Vec<f64> = (0..3).map(|k| p[k] + 3.0 * u[k] + 5.0 * up[k]).collect();
     let point = format!("{},{},{}", q[0], q[1], q[2]);
     let l = json(&tunnelscan(&["locate", "--piles", piles.to_str().unwrap(), "--point", &point]));

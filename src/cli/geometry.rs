@@ -148,6 +148,7 @@ pub fn frame(a: FrameArgs) -> anyhow::Result<()> {
         "tangent": v(&f.tangent),
         "lateral_axis": v(&f.lateral),
         "up_axis": v(&f.up),
+        "normal": v(&f.normal),
     }))
 }
 
