@@ -13,6 +13,12 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 option(TUNNELSCAN_BUILD_TESTS "Build the C/C++ tests and PCL cross-checks" ON)
+option(TUNNELSCAN_WITH_PCL "Build the PCL cross-checks, benchmark and filter example when PCL is found" ON)
+set(TUNNELSCAN_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
+  "Real test data (pcl/bun0.pcd, bun4.pcd); tests that need it skip files that are absent")
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
 option(TUNNELSCAN_BUILD_PDAL_PLUGIN "Build the PDAL plugin when PDAL is found" ON)
 
 find_package(Threads REQUIRED)
@@ -56,8 +62,29 @@ write_basic_package_version_file("${CMAKE_BINARY_DIR}/tunnelscanConfigVersion.cm
   VERSION "${PROJECT_VERSION}" COMPATIBILITY SameMinorVersion)
 install(FILES "${CMAKE_BINARY_DIR}/tunnelscanConfig.cmake" "${CMAKE_BINARY_DIR}/tunnelscanConfigVersion.cmake"
   DESTINATION "${TUNNELSCAN_CMAKE_DIR}")
+file(RELATIVE_PATH TUNNELSCAN_PC_UP "/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/")
+set(TUNNELSCAN_PC_PREFIX "\${pcfiledir}/${TUNNELSCAN_PC_UP}")
 configure_file(cmake/tunnelscan.pc.in "${CMAKE_BINARY_DIR}/tunnelscan.pc" @ONLY)
 install(FILES "${CMAKE_BINARY_DIR}/tunnelscan.pc" DESTINATION "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
+
+# PCL: the registration cross-check, the SectionFilter test and example.
+set(TUNNELSCAN_PCL_FOUND OFF)
+if(TUNNELSCAN_WITH_PCL)
+  find_package(PCL 1.10 QUIET COMPONENTS common registration io)
+  if(PCL_FOUND)
+    set(TUNNELSCAN_PCL_FOUND ON)
+    message(STATUS "PCL ${PCL_VERSION} found: building the PCL cross-checks, benchmark and SectionFilter example")
+  else()
+    message(WARNING "PCL (common, registration, io) not found: the PCL cross-checks and the SectionFilter example are skipped")
+  endif()
+endif()
+
+if(TUNNELSCAN_PCL_FOUND)
+  add_executable(section_filter_example examples/section_filter_example.cpp)
+  target_link_libraries(section_filter_example PRIVATE tunnelscan::tunnelscan ${PCL_LIBRARIES})
+  target_include_directories(section_filter_example PRIVATE ${PCL_INCLUDE_DIRS})
+  set_target_properties(section_filter_example PROPERTIES CXX_STANDARD 17)
+endif()
 
 if(TUNNELSCAN_BUILD_TESTS)
   enable_testing()

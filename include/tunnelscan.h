@@ -26,6 +26,14 @@
 #define TUNNELSCAN_VERSION_NUMBER (TUNNELSCAN_VERSION_MAJOR * 10000 + TUNNELSCAN_VERSION_MINOR * 100 + TUNNELSCAN_VERSION_PATCH)
 
 
+// Flag of `tunnelscan_register_*`: estimate a uniform scale as well
+// (Umeyama 1991); off, the transform is rigid.
+#define TUNNELSCAN_REGISTER_SCALE 1
+
+// Flag of `tunnelscan_register_*`: reject gross outliers first (consensus
+// over triples of pairs, least median of squares) and fit on the rest.
+#define TUNNELSCAN_REGISTER_ROBUST 2
+
 // Result of every fallible call. The numbers are fixed forever: a retired
 // code stays reserved and is never reused; an unknown code means
 // `TUNNELSCAN_STATUS_INVALID_PARAMETER`.
@@ -99,6 +107,16 @@ typedef struct tunnelscan_model tunnelscan_model;
 // with `tunnelscan_profile_free`.
 typedef struct tunnelscan_profile tunnelscan_profile;
 
+// A registration result: the scan→BIM transform and its report. Create with
+// `tunnelscan_register_d` / `tunnelscan_register_f`, release with
+// `tunnelscan_registration_free`. Immutable.
+typedef struct tunnelscan_registration tunnelscan_registration;
+
+// The points of a section slab, owned by the library. Create with
+// `tunnelscan_slab_new_d` / `tunnelscan_slab_new_f`, read with
+// `tunnelscan_slab_get`, release with `tunnelscan_slab_free`.
+typedef struct tunnelscan_slab tunnelscan_slab;
+
 // The section frame at a station (world coordinates, metres; unit vectors).
 typedef struct tunnelscan_frame {
   // The station.
@@ -163,6 +181,76 @@ typedef struct tunnelscan_unit {
   // Number of triangles.
   size_t triangle_count;
 } tunnelscan_unit;
+
+// The quality report of a registration.
+typedef struct tunnelscan_registration_info {
+  // Number of pairs given.
+  size_t pairs;
+  // Number of pairs rejected as outliers (robust mode only; else 0).
+  size_t rejected;
+  // Degrees of freedom `3n − 6` (`3n − 7` with scale) over the `n` pairs used.
+  size_t dof;
+  // RMS of the residual norms over the pairs used, metres.
+  double rms;
+  // Largest residual norm over the pairs used, metres.
+  double max_residual;
+  // A-posteriori σ of unit weight, metres per axis.
+  double sigma0;
+  // `det R` of the rotation (+1 up to rounding: never a reflection).
+  double det;
+  // The uniform scale (exactly 1 unless `TUNNELSCAN_REGISTER_SCALE`).
+  double scale;
+  // 1 if the plain SVD solution was a reflection and was corrected.
+  uint32_t reflection_corrected;
+  // 1 if the pairs lie close to a line, so the roll about it is weakly
+  // determined (add pairs on the walls or vault).
+  uint32_t weak_roll;
+} tunnelscan_registration_info;
+
+// Where a scan point sits against the design. All four fields are NaN for a
+// point that could not be located (outside the alignment's station range, or
+// non-finite).
+typedef struct tunnelscan_point_deviation {
+  // The station whose section plane holds the point, metres of chainage.
+  double station;
+  // Lateral coordinate `u`, positive left of increasing station, metres.
+  double lateral;
+  // Vertical coordinate `v` in the section plane, metres above the road
+  // centreline point `C(station)`.
+  double vertical;
+  // Signed distance from the design intrados at that station, metres:
+  // positive outside (overbreak), negative inside (underbreak, intrusion).
+  double deviation;
+} tunnelscan_point_deviation;
+
+// Where and how thick a section slab is.
+typedef struct tunnelscan_slab_params {
+  // The station of the cut, metres of chainage (within the alignment).
+  double station;
+  // Full thickness of the slab across the cutting plane, metres (> 0):
+  // points with `|w| ≤ thickness / 2` are kept.
+  double thickness;
+  // Points farther than this from `C(station)` are left out, metres (> 0;
+  // 50 is the usual value), so that a plane through a curved alignment does
+  // not pick up the tunnel again far away.
+  double extent;
+  // The cutting plane, a `tunnelscan_plane` (`TUNNELSCAN_PLANE_NORMAL` is the paper's).
+  uint32_t plane;
+} tunnelscan_slab_params;
+
+// A point of a section slab in the section frame at the slab's station.
+typedef struct tunnelscan_section_point {
+  // Lateral coordinate `u`, positive left of increasing station, metres.
+  double u;
+  // Up coordinate `v` in the cutting plane, metres above `C(station)`.
+  double v;
+  // Signed distance from the cutting plane along its normal (positive
+  // towards increasing station), metres.
+  double w;
+  // Signed distance of `(u, v)` from the design intrados at the slab's
+  // station, positive outside; NaN when no profile was given.
+  double deviation;
+} tunnelscan_section_point;
 
 #ifdef __cplusplus
 extern "C" {
@@ -341,6 +429,234 @@ tunnelscan_status tunnelscan_model_unit(const struct tunnelscan_model *model,
 // # Safety
 // `path` NUL-terminated UTF-8.
 tunnelscan_status tunnelscan_model_write(const struct tunnelscan_model *model, const char *path);
+
+// Computes the transform that carries scan points onto BIM points from
+// `count` ≥ 3 control pairs (paper §3.1: weighted SVD with the reflection
+// fix). Pair `i` is `scan[i]` (source) ↔ `bim[i]` (target), `double x, y, z`
+// at the start of each `*_stride`-byte record (0 = packed); its id in
+// messages is `i`. `weights` (NULL = all 1) holds `count` finite values > 0.
+// `flags` is 0 or a bitwise OR of `TUNNELSCAN_REGISTER_SCALE` and
+// `TUNNELSCAN_REGISTER_ROBUST`.
+//
+// Fails with `TUNNELSCAN_STATUS_INVALID_PARAMETER` (fewer than 3 pairs,
+// non-finite values, bad weights or flags) or `TUNNELSCAN_STATUS_DEGENERATE`
+// (collinear or coincident points).
+//
+// # Safety
+// `scan` and `bim` hold `count` records of their stride; `weights` is NULL or
+// holds `count` doubles; `out` is valid for writes.
+tunnelscan_status tunnelscan_register_d(const double *scan,
+                                        size_t scan_stride,
+                                        const double *bim,
+                                        size_t bim_stride,
+                                        const double *weights,
+                                        size_t count,
+                                        uint32_t flags,
+                                        struct tunnelscan_registration **out);
+
+// As `tunnelscan_register_d` for `float` coordinates (e.g. two PCL
+// `PointXYZ` clouds, stride 16); the solution is computed in `double`.
+//
+// # Safety
+// As `tunnelscan_register_d`.
+tunnelscan_status tunnelscan_register_f(const float *scan,
+                                        size_t scan_stride,
+                                        const float *bim,
+                                        size_t bim_stride,
+                                        const double *weights,
+                                        size_t count,
+                                        uint32_t flags,
+                                        struct tunnelscan_registration **out);
+
+// Releases a registration. NULL is ignored.
+//
+// # Safety
+// `registration` is NULL or a live handle, not used afterwards.
+void tunnelscan_registration_free(struct tunnelscan_registration *registration);
+
+// Writes the scan→BIM transform as a 4×4 row-major matrix of 16 doubles
+// (`out[4r + c]`; the layout PDAL's `filters.transformation` takes in its
+// `matrix` option; last row `0 0 0 1`). A world point `p` maps to
+// `M · (p, 1)`.
+//
+// # Safety
+// `registration` live; `out` valid for 16 doubles.
+tunnelscan_status tunnelscan_registration_matrix(const struct tunnelscan_registration *registration,
+                                                 double *out);
+
+// The quality report: RMS, σ0, det, scale, counts.
+//
+// # Safety
+// Pointers valid.
+tunnelscan_status tunnelscan_registration_info_get(const struct tunnelscan_registration *registration,
+                                                   struct tunnelscan_registration_info *out);
+
+// Copies the residual norm `|s R scan[i] + t − bim[i]|` (metres) of every pair,
+// in input order (rejected pairs included, measured against the final
+// transform), into `out[capacity]`, and the number of pairs into `out_count`.
+// With `capacity` too small nothing is copied, `out_count` is still written,
+// and the call fails with `TUNNELSCAN_STATUS_BUFFER_TOO_SMALL`.
+//
+// # Safety
+// `out` is NULL or valid for `capacity` doubles; `out_count` valid.
+tunnelscan_status tunnelscan_registration_residuals(const struct tunnelscan_registration *registration,
+                                                    double *out,
+                                                    size_t capacity,
+                                                    size_t *out_count);
+
+// Copies the 0-based input indices of the pairs rejected as outliers
+// (ascending; none without `TUNNELSCAN_REGISTER_ROBUST`) into
+// `out[capacity]`, and their number into `out_count`; buffer rules as
+// `tunnelscan_registration_residuals`.
+//
+// # Safety
+// `out` is NULL or valid for `capacity` entries; `out_count` valid.
+tunnelscan_status tunnelscan_registration_rejected(const struct tunnelscan_registration *registration,
+                                                   size_t *out,
+                                                   size_t capacity,
+                                                   size_t *out_count);
+
+// Applies the scan→BIM transform in place to `count` points (`double x, y, z`
+// at the start of each `stride`-byte record, 0 = packed; other bytes of a
+// record are left alone).
+//
+// # Safety
+// `xyz` holds `count` writable records of `stride` bytes.
+tunnelscan_status tunnelscan_registration_apply_d(const struct tunnelscan_registration *registration,
+                                                  double *xyz,
+                                                  size_t count,
+                                                  size_t stride);
+
+// As `tunnelscan_registration_apply_d` for `float` coordinates (computed in
+// `double`, rounded once; e.g. PCL `PointXYZ`, stride 16). Georeferenced
+// coordinates lose precision in `float`: prefer the double variant for them.
+//
+// # Safety
+// As `tunnelscan_registration_apply_d`.
+tunnelscan_status tunnelscan_registration_apply_f(const struct tunnelscan_registration *registration,
+                                                  float *xyz,
+                                                  size_t count,
+                                                  size_t stride);
+
+// The station, section coordinates and deviation from the design intrados of
+// `count` scan points (`double x, y, z` at the start of each `stride`-byte
+// record, 0 = packed) into `out[count]`, using the cutting `plane` (a
+// `tunnelscan_plane`). Points that cannot be located get NaN in all four
+// fields and are counted in `*out_flagged` (may be NULL). Each point's search
+// starts from the previous point's station, so pass points in scan order.
+//
+// # Safety
+// `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.
+tunnelscan_status tunnelscan_deviation_d(const struct tunnelscan_alignment *alignment,
+                                         const struct tunnelscan_profile *profile,
+                                         const double *xyz,
+                                         size_t count,
+                                         size_t stride,
+                                         uint32_t plane,
+                                         struct tunnelscan_point_deviation *out,
+                                         size_t *out_flagged);
+
+// As `tunnelscan_deviation_d` for `float` coordinates (e.g. PCL `PointXYZ`,
+// stride 16).
+//
+// # Safety
+// As `tunnelscan_deviation_d`.
+tunnelscan_status tunnelscan_deviation_f(const struct tunnelscan_alignment *alignment,
+                                         const struct tunnelscan_profile *profile,
+                                         const float *xyz,
+                                         size_t count,
+                                         size_t stride,
+                                         uint32_t plane,
+                                         struct tunnelscan_point_deviation *out,
+                                         size_t *out_flagged);
+
+// Cuts the section slab `params` out of `count` points (`double x, y, z` at
+// the start of each `stride`-byte record, 0 = packed) into caller buffers of
+// `capacity` entries: the 0-based input index of each kept point, ascending,
+// and its section coordinates. `profile` may be NULL (deviations are then
+// NaN). The number of kept points is always written to `*out_count`; if it
+// exceeds `capacity`, nothing else is written and the call fails with
+// `TUNNELSCAN_STATUS_BUFFER_TOO_SMALL` (call again with larger buffers, or
+// use `tunnelscan_slab_new_d`).
+//
+// Fails with `TUNNELSCAN_STATUS_OUT_OF_RANGE` for a station outside the
+// alignment and `TUNNELSCAN_STATUS_INVALID_PARAMETER` for a thickness or
+// extent that is not finite and > 0.
+//
+// # Safety
+// `xyz` holds `count` records; `out_indices` and `out_points` are NULL or
+// valid for `capacity` entries; `out_count` valid.
+tunnelscan_status tunnelscan_slab_extract_d(const struct tunnelscan_alignment *alignment,
+                                            const struct tunnelscan_profile *profile,
+                                            const struct tunnelscan_slab_params *params,
+                                            const double *xyz,
+                                            size_t count,
+                                            size_t stride,
+                                            size_t *out_indices,
+                                            struct tunnelscan_section_point *out_points,
+                                            size_t capacity,
+                                            size_t *out_count);
+
+// As `tunnelscan_slab_extract_d` for `float` coordinates (e.g. PCL
+// `PointXYZ`, stride 16).
+//
+// # Safety
+// As `tunnelscan_slab_extract_d`.
+tunnelscan_status tunnelscan_slab_extract_f(const struct tunnelscan_alignment *alignment,
+                                            const struct tunnelscan_profile *profile,
+                                            const struct tunnelscan_slab_params *params,
+                                            const float *xyz,
+                                            size_t count,
+                                            size_t stride,
+                                            size_t *out_indices,
+                                            struct tunnelscan_section_point *out_points,
+                                            size_t capacity,
+                                            size_t *out_count);
+
+// As `tunnelscan_slab_extract_d`, but the result is a library-owned handle
+// `*out` (read it with `tunnelscan_slab_get`, release it with
+// `tunnelscan_slab_free`).
+//
+// # Safety
+// `xyz` holds `count` records; `out` valid for writes.
+tunnelscan_status tunnelscan_slab_new_d(const struct tunnelscan_alignment *alignment,
+                                        const struct tunnelscan_profile *profile,
+                                        const struct tunnelscan_slab_params *params,
+                                        const double *xyz,
+                                        size_t count,
+                                        size_t stride,
+                                        struct tunnelscan_slab **out);
+
+// As `tunnelscan_slab_new_d` for `float` coordinates.
+//
+// # Safety
+// As `tunnelscan_slab_new_d`.
+tunnelscan_status tunnelscan_slab_new_f(const struct tunnelscan_alignment *alignment,
+                                        const struct tunnelscan_profile *profile,
+                                        const struct tunnelscan_slab_params *params,
+                                        const float *xyz,
+                                        size_t count,
+                                        size_t stride,
+                                        struct tunnelscan_slab **out);
+
+// Borrows the slab's contents: `*out_count` points, their input indices
+// (ascending) at `*out_indices` and section coordinates at `*out_points`.
+// The arrays stay valid until the slab is freed (they are NULL when the slab
+// is empty); do not free them.
+//
+// # Safety
+// Pointers valid.
+tunnelscan_status tunnelscan_slab_get(const struct tunnelscan_slab *slab,
+                                      const size_t **out_indices,
+                                      const struct tunnelscan_section_point **out_points,
+                                      size_t *out_count);
+
+// Releases a slab. NULL is ignored.
+//
+// # Safety
+// `slab` is NULL or a live handle, not used afterwards (nor the arrays
+// borrowed from it).
+void tunnelscan_slab_free(struct tunnelscan_slab *slab);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -202,7 +202,7 @@ fn locate_all(a: &Alignment, points: &[Point3], plane: Plane, out: &mut [tunnels
     located
 }
 
-unsafe fn locate_strided<T: Copy + Into<f64>>(
+unsafe fn locate_strided<T: super::Coord>(
     alignment: *const tunnelscan_alignment,
     xyz: *const T,
     count: usize,

@@ -93,6 +93,8 @@ pub(crate) fn status_of(err: &Error) -> tunnelscan_status {
         Error::Degenerate(_) => TUNNELSCAN_STATUS_DEGENERATE,
         Error::NoConvergence { .. } => TUNNELSCAN_STATUS_NO_CONVERGENCE,
         Error::Las { .. } => TUNNELSCAN_STATUS_LAS_ERROR,
+        // Variants added later map here until they get their own code.
+        #[allow(unreachable_patterns)]
         _ => TUNNELSCAN_STATUS_INVALID_PARAMETER,
     }
 }
@@ -182,26 +184,54 @@ pub(crate) unsafe fn path_arg(ptr: *const c_char, name: &str) -> Result<PathBuf,
     Ok(PathBuf::from(s))
 }
 
-/// Reads `count` points `xyz` from a strided array of `T` (`double` or `float`).
-///
-/// # Safety
-/// `ptr` points to `count` records of `stride` bytes, each starting with three `T`.
-pub(crate) unsafe fn read_points<T: Copy + Into<f64>>(
-    ptr: *const T,
-    count: usize,
-    stride: usize,
-    name: &str,
-) -> Result<Vec<crate::math::Point3>, Failure> {
-    if count == 0 {
-        return Ok(Vec::new());
+/// A coordinate type of the strided point arrays: `double` or `float`.
+pub(crate) trait Coord: Copy + Into<f64> {
+    /// Rounds an `f64` result back to the array's type.
+    fn from_f64(v: f64) -> Self;
+}
+
+impl Coord for f64 {
+    fn from_f64(v: f64) -> Self {
+        v
     }
-    if ptr.is_null() {
+}
+
+impl Coord for f32 {
+    fn from_f64(v: f64) -> Self {
+        v as f32
+    }
+}
+
+/// Checks a strided array (`count` records of `stride` bytes, each starting
+/// with three `T`; `stride` 0 means packed) and returns the effective stride.
+fn check_strided<T>(ptr: *const T, count: usize, stride: usize, name: &str) -> Result<usize, Failure> {
+    if count > 0 && ptr.is_null() {
         return Err(null(name));
     }
     let min = 3 * std::mem::size_of::<T>();
     let stride = if stride == 0 { min } else { stride };
     if stride < min || stride % std::mem::align_of::<T>() != 0 {
-        return Err(invalid(format!("stride {stride} of `{name}` is below {min} bytes or misaligned")));
+        return Err(invalid(format!("stride {stride} of `{name}` is below {min} bytes or not a multiple of {}", std::mem::align_of::<T>())));
+    }
+    if count > 0 && (ptr as usize) % std::mem::align_of::<T>() != 0 {
+        return Err(invalid(format!("`{name}` is not aligned for its element type")));
+    }
+    Ok(stride)
+}
+
+/// Reads `count` points `xyz` from a strided array of `T` (`double` or `float`).
+///
+/// # Safety
+/// `ptr` points to `count` records of `stride` bytes, each starting with three `T`.
+pub(crate) unsafe fn read_points<T: Coord>(
+    ptr: *const T,
+    count: usize,
+    stride: usize,
+    name: &str,
+) -> Result<Vec<crate::math::Point3>, Failure> {
+    let stride = check_strided(ptr, count, stride, name)?;
+    if count == 0 {
+        return Ok(Vec::new());
     }
     let base = ptr.cast::<u8>();
     Ok((0..count)
@@ -210,6 +240,52 @@ pub(crate) unsafe fn read_points<T: Copy + Into<f64>>(
             crate::math::Point3::new((*p).into(), (*p.add(1)).into(), (*p.add(2)).into())
         })
         .collect())
+}
+
+/// Replaces each of `count` strided points by `f(point)` (computed in `f64`,
+/// rounded back to `T`).
+///
+/// # Safety
+/// `ptr` points to `count` writable records of `stride` bytes, each starting with three `T`.
+pub(crate) unsafe fn map_points_in_place<T: Coord>(
+    ptr: *mut T,
+    count: usize,
+    stride: usize,
+    name: &str,
+    f: impl Fn(&crate::math::Point3) -> crate::math::Point3,
+) -> FfiResult {
+    let stride = check_strided(ptr, count, stride, name)?;
+    let base = ptr.cast::<u8>();
+    for i in 0..count {
+        let p = base.add(i * stride).cast::<T>();
+        let q = f(&crate::math::Point3::new((*p).into(), (*p.add(1)).into(), (*p.add(2)).into()));
+        *p = T::from_f64(q.x);
+        *p.add(1) = T::from_f64(q.y);
+        *p.add(2) = T::from_f64(q.z);
+    }
+    Ok(())
+}
+
+/// Copies `items` into a caller buffer of `capacity` entries and writes the
+/// number of items to `out_count`. A buffer that is too small (or NULL with a
+/// non-zero need) gets nothing and the call fails with
+/// `TUNNELSCAN_STATUS_BUFFER_TOO_SMALL`; `out_count` still tells the size needed.
+///
+/// # Safety
+/// `buf` is NULL or valid for `capacity` writes; `out_count` is valid for writes.
+pub(crate) unsafe fn copy_to_buffer<T: Copy>(items: &[T], buf: *mut T, capacity: usize, out_count: *mut usize, name: &str) -> FfiResult {
+    write_out(out_count, items.len());
+    if items.is_empty() {
+        return Ok(());
+    }
+    if buf.is_null() || capacity < items.len() {
+        return Err(Failure(
+            tunnelscan_status::TUNNELSCAN_STATUS_BUFFER_TOO_SMALL,
+            format!("`{name}` holds {capacity} entries but {} are needed (written to the count out-parameter)", items.len()),
+        ));
+    }
+    std::ptr::copy_nonoverlapping(items.as_ptr(), buf, items.len());
+    Ok(())
 }
 
 /// The library version, e.g. `"0.1.0"` (static storage; never free it).
@@ -293,5 +369,26 @@ mod tests {
         let v = unsafe { read_points(pts.as_ptr().cast::<f32>(), 2, 16, "p") }.ok().unwrap();
         assert_eq!(v[1], crate::math::Point3::new(4.0, 5.0, 6.0));
         assert!(unsafe { read_points(pts.as_ptr().cast::<f32>(), 2, 8, "p") }.is_err());
+    }
+
+    /// The version macros of the committed header (written by cbindgen.toml)
+    /// and the CMake project version must follow Cargo.toml.
+    #[test]
+    fn header_and_cmake_versions_match_cargo_toml() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let header = std::fs::read_to_string(root.join("include/tunnelscan.h")).unwrap();
+        for (name, value) in [
+            ("MAJOR", env!("CARGO_PKG_VERSION_MAJOR")),
+            ("MINOR", env!("CARGO_PKG_VERSION_MINOR")),
+            ("PATCH", env!("CARGO_PKG_VERSION_PATCH")),
+        ] {
+            let line = format!("#define TUNNELSCAN_VERSION_{name} {value}\n");
+            assert!(header.contains(&line), "include/tunnelscan.h lacks `{}`", line.trim());
+        }
+        let string = format!("#define TUNNELSCAN_VERSION_STRING \"{}\"", env!("CARGO_PKG_VERSION"));
+        assert!(header.contains(&string), "include/tunnelscan.h lacks `{string}`");
+        let cmake = std::fs::read_to_string(root.join("CMakeLists.txt")).unwrap();
+        let project = format!("project(tunnelscan VERSION {} ", env!("CARGO_PKG_VERSION"));
+        assert!(cmake.contains(&project), "CMakeLists.txt lacks `{project}`");
     }
 }

@@ -1,1 +1,286 @@
-//! C ABI of registration (being written).
+//! C ABI of registration: the scan→BIM transform from control pairs given as
+//! arrays, its quality report, and applying it to point arrays in place.
+
+use super::{
+    boundary, copy_to_buffer, free_box, invalid, map_points_in_place, null, read_points, to_boxed_ptr, try_ref, write_out,
+    Castable, Coord, FfiResult, tunnelscan_status,
+};
+use crate::registration::{register, register_robust, ControlPair, Registration, RegistrationOptions, RobustOptions, Verdict};
+
+/// A registration result: the scan→BIM transform and its report. Create with
+/// `tunnelscan_register_d` / `tunnelscan_register_f`, release with
+/// `tunnelscan_registration_free`. Immutable.
+pub struct tunnelscan_registration {
+    _private: [u8; 0],
+}
+
+impl Castable for tunnelscan_registration {
+    type Rust = Registration;
+}
+
+/// Flag of `tunnelscan_register_*`: estimate a uniform scale as well
+/// (Umeyama 1991); off, the transform is rigid.
+pub const TUNNELSCAN_REGISTER_SCALE: u32 = 1;
+/// Flag of `tunnelscan_register_*`: reject gross outliers first (consensus
+/// over triples of pairs, least median of squares) and fit on the rest.
+pub const TUNNELSCAN_REGISTER_ROBUST: u32 = 2;
+
+/// The quality report of a registration.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct tunnelscan_registration_info {
+    /// Number of pairs given.
+    pub pairs: usize,
+    /// Number of pairs rejected as outliers (robust mode only; else 0).
+    pub rejected: usize,
+    /// Degrees of freedom `3n − 6` (`3n − 7` with scale) over the `n` pairs used.
+    pub dof: usize,
+    /// RMS of the residual norms over the pairs used, metres.
+    pub rms: f64,
+    /// Largest residual norm over the pairs used, metres.
+    pub max_residual: f64,
+    /// A-posteriori σ of unit weight, metres per axis.
+    pub sigma0: f64,
+    /// `det R` of the rotation (+1 up to rounding: never a reflection).
+    pub det: f64,
+    /// The uniform scale (exactly 1 unless `TUNNELSCAN_REGISTER_SCALE`).
+    pub scale: f64,
+    /// 1 if the plain SVD solution was a reflection and was corrected.
+    pub reflection_corrected: u32,
+    /// 1 if the pairs lie close to a line, so the roll about it is weakly
+    /// determined (add pairs on the walls or vault).
+    pub weak_roll: u32,
+}
+
+unsafe fn register_strided<T: Coord>(
+    scan: *const T,
+    scan_stride: usize,
+    bim: *const T,
+    bim_stride: usize,
+    weights: *const f64,
+    count: usize,
+    flags: u32,
+    out: *mut *mut tunnelscan_registration,
+) -> tunnelscan_status {
+    boundary(|| {
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        if flags & !(TUNNELSCAN_REGISTER_SCALE | TUNNELSCAN_REGISTER_ROBUST) != 0 {
+            return Err(invalid(format!("flags = {flags:#x}: only TUNNELSCAN_REGISTER_SCALE (1) and TUNNELSCAN_REGISTER_ROBUST (2) are defined")));
+        }
+        let scan = read_points(scan, count, scan_stride, "scan")?;
+        let bim = read_points(bim, count, bim_stride, "bim")?;
+        // Pair ids are the 0-based indices, so messages and rejections name them.
+        let mut pairs: Vec<ControlPair> =
+            scan.into_iter().zip(bim).enumerate().map(|(i, (s, b))| ControlPair::new(i.to_string(), s, b)).collect();
+        if !weights.is_null() {
+            for (p, &w) in pairs.iter_mut().zip(std::slice::from_raw_parts(weights, count)) {
+                p.weight = w;
+            }
+        }
+        let options = RegistrationOptions { estimate_scale: flags & TUNNELSCAN_REGISTER_SCALE != 0, ..Default::default() };
+        let reg = if flags & TUNNELSCAN_REGISTER_ROBUST != 0 {
+            register_robust(&pairs, &options, &RobustOptions::default())?
+        } else {
+            register(&pairs, &options)?
+        };
+        write_out(out, to_boxed_ptr::<tunnelscan_registration>(reg));
+        Ok(())
+    })
+}
+
+/// Computes the transform that carries scan points onto BIM points from
+/// `count` ≥ 3 control pairs (paper §3.1: weighted SVD with the reflection
+/// fix). Pair `i` is `scan[i]` (source) ↔ `bim[i]` (target), `double x, y, z`
+/// at the start of each `*_stride`-byte record (0 = packed); its id in
+/// messages is `i`. `weights` (NULL = all 1) holds `count` finite values > 0.
+/// `flags` is 0 or a bitwise OR of `TUNNELSCAN_REGISTER_SCALE` and
+/// `TUNNELSCAN_REGISTER_ROBUST`.
+///
+/// Fails with `TUNNELSCAN_STATUS_INVALID_PARAMETER` (fewer than 3 pairs,
+/// non-finite values, bad weights or flags) or `TUNNELSCAN_STATUS_DEGENERATE`
+/// (collinear or coincident points).
+///
+/// # Safety
+/// `scan` and `bim` hold `count` records of their stride; `weights` is NULL or
+/// holds `count` doubles; `out` is valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_register_d(
+    scan: *const f64,
+    scan_stride: usize,
+    bim: *const f64,
+    bim_stride: usize,
+    weights: *const f64,
+    count: usize,
+    flags: u32,
+    out: *mut *mut tunnelscan_registration,
+) -> tunnelscan_status {
+    register_strided(scan, scan_stride, bim, bim_stride, weights, count, flags, out)
+}
+
+/// As `tunnelscan_register_d` for `float` coordinates (e.g. two PCL
+/// `PointXYZ` clouds, stride 16); the solution is computed in `double`.
+///
+/// # Safety
+/// As `tunnelscan_register_d`.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_register_f(
+    scan: *const f32,
+    scan_stride: usize,
+    bim: *const f32,
+    bim_stride: usize,
+    weights: *const f64,
+    count: usize,
+    flags: u32,
+    out: *mut *mut tunnelscan_registration,
+) -> tunnelscan_status {
+    register_strided(scan, scan_stride, bim, bim_stride, weights, count, flags, out)
+}
+
+/// Releases a registration. NULL is ignored.
+///
+/// # Safety
+/// `registration` is NULL or a live handle, not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_registration_free(registration: *mut tunnelscan_registration) {
+    free_box(registration);
+}
+
+/// Writes the scan→BIM transform as a 4×4 row-major matrix of 16 doubles
+/// (`out[4r + c]`; the layout PDAL's `filters.transformation` takes in its
+/// `matrix` option; last row `0 0 0 1`). A world point `p` maps to
+/// `M · (p, 1)`.
+///
+/// # Safety
+/// `registration` live; `out` valid for 16 doubles.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_registration_matrix(registration: *const tunnelscan_registration, out: *mut f64) -> tunnelscan_status {
+    boundary(|| {
+        let r = try_ref(registration, "registration")?;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        std::ptr::copy_nonoverlapping(r.transform.to_pdal_matrix().as_ptr(), out, 16);
+        Ok(())
+    })
+}
+
+/// The quality report: RMS, σ0, det, scale, counts.
+///
+/// # Safety
+/// Pointers valid.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_registration_info_get(
+    registration: *const tunnelscan_registration,
+    out: *mut tunnelscan_registration_info,
+) -> tunnelscan_status {
+    boundary(|| {
+        let r = try_ref(registration, "registration")?;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        write_out(
+            out,
+            tunnelscan_registration_info {
+                pairs: r.residuals.len(),
+                rejected: r.rejected.len(),
+                dof: r.dof,
+                rms: r.rms,
+                max_residual: r.max_residual,
+                sigma0: r.sigma0,
+                det: r.det,
+                scale: r.transform.scale,
+                reflection_corrected: r.reflection_corrected as u32,
+                weak_roll: (r.conditioning.verdict == Verdict::WeakRoll) as u32,
+            },
+        );
+        Ok(())
+    })
+}
+
+/// Copies the residual norm `|s R scan[i] + t − bim[i]|` (metres) of every pair,
+/// in input order (rejected pairs included, measured against the final
+/// transform), into `out[capacity]`, and the number of pairs into `out_count`.
+/// With `capacity` too small nothing is copied, `out_count` is still written,
+/// and the call fails with `TUNNELSCAN_STATUS_BUFFER_TOO_SMALL`.
+///
+/// # Safety
+/// `out` is NULL or valid for `capacity` doubles; `out_count` valid.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_registration_residuals(
+    registration: *const tunnelscan_registration,
+    out: *mut f64,
+    capacity: usize,
+    out_count: *mut usize,
+) -> tunnelscan_status {
+    boundary(|| {
+        let r = try_ref(registration, "registration")?;
+        if out_count.is_null() {
+            return Err(null("out_count"));
+        }
+        let norms: Vec<f64> = r.residuals.iter().map(|p| p.norm).collect();
+        copy_to_buffer(&norms, out, capacity, out_count, "out")
+    })
+}
+
+/// Copies the 0-based input indices of the pairs rejected as outliers
+/// (ascending; none without `TUNNELSCAN_REGISTER_ROBUST`) into
+/// `out[capacity]`, and their number into `out_count`; buffer rules as
+/// `tunnelscan_registration_residuals`.
+///
+/// # Safety
+/// `out` is NULL or valid for `capacity` entries; `out_count` valid.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_registration_rejected(
+    registration: *const tunnelscan_registration,
+    out: *mut usize,
+    capacity: usize,
+    out_count: *mut usize,
+) -> tunnelscan_status {
+    boundary(|| {
+        let r = try_ref(registration, "registration")?;
+        if out_count.is_null() {
+            return Err(null("out_count"));
+        }
+        let ids: Vec<usize> = r.residuals.iter().enumerate().filter(|(_, p)| !p.inlier).map(|(i, _)| i).collect();
+        copy_to_buffer(&ids, out, capacity, out_count, "out")
+    })
+}
+
+unsafe fn apply_strided<T: Coord>(registration: *const tunnelscan_registration, xyz: *mut T, count: usize, stride: usize) -> FfiResult {
+    let r = try_ref(registration, "registration")?;
+    map_points_in_place(xyz, count, stride, "xyz", |p| r.transform.apply(p))
+}
+
+/// Applies the scan→BIM transform in place to `count` points (`double x, y, z`
+/// at the start of each `stride`-byte record, 0 = packed; other bytes of a
+/// record are left alone).
+///
+/// # Safety
+/// `xyz` holds `count` writable records of `stride` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_registration_apply_d(
+    registration: *const tunnelscan_registration,
+    xyz: *mut f64,
+    count: usize,
+    stride: usize,
+) -> tunnelscan_status {
+    boundary(|| apply_strided(registration, xyz, count, stride))
+}
+
+/// As `tunnelscan_registration_apply_d` for `float` coordinates (computed in
+/// `double`, rounded once; e.g. PCL `PointXYZ`, stride 16). Georeferenced
+/// coordinates lose precision in `float`: prefer the double variant for them.
+///
+/// # Safety
+/// As `tunnelscan_registration_apply_d`.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_registration_apply_f(
+    registration: *const tunnelscan_registration,
+    xyz: *mut f32,
+    count: usize,
+    stride: usize,
+) -> tunnelscan_status {
+    boundary(|| apply_strided(registration, xyz, count, stride))
+}
