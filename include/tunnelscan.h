@@ -6,11 +6,28 @@
  *
  * Ownership: every handle made by a *_new / *_from_* / *_sweep / register call
  * is owned by the caller and released by its *_free function (NULL-safe).
- * Pointers returned by *_mesh / *_points calls are borrowed from their handle
- * and valid until it is freed. Out-parameters are written only on success.
- * Units: metres, world coordinates of the piles' system; stations are metres
- * of chainage. Errors: every fallible call returns a tunnelscan_status; the
- * message is available from tunnelscan_last_error() on the same thread.
+ * Pointers returned by *_mesh / *_get calls are borrowed from their handle
+ * and valid until it is freed. Handles are immutable once built and may be
+ * shared between threads.
+ *
+ * Errors: every fallible call returns a tunnelscan_status; out-parameters are
+ * written only on success (except the required count of a
+ * TUNNELSCAN_STATUS_BUFFER_TOO_SMALL failure). The message is available from
+ * tunnelscan_last_error() on the same thread. No internal error aborts the
+ * caller: it becomes TUNNELSCAN_STATUS_PANIC.
+ *
+ * Point arrays: pointer + count + byte stride (0 = packed), x, y, z at the
+ * start of each record, in double (_d) and float (_f) variants; PCL's
+ * PointXYZ is the float variant with stride 16. Computation is in double.
+ *
+ * Units and frames: metres, world coordinates of the piles' system (large
+ * georeferenced values are fine in double); stations are metres of chainage.
+ * The section frame at station s has origin C(s) on the road centreline at
+ * road level, t the unit tangent towards increasing station, u horizontal and
+ * pointing LEFT of t, v = t × u (up, tilted with the grade). Deviations are
+ * signed distances from the design intrados: POSITIVE OUTSIDE (overbreak),
+ * negative inside (underbreak, intrusion). Transforms are 4×4 row-major, as
+ * PDAL's filters.transformation takes them.
  */
 
 #ifndef TUNNELSCAN_H

@@ -52,6 +52,7 @@ pub struct tunnelscan_registration_info {
     pub weak_roll: u32,
 }
 
+#[allow(clippy::too_many_arguments)]
 unsafe fn register_strided<T: Coord>(
     scan: *const T,
     scan_stride: usize,
@@ -283,4 +284,54 @@ pub unsafe extern "C" fn tunnelscan_registration_apply_f(
     stride: usize,
 ) -> tunnelscan_status {
     boundary(|| apply_strided(registration, xyz, count, stride))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// bim = Rz(90°) scan + (10, −5, 1).
+    fn pairs() -> (Vec<f64>, Vec<f64>) {
+        let scan = [[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [50.0, 4.0, 6.0], [20.0, -4.0, 3.0], [70.0, 3.0, -1.0]];
+        let bim: Vec<f64> = scan.iter().flat_map(|p| [-p[1] + 10.0, p[0] - 5.0, p[2] + 1.0]).collect();
+        (scan.iter().flatten().copied().collect(), bim)
+    }
+
+    #[test]
+    fn register_d_writes_the_pdal_matrix_and_rejects_a_blunder() {
+        let (scan, mut bim) = pairs();
+        let mut reg = std::ptr::null_mut();
+        let st = unsafe { tunnelscan_register_d(scan.as_ptr(), 0, bim.as_ptr(), 0, std::ptr::null(), 5, 0, &mut reg) };
+        assert_eq!(st, tunnelscan_status::TUNNELSCAN_STATUS_OK);
+        let mut m = [0.0; 16];
+        assert_eq!(unsafe { tunnelscan_registration_matrix(reg, m.as_mut_ptr()) }, tunnelscan_status::TUNNELSCAN_STATUS_OK);
+        let expect = [0.0, -1.0, 0.0, 10.0, 1.0, 0.0, 0.0, -5.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        assert!(m.iter().zip(expect).all(|(a, b)| (a - b).abs() < 1e-12), "{m:?}");
+        unsafe { tunnelscan_registration_free(reg) };
+
+        bim[5] += 2.0; // pair 1, z
+        let st = unsafe {
+            tunnelscan_register_d(scan.as_ptr(), 0, bim.as_ptr(), 0, std::ptr::null(), 5, TUNNELSCAN_REGISTER_ROBUST, &mut reg)
+        };
+        assert_eq!(st, tunnelscan_status::TUNNELSCAN_STATUS_OK);
+        let (mut ids, mut n) = ([9usize; 5], 0usize);
+        let st = unsafe { tunnelscan_registration_rejected(reg, ids.as_mut_ptr(), 0, &mut n) };
+        assert_eq!((st, n), (tunnelscan_status::TUNNELSCAN_STATUS_BUFFER_TOO_SMALL, 1));
+        assert_eq!(ids[0], 9, "nothing is written into a buffer that is too small");
+        let st = unsafe { tunnelscan_registration_rejected(reg, ids.as_mut_ptr(), 5, &mut n) };
+        assert_eq!((st, n, ids[0]), (tunnelscan_status::TUNNELSCAN_STATUS_OK, 1, 1));
+        unsafe { tunnelscan_registration_free(reg) };
+    }
+
+    #[test]
+    fn unknown_flags_and_degenerate_pairs_are_statuses() {
+        let (scan, bim) = pairs();
+        let mut reg = std::ptr::null_mut();
+        let st = unsafe { tunnelscan_register_d(scan.as_ptr(), 0, bim.as_ptr(), 0, std::ptr::null(), 5, 8, &mut reg) };
+        assert_eq!(st, tunnelscan_status::TUNNELSCAN_STATUS_INVALID_PARAMETER);
+        let line = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0];
+        let st = unsafe { tunnelscan_register_d(line.as_ptr(), 0, line.as_ptr(), 0, std::ptr::null(), 3, 0, &mut reg) };
+        assert_eq!(st, tunnelscan_status::TUNNELSCAN_STATUS_DEGENERATE);
+        assert!(reg.is_null());
+    }
 }

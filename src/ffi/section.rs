@@ -385,3 +385,56 @@ pub unsafe extern "C" fn tunnelscan_slab_get(
 pub unsafe extern "C" fn tunnelscan_slab_free(slab: *mut tunnelscan_slab) {
     free_box(slab);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::alignment::Pile;
+    use crate::profile::{ArchParams, Profile};
+
+    /// Along +x: station = x, u = y, v = z.
+    fn straight() -> Alignment {
+        let piles = [0.0, 50.0, 100.0].iter().map(|&s| Pile { station: s, point: Point3::new(s, 0.0, 0.0) }).collect();
+        Alignment::new(piles).unwrap()
+    }
+
+    #[test]
+    fn slab_keeps_points_within_half_thickness_and_extent() {
+        let a = straight();
+        let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
+        let params = tunnelscan_slab_params { station: 40.0, thickness: 0.25, extent: 10.0, plane: 0 };
+        let crown = ArchParams::PAPER.wall_height + 4.0 + 0.1;
+        let points = [
+            Point3::new(40.125, 0.0, crown), // on the boundary, 0.1 above the crown
+            Point3::new(40.126, 0.0, 1.0),   // just beyond
+            Point3::new(40.0, 10.5, 0.0),    // beyond the extent
+            Point3::new(39.9, -9.0, 0.0),    // within: mountain side, 5 m outside the wall
+        ];
+        let slab = cut_slab(&a, Some(&table), &params, &points).ok().unwrap();
+        assert_eq!(slab.indices, vec![0, 3]);
+        let (p, q) = (slab.points[0], slab.points[1]);
+        assert_eq!(p.w, 0.125);
+        assert!((p.deviation - 0.1).abs() < 1e-12 && (p.v - crown).abs() < 1e-12);
+        assert!((q.w + 0.1).abs() < 1e-12 && (q.u + 9.0).abs() < 1e-12 && (q.deviation - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn slab_refuses_bad_thickness_and_station() {
+        let a = straight();
+        for (station, thickness, extent) in [(40.0, 0.0, 1.0), (40.0, f64::NAN, 1.0), (40.0, 0.1, -1.0), (140.0, 0.1, 1.0)] {
+            let params = tunnelscan_slab_params { station, thickness, extent, plane: 0 };
+            assert!(cut_slab(&a, None, &params, &[]).is_err());
+        }
+    }
+
+    #[test]
+    fn unlocatable_points_are_nan_and_counted() {
+        let a = straight();
+        let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
+        let points = [Point3::new(30.0, 4.2, 1.0), Point3::new(-5.0, 0.0, 0.0), Point3::new(f64::NAN, 0.0, 0.0)];
+        let mut out = [tunnelscan_point_deviation::default(); 3];
+        assert_eq!(deviate_all(&a, &table, &points, Plane::Normal, &mut out), 2);
+        assert!((out[0].station - 30.0).abs() < 1e-9 && (out[0].deviation - 0.2).abs() < 1e-9);
+        assert!(out[1].deviation.is_nan() && out[2].station.is_nan());
+    }
+}
