@@ -5,6 +5,7 @@
 #   install_consumer               cmake --install, then find_package(tunnelscan) and pkg-config consumers
 #   pcl_svd_agreement              tunnelscan_register vs PCL TransformationEstimationSVD (PCL)
 #   pcl_section_filter             tunnelscan::pcl::SectionFilter on a synthetic cloud (PCL)
+#   section_filter_example         the example program's closed-form output (PCL)
 # and the benchmark program pcl_svd_benchmark (not a test).
 
 set(TUNNELSCAN_TEST_SCRATCH "${CMAKE_CURRENT_BINARY_DIR}/scratch")
@@ -84,4 +85,10 @@ if(TUNNELSCAN_PCL_FOUND)
   set_target_properties(test_section_filter PROPERTIES CXX_STANDARD 17)
   target_compile_options(test_section_filter PRIVATE -Wall -Wextra -Werror)
   add_test(NAME pcl_section_filter COMMAND test_section_filter)
+
+  # The example's synthetic scan: the slab at station 50 holds 5 rings of 61
+  # points and sees the 5 cm bulge as the largest outward deviation.
+  add_test(NAME section_filter_example COMMAND section_filter_example)
+  set_tests_properties(section_filter_example PROPERTIES
+    PASS_REGULAR_EXPRESSION "305 of 305061 points.*max outward \\+0\\.0500 m")
 endif()
