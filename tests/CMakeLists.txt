@@ -1,7 +1,7 @@
 # C and C++ tests of the C ABI, run by ctest:
 #   c_abi, cpp_abi                 every export, closed forms and error paths
 #   c_abi_asan, cpp_abi_asan       the same under AddressSanitizer (leaks included)
-#   c_abi_valgrind                 the C test under valgrind memcheck (when installed)
+#   c_abi_valgrind, cpp_abi_valgrind  both under valgrind memcheck (when installed)
 #   install_consumer               cmake --install, then find_package(tunnelscan) and pkg-config consumers
 #   pcl_svd_agreement              tunnelscan_register vs PCL TransformationEstimationSVD (PCL)
 #   pcl_section_filter             tunnelscan::pcl::SectionFilter on a synthetic cloud (PCL)
@@ -45,8 +45,12 @@ if(VALGRIND)
     COMMAND "${VALGRIND}" --quiet --leak-check=full --show-leak-kinds=definite,indirect
             --errors-for-leak-kinds=definite,indirect --error-exitcode=1
             $<TARGET_FILE:test_abi> "${TUNNELSCAN_TEST_SCRATCH}")
+  add_test(NAME cpp_abi_valgrind
+    COMMAND "${VALGRIND}" --quiet --leak-check=full --show-leak-kinds=definite,indirect
+            --errors-for-leak-kinds=definite,indirect --error-exitcode=1
+            $<TARGET_FILE:test_abi_cpp> "${TUNNELSCAN_TEST_SCRATCH}")
 else()
-  message(STATUS "valgrind not found: test c_abi_valgrind skipped (the ASan tests still check leaks)")
+  message(STATUS "valgrind not found: tests c_abi_valgrind, cpp_abi_valgrind skipped (the ASan tests still check leaks)")
 endif()
 
 add_test(NAME install_consumer
@@ -62,7 +66,7 @@ add_test(NAME install_consumer
 if(TUNNELSCAN_PCL_FOUND)
   add_executable(pcl_svd_agreement cpp/pcl_svd_agreement.cpp)
   target_link_libraries(pcl_svd_agreement PRIVATE tunnelscan::tunnelscan ${PCL_LIBRARIES})
-  target_include_directories(pcl_svd_agreement PRIVATE ${PCL_INCLUDE_DIRS})
+  target_include_directories(pcl_svd_agreement SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   set_target_properties(pcl_svd_agreement PROPERTIES CXX_STANDARD 17)
   add_test(NAME pcl_svd_agreement
     COMMAND pcl_svd_agreement "${TUNNELSCAN_SHARED_DATA}/pcl/bun0.pcd" "${TUNNELSCAN_SHARED_DATA}/pcl/bun4.pcd")
@@ -76,14 +80,14 @@ if(TUNNELSCAN_PCL_FOUND)
 
   add_executable(pcl_svd_benchmark cpp/pcl_svd_benchmark.cpp)
   target_link_libraries(pcl_svd_benchmark PRIVATE tunnelscan::tunnelscan ${PCL_LIBRARIES})
-  target_include_directories(pcl_svd_benchmark PRIVATE ${PCL_INCLUDE_DIRS})
+  target_include_directories(pcl_svd_benchmark SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   set_target_properties(pcl_svd_benchmark PROPERTIES CXX_STANDARD 17)
 
   add_executable(test_section_filter cpp/test_section_filter.cpp)
   target_link_libraries(test_section_filter PRIVATE tunnelscan::tunnelscan ${PCL_LIBRARIES})
-  target_include_directories(test_section_filter PRIVATE ${PCL_INCLUDE_DIRS})
+  target_include_directories(test_section_filter SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   set_target_properties(test_section_filter PROPERTIES CXX_STANDARD 17)
-  target_compile_options(test_section_filter PRIVATE -Wall -Wextra -Werror)
+  target_compile_options(test_section_filter PRIVATE -Wall -Wextra -Wpedantic -Werror)
   add_test(NAME pcl_section_filter COMMAND test_section_filter)
 
   # The example's synthetic scan: the slab at station 50 holds 5 rings of 61
