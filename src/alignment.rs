@@ -160,8 +160,6 @@ pub struct Alignment {
     segments: Vec<Segment>,
     /// Sample stations for bracketing in [`Alignment::locate`].
     table: Vec<Real>,
-    /// Local positions at `table` stations.
-    table_points: Vec<Vector3>,
 }
 
 /// Gauss–Legendre 8-point nodes and weights on [−1, 1] (Abramowitz & Stegun 25.4.30).
@@ -178,6 +176,10 @@ const GAUSS_8: [(Real, Real); 8] = [
 
 /// Spacing of the locate table, metres (also at least 4 samples per segment).
 const TABLE_SPACING: Real = 1.0;
+
+/// Most tangent-projection jumps towards the foot before the table walk in
+/// [`Alignment::locate_from`].
+const MAX_JUMPS: usize = 8;
 
 impl Alignment {
     /// Builds the centreline through `piles` with the default tangents (module doc).
@@ -233,8 +235,7 @@ impl Alignment {
             table.extend((0..n).map(|k| seg.s0 + seg.h * k as Real / n as Real));
         }
         table.push(s[s.len() - 1]);
-        let mut alignment = Alignment { origin, piles, segments, table, table_points: Vec::new() };
-        alignment.table_points = alignment.table.iter().map(|&t| alignment.eval_local(t).0).collect();
+        let alignment = Alignment { origin, piles, segments, table };
         for (i, seg) in alignment.segments.iter().enumerate() {
             let degenerate = (0..=4).any(|k| seg.eval(seg.s0 + seg.h * k as Real / 4.0).1.norm() < 1e-9);
             if degenerate {
@@ -383,7 +384,7 @@ impl Alignment {
     /// with horizontal components only), `f` decreasing through the foot. A
     /// bracket `[s_k, s_{k+1}]` with `f(s_k) ≥ 0 > f(s_{k+1})` is found on the
     /// precomputed station table, walking from the hint (or, cold, from the
-    /// table point nearest `P`); then safeguarded Newton with
+    /// pile nearest `P`) after a few tangent-projection jumps; then safeguarded Newton with
     /// `f'(s) = −|C'|² + (P − C)·C''` (bisection whenever a step leaves the
     /// bracket) converges to `station_tolerance`.
     ///
@@ -411,10 +412,32 @@ impl Alignment {
             (value, c, d1, d2)
         };
         let n = self.table.len();
-        let start = match hint {
-            Some(h) if h.is_finite() => self.table.partition_point(|&t| t <= h).saturating_sub(1).min(n - 2),
-            _ => self.nearest_table_index(&q).min(n - 2),
+        // Starting station: the hint, or cold, the nearest pile's. Then up to
+        // `MAX_JUMPS` tangent projections `s ← s + f(s)/|C'(s)|²` (exact on a
+        // straight line, a few steps on any tunnel curve) bring it next to
+        // the foot, so a far or stale hint costs a few evaluations instead of
+        // a long walk along the table.
+        let mut s0 = match hint {
+            Some(h) if h.is_finite() => h.clamp(self.start(), self.end()),
+            _ => self.piles[self.nearest_pile(&q)].station,
         };
+        for _ in 0..MAX_JUMPS {
+            let (value, _, d1, _) = f(s0);
+            let speed2 = match plane {
+                Plane::Normal => d1.norm_squared(),
+                Plane::Vertical => d1.xy().norm_squared(),
+            };
+            let next = (s0 + value / speed2).clamp(self.start(), self.end());
+            if !next.is_finite() {
+                break;
+            }
+            let step = (next - s0).abs();
+            s0 = next;
+            if step < TABLE_SPACING {
+                break;
+            }
+        }
+        let start = self.table.partition_point(|&t| t <= s0).saturating_sub(1).min(n - 2);
         // Walk the table to a bracket k with f(t_k) >= 0 > f(t_{k+1}).
         let mut k = start;
         while f(self.table[k]).0 < 0.0 {
@@ -464,11 +487,11 @@ impl Alignment {
         Err(Error::NoConvergence { what: "locate (station of a point)".into(), iterations: opts.max_iterations })
     }
 
-    fn nearest_table_index(&self, q: &Vector3) -> usize {
-        self.table_points
+    fn nearest_pile(&self, q: &Vector3) -> usize {
+        self.piles
             .iter()
             .enumerate()
-            .map(|(i, t)| (i, (t - q).norm_squared()))
+            .map(|(i, p)| (i, (p.point.coords - self.origin - q).norm_squared()))
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(i, _)| i)
             .unwrap_or(0)

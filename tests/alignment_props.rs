@@ -5,6 +5,7 @@ use proptest::prelude::*;
 use tunnelscan::alignment::{Alignment, LocateOptions, Pile, Plane};
 use tunnelscan::math::Point3;
 
+/// (Hints up to 400 m off, beyond either end too, stand for a stale warm start.)
 /// Piles of a road-like alignment: 20 m spacing, heading changing by at most
 /// `max_turn` rad per pile (radius ≥ 20 / max_turn), grade within ±6 %, placed
 /// at georeferenced coordinates.
@@ -32,7 +33,7 @@ proptest! {
         u in -7.0f64..7.0,
         v in -1.0f64..9.0,
         vertical in any::<bool>(),
-        hint in prop::option::of(-30.0f64..30.0),
+        hint in prop::option::of(-400.0f64..400.0),
     ) {
         let a = road(&turns, &grades[..turns.len()]);
         let plane = if vertical { Plane::Vertical } else { Plane::Normal };
