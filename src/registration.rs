@@ -38,8 +38,9 @@
 //!
 //! **Conditioning.** The singular values `σ1 ≥ σ2 ≥ σ3` of the centred, weighted
 //! scan points (rows `sqrt(ŵ_i) ΔJ_iᵀ`) measure their spread along their
-//! principal axes. Pairs along a line (`σ2/σ1 <` [`RegistrationOptions::collinear_tolerance`])
-//! leave the rotation about that line free and are refused. A long tunnel makes
+//! principal axes. Pairs along a line, or nearly so (`σ2/σ1 <`
+//! [`RegistrationOptions::collinear_tolerance`]), leave the rotation about that
+//! line free or fixed only by noise, and are refused. A long tunnel makes
 //! the roll about its axis weakly determined: a warning is issued when
 //! `σ2/σ1 <` [`RegistrationOptions::weak_roll_ratio`] or the RMS distance of the
 //! pairs from the principal axis, `sqrt((σ2² + σ3²)/n)`, is below
@@ -271,8 +272,10 @@ pub struct RegistrationOptions {
     /// scan and BIM share the metre (paper §3.1).
     pub estimate_scale: bool,
     /// Refuse the pairs when `σ2/σ1` of the centred scan (or BIM) points is
-    /// below this: they are collinear and the rotation about their line is free
-    /// (default `1e-6`).
+    /// below this: they are collinear or nearly so, and the rotation about
+    /// their line is free or fixed only by noise (default `1e-3`: along a
+    /// 515 m tunnel, pairs all within ~15 cm of one line are refused; with
+    /// 2 mm noise their roll would be uncertain by ~5 mrad).
     pub collinear_tolerance: Real,
     /// Warn that the roll about the principal axis is weakly determined when
     /// `σ2/σ1` is below this (default `1e-2`).
@@ -291,7 +294,7 @@ impl Default for RegistrationOptions {
     fn default() -> Self {
         RegistrationOptions {
             estimate_scale: false,
-            collinear_tolerance: 1e-6,
+            collinear_tolerance: 1e-3,
             weak_roll_ratio: 1e-2,
             weak_roll_spread: 0.3,
             outlier: OutlierRule::default(),
@@ -699,7 +702,7 @@ fn spread(
     let ratio = sv[1] / sv[0];
     if ratio < tol {
         return Err(Error::Degenerate(format!(
-            "the {which} points of the pairs are collinear (σ2/σ1 = {ratio:.2e} < collinear_tolerance {tol:.0e}): \
+            "the {which} points of the pairs are collinear or nearly so (σ2/σ1 = {ratio:.2e} < collinear_tolerance {tol:.0e}): \
              the rotation about their line is undetermined; add pairs off that line (walls, vault)"
         )));
     }
