@@ -22,12 +22,14 @@ fn rigid(rotation: Matrix3, translation: Vector3) -> Transform {
     Transform { rotation, translation, scale: 1.0 }
 }
 
-/// Singular values of the centred points, computed here independently.
+/// Singular values of the centred points (one per row), computed here from
+/// the raw points.
 fn centred_singular_values(points: &[Point3]) -> Vector3 {
     let n = points.len() as Real;
     let c = points.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / n;
-    let m = points.iter().fold(Matrix3::zeros(), |s, p| s + (p.coords - c) * (p.coords - c).transpose());
-    m.symmetric_eigenvalues().map(|l| l.max(0.0).sqrt())
+    let m = nalgebra::DMatrix::from_fn(points.len(), 3, |i, k| points[i][k] - c[k]);
+    let s = m.singular_values();
+    Vector3::new(s[0], s[1], s[2])
 }
 
 fn angle_strategy() -> impl Strategy<Value = Real> {
