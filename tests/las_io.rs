@@ -1,0 +1,177 @@
+//! Applying a transform to real LAS/LAZ files (PDAL's test data), checked by
+//! an independent reader: laspy 2 with the lazrs backend, run as `python3 -c`.
+//! Tests skip (with a note) when the data or laspy is missing.
+
+mod registration_common;
+
+use nalgebra::{Rotation3, Unit};
+use registration_common::shared_data;
+use std::path::Path;
+use std::process::Command;
+use tunnelscan::io::las::{transform_las, LasReader};
+use tunnelscan::math::{Point3, Real, Vector3};
+use tunnelscan::registration::Transform;
+
+/// Compares `input` and `output` with laspy. argv: input, output, the 16
+/// row-major matrix numbers. Every field of the point records except X, Y, Z
+/// must be byte-identical; x, y, z of the output must equal the matrix applied
+/// to the input's scaled coordinates within half the output scale; the output
+/// scale is the input's or 0.1 mm, whichever is finer; the header keeps its
+/// identity and VLRs, and its bounds enclose the points.
+const LASPY_CHECK: &str = r#"
+import sys, json
+import numpy as np
+import laspy
+src, dst = sys.argv[1], sys.argv[2]
+m = np.array([float(v) for v in sys.argv[3:19]]).reshape(4, 4)
+a, b = laspy.read(src), laspy.read(dst)
+ha, hb = a.header, b.header
+assert len(a.points) == len(b.points) > 0, (len(a.points), len(b.points))
+assert ha.point_format.id == hb.point_format.id
+assert a.points.array.dtype == b.points.array.dtype, (a.points.array.dtype, b.points.array.dtype)
+for name in a.points.array.dtype.names:
+    if name in ("X", "Y", "Z"):
+        continue
+    assert a.points.array[name].tobytes() == b.points.array[name].tobytes(), "field %s differs" % name
+assert (ha.major_version, ha.minor_version) == (hb.major_version, hb.minor_version)
+assert ha.global_encoding.value == hb.global_encoding.value
+assert ha.file_source_id == hb.file_source_id
+assert ha.system_identifier == hb.system_identifier
+assert str(ha.uuid) == str(hb.uuid)
+assert [(v.user_id, v.record_id) for v in ha.vlrs] == [(v.user_id, v.record_id) for v in hb.vlrs]
+xyz = np.vstack([np.asarray(a.x), np.asarray(a.y), np.asarray(a.z)])
+want = m[:3, :3] @ xyz + m[:3, 3:4]
+got = np.vstack([np.asarray(b.x), np.asarray(b.y), np.asarray(b.z)])
+err = np.abs(got - want).max(axis=1)
+half = np.asarray(hb.scales) * 0.5
+assert np.all(err <= half * (1 + 1e-6) + 1e-9), (err, hb.scales)
+assert np.all(np.asarray(hb.scales) == np.minimum(np.asarray(ha.scales), 1e-4)), hb.scales
+# Header bounds enclose the points, rounded outwards by at most one scale step.
+step = np.asarray(hb.scales) * 1.01
+lo, hi = np.asarray(hb.mins), np.asarray(hb.maxs)
+assert np.all((lo <= got.min(axis=1) + 1e-9) & (lo >= got.min(axis=1) - step)), (lo, got.min(axis=1))
+assert np.all((hi >= got.max(axis=1) - 1e-9) & (hi <= got.max(axis=1) + step)), (hi, got.max(axis=1))
+print(json.dumps({"points": len(b.points), "max_error": err.tolist(), "scales": list(hb.scales),
+                  "offsets": list(hb.offsets), "mins": list(hb.mins), "compressed": dst.endswith(".laz")}))
+"#;
+
+fn laspy_available() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import laspy, lazrs, numpy"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !ok {
+        eprintln!("note: python3 with laspy, lazrs and numpy not found; skipping the laspy check");
+    }
+    ok
+}
+
+fn laspy_check(input: &Path, output: &Path, t: &Transform) -> serde_json::Value {
+    let mut args = vec![input.display().to_string(), output.display().to_string()];
+    args.extend(t.to_pdal_matrix().iter().map(|v| format!("{v:?}")));
+    let out = Command::new("python3").arg("-c").arg(LASPY_CHECK).args(&args).output().expect("run python3");
+    assert!(out.status.success(), "laspy check failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("laspy check prints JSON")
+}
+
+/// The centre of a file's header bounds.
+fn centre(path: &Path) -> Point3 {
+    let r = LasReader::open(path).unwrap();
+    let b = r.header().bounds();
+    Point3::new(0.5 * (b.min.x + b.max.x), 0.5 * (b.min.y + b.max.y), 0.5 * (b.min.z + b.max.z))
+}
+
+/// A 25° turn (slightly tilted axis) about the file's centre, then a shift:
+/// georeferenced coordinates stay georeferenced.
+fn transform_about(c: Point3) -> Transform {
+    let r = *Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(0.1, -0.05, 1.0)), 25f64.to_radians()).matrix();
+    Transform { rotation: r, translation: c.coords - r * c.coords + Vector3::new(1234.5678, -987.6543, 12.345), scale: 1.0 }
+}
+
+fn apply_and_check(input_name: &str, output_name: &str) {
+    let Some(input) = shared_data(&format!("pdal/{input_name}")) else { return };
+    if !laspy_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let output = dir.path().join(output_name);
+    let t = transform_about(centre(&input));
+    let summary = transform_las(&input, &output, &t).unwrap();
+    let report = laspy_check(&input, &output, &t);
+    assert_eq!(report["points"].as_u64(), Some(summary.points));
+    assert_eq!(summary.scale, [1e-4; 3]);
+    // Offsets sit near the data (whole metres), so the 32-bit integers keep 0.1 mm.
+    let mins: Vec<Real> = report["mins"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    for k in 0..3 {
+        assert_eq!(summary.offset[k], summary.offset[k].round());
+        assert!((summary.offset[k] - mins[k]).abs() < 1e5, "offset {} vs min {}", summary.offset[k], mins[k]);
+    }
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary file is left behind");
+}
+
+#[test]
+fn simple_las_transformed_keeps_every_attribute_and_half_scale_xyz() {
+    apply_and_check("las_simple.las", "simple-bim.las");
+}
+
+#[test]
+fn georeferenced_autzen_las_to_laz_keeps_every_attribute_and_precision() {
+    apply_and_check("las_autzen_trim.las", "autzen-bim.laz");
+}
+
+#[test]
+fn autzen_laz_to_las_keeps_every_attribute_and_precision() {
+    apply_and_check("laz_autzen_trim.laz", "autzen-bim.las");
+}
+
+/// Applying `T` then `T⁻¹` gives back the input coordinates to the output
+/// rounding (0.05 mm per pass), whatever the georeferencing.
+#[test]
+fn transform_then_inverse_round_trips_georeferenced_points() {
+    let Some(input) = shared_data("pdal/las_autzen_trim.las") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let (mid, back) = (dir.path().join("mid.laz"), dir.path().join("back.las"));
+    let t = transform_about(centre(&input));
+    transform_las(&input, &mid, &t).unwrap();
+    transform_las(&mid, &back, &t.inverse()).unwrap();
+    let (mut a, mut b) = (LasReader::open(&input).unwrap(), LasReader::open(&back).unwrap());
+    let (mut pa, mut pb) = (Vec::new(), Vec::new());
+    let mut worst: Real = 0.0;
+    let mut count = 0;
+    while a.read_chunk(10_000, &mut pa).unwrap() > 0 {
+        assert_eq!(b.read_chunk(10_000, &mut pb).unwrap(), pa.len());
+        for (p, q) in pa.iter().zip(&pb) {
+            worst = worst.max((p.x - q.x).abs()).max((p.y - q.y).abs()).max((p.z - q.z).abs());
+            assert_eq!((p.intensity, p.gps_time, p.color), (q.intensity, q.gps_time, q.color));
+            count += 1;
+        }
+    }
+    assert_eq!(count, 110_000);
+    // Two roundings of at most 0.05 mm each, carried through a rotation (√3 per axis at worst).
+    assert!(worst < 2.0 * 0.5e-4 * 3f64.sqrt() + 1e-9, "worst {worst}");
+}
+
+#[test]
+fn bad_transforms_and_overwriting_the_input_leave_nothing() {
+    let Some(input) = shared_data("pdal/las_simple.las") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.las");
+    let mut t = Transform::identity();
+    t.translation.x = Real::NAN;
+    let err = transform_las(&input, &out, &t).unwrap_err().to_string();
+    assert!(err.contains("transform"), "{err}");
+    t = Transform { scale: 0.0, ..Transform::identity() };
+    assert!(transform_las(&input, &out, &t).is_err());
+    assert!(!out.exists());
+    let copy = dir.path().join("copy.las");
+    std::fs::copy(&input, &copy).unwrap();
+    let err = transform_las(&copy, &copy, &Transform::identity()).unwrap_err().to_string();
+    assert!(err.contains("is the input file"), "{err}");
+    assert_eq!(std::fs::read(&copy).unwrap(), std::fs::read(&input).unwrap());
+    // A transform that throws points out of 32-bit range at the kept scale fails cleanly.
+    let far = Transform { scale: 1e9, ..Transform::identity() };
+    assert!(transform_las(&input, &out, &far).is_err());
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
