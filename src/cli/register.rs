@@ -25,15 +25,21 @@ use tunnelscan::registration::{
 /// that carries the scan onto the model, by weighted SVD (Kabsch/Umeyama) with
 /// the reflection correction, so det R = +1 always. Residuals r = transformed
 /// scan − BIM, per pair, with RMS, maximum and σ0 = sqrt(Σ|r|²/(3n−6))
-/// (3n−7 with --scale). Pairs along a line are refused; pairs close to a line
-/// (a long tunnel) make the roll about the tunnel axis weak, and say so in
-/// "warnings": add pairs on the walls and vault, spread along the tunnel.
+/// (3n−7 with --scale). At least 3 pairs with unique ids and finite
+/// coordinates are needed. Pairs on one line, or nearly so (all on the
+/// centreline of a long tunnel), are refused: the rotation about that line
+/// would be free; pairs close to a line make the roll about the tunnel axis
+/// weak, and say so in "warnings": add pairs on the walls and vault, spread
+/// along the tunnel. To go from BIM to scan, invert the matrix.
 ///
 /// "matrix" holds 16 numbers, the 4×4 matrix in row-major order:
 /// x' = m0·x + m1·y + m2·z + m3, y' = m4·x + …, z' = m8·x + …, last row 0 0 0 1.
 /// It is exactly what PDAL's filters.transformation takes as its "matrix"
 /// option ("pdal_matrix" is the same as a ready-to-paste string), and what
-/// --apply uses.
+/// --apply uses:
+///
+///     pdal translate scan.las bim.las transformation \
+///         --filters.transformation.matrix="<pdal_matrix>"
 ///
 /// --robust rejects blunders (a wrong target, a swapped id) before fitting:
 /// a pair whose residual in the consensus fit exceeds
