@@ -5,9 +5,10 @@
 //! than the spacing `h`, so each point of a triangle lies within `h` of one of
 //! its own samples (a point of a triangle is never farther from its nearest
 //! vertex than the longest edge). For a query `p` whose nearest sample is at
-//! distance `d_s`, the closest surface point is at `d* ≤ d_s` and its triangle has
-//! a sample within `d* + h ≤ d_s + h`: the triangles of all samples within
-//! `d_s + h` are candidates, and the exact closest point on each (Ericson,
+//! distance `d_s`, the exact distance `d_1 ≤ d_s` to that sample's own triangle
+//! bounds the closest surface point's distance `d* ≤ d_1`, and the triangle of
+//! that point has a sample within `d* + h ≤ d_1 + h`: the triangles of all
+//! samples within `d_1 + h` are candidates, and the exact closest point on each (Ericson,
 //! *Real-Time Collision Detection*, §5.1.5) decides. The result is exact, not an
 //! approximation by samples. Coordinates are stored relative to the mesh's first
 //! vertex, so georeferenced meshes lose no precision.
@@ -153,7 +154,13 @@ impl MeshSurface {
         if ds - self.spacing > max_distance {
             return None;
         }
-        let radius = (ds + self.spacing) * (1.0 + 1e-12) + 1e-12;
+        // The nearest sample's own triangle gives an upper bound d1 ≤ ds on the
+        // distance, which tightens the search radius to d1 + h.
+        let first = self.sample_triangle[nearest.item as usize];
+        let x1 = closest_on_triangle(&q, &self.corners[first as usize]);
+        let d1 = (x1 - q).norm();
+        let mut best = Some((d1 * d1, first as usize, x1));
+        let radius = (d1 + self.spacing) * (1.0 + 1e-12) + 1e-12;
         let mut candidates: Vec<u32> = self
             .tree
             .query(&key)
@@ -162,11 +169,10 @@ impl MeshSurface {
             .execute()
             .iter()
             .map(|r| self.sample_triangle[r.item as usize])
+            .filter(|&k| k != first)
             .collect();
-        candidates.push(self.sample_triangle[nearest.item as usize]);
         candidates.sort_unstable();
         candidates.dedup();
-        let mut best: Option<(Real, usize, Vector3)> = None;
         for &k in &candidates {
             let c = &self.corners[k as usize];
             let x = closest_on_triangle(&q, c);
