@@ -17,7 +17,8 @@ use tunnelscan::registration::Transform;
 /// must be byte-identical; x, y, z of the output must equal the matrix applied
 /// to the input's scaled coordinates within half the output scale; the output
 /// scale is the input's or 0.1 mm, whichever is finer; the header keeps its
-/// identity and VLRs, and its bounds enclose the points.
+/// identity and VLRs (the WKT bit aside, which LAS 1.4 requires with point
+/// formats 6–10), and its bounds enclose the points.
 const LASPY_CHECK: &str = r#"
 import sys, json
 import numpy as np
@@ -34,7 +35,9 @@ for name in a.points.array.dtype.names:
         continue
     assert a.points.array[name].tobytes() == b.points.array[name].tobytes(), "field %s differs" % name
 assert (ha.major_version, ha.minor_version) == (hb.major_version, hb.minor_version)
-assert ha.global_encoding.value == hb.global_encoding.value
+# LAS 1.4 R15 requires the WKT bit (16) with point formats 6-10; the writer sets it.
+wkt = 16 if ha.point_format.id >= 6 else 0
+assert ha.global_encoding.value | wkt == hb.global_encoding.value, (ha.global_encoding.value, hb.global_encoding.value)
 assert ha.file_source_id == hb.file_source_id
 assert ha.system_identifier == hb.system_identifier
 assert str(ha.uuid) == str(hb.uuid)
@@ -103,9 +106,9 @@ fn apply_and_check(input_name: &str, output_name: &str) {
     assert_eq!(summary.scale, [1e-4; 3]);
     // Offsets sit near the data (whole metres), so the 32-bit integers keep 0.1 mm.
     let mins: Vec<Real> = report["mins"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
-    for k in 0..3 {
-        assert_eq!(summary.offset[k], summary.offset[k].round());
-        assert!((summary.offset[k] - mins[k]).abs() < 1e5, "offset {} vs min {}", summary.offset[k], mins[k]);
+    for (offset, min) in summary.offset.iter().zip(&mins) {
+        assert_eq!(*offset, offset.round());
+        assert!((offset - min).abs() < 1e5, "offset {offset} vs min {min}");
     }
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary file is left behind");
 }
@@ -174,4 +177,64 @@ fn bad_transforms_and_overwriting_the_input_leave_nothing() {
     assert!(transform_las(&input, &out, &far).is_err());
     assert!(!out.exists());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+/// Writes a LAS 1.4 point format 7 file with laspy: every standard field
+/// random (flags, classification, scan angle, channel, GPS time, colour) plus
+/// two extra-bytes dimensions (a float and a 3-byte array), georeferenced.
+const LASPY_MAKE_14: &str = r#"
+import sys
+import numpy as np
+import laspy
+h = laspy.LasHeader(point_format=7, version="1.4")
+h.add_extra_dim(laspy.ExtraBytesParams(name="Temperature", type=np.float32, description="deg C"))
+h.add_extra_dim(laspy.ExtraBytesParams(name="Codes", type="3u1", description="three codes"))
+h.scales = np.array([0.001, 0.001, 0.001])
+h.offsets = np.array([500000.0, 4100000.0, 300.0])
+n = 5000
+rng = np.random.default_rng(7)
+las = laspy.LasData(h)
+las.points = laspy.ScaleAwarePointRecord.zeros(n, header=h)
+las.x = 500000.0 + rng.uniform(0, 500, n)
+las.y = 4100000.0 + rng.uniform(0, 20, n)
+las.z = 300.0 + rng.uniform(0, 10, n)
+las.intensity = rng.integers(0, 65536, n)
+las.return_number = rng.integers(1, 16, n)
+las.number_of_returns = rng.integers(1, 16, n)
+las.synthetic = rng.integers(0, 2, n)
+las.key_point = rng.integers(0, 2, n)
+las.withheld = rng.integers(0, 2, n)
+las.overlap = rng.integers(0, 2, n)
+las.scanner_channel = rng.integers(0, 4, n)
+las.scan_direction_flag = rng.integers(0, 2, n)
+las.edge_of_flight_line = rng.integers(0, 2, n)
+las.classification = rng.integers(0, 256, n)
+las.user_data = rng.integers(0, 256, n)
+las.scan_angle = rng.integers(-30000, 30001, n)
+las.point_source_id = rng.integers(0, 65536, n)
+las.gps_time = rng.uniform(0, 1e6, n)
+las.red = rng.integers(0, 65536, n)
+las.green = rng.integers(0, 65536, n)
+las.blue = rng.integers(0, 65536, n)
+las.Temperature = rng.normal(12, 3, n).astype(np.float32)
+las.Codes = rng.integers(0, 256, (n, 3)).astype(np.uint8)
+las.write(sys.argv[1])
+"#;
+
+#[test]
+fn las14_format7_with_extra_bytes_keeps_every_attribute() {
+    if !laspy_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in14.las");
+    let made = Command::new("python3").arg("-c").arg(LASPY_MAKE_14).arg(&input).output().expect("run python3");
+    assert!(made.status.success(), "laspy could not write the input:\n{}", String::from_utf8_lossy(&made.stderr));
+    for name in ["out14.las", "out14.laz"] {
+        let output = dir.path().join(name);
+        let t = transform_about(centre(&input));
+        let summary = transform_las(&input, &output, &t).unwrap();
+        assert_eq!(summary.points, 5000);
+        laspy_check(&input, &output, &t);
+    }
 }

@@ -4,10 +4,12 @@
 //! (eq. 8 and the rotation of eq. 7) to every point.
 //!
 //! # What is preserved
-//! Every per-point attribute the `las` crate decodes (intensity, returns,
-//! classification and flags, scan angle and direction, user data, point source
-//! id, GPS time, colour, NIR, waveform packet, existing extra bytes) is copied
-//! unchanged; only `x, y, z` are rewritten. The header keeps the version, point
+//! [`transform_las`] copies every point record byte for byte (intensity,
+//! returns, classification and all flags, scan angle, user data, point source
+//! id, GPS time, colour, NIR, waveform packet, extra bytes) and rewrites only
+//! its `X, Y, Z` integers; it works on the raw records because the `las`
+//! crate's decoded [`las::Point`] is not lossless (classification 12 becomes
+//! the overlap flag in point formats 6–10). The header keeps the version, point
 //! format, GPS time type, GUID, file source id, system identifier, date and every
 //! VLR/EVLR (CRS records are copied as they are: after a scan→BIM transform the
 //! points are in the BIM's frame, so re-assign the CRS if that frame differs).
@@ -105,6 +107,30 @@ impl LasReader {
         }
         Ok(out.len())
     }
+}
+
+impl LasReader {
+    /// Reads the next (up to) `max` point records without decoding them and
+    /// returns them: the file's own record bytes (decompressed for LAZ) in the
+    /// header's point format, with its scale and offset. Empty at the end of
+    /// the file. Unlike [`LasReader::read_chunk`], nothing is reinterpreted, so
+    /// records copied through [`LasWriter::write_records`] stay byte-identical
+    /// (the `las` crate's [`las::Point`] folds classification 12 into the
+    /// overlap flag, for instance).
+    ///
+    /// # Errors
+    /// [`Error::Las`] for a truncated or corrupt point record.
+    pub fn read_records(&mut self, max: usize) -> Result<&las::PointData> {
+        self.reader.fill_points(max as u64, &mut self.buffer).map_err(|e| las_error(&self.path, e))?;
+        Ok(&self.buffer)
+    }
+}
+
+/// The 32-bit integer of coordinate `v` under `t`, or `None` when it is not
+/// finite or out of range.
+fn quantize(v: Real, t: &las::Transform) -> Option<i32> {
+    let n = ((v - t.offset) / t.scale).round();
+    (n.is_finite() && n.abs() < Real::from(i32::MAX)).then_some(n as i32)
 }
 
 /// Reads the `x, y, z` of a LAS/LAZ file, keeping every `k`-th point so that at
@@ -422,7 +448,7 @@ impl LasWriter {
         builder.transforms = transforms;
         builder.generating_software = format!("tunnelscan {}", env!("CARGO_PKG_VERSION"));
         builder.point_padding.clear();
-        let keep = |v: &las::Vlr| !is_extra_bytes_vlr(v) && !(v.user_id == LASZIP_USER_ID && v.record_id == LASZIP_RECORD_ID);
+        let keep = |v: &las::Vlr| !is_extra_bytes_vlr(v) && (v.user_id != LASZIP_USER_ID || v.record_id != LASZIP_RECORD_ID);
         builder.vlrs.retain(keep);
         builder.evlrs.retain(keep);
         if !records.is_empty() {
@@ -483,13 +509,8 @@ impl LasWriter {
         }
         let t = &self.transforms;
         for (v, tr, axis) in [(point.x, &t.x, "x"), (point.y, &t.y, "y"), (point.z, &t.z, "z")] {
-            let n = ((v - tr.offset) / tr.scale).round();
-            if !(n.is_finite() && n.abs() < Real::from(i32::MAX)) {
-                return Err(Error::invalid(
-                    format!("{axis} of point {index}"),
-                    v,
-                    format!("is not representable with scale {} and offset {} (outside the expected bounds)", tr.scale, tr.offset),
-                ));
+            if quantize(v, tr).is_none() {
+                return Err(unrepresentable(axis, index, v, tr));
             }
         }
         if point.extra_bytes.len() != self.input_extra {
@@ -518,6 +539,43 @@ impl LasWriter {
             return Err(las_error(&self.path, e));
         }
         self.written += 1;
+        Ok(())
+    }
+
+    /// Writes point records verbatim: `records` must be in the template's
+    /// point format (compression aside) with this writer's scale and offset
+    /// ([`LasWriter::transforms`]), and the writer must add no extra
+    /// dimensions. The header's bounds and return counts are updated.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] when the writer adds extra dimensions or
+    /// the records' layout or transforms differ; [`Error::Las`]/[`Error::Io`]
+    /// from the writer. After a write error the output is abandoned.
+    pub fn write_records(&mut self, records: &las::PointData) -> Result<()> {
+        if !self.slots.is_empty() || self.output_extra != self.input_extra {
+            return Err(Error::invalid(
+                "LAS records",
+                self.path.display(),
+                "cannot be copied verbatim by a writer that adds extra dimensions",
+            ));
+        }
+        let Some(w) = self.writer.as_mut() else {
+            return Err(Error::invalid("LAS writer", self.path.display(), "was abandoned after an earlier error"));
+        };
+        let mut format = *records.format();
+        format.is_compressed = w.header().point_format().is_compressed;
+        if &format != w.header().point_format() || records.transforms() != &self.transforms {
+            return Err(Error::invalid(
+                "LAS records",
+                format!("format {} with {:?}", records.format(), records.transforms()),
+                format!("must match the output's format {} and {:?}", w.header().point_format(), self.transforms),
+            ));
+        }
+        if let Err(e) = w.write_points(records) {
+            self.abandon();
+            return Err(las_error(&self.path, e));
+        }
+        self.written += records.len() as u64;
         Ok(())
     }
 
@@ -568,6 +626,14 @@ impl Drop for LasWriter {
     }
 }
 
+fn unrepresentable(axis: &str, index: u64, v: Real, t: &las::Transform) -> Error {
+    Error::invalid(
+        format!("{axis} of point {index}"),
+        v,
+        format!("is not representable with scale {} and offset {} (outside the expected bounds)", t.scale, t.offset),
+    )
+}
+
 /// The header's bounds as points, when they describe a non-empty box.
 fn header_bounds(header: &las::Header) -> Option<(Point3, Point3)> {
     let b = header.bounds();
@@ -589,8 +655,9 @@ pub struct LasSummary {
 
 /// Applies `transform` (`x' = s R x + t`) to every point of `input` and writes
 /// `output` (LAZ if it ends in `.laz`), streaming in chunks and preserving every
-/// attribute (module docs). Offsets are placed near the transformed header
-/// bounds.
+/// attribute (module docs): the point records are copied byte for byte and
+/// only their `X, Y, Z` integers are rewritten. Offsets are placed near the
+/// transformed header bounds.
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] for a non-finite transform, a non-positive
@@ -621,16 +688,34 @@ pub fn transform_las(input: &Path, output: &Path, transform: &Transform) -> Resu
         out
     });
     let options = LasWriterOptions { bounds, ..Default::default() };
+    let input_t = *reader.header().transforms();
     let mut writer = LasWriter::create(output, reader.header(), &options)?;
-    let mut chunk = Vec::with_capacity(CHUNK_POINTS);
-    while reader.read_chunk(CHUNK_POINTS, &mut chunk)? > 0 {
-        for mut p in chunk.drain(..) {
-            let q = transform.apply(&Point3::new(p.x, p.y, p.z));
-            (p.x, p.y, p.z) = (q.x, q.y, q.z);
-            writer.write(p, &[])?;
-        }
-    }
     let t = *writer.transforms();
+    let mut index = 0u64;
+    loop {
+        let records = reader.read_records(CHUNK_POINTS)?;
+        if records.is_empty() {
+            break;
+        }
+        // Only the X, Y, Z integers (bytes 0..12 of every point format) change.
+        let mut bytes = records.raw_bytes().to_vec();
+        for record in bytes.chunks_exact_mut(records.record_len()) {
+            let raw = |k: usize| i32::from_le_bytes([record[4 * k], record[4 * k + 1], record[4 * k + 2], record[4 * k + 3]]);
+            let p = Point3::new(input_t.x.direct(raw(0)), input_t.y.direct(raw(1)), input_t.z.direct(raw(2)));
+            let q = transform.apply(&p);
+            for (k, (tr, axis)) in [(&t.x, "x"), (&t.y, "y"), (&t.z, "z")].into_iter().enumerate() {
+                let n = quantize(q[k], tr).ok_or_else(|| unrepresentable(axis, index, q[k], tr))?;
+                record[4 * k..4 * k + 4].copy_from_slice(&n.to_le_bytes());
+            }
+            index += 1;
+        }
+        let out = las::PointDataBuilder::new()
+            .with_format(*records.format())
+            .with_transforms(t)
+            .build_from_bytes(bytes)
+            .map_err(|e| las_error(output, e))?;
+        writer.write_records(&out)?;
+    }
     let points = writer.finish()?;
     Ok(LasSummary { points, scale: [t.x.scale, t.y.scale, t.z.scale], offset: [t.x.offset, t.y.offset, t.z.offset] })
 }
