@@ -238,3 +238,62 @@ fn las14_format7_with_extra_bytes_keeps_every_attribute() {
         laspy_check(&input, &output, &t);
     }
 }
+
+/// argv: input, output. The output holds every field of the input unchanged
+/// (x, y, z to half the output scale, which may be finer than the input's)
+/// plus `Station` = point index and `Deviation` = −index/1000 (doubles).
+const LASPY_CHECK_EXTRA: &str = r#"
+import sys
+import numpy as np
+import laspy
+a, b = laspy.read(sys.argv[1]), laspy.read(sys.argv[2])
+assert len(a.points) == len(b.points)
+for name in a.points.array.dtype.names:
+    if name in ("X", "Y", "Z"):
+        continue
+    assert a.points.array[name].tobytes() == b.points.array[name].tobytes(), "field %s differs" % name
+for k, axis in enumerate("xyz"):
+    assert np.abs(np.asarray(a[axis]) - np.asarray(b[axis])).max() <= b.header.scales[k] / 2 + 1e-9, axis
+i = np.arange(len(b.points), dtype=np.float64)
+assert b.points.array["Station"].dtype == np.float64
+assert np.array_equal(np.asarray(b["Station"]), i)
+assert np.array_equal(np.asarray(b["Deviation"]), -i / 1000.0)
+print("ok")
+"#;
+
+#[test]
+fn records_copied_with_new_extra_dimensions_keep_every_input_byte() {
+    use tunnelscan::io::las::{ExtraDimension, LasWriter, LasWriterOptions};
+    if !laspy_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in14.las");
+    let made = Command::new("python3").arg("-c").arg(LASPY_MAKE_14).arg(&input).output().expect("run python3");
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let output = dir.path().join("with-extra.laz");
+    let mut reader = LasReader::open(&input).unwrap();
+    let t = *reader.header().transforms();
+    let options = LasWriterOptions {
+        extra_dimensions: vec![ExtraDimension::new("Station", "chainage (m)"), ExtraDimension::new("Deviation", "(m)")],
+        ..Default::default()
+    };
+    let mut writer = LasWriter::create(&output, reader.header(), &options).unwrap();
+    let mut index = 0u32;
+    loop {
+        let records = reader.read_records(1000).unwrap();
+        if records.is_empty() {
+            break;
+        }
+        for (record, ((x, y), z)) in records.raw_bytes().chunks_exact(records.record_len()).zip(records.x().zip(records.y()).zip(records.z())) {
+            assert!((x - t.x.direct(i32::from_le_bytes(record[0..4].try_into().unwrap()))).abs() < 1e-9);
+            let i = Real::from(index);
+            writer.write_record(record, &Point3::new(x, y, z), &[i, -i / 1000.0]).unwrap();
+            index += 1;
+        }
+    }
+    assert!(writer.write_record(&[0u8; 3], &Point3::origin(), &[0.0, 0.0]).unwrap_err().to_string().contains("bytes"));
+    assert_eq!(writer.finish().unwrap(), 5000);
+    let out = Command::new("python3").arg("-c").arg(LASPY_CHECK_EXTRA).arg(&input).arg(&output).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}

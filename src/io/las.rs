@@ -114,7 +114,7 @@ impl LasReader {
     /// returns them: the file's own record bytes (decompressed for LAZ) in the
     /// header's point format, with its scale and offset. Empty at the end of
     /// the file. Unlike [`LasReader::read_chunk`], nothing is reinterpreted, so
-    /// records copied through [`LasWriter::write_records`] stay byte-identical
+    /// records copied through [`LasWriter::write_record`] stay byte-identical
     /// (the `las` crate's [`las::Point`] folds classification 12 into the
     /// overlap flag, for instance).
     ///
@@ -376,9 +376,16 @@ pub struct LasWriter {
     tmp: PathBuf,
     path: PathBuf,
     transforms: las::Vector<las::Transform>,
+    /// The output's point format, uncompressed (the record layout).
+    format: las::point::Format,
     input_extra: usize,
     output_extra: usize,
+    /// Bytes of a record before its extra bytes.
+    base_len: usize,
     slots: Vec<usize>,
+    /// Encoded output records not yet handed to the `las` writer.
+    buffer: Vec<u8>,
+    buffered: usize,
     written: u64,
 }
 
@@ -460,6 +467,8 @@ impl LasWriter {
             });
         }
         let header = builder.into_header().map_err(|e| las_error(path, e))?;
+        let mut format = *header.point_format();
+        format.is_compressed = false;
         let tmp = crate::io::temp_path(path);
         let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
         let discard = Arc::new(AtomicBool::new(false));
@@ -477,9 +486,13 @@ impl LasWriter {
             tmp,
             path: path.to_path_buf(),
             transforms,
+            format,
             input_extra,
             output_extra,
+            base_len: record_len - output_extra,
             slots,
+            buffer: Vec::with_capacity(CHUNK_POINTS * record_len),
+            buffered: 0,
             written: 0,
         })
     }
@@ -489,9 +502,11 @@ impl LasWriter {
         &self.transforms
     }
 
-    /// Writes one point; `extra` holds one value per
+    /// Writes one decoded point; `extra` holds one value per
     /// [`LasWriterOptions::extra_dimensions`], in order. The point's own
-    /// attributes must match the template's point format.
+    /// attributes must match the template's point format. The `las` crate's
+    /// decoding is not lossless (see [`LasReader::read_records`]); to copy
+    /// records exactly, use [`LasWriter::write_record`].
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for a wrong number of extra values, a
@@ -524,58 +539,104 @@ impl LasWriter {
         for (&slot, v) in self.slots.iter().zip(extra) {
             point.extra_bytes[slot..slot + 8].copy_from_slice(&v.to_le_bytes());
         }
-        let Some(w) = self.writer.as_mut() else {
-            return Err(Error::invalid("LAS writer", self.path.display(), "was abandoned after an earlier error"));
-        };
-        if !point.matches(w.header().point_format()) {
+        self.check_open()?;
+        if !point.matches(&self.format) {
             return Err(Error::invalid(
                 format!("attributes of point {index}"),
                 format!("{point:?}"),
-                format!("do not match point format {}", w.header().point_format()),
+                format!("do not match point format {}", self.format),
             ));
         }
-        if let Err(e) = w.write_point(point) {
-            self.abandon();
-            return Err(las_error(&self.path, e));
+        let raw = point.into_raw(&self.transforms).map_err(|e| las_error(&self.path, e))?;
+        raw.write_to(&mut self.buffer, &self.format).map_err(|e| las_error(&self.path, e))?;
+        self.record_done()
+    }
+
+    /// Writes one point record exactly as read by [`LasReader::read_records`]
+    /// from a file with the template's point format, with its `X, Y, Z` set
+    /// from `xyz` (quantized with [`LasWriter::transforms`]) and `extra`
+    /// holding one value per [`LasWriterOptions::extra_dimensions`]. Every
+    /// other byte, input extra bytes included, is copied unchanged.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a record of the wrong length, a wrong
+    /// number of extra values, or a coordinate that is not finite or outside
+    /// the representable range; [`Error::Las`]/[`Error::Io`] from the writer.
+    /// After a write error the output is abandoned.
+    pub fn write_record(&mut self, record: &[u8], xyz: &Point3, extra: &[Real]) -> Result<()> {
+        let index = self.written;
+        let input_len = self.base_len + self.input_extra;
+        if record.len() != input_len {
+            return Err(Error::invalid(
+                format!("record of point {index}"),
+                record.len(),
+                format!("must be {input_len} bytes, the template's point record length"),
+            ));
         }
-        self.written += 1;
+        if extra.len() != self.slots.len() {
+            return Err(Error::invalid(
+                "extra values",
+                extra.len(),
+                format!("point {index} needs one value per extra dimension ({})", self.slots.len()),
+            ));
+        }
+        let t = &self.transforms;
+        let mut ints = [0i32; 3];
+        for (k, (tr, axis)) in [(&t.x, "x"), (&t.y, "y"), (&t.z, "z")].into_iter().enumerate() {
+            ints[k] = quantize(xyz[k], tr).ok_or_else(|| unrepresentable(axis, index, xyz[k], tr))?;
+        }
+        self.check_open()?;
+        let start = self.buffer.len();
+        self.buffer.extend_from_slice(record);
+        // X, Y, Z are the first 12 bytes of every point format.
+        for (k, n) in ints.iter().enumerate() {
+            self.buffer[start + 4 * k..start + 4 * k + 4].copy_from_slice(&n.to_le_bytes());
+        }
+        self.buffer.resize(start + self.base_len + self.output_extra, 0);
+        let extra_start = start + self.base_len;
+        for (&slot, v) in self.slots.iter().zip(extra) {
+            self.buffer[extra_start + slot..extra_start + slot + 8].copy_from_slice(&v.to_le_bytes());
+        }
+        self.record_done()
+    }
+
+    fn check_open(&self) -> Result<()> {
+        if self.writer.is_none() {
+            return Err(Error::invalid("LAS writer", self.path.display(), "was abandoned after an earlier error"));
+        }
         Ok(())
     }
 
-    /// Writes point records verbatim: `records` must be in the template's
-    /// point format (compression aside) with this writer's scale and offset
-    /// ([`LasWriter::transforms`]), and the writer must add no extra
-    /// dimensions. The header's bounds and return counts are updated.
-    ///
-    /// # Errors
-    /// [`Error::InvalidParameter`] when the writer adds extra dimensions or
-    /// the records' layout or transforms differ; [`Error::Las`]/[`Error::Io`]
-    /// from the writer. After a write error the output is abandoned.
-    pub fn write_records(&mut self, records: &las::PointData) -> Result<()> {
-        if !self.slots.is_empty() || self.output_extra != self.input_extra {
-            return Err(Error::invalid(
-                "LAS records",
-                self.path.display(),
-                "cannot be copied verbatim by a writer that adds extra dimensions",
-            ));
+    /// Counts a record appended to the buffer, flushing a full chunk.
+    fn record_done(&mut self) -> Result<()> {
+        self.written += 1;
+        self.buffered += 1;
+        if self.buffered >= CHUNK_POINTS {
+            self.flush()?;
         }
-        let Some(w) = self.writer.as_mut() else {
-            return Err(Error::invalid("LAS writer", self.path.display(), "was abandoned after an earlier error"));
-        };
-        let mut format = *records.format();
-        format.is_compressed = w.header().point_format().is_compressed;
-        if &format != w.header().point_format() || records.transforms() != &self.transforms {
-            return Err(Error::invalid(
-                "LAS records",
-                format!("format {} with {:?}", records.format(), records.transforms()),
-                format!("must match the output's format {} and {:?}", w.header().point_format(), self.transforms),
-            ));
+        Ok(())
+    }
+
+    /// Hands the buffered records to the `las` writer (which also updates the
+    /// header's bounds and return counts).
+    fn flush(&mut self) -> Result<()> {
+        if self.buffered == 0 {
+            return Ok(());
         }
-        if let Err(e) = w.write_points(records) {
+        let bytes = std::mem::replace(&mut self.buffer, Vec::with_capacity(CHUNK_POINTS * (self.base_len + self.output_extra)));
+        self.buffered = 0;
+        let result = las::PointDataBuilder::new()
+            .with_format(self.format)
+            .with_transforms(self.transforms)
+            .build_from_bytes(bytes)
+            .and_then(|data| match self.writer.as_mut() {
+                Some(w) => w.write_points(&data),
+                None => Err(las::Error::ClosedWriter),
+            });
+        if let Err(e) = result {
             self.abandon();
             return Err(las_error(&self.path, e));
         }
-        self.written += records.len() as u64;
         Ok(())
     }
 
@@ -585,6 +646,7 @@ impl LasWriter {
     /// # Errors
     /// [`Error::Las`]/[`Error::Io`]; the temporary file is removed on error.
     pub fn finish(mut self) -> Result<u64> {
+        self.flush()?;
         let Some(mut w) = self.writer.take() else {
             return Err(Error::invalid("LAS writer", self.path.display(), "was abandoned after an earlier error"));
         };
@@ -691,30 +753,17 @@ pub fn transform_las(input: &Path, output: &Path, transform: &Transform) -> Resu
     let input_t = *reader.header().transforms();
     let mut writer = LasWriter::create(output, reader.header(), &options)?;
     let t = *writer.transforms();
-    let mut index = 0u64;
     loop {
         let records = reader.read_records(CHUNK_POINTS)?;
         if records.is_empty() {
             break;
         }
-        // Only the X, Y, Z integers (bytes 0..12 of every point format) change.
-        let mut bytes = records.raw_bytes().to_vec();
-        for record in bytes.chunks_exact_mut(records.record_len()) {
+        for record in records.raw_bytes().chunks_exact(records.record_len()) {
+            // X, Y, Z are the first three little-endian i32 of every point format.
             let raw = |k: usize| i32::from_le_bytes([record[4 * k], record[4 * k + 1], record[4 * k + 2], record[4 * k + 3]]);
             let p = Point3::new(input_t.x.direct(raw(0)), input_t.y.direct(raw(1)), input_t.z.direct(raw(2)));
-            let q = transform.apply(&p);
-            for (k, (tr, axis)) in [(&t.x, "x"), (&t.y, "y"), (&t.z, "z")].into_iter().enumerate() {
-                let n = quantize(q[k], tr).ok_or_else(|| unrepresentable(axis, index, q[k], tr))?;
-                record[4 * k..4 * k + 4].copy_from_slice(&n.to_le_bytes());
-            }
-            index += 1;
+            writer.write_record(record, &transform.apply(&p), &[])?;
         }
-        let out = las::PointDataBuilder::new()
-            .with_format(*records.format())
-            .with_transforms(t)
-            .build_from_bytes(bytes)
-            .map_err(|e| las_error(output, e))?;
-        writer.write_records(&out)?;
     }
     let points = writer.finish()?;
     Ok(LasSummary { points, scale: [t.x.scale, t.y.scale, t.z.scale], offset: [t.x.offset, t.y.offset, t.z.offset] })
