@@ -143,3 +143,38 @@ fn closest_points_of_the_surface_are_exact() {
         assert!(((got.point - p).norm() - got.distance).abs() < 1e-9);
     }
 }
+
+/// The project's own BIM model (paper arch swept in 5 m units along a
+/// straight alignment) used whole, as `tunnelscan model` writes it: extrados,
+/// intrados and the ring faces between units. A scan of the intrados still
+/// leaves the along-axis translation unobservable, and ICP keeps it.
+#[test]
+fn whole_lining_model_of_a_straight_tunnel_reports_the_axis_and_keeps_it() {
+    use tunnelscan::alignment::{Alignment, Pile};
+    use tunnelscan::model::{sweep as model_sweep, SweepOptions};
+    use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
+    let start = Point3::new(500_000.0, 4_100_000.0, 300.0);
+    let axis = Vector3::new(0.6, 0.8, 0.0);
+    let piles = (0..=3).map(|i| Pile { station: 20.0 * i as Real, point: start + axis * (20.0 * i as Real) }).collect();
+    let alignment = Alignment::new(piles).unwrap();
+    let model = model_sweep(&alignment, &ProfileTable::constant(Profile::Arch(ArchParams::PAPER)), &SweepOptions::default()).unwrap();
+    let mut rng = Rng::new(21);
+    let surface: Vec<Point3> = sample_surface(&model.intrados_mesh(), 10_000, &mut rng)
+        .into_iter()
+        .filter(|q| (2.0..58.0).contains(&(q - start).dot(&axis)))
+        .collect();
+    let truth = scanner_to_bim();
+    let scan = scan_of(&surface, &truth, 0.0, &mut rng);
+    let c = centroid(&surface);
+    let delta = misalignment(Vector3::new(0.1, -0.3, 1.0), 0.1, c, axis * 0.2 + Vector3::new(0.0, 0.0, 0.03));
+    let rep = refine_icp(&scan, &model.mesh, &truth.then(&delta), &IcpOptions::default()).unwrap();
+    // The ring faces between units are internal and left out of the surface.
+    assert!(MeshSurface::new(&model.mesh, 0.5).unwrap().internal_face_count() >= 2 * 11 * model.ring_len);
+    assert_eq!(rep.unobservable.len(), 1, "{:?}", rep.unobservable);
+    assert!(rep.unobservable[0].translation.normalize().dot(&axis).abs() > 0.9999);
+    for p in scan.iter().step_by(10) {
+        let d = rep.transform.apply(p) - truth.apply(p);
+        let along = d.dot(&axis);
+        assert!((d - axis * along).norm() < 1e-3 && (along - 0.2).abs() < 1e-3, "error {d:?}");
+    }
+}

@@ -12,11 +12,22 @@
 //! *Real-Time Collision Detection*, §5.1.5) decides. The result is exact, not an
 //! approximation by samples. Coordinates are stored relative to the mesh's first
 //! vertex, so georeferenced meshes lose no precision.
+//!
+//! **Internal faces.** Two triangles with the same three corners (to 0.1 µm)
+//! and opposite orientation are the shared face of two touching solids — the
+//! ring faces between consecutive lining units of a swept BIM model — which no
+//! scanner can see. Both are dropped: a scan point slightly off the intrados
+//! near a unit joint would otherwise match such a face, whose normal lies
+//! along the tunnel axis, and pull the fit along it.
 
 use crate::math::{Point3, Real, Vector3};
 use crate::mesh::TriMesh;
 use crate::{Error, Result};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use std::collections::HashMap;
+
+/// Grid of the corner comparison that finds internal faces, metres.
+const COINCIDENT: Real = 1e-7;
 
 /// Largest number of samples [`MeshSurface::new`] builds (about 1.3 GB of tree).
 const MAX_SAMPLES: usize = 50_000_000;
@@ -43,6 +54,7 @@ pub struct MeshSurface {
     sample_triangle: Vec<u32>,
     tree: ImmutableKdTree<Real, 3>,
     spacing: Real,
+    internal: usize,
 }
 
 impl std::fmt::Debug for MeshSurface {
@@ -51,13 +63,15 @@ impl std::fmt::Debug for MeshSurface {
             .field("triangles", &self.corners.len())
             .field("samples", &self.sample_triangle.len())
             .field("spacing", &self.spacing)
+            .field("internal", &self.internal)
             .finish()
     }
 }
 
 impl MeshSurface {
     /// Samples `mesh` every `spacing` metres and builds the k-d tree.
-    /// Degenerate (zero-area) triangles are skipped. A smaller spacing means a
+    /// Degenerate (zero-area) triangles and internal faces (module docs) are
+    /// skipped. A smaller spacing means a
     /// bigger tree and fewer candidate triangles per query; 0.2–1 m suits a
     /// tunnel lining.
     ///
@@ -77,6 +91,7 @@ impl MeshSurface {
         let mut mesh_index = Vec::with_capacity(mesh.triangles.len());
         let mut steps = Vec::with_capacity(mesh.triangles.len());
         let mut total = 0usize;
+        let internal = internal_faces(mesh, &origin);
         for (i, t) in mesh.triangles.iter().enumerate() {
             if let Some(&bad) = t.iter().find(|&&v| v as usize >= nv) {
                 return Err(Error::invalid(
@@ -91,6 +106,9 @@ impl MeshSurface {
             }
             let n = (c[1] - c[0]).cross(&(c[2] - c[0]));
             let Some(normal) = n.try_normalize(0.0) else { continue };
+            if internal.get(i).copied().unwrap_or(false) {
+                continue;
+            }
             let longest = (c[1] - c[0]).norm().max((c[2] - c[1]).norm()).max((c[0] - c[2]).norm());
             let m = ((longest / spacing).ceil() as usize).max(1);
             total = total.saturating_add((m + 1) * (m + 2) / 2);
@@ -123,7 +141,13 @@ impl MeshSurface {
         }
         let tree = ImmutableKdTree::new_from_slice(&samples)
             .map_err(|e| Error::Degenerate(format!("cannot build the k-d tree of mesh samples: {e:?}")))?;
-        Ok(MeshSurface { origin, corners, normals, mesh_index, sample_triangle, tree, spacing })
+        let internal = internal.iter().filter(|&&b| b).count();
+        Ok(MeshSurface { origin, corners, normals, mesh_index, sample_triangle, tree, spacing, internal })
+    }
+
+    /// Number of internal faces dropped (module docs).
+    pub fn internal_face_count(&self) -> usize {
+        self.internal
     }
 
     /// Number of triangles of positive area.
@@ -190,6 +214,42 @@ impl MeshSurface {
             distance,
         })
     }
+}
+
+/// Flags the triangles that are internal faces: paired with another triangle
+/// on the same corners (to [`COINCIDENT`]) of opposite orientation. Triangles
+/// with bad indices or non-finite corners are left to the caller's checks.
+fn internal_faces(mesh: &TriMesh, origin: &Vector3) -> Vec<bool> {
+    let nv = mesh.vertices.len();
+    let mut by_corners: HashMap<[i64; 9], Vec<usize>> = HashMap::new();
+    for (i, t) in mesh.triangles.iter().enumerate() {
+        if t.iter().any(|&v| v as usize >= nv) {
+            continue;
+        }
+        let mut key = [[0i64; 3]; 3];
+        for (slot, &v) in key.iter_mut().zip(t) {
+            let c = mesh.vertices[v as usize].coords - origin;
+            *slot = [c.x, c.y, c.z].map(|x| (x / COINCIDENT).round() as i64);
+        }
+        key.sort_unstable();
+        by_corners.entry(std::array::from_fn(|k| key[k / 3][k % 3])).or_default().push(i);
+    }
+    let normal = |i: usize| {
+        let [a, b, c] = mesh.triangle(i);
+        (b - a).cross(&(c - a))
+    };
+    let mut internal = vec![false; mesh.triangles.len()];
+    for group in by_corners.values().filter(|g| g.len() >= 2) {
+        for (k, &i) in group.iter().enumerate() {
+            for &j in &group[k + 1..] {
+                if !internal[i] && !internal[j] && normal(i).dot(&normal(j)) < 0.0 {
+                    internal[i] = true;
+                    internal[j] = true;
+                }
+            }
+        }
+    }
+    internal
 }
 
 /// Closest point to `p` on triangle `abc` (Ericson 2005, §5.1.5): classify `p`
@@ -268,6 +328,24 @@ mod tests {
         assert!((hit.normal - Vector3::z()).norm() < 1e-12);
         assert!(s.closest_point(&Point3::new(0.5, 0.5, 3.0), 1.0).is_none());
         assert!(s.closest_point(&Point3::new(Real::NAN, 0.0, 0.0), 1.0).is_none());
+    }
+
+    #[test]
+    fn coincident_opposite_faces_are_dropped_as_internal() {
+        // Triangle 0 and 1 share corners with opposite winding (the joint of
+        // two solids); triangle 2 is the same face again with the first's
+        // winding, one unit up, and stays.
+        let v = |x: Real, y: Real, z: Real| Point3::new(x, y, z);
+        let mesh = TriMesh {
+            vertices: vec![v(0., 0., 0.), v(2., 0., 0.), v(0., 2., 0.), v(2., 0., 0.), v(0., 0., 0.), v(0., 2., 0.), v(0., 0., 1.), v(2., 0., 1.), v(0., 2., 1.)],
+            triangles: vec![[0, 1, 2], [3, 4, 5], [6, 7, 8]],
+        };
+        let s = MeshSurface::new(&mesh, 0.5).unwrap();
+        assert_eq!(s.internal_face_count(), 2);
+        assert_eq!(s.triangle_count(), 1);
+        let hit = s.closest_point(&Point3::new(0.5, 0.5, 0.1), 2.0).unwrap();
+        assert_eq!(hit.triangle, 2);
+        assert!((hit.distance - 0.9).abs() < 1e-12);
     }
 
     #[test]
