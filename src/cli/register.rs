@@ -48,9 +48,10 @@ use tunnelscan::registration::{
 ///
 /// --icp then refines the pair-based transform by point-to-plane ICP of the
 /// --scan points against the --model surface (OBJ or PLY, BIM frame). The model
-/// may be the whole lining (intrados, extrados, end caps): each scan point is
-/// matched to the nearest surface within --icp-max-distance, which inside the
-/// tunnel is the intrados. Motions the surface cannot fix (sliding along a
+/// may be the whole lining as `tunnelscan model` writes it (intrados, extrados,
+/// unit end faces; faces shared by adjacent units are ignored): each scan point
+/// is matched to the nearest surface within --icp-max-distance, which inside
+/// the tunnel is the intrados. Motions the surface cannot fix (sliding along a
 /// straight tunnel) are reported under "icp.unobservable" and keep their
 /// pair-based value. With --icp, --apply uses the refined "icp.matrix".
 ///
