@@ -9,7 +9,8 @@
 //!
 //! Columns are found by header name (case-insensitive, any order; other
 //! columns are ignored); `weight` is optional and defaults to 1 when the column
-//! or the cell is empty. Cells are trimmed; lines starting with `#` are comments.
+//! or the cell is empty. Cells are trimmed; lines starting with `#` are comments;
+//! a leading UTF-8 byte-order mark is ignored.
 //! Every error names the file and the 1-based line.
 
 use crate::math::{Point3, Real};
@@ -45,6 +46,8 @@ pub fn read_pairs(path: &Path) -> Result<Vec<ControlPair>> {
 /// # Errors
 /// As [`read_pairs`].
 pub fn parse_pairs(text: &str, path: &Path) -> Result<Vec<ControlPair>> {
+    // Spreadsheets often save CSV with a UTF-8 byte-order mark.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
@@ -166,6 +169,12 @@ mod tests {
         assert!(e.contains("no control pairs"), "{e}");
         let e = parse("id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z\n,1,2,3,4,5,6\n").unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains("'id'"), "{e}");
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_ignored() {
+        let p = parse("\u{feff}id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z\nA,1,2,3,4,5,6\n").unwrap();
+        assert_eq!(p[0].id, "A");
     }
 
     #[test]

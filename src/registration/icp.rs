@@ -212,7 +212,8 @@ struct Match {
 /// sums are taken in scan order, so results are reproducible.
 ///
 /// # Errors
-/// - [`Error::InvalidParameter`] for an option out of range;
+/// - [`Error::InvalidParameter`] for an option out of range or a non-finite
+///   initial transform;
 /// - [`Error::Degenerate`] when fewer than [`IcpOptions::min_correspondences`]
 ///   scan points lie within [`IcpOptions::max_distance`] of the surface, or the
 ///   surface fixes no direction at all;
@@ -225,6 +226,13 @@ pub fn refine_icp_on(
     options: &IcpOptions,
 ) -> Result<IcpReport> {
     options.validate()?;
+    let finite = crate::math::all_finite(initial.rotation.as_slice())
+        && crate::math::all_finite(initial.translation.as_slice())
+        && initial.scale.is_finite()
+        && initial.scale > 0.0;
+    if !finite {
+        return Err(Error::invalid("initial transform", format!("{:?}", initial.to_pdal_matrix()), "must be finite with scale > 0"));
+    }
     let mut current = *initial;
     let mut initial_rms = None;
     for iteration in 1..=options.max_iterations {
