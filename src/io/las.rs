@@ -9,9 +9,13 @@
 //! id, GPS time, colour, NIR, waveform packet, extra bytes) and rewrites only
 //! its `X, Y, Z` integers; it works on the raw records because the `las`
 //! crate's decoded [`las::Point`] is not lossless (classification 12 becomes
-//! the overlap flag in point formats 6–10). The header keeps the version, point
+//! the overlap flag in point formats 6–10). Any command that adds dimensions to
+//! a cloud can do the same: [`LasReader::read_records`] then
+//! [`LasWriter::write_record`] (new `x, y, z`, extra values). The header keeps
+//! the version, point
 //! format, GPS time type, GUID, file source id, system identifier, date and every
-//! VLR/EVLR (CRS records are copied as they are: after a scan→BIM transform the
+//! VLR/EVLR (the `las` crate sets the WKT bit of the global encoding, which
+//! LAS 1.4 requires with formats 6–10; CRS records are copied as they are: after a scan→BIM transform the
 //! points are in the BIM's frame, so re-assign the CRS if that frame differs).
 //! The LASzip record is rebuilt, and the output is compressed when its name ends
 //! in `.laz`.
