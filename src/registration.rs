@@ -42,9 +42,12 @@
 //! [`RegistrationOptions::collinear_tolerance`]), leave the rotation about that
 //! line free or fixed only by noise, and are refused. A long tunnel makes
 //! the roll about its axis weakly determined: a warning is issued when
-//! `σ2/σ1 <` [`RegistrationOptions::weak_roll_ratio`] or the RMS distance of the
-//! pairs from the principal axis, `sqrt((σ2² + σ3²)/n)`, is below
-//! [`RegistrationOptions::weak_roll_spread`].
+//! `σ2/σ1 <` [`RegistrationOptions::weak_roll_ratio`], or when the pairs are
+//! elongated (`σ2/σ1 <` [`RegistrationOptions::elongation_ratio`]) and their RMS
+//! distance from the principal axis, `sqrt((σ2² + σ3²)/n)`, is below
+//! [`RegistrationOptions::weak_roll_spread`] (a short stretch of tunnel with
+//! all pairs near its axis; a compact object such as PCL's bunny is not
+//! elongated and is not warned about).
 //!
 //! All arithmetic is `f64`; centroids are accumulated relative to the first
 //! pair so georeferenced coordinates (x ≈ 500 000 m) lose no precision.
@@ -280,9 +283,13 @@ pub struct RegistrationOptions {
     /// Warn that the roll about the principal axis is weakly determined when
     /// `σ2/σ1` is below this (default `1e-2`).
     pub weak_roll_ratio: Real,
-    /// Warn likewise when the RMS distance of the pairs from their principal
-    /// axis is below this, metres (default 0.3).
+    /// Warn likewise when the pairs are elongated (see
+    /// [`RegistrationOptions::elongation_ratio`]) and their RMS distance from
+    /// their principal axis is below this, metres (default 0.3).
     pub weak_roll_spread: Real,
+    /// Pairs with `σ2/σ1` below this count as elongated (along a tunnel) for
+    /// the [`RegistrationOptions::weak_roll_spread`] test (default 0.1).
+    pub elongation_ratio: Real,
     /// Which residuals are flagged (plain fit: as warnings) or rejected
     /// ([`register_robust`]).
     pub outlier: OutlierRule,
@@ -297,6 +304,7 @@ impl Default for RegistrationOptions {
             collinear_tolerance: 1e-3,
             weak_roll_ratio: 1e-2,
             weak_roll_spread: 0.3,
+            elongation_ratio: 0.1,
             outlier: OutlierRule::default(),
             svd_max_iterations: 1000,
         }
@@ -314,6 +322,7 @@ impl RegistrationOptions {
         };
         unit("collinear_tolerance", self.collinear_tolerance)?;
         unit("weak_roll_ratio", self.weak_roll_ratio)?;
+        unit("elongation_ratio", self.elongation_ratio)?;
         if !(self.weak_roll_spread.is_finite() && self.weak_roll_spread >= 0.0) {
             return Err(Error::invalid("weak_roll_spread", self.weak_roll_spread, "must be finite and ≥ 0 (metres)"));
         }
@@ -520,7 +529,8 @@ fn report(pairs: &[ControlPair], used: &[bool], options: &RegistrationOptions) -
     let roll_info = (s2 * s2 + s3 * s3).sqrt();
     let roll_std_dev = if roll_info > 0.0 { sigma0 / roll_info } else { Real::INFINITY };
     let mut warnings = Vec::new();
-    let weak = ratio < options.weak_roll_ratio || perpendicular_spread < options.weak_roll_spread;
+    let weak = ratio < options.weak_roll_ratio
+        || (ratio < options.elongation_ratio && perpendicular_spread < options.weak_roll_spread);
     if weak {
         let a = sol.principal_axis;
         warnings.push(format!(

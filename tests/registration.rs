@@ -173,6 +173,9 @@ fn pcl_bun4_transform_is_recovered() {
     }
     assert!(reg.rms < 1e-12 && reg.max_residual < 1e-12);
     assert!((reg.det - 1.0).abs() < 1e-12 && !reg.reflection_corrected);
+    // A compact object is not a tunnel: no weak-roll warning for its size.
+    assert_eq!(reg.conditioning.verdict, Verdict::Good);
+    assert!(reg.warnings.is_empty(), "{:?}", reg.warnings);
 }
 
 const SIGMA: Real = 0.002;
@@ -371,6 +374,16 @@ fn pairs_close_to_the_tunnel_axis_warn_that_the_roll_is_weak() {
     for k in 0..3 {
         assert!((reg.singular_values[k] - want[k]).abs() < 1e-9 * want[0], "{:?} vs {want:?}", reg.singular_values);
     }
+    // A 20 m stretch with all pairs within 0.2 m of its axis warns on the spread.
+    let short: Vec<ControlPair> = (0..6)
+        .map(|i| {
+            let b = Point3::new(4.0 * i as Real, 0.2 * (i % 2) as Real, 0.2 * ((i / 2) % 2) as Real);
+            ControlPair::new(format!("S{i}"), b, b)
+        })
+        .collect();
+    let reg = register(&short, &RegistrationOptions::default()).unwrap();
+    assert!(reg.conditioning.ratio > RegistrationOptions::default().weak_roll_ratio);
+    assert_eq!(reg.conditioning.verdict, Verdict::WeakRoll, "{:?}", reg.conditioning);
     // Well spread pairs do not warn.
     let good = register(&pairs_from(&tunnel_control_points(), &scanner_to_bim()), &RegistrationOptions::default()).unwrap();
     assert_eq!(good.conditioning.verdict, Verdict::Good);
