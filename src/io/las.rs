@@ -4,12 +4,18 @@
 //! (eq. 8 and the rotation of eq. 7) to every point.
 //!
 //! # What is preserved
-//! Every per-point attribute the `las` crate decodes (intensity, returns,
-//! classification and flags, scan angle and direction, user data, point source
-//! id, GPS time, colour, NIR, waveform packet, existing extra bytes) is copied
-//! unchanged; only `x, y, z` are rewritten. The header keeps the version, point
+//! [`transform_las`] copies every point record byte for byte (intensity,
+//! returns, classification and all flags, scan angle, user data, point source
+//! id, GPS time, colour, NIR, waveform packet, extra bytes) and rewrites only
+//! its `X, Y, Z` integers; it works on the raw records because the `las`
+//! crate's decoded [`las::Point`] is not lossless (classification 12 becomes
+//! the overlap flag in point formats 6–10). Any command that adds dimensions to
+//! a cloud can do the same: [`LasReader::read_records`] then
+//! [`LasWriter::write_record`] (new `x, y, z`, extra values). The header keeps
+//! the version, point
 //! format, GPS time type, GUID, file source id, system identifier, date and every
-//! VLR/EVLR (CRS records are copied as they are: after a scan→BIM transform the
+//! VLR/EVLR (the `las` crate sets the WKT bit of the global encoding, which
+//! LAS 1.4 requires with formats 6–10; CRS records are copied as they are: after a scan→BIM transform the
 //! points are in the BIM's frame, so re-assign the CRS if that frame differs).
 //! The LASzip record is rebuilt, and the output is compressed when its name ends
 //! in `.laz`.
@@ -105,6 +111,30 @@ impl LasReader {
         }
         Ok(out.len())
     }
+}
+
+impl LasReader {
+    /// Reads the next (up to) `max` point records without decoding them and
+    /// returns them: the file's own record bytes (decompressed for LAZ) in the
+    /// header's point format, with its scale and offset. Empty at the end of
+    /// the file. Unlike [`LasReader::read_chunk`], nothing is reinterpreted, so
+    /// records copied through [`LasWriter::write_record`] stay byte-identical
+    /// (the `las` crate's [`las::Point`] folds classification 12 into the
+    /// overlap flag, for instance).
+    ///
+    /// # Errors
+    /// [`Error::Las`] for a truncated or corrupt point record.
+    pub fn read_records(&mut self, max: usize) -> Result<&las::PointData> {
+        self.reader.fill_points(max as u64, &mut self.buffer).map_err(|e| las_error(&self.path, e))?;
+        Ok(&self.buffer)
+    }
+}
+
+/// The 32-bit integer of coordinate `v` under `t`, or `None` when it is not
+/// finite or out of range.
+fn quantize(v: Real, t: &las::Transform) -> Option<i32> {
+    let n = ((v - t.offset) / t.scale).round();
+    (n.is_finite() && n.abs() < Real::from(i32::MAX)).then_some(n as i32)
 }
 
 /// Reads the `x, y, z` of a LAS/LAZ file, keeping every `k`-th point so that at
@@ -350,9 +380,16 @@ pub struct LasWriter {
     tmp: PathBuf,
     path: PathBuf,
     transforms: las::Vector<las::Transform>,
+    /// The output's point format, uncompressed (the record layout).
+    format: las::point::Format,
     input_extra: usize,
     output_extra: usize,
+    /// Bytes of a record before its extra bytes.
+    base_len: usize,
     slots: Vec<usize>,
+    /// Encoded output records not yet handed to the `las` writer.
+    buffer: Vec<u8>,
+    buffered: usize,
     written: u64,
 }
 
@@ -422,7 +459,7 @@ impl LasWriter {
         builder.transforms = transforms;
         builder.generating_software = format!("tunnelscan {}", env!("CARGO_PKG_VERSION"));
         builder.point_padding.clear();
-        let keep = |v: &las::Vlr| !is_extra_bytes_vlr(v) && !(v.user_id == LASZIP_USER_ID && v.record_id == LASZIP_RECORD_ID);
+        let keep = |v: &las::Vlr| !is_extra_bytes_vlr(v) && (v.user_id != LASZIP_USER_ID || v.record_id != LASZIP_RECORD_ID);
         builder.vlrs.retain(keep);
         builder.evlrs.retain(keep);
         if !records.is_empty() {
@@ -434,6 +471,8 @@ impl LasWriter {
             });
         }
         let header = builder.into_header().map_err(|e| las_error(path, e))?;
+        let mut format = *header.point_format();
+        format.is_compressed = false;
         let tmp = crate::io::temp_path(path);
         let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
         let discard = Arc::new(AtomicBool::new(false));
@@ -451,9 +490,13 @@ impl LasWriter {
             tmp,
             path: path.to_path_buf(),
             transforms,
+            format,
             input_extra,
             output_extra,
+            base_len: record_len - output_extra,
             slots,
+            buffer: Vec::with_capacity(CHUNK_POINTS * record_len),
+            buffered: 0,
             written: 0,
         })
     }
@@ -463,9 +506,11 @@ impl LasWriter {
         &self.transforms
     }
 
-    /// Writes one point; `extra` holds one value per
+    /// Writes one decoded point; `extra` holds one value per
     /// [`LasWriterOptions::extra_dimensions`], in order. The point's own
-    /// attributes must match the template's point format.
+    /// attributes must match the template's point format. The `las` crate's
+    /// decoding is not lossless (see [`LasReader::read_records`]); to copy
+    /// records exactly, use [`LasWriter::write_record`].
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for a wrong number of extra values, a
@@ -483,13 +528,8 @@ impl LasWriter {
         }
         let t = &self.transforms;
         for (v, tr, axis) in [(point.x, &t.x, "x"), (point.y, &t.y, "y"), (point.z, &t.z, "z")] {
-            let n = ((v - tr.offset) / tr.scale).round();
-            if !(n.is_finite() && n.abs() < Real::from(i32::MAX)) {
-                return Err(Error::invalid(
-                    format!("{axis} of point {index}"),
-                    v,
-                    format!("is not representable with scale {} and offset {} (outside the expected bounds)", tr.scale, tr.offset),
-                ));
+            if quantize(v, tr).is_none() {
+                return Err(unrepresentable(axis, index, v, tr));
             }
         }
         if point.extra_bytes.len() != self.input_extra {
@@ -503,21 +543,104 @@ impl LasWriter {
         for (&slot, v) in self.slots.iter().zip(extra) {
             point.extra_bytes[slot..slot + 8].copy_from_slice(&v.to_le_bytes());
         }
-        let Some(w) = self.writer.as_mut() else {
-            return Err(Error::invalid("LAS writer", self.path.display(), "was abandoned after an earlier error"));
-        };
-        if !point.matches(w.header().point_format()) {
+        self.check_open()?;
+        if !point.matches(&self.format) {
             return Err(Error::invalid(
                 format!("attributes of point {index}"),
                 format!("{point:?}"),
-                format!("do not match point format {}", w.header().point_format()),
+                format!("do not match point format {}", self.format),
             ));
         }
-        if let Err(e) = w.write_point(point) {
+        let raw = point.into_raw(&self.transforms).map_err(|e| las_error(&self.path, e))?;
+        raw.write_to(&mut self.buffer, &self.format).map_err(|e| las_error(&self.path, e))?;
+        self.record_done()
+    }
+
+    /// Writes one point record exactly as read by [`LasReader::read_records`]
+    /// from a file with the template's point format, with its `X, Y, Z` set
+    /// from `xyz` (quantized with [`LasWriter::transforms`]) and `extra`
+    /// holding one value per [`LasWriterOptions::extra_dimensions`]. Every
+    /// other byte, input extra bytes included, is copied unchanged.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a record of the wrong length, a wrong
+    /// number of extra values, or a coordinate that is not finite or outside
+    /// the representable range; [`Error::Las`]/[`Error::Io`] from the writer.
+    /// After a write error the output is abandoned.
+    pub fn write_record(&mut self, record: &[u8], xyz: &Point3, extra: &[Real]) -> Result<()> {
+        let index = self.written;
+        let input_len = self.base_len + self.input_extra;
+        if record.len() != input_len {
+            return Err(Error::invalid(
+                format!("record of point {index}"),
+                record.len(),
+                format!("must be {input_len} bytes, the template's point record length"),
+            ));
+        }
+        if extra.len() != self.slots.len() {
+            return Err(Error::invalid(
+                "extra values",
+                extra.len(),
+                format!("point {index} needs one value per extra dimension ({})", self.slots.len()),
+            ));
+        }
+        let t = &self.transforms;
+        let mut ints = [0i32; 3];
+        for (k, (tr, axis)) in [(&t.x, "x"), (&t.y, "y"), (&t.z, "z")].into_iter().enumerate() {
+            ints[k] = quantize(xyz[k], tr).ok_or_else(|| unrepresentable(axis, index, xyz[k], tr))?;
+        }
+        self.check_open()?;
+        let start = self.buffer.len();
+        self.buffer.extend_from_slice(record);
+        // X, Y, Z are the first 12 bytes of every point format.
+        for (k, n) in ints.iter().enumerate() {
+            self.buffer[start + 4 * k..start + 4 * k + 4].copy_from_slice(&n.to_le_bytes());
+        }
+        self.buffer.resize(start + self.base_len + self.output_extra, 0);
+        let extra_start = start + self.base_len;
+        for (&slot, v) in self.slots.iter().zip(extra) {
+            self.buffer[extra_start + slot..extra_start + slot + 8].copy_from_slice(&v.to_le_bytes());
+        }
+        self.record_done()
+    }
+
+    fn check_open(&self) -> Result<()> {
+        if self.writer.is_none() {
+            return Err(Error::invalid("LAS writer", self.path.display(), "was abandoned after an earlier error"));
+        }
+        Ok(())
+    }
+
+    /// Counts a record appended to the buffer, flushing a full chunk.
+    fn record_done(&mut self) -> Result<()> {
+        self.written += 1;
+        self.buffered += 1;
+        if self.buffered >= CHUNK_POINTS {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Hands the buffered records to the `las` writer (which also updates the
+    /// header's bounds and return counts).
+    fn flush(&mut self) -> Result<()> {
+        if self.buffered == 0 {
+            return Ok(());
+        }
+        let bytes = std::mem::replace(&mut self.buffer, Vec::with_capacity(CHUNK_POINTS * (self.base_len + self.output_extra)));
+        self.buffered = 0;
+        let result = las::PointDataBuilder::new()
+            .with_format(self.format)
+            .with_transforms(self.transforms)
+            .build_from_bytes(bytes)
+            .and_then(|data| match self.writer.as_mut() {
+                Some(w) => w.write_points(&data),
+                None => Err(las::Error::ClosedWriter),
+            });
+        if let Err(e) = result {
             self.abandon();
             return Err(las_error(&self.path, e));
         }
-        self.written += 1;
         Ok(())
     }
 
@@ -527,6 +650,7 @@ impl LasWriter {
     /// # Errors
     /// [`Error::Las`]/[`Error::Io`]; the temporary file is removed on error.
     pub fn finish(mut self) -> Result<u64> {
+        self.flush()?;
         let Some(mut w) = self.writer.take() else {
             return Err(Error::invalid("LAS writer", self.path.display(), "was abandoned after an earlier error"));
         };
@@ -568,6 +692,14 @@ impl Drop for LasWriter {
     }
 }
 
+fn unrepresentable(axis: &str, index: u64, v: Real, t: &las::Transform) -> Error {
+    Error::invalid(
+        format!("{axis} of point {index}"),
+        v,
+        format!("is not representable with scale {} and offset {} (outside the expected bounds)", t.scale, t.offset),
+    )
+}
+
 /// The header's bounds as points, when they describe a non-empty box.
 fn header_bounds(header: &las::Header) -> Option<(Point3, Point3)> {
     let b = header.bounds();
@@ -589,8 +721,9 @@ pub struct LasSummary {
 
 /// Applies `transform` (`x' = s R x + t`) to every point of `input` and writes
 /// `output` (LAZ if it ends in `.laz`), streaming in chunks and preserving every
-/// attribute (module docs). Offsets are placed near the transformed header
-/// bounds.
+/// attribute (module docs): the point records are copied byte for byte and
+/// only their `X, Y, Z` integers are rewritten. Offsets are placed near the
+/// transformed header bounds.
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] for a non-finite transform, a non-positive
@@ -621,16 +754,21 @@ pub fn transform_las(input: &Path, output: &Path, transform: &Transform) -> Resu
         out
     });
     let options = LasWriterOptions { bounds, ..Default::default() };
+    let input_t = *reader.header().transforms();
     let mut writer = LasWriter::create(output, reader.header(), &options)?;
-    let mut chunk = Vec::with_capacity(CHUNK_POINTS);
-    while reader.read_chunk(CHUNK_POINTS, &mut chunk)? > 0 {
-        for mut p in chunk.drain(..) {
-            let q = transform.apply(&Point3::new(p.x, p.y, p.z));
-            (p.x, p.y, p.z) = (q.x, q.y, q.z);
-            writer.write(p, &[])?;
+    let t = *writer.transforms();
+    loop {
+        let records = reader.read_records(CHUNK_POINTS)?;
+        if records.is_empty() {
+            break;
+        }
+        for record in records.raw_bytes().chunks_exact(records.record_len()) {
+            // X, Y, Z are the first three little-endian i32 of every point format.
+            let raw = |k: usize| i32::from_le_bytes([record[4 * k], record[4 * k + 1], record[4 * k + 2], record[4 * k + 3]]);
+            let p = Point3::new(input_t.x.direct(raw(0)), input_t.y.direct(raw(1)), input_t.z.direct(raw(2)));
+            writer.write_record(record, &transform.apply(&p), &[])?;
         }
     }
-    let t = *writer.transforms();
     let points = writer.finish()?;
     Ok(LasSummary { points, scale: [t.x.scale, t.y.scale, t.z.scale], offset: [t.x.offset, t.y.offset, t.z.offset] })
 }
