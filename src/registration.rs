@@ -607,6 +607,31 @@ fn order_statistic(values: &[Real], k: usize) -> Real {
 /// The weighted closed-form solution (paper eqs. 1–8 with the reflection fix and
 /// optional scale). `collinear_tolerance` is the `σ2/σ1` below which the
 /// points are refused. Inputs are validated by the caller.
+/// Newton steps on SO(3) that maximise `F(R) = tr(R H)` from the SVD's
+/// rotation. nalgebra's 3×3 SVD can lose digits when `H` is nearly rank one
+/// (pairs close to a line, as in long tunnels: 1e-3 rad on pairs 3 cm off a
+/// 100 m line); two steps restore full precision. With `R ← R exp([φ]×)` and
+/// `M = H R`: the gradient is `g = (M₁₂ − M₂₁, M₂₀ − M₀₂, M₀₁ − M₁₀)` and the
+/// Hessian `sym(M) − tr(M) I`, so `φ = (tr(M) I − sym(M))⁻¹ g`. A step that
+/// does not raise `F` is not taken.
+fn polish_rotation(mut rotation: Matrix3, h: &Matrix3) -> Matrix3 {
+    for _ in 0..2 {
+        let m = h * rotation;
+        let g = Vector3::new(m[(1, 2)] - m[(2, 1)], m[(2, 0)] - m[(0, 2)], m[(0, 1)] - m[(1, 0)]);
+        let hessian = Matrix3::identity() * m.trace() - (m + m.transpose()) * 0.5;
+        let Some(phi) = hessian.lu().solve(&g) else { break };
+        if !crate::math::all_finite(phi.as_slice()) {
+            break;
+        }
+        let next = rotation * nalgebra::Rotation3::new(phi).into_inner();
+        if (next * h).trace() < (rotation * h).trace() {
+            break;
+        }
+        rotation = next;
+    }
+    rotation
+}
+
 fn solve(
     src: &[Point3],
     dst: &[Point3],
@@ -663,10 +688,10 @@ fn solve(
     // descending order, so D flips the least significant direction.
     let d = if (v * u.transpose()).determinant() < 0.0 { -1.0 } else { 1.0 };
     let dm = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d));
-    let rotation = v * dm * u.transpose();
-    let sv = svd.singular_values;
+    let rotation = polish_rotation(v * dm * u.transpose(), &h);
     let scale = if options.estimate_scale {
-        let s = (sv[0] + sv[1] + d * sv[2]) / sum_sq_src;
+        // tr(R H) = σ1 + σ2 + d σ3 at the optimum (Umeyama 1991, eq. 42).
+        let s = (rotation * h).trace() / sum_sq_src;
         if !(s.is_finite() && s > 0.0) {
             return Err(Error::Degenerate(format!("estimated scale {s} is not positive")));
         }

@@ -71,12 +71,10 @@ if(TUNNELSCAN_PCL_FOUND)
   add_test(NAME pcl_svd_agreement
     COMMAND pcl_svd_agreement "${TUNNELSCAN_SHARED_DATA}/pcl/bun0.pcd" "${TUNNELSCAN_SHARED_DATA}/pcl/bun4.pcd")
 
-  # Disabled until the registration's 3×3 SVD is as accurate as PCL's on
-  # near-collinear pairs (σ2/σ1 ≈ 1e-3: tunnelscan is 3e-8..6e-7 from a
-  # long-double reference, PCL 6e-15..6e-11). Run it with
-  # `ctest -R ill_conditioned` after removing DISABLED.
+  # Near-collinear pairs (σ2/σ1 ≈ 1e-3, pairs within centimetres of a 100 m
+  # line): the case where a plain 3×3 SVD loses digits; registration polishes
+  # its rotation by Newton steps on SO(3) to agree with PCL's Jacobi SVD.
   add_test(NAME pcl_svd_agreement_ill_conditioned COMMAND pcl_svd_agreement --ill-conditioned)
-  set_tests_properties(pcl_svd_agreement_ill_conditioned PROPERTIES DISABLED TRUE)
 
   add_executable(pcl_svd_benchmark cpp/pcl_svd_benchmark.cpp)
   target_link_libraries(pcl_svd_benchmark PRIVATE tunnelscan::tunnelscan ${PCL_LIBRARIES})

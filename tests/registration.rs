@@ -415,3 +415,28 @@ fn too_few_duplicated_or_non_finite_pairs_are_refused_by_name() {
         assert!(msg.contains("'P4'"), "{msg}");
     }
 }
+
+/// Pairs 0.3–1 m off a 515 m line (σ2/σ1 ≈ 1e-3, just accepted): the nearly
+/// rank-one cross-covariance where a plain 3×3 SVD loses digits; the rotation
+/// must still be exact to 1e-9 (PCL's Jacobi SVD is; see the ctest
+/// `pcl_svd_agreement_ill_conditioned`).
+#[test]
+fn nearly_collinear_exact_pairs_are_recovered_to_full_precision() {
+    let truth = scanner_to_bim();
+    for spread in [0.3, 0.5, 1.0] {
+        let pairs: Vec<ControlPair> = (0..12)
+            .map(|i| {
+                let s = TUNNEL_LENGTH * i as Real / 11.0;
+                let (du, dv) = [(spread, 0.0), (0.0, spread), (-spread, 0.0), (0.0, -spread)][i % 4];
+                let b = Point3::new(512_000.0 + s, 4_113_000.0 + 0.01 * s + du, 312.0 + dv);
+                ControlPair::new(format!("C{i}"), truth.inverse().apply(&b), b)
+            })
+            .collect();
+        let reg = register(&pairs, &RegistrationOptions::default()).unwrap();
+        let err = (reg.transform.rotation - truth.rotation).amax();
+        assert!(err < 1e-9, "spread {spread}: rotation error {err:e}");
+        for p in &pairs {
+            assert!((reg.transform.apply(&p.scan) - p.bim).norm() < 1e-7, "spread {spread}");
+        }
+    }
+}
