@@ -1,0 +1,183 @@
+#include "TunnelRegisterFilter.hpp"
+#include "TunnelscanAbi.hpp"
+
+#include <pdal/PointView.hpp>
+#include <pdal/util/ProgramArgs.hpp>
+
+#include <algorithm>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <vector>
+
+namespace pdal
+{
+
+static StaticPluginInfo const s_info
+{
+    "filters.tunnelregister",
+    "Registers the scan onto the BIM model: the rigid (optionally scaled) "
+    "transform from control pairs by SVD, applied to every point (tunnelscan)",
+    "https://github.com/tunnelscan/tunnelscan#pdal-plugin"
+};
+
+CREATE_SHARED_STAGE(TunnelRegisterFilter, s_info)
+
+namespace
+{
+// Points per C ABI call in standard mode.
+constexpr size_t kBatch = 65536;
+
+std::string pairId(const tunnelscan_registration* r, size_t i)
+{
+    char buf[256];
+    size_t n = 0;
+    tunnelscan_registration_pair_id(r, i, buf, sizeof buf, &n);
+    return std::string(buf);
+}
+}
+
+struct TunnelRegisterArgs
+{
+    std::string pairs;
+    bool robust = false;
+    bool scale = false;
+    tunnelscan_abi::Registration registration;
+    std::vector<double> xyz;
+};
+
+TunnelRegisterFilter::TunnelRegisterFilter() : m_args(new TunnelRegisterArgs)
+{}
+
+TunnelRegisterFilter::~TunnelRegisterFilter()
+{}
+
+std::string TunnelRegisterFilter::getName() const
+{
+    return s_info.name;
+}
+
+void TunnelRegisterFilter::addArgs(ProgramArgs& args)
+{
+    args.add("pairs", "Control pairs: a CSV file with header "
+        "id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z[,weight] (scan = this point "
+        "cloud, BIM = the model's frame), or the same CSV inline with rows "
+        "separated by ';'", m_args->pairs).setPositional();
+    args.add("robust", "Reject gross outliers (mis-picked features) by "
+        "consensus before the fit; rejected ids go to metadata", m_args->robust,
+        false);
+    args.add("scale", "Also estimate a uniform scale (Umeyama); off = rigid",
+        m_args->scale, false);
+}
+
+void TunnelRegisterFilter::initialize()
+{
+    TunnelRegisterArgs& a = *m_args;
+    if (a.pairs.empty())
+        throwError("Option 'pairs' is required: a CSV file of control pairs "
+            "or the CSV inline.");
+    const uint32_t flags = (a.scale ? TUNNELSCAN_REGISTER_SCALE : 0u) |
+        (a.robust ? TUNNELSCAN_REGISTER_ROBUST : 0u);
+    tunnelscan_registration* r = nullptr;
+    tunnelscan_status status;
+    if (std::ifstream(a.pairs).good())
+        status = tunnelscan_register_csv(a.pairs.c_str(), flags, &r);
+    else if (a.pairs.find(',') != std::string::npos)
+    {
+        std::string text = a.pairs;
+        std::replace(text.begin(), text.end(), ';', '\n');
+        status = tunnelscan_register_csv_text(text.c_str(), flags, &r);
+    }
+    else
+        throwError("Option 'pairs': '" + a.pairs + "' is neither a readable "
+            "file nor inline CSV.");
+    if (status != TUNNELSCAN_STATUS_OK)
+        throwError("Option 'pairs': " + tunnelscan_abi::lastError());
+    a.registration.reset(r);
+}
+
+void TunnelRegisterFilter::ready(PointTableRef)
+{
+    const tunnelscan_registration* r = m_args->registration.get();
+    double m[16];
+    tunnelscan_registration_info info{};
+    if (tunnelscan_registration_matrix(r, m) != TUNNELSCAN_STATUS_OK ||
+        tunnelscan_registration_info_get(r, &info) != TUNNELSCAN_STATUS_OK)
+        throwError(tunnelscan_abi::lastError());
+
+    // The matrix as filters.transformation's `matrix` option takes it:
+    // 16 numbers, row-major, round-trip precision.
+    std::ostringstream matrix;
+    matrix << std::setprecision(17);
+    for (int i = 0; i < 16; ++i)
+        matrix << (i ? " " : "") << m[i];
+    MetadataNode meta = getMetadata();
+    meta.add("matrix", matrix.str(), "scan→BIM transform, 4×4 row-major");
+    meta.add("rms", info.rms, "RMS residual of the pairs used, metres");
+    meta.add("max_residual", info.max_residual, "largest residual, metres");
+    meta.add("sigma0", info.sigma0, "a-posteriori sigma of unit weight, metres");
+    meta.add("det", info.det);
+    meta.add("scale", info.scale);
+    meta.add("pairs", static_cast<uint64_t>(info.pairs));
+    meta.add("weak_roll", info.weak_roll != 0);
+
+    std::vector<double> norms(info.pairs);
+    size_t n = 0;
+    if (tunnelscan_registration_residuals(r, norms.data(), norms.size(), &n) !=
+            TUNNELSCAN_STATUS_OK)
+        throwError(tunnelscan_abi::lastError());
+    for (size_t i = 0; i < n; ++i)
+    {
+        MetadataNode p = meta.addList("residuals");
+        p.add("id", pairId(r, i));
+        p.add("norm", norms[i]);
+    }
+    std::vector<size_t> rejected(info.pairs);
+    if (tunnelscan_registration_rejected(r, rejected.data(), rejected.size(),
+            &n) != TUNNELSCAN_STATUS_OK)
+        throwError(tunnelscan_abi::lastError());
+    for (size_t i = 0; i < n; ++i)
+        meta.addList("rejected", pairId(r, rejected[i]));
+}
+
+void TunnelRegisterFilter::filter(PointView& view)
+{
+    TunnelRegisterArgs& a = *m_args;
+    for (PointId begin = 0; begin < view.size(); begin += kBatch)
+    {
+        const size_t n = std::min<size_t>(kBatch, view.size() - begin);
+        a.xyz.resize(3 * n);
+        for (size_t i = 0; i < n; ++i)
+        {
+            a.xyz[3 * i] = view.getFieldAs<double>(Dimension::Id::X, begin + i);
+            a.xyz[3 * i + 1] = view.getFieldAs<double>(Dimension::Id::Y, begin + i);
+            a.xyz[3 * i + 2] = view.getFieldAs<double>(Dimension::Id::Z, begin + i);
+        }
+        if (tunnelscan_registration_apply_d(a.registration.get(), a.xyz.data(),
+                n, 0) != TUNNELSCAN_STATUS_OK)
+            throwError(tunnelscan_abi::lastError());
+        for (size_t i = 0; i < n; ++i)
+        {
+            view.setField(Dimension::Id::X, begin + i, a.xyz[3 * i]);
+            view.setField(Dimension::Id::Y, begin + i, a.xyz[3 * i + 1]);
+            view.setField(Dimension::Id::Z, begin + i, a.xyz[3 * i + 2]);
+        }
+    }
+    view.invalidateProducts();
+}
+
+bool TunnelRegisterFilter::processOne(PointRef& point)
+{
+    double p[3] = {point.getFieldAs<double>(Dimension::Id::X),
+        point.getFieldAs<double>(Dimension::Id::Y),
+        point.getFieldAs<double>(Dimension::Id::Z)};
+    if (tunnelscan_registration_apply_d(m_args->registration.get(), p, 1, 0) !=
+            TUNNELSCAN_STATUS_OK)
+        throwError(tunnelscan_abi::lastError());
+    point.setField(Dimension::Id::X, p[0]);
+    point.setField(Dimension::Id::Y, p[1]);
+    point.setField(Dimension::Id::Z, p[2]);
+    return true;
+}
+
+} // namespace pdal

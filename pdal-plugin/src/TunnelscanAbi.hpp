@@ -1,0 +1,57 @@
+// Shared glue of the tunnelscan PDAL stages: RAII owners for the C ABI's
+// handles and the translation of a failed status into a stage error that names
+// the option it came from. No geometry lives here; every computation is a call
+// into libtunnelscan (include/tunnelscan.h).
+#pragma once
+
+#include <tunnelscan.h>
+
+#include <memory>
+#include <string>
+
+namespace pdal
+{
+namespace tunnelscan_abi
+{
+
+// The message of the last failed tunnelscan call on this thread.
+inline std::string lastError()
+{
+    char buf[1024];
+    size_t n = 0;
+    tunnelscan_last_error(buf, sizeof buf, &n);
+    return std::string(buf);
+}
+
+struct AlignmentFree
+{
+    void operator()(tunnelscan_alignment* a) const { tunnelscan_alignment_free(a); }
+};
+struct ProfileFree
+{
+    void operator()(tunnelscan_profile* p) const { tunnelscan_profile_free(p); }
+};
+struct RegistrationFree
+{
+    void operator()(tunnelscan_registration* r) const { tunnelscan_registration_free(r); }
+};
+
+using Alignment = std::unique_ptr<tunnelscan_alignment, AlignmentFree>;
+using Profile = std::unique_ptr<tunnelscan_profile, ProfileFree>;
+using Registration = std::unique_ptr<tunnelscan_registration, RegistrationFree>;
+
+// Parses the `plane` option: "normal" (the paper's plane, normal to the
+// centreline tangent) or "vertical" (road practice). Returns false otherwise.
+inline bool parsePlane(const std::string& s, uint32_t& out)
+{
+    if (s == "normal")
+        out = TUNNELSCAN_PLANE_NORMAL;
+    else if (s == "vertical")
+        out = TUNNELSCAN_PLANE_VERTICAL;
+    else
+        return false;
+    return true;
+}
+
+} // namespace tunnelscan_abi
+} // namespace pdal

@@ -1,0 +1,14 @@
+# End-to-end tests of the PDAL stages: the real `pdal` application on
+# pipelines, checked against the tunnelscan CLI, closed forms and PDAL's own
+# filters.transformation (test_stages.py).
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+find_program(PDAL_APP pdal HINTS "${PDAL_LIBRARY_DIRS}/../bin" REQUIRED)
+
+add_test(NAME pdal_stages
+  COMMAND "${CMAKE_COMMAND}" -E env
+          "PDAL=${PDAL_APP}"
+          "PDAL_DRIVER_PATH=${TUNNELSCAN_PDAL_PLUGIN_DIR}"
+          "TUNNELSCAN=${TUNNELSCAN_CLI}"
+          "SHARED_DATA=${CMAKE_SOURCE_DIR}/../shared/data"
+          "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/test_stages.py")
+set_tests_properties(pdal_stages PROPERTIES TIMEOUT 900)
