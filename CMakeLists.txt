@@ -26,15 +26,16 @@ find_program(CARGO cargo REQUIRED)
 
 set(TUNNELSCAN_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo" CACHE PATH "cargo target directory for the CMake build")
 set(TUNNELSCAN_STATIC_LIB "${TUNNELSCAN_CARGO_TARGET_DIR}/release/${CMAKE_STATIC_LIBRARY_PREFIX}tunnelscan${CMAKE_STATIC_LIBRARY_SUFFIX}")
+set(TUNNELSCAN_CLI "${TUNNELSCAN_CARGO_TARGET_DIR}/release/tunnelscan${CMAKE_EXECUTABLE_SUFFIX}")
 file(GLOB_RECURSE TUNNELSCAN_RUST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.rs")
 
 add_custom_command(
-  OUTPUT "${TUNNELSCAN_STATIC_LIB}"
+  OUTPUT "${TUNNELSCAN_STATIC_LIB}" "${TUNNELSCAN_CLI}"
   COMMAND "${CMAKE_COMMAND}" -E env "CARGO_TARGET_DIR=${TUNNELSCAN_CARGO_TARGET_DIR}"
-          "${CARGO}" build --release --lib --locked
+          "${CARGO}" build --release --lib --bins --locked
   WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
   DEPENDS ${TUNNELSCAN_RUST_SOURCES} "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml" "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.lock"
-  COMMENT "cargo build --release --lib (libtunnelscan.a)"
+  COMMENT "cargo build --release (libtunnelscan.a, the tunnelscan CLI)"
   USES_TERMINAL)
 add_custom_target(tunnelscan_cargo ALL DEPENDS "${TUNNELSCAN_STATIC_LIB}")
 
@@ -94,9 +95,7 @@ endif()
 
 if(TUNNELSCAN_BUILD_PDAL_PLUGIN)
   find_package(PDAL 2.8 CONFIG QUIET)
-  if(PDAL_FOUND AND NOT EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/pdal-plugin/CMakeLists.txt")
-    message(WARNING "PDAL ${PDAL_VERSION} found but this tree has no pdal-plugin/: the PDAL plugin is SKIPPED.")
-  elseif(PDAL_FOUND)
+  if(PDAL_FOUND)
     message(STATUS "PDAL ${PDAL_VERSION} found: building the PDAL plugin (filters.tunnelstation, filters.tunnelsection, filters.tunnelregister)")
     add_subdirectory(pdal-plugin)
   else()

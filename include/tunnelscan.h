@@ -447,6 +447,40 @@ tunnelscan_status tunnelscan_model_unit(const struct tunnelscan_model *model,
 // `path` NUL-terminated UTF-8.
 tunnelscan_status tunnelscan_model_write(const struct tunnelscan_model *model, const char *path);
 
+// As `tunnelscan_register_d`, with the control pairs read from a CSV file
+// with header `id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z[,weight]` (scan =
+// source, BIM = target; the ids name the pairs in messages, residuals and
+// rejections: see `tunnelscan_registration_pair_id`).
+//
+// # Safety
+// `path` is a NUL-terminated UTF-8 path; `out` valid for writes.
+tunnelscan_status tunnelscan_register_csv(const char *path,
+                                          uint32_t flags,
+                                          struct tunnelscan_registration **out);
+
+// As `tunnelscan_register_csv`, with the CSV text itself (header line
+// included, rows separated by newlines); messages call it `<inline>`.
+//
+// # Safety
+// `text` is a NUL-terminated UTF-8 string; `out` valid for writes.
+tunnelscan_status tunnelscan_register_csv_text(const char *text,
+                                               uint32_t flags,
+                                               struct tunnelscan_registration **out);
+
+// Copies the id of pair `index` (input order; the 0-based index for pairs
+// given as arrays) into `buf` of `len` bytes, NUL-terminated and truncated to
+// fit, and its untruncated length to `out_n` (may be NULL). Fails with
+// `TUNNELSCAN_STATUS_BUFFER_TOO_SMALL` if it was truncated and
+// `TUNNELSCAN_STATUS_INVALID_PARAMETER` if `index` is not a pair.
+//
+// # Safety
+// `buf` is valid for `len` bytes (NULL when `len` is 0).
+tunnelscan_status tunnelscan_registration_pair_id(const struct tunnelscan_registration *registration,
+                                                  size_t index,
+                                                  char *buf,
+                                                  size_t len,
+                                                  size_t *out_n);
+
 // Computes the transform that carries scan points onto BIM points from
 // `count` ≥ 3 control pairs (paper §3.1: weighted SVD with the reflection
 // fix). Pair `i` is `scan[i]` (source) ↔ `bim[i]` (target), `double x, y, z`

@@ -79,7 +79,7 @@ void TunnelRegisterFilter::initialize()
     const uint32_t flags = (a.scale ? TUNNELSCAN_REGISTER_SCALE : 0u) |
         (a.robust ? TUNNELSCAN_REGISTER_ROBUST : 0u);
     tunnelscan_registration* r = nullptr;
-    tunnelscan_status status;
+    tunnelscan_status status = TUNNELSCAN_STATUS_OK;
     if (std::ifstream(a.pairs).good())
         status = tunnelscan_register_csv(a.pairs.c_str(), flags, &r);
     else if (a.pairs.find(',') != std::string::npos)

@@ -305,22 +305,29 @@ pub extern "C" fn tunnelscan_version() -> *const c_char {
 /// `buf` is valid for `len` bytes (it may be NULL when `len` is 0).
 #[no_mangle]
 pub unsafe extern "C" fn tunnelscan_last_error(buf: *mut c_char, len: usize, out_n: *mut usize) -> tunnelscan_status {
-    LAST_ERROR.with(|e| {
-        let msg = e.borrow();
-        if !out_n.is_null() {
-            *out_n = msg.len();
-        }
-        if len == 0 || buf.is_null() {
-            return if msg.is_empty() { tunnelscan_status::TUNNELSCAN_STATUS_OK } else { tunnelscan_status::TUNNELSCAN_STATUS_BUFFER_TOO_SMALL };
-        }
-        let mut n = msg.len().min(len - 1);
-        while !msg.is_char_boundary(n) {
-            n -= 1;
-        }
-        std::ptr::copy_nonoverlapping(msg.as_ptr(), buf.cast::<u8>(), n);
-        *buf.add(n) = 0;
-        if n < msg.len() { tunnelscan_status::TUNNELSCAN_STATUS_BUFFER_TOO_SMALL } else { tunnelscan_status::TUNNELSCAN_STATUS_OK }
-    })
+    LAST_ERROR.with(|e| copy_str(&e.borrow(), buf, len, out_n))
+}
+
+/// Copies `msg` (truncated on a char boundary to fit, NUL-terminated) into
+/// `buf` of `len` bytes and its untruncated length to `out_n` (may be NULL);
+/// `TUNNELSCAN_STATUS_BUFFER_TOO_SMALL` if it was truncated.
+///
+/// # Safety
+/// `buf` is valid for `len` bytes (it may be NULL when `len` is 0).
+pub(crate) unsafe fn copy_str(msg: &str, buf: *mut c_char, len: usize, out_n: *mut usize) -> tunnelscan_status {
+    if !out_n.is_null() {
+        *out_n = msg.len();
+    }
+    if len == 0 || buf.is_null() {
+        return if msg.is_empty() { tunnelscan_status::TUNNELSCAN_STATUS_OK } else { tunnelscan_status::TUNNELSCAN_STATUS_BUFFER_TOO_SMALL };
+    }
+    let mut n = msg.len().min(len - 1);
+    while !msg.is_char_boundary(n) {
+        n -= 1;
+    }
+    std::ptr::copy_nonoverlapping(msg.as_ptr(), buf.cast::<u8>(), n);
+    *buf.add(n) = 0;
+    if n < msg.len() { tunnelscan_status::TUNNELSCAN_STATUS_BUFFER_TOO_SMALL } else { tunnelscan_status::TUNNELSCAN_STATUS_OK }
 }
 
 /// Always fails with `TUNNELSCAN_STATUS_PANIC` after an internal panic, so

@@ -1,10 +1,14 @@
 //! C ABI of registration: the scan→BIM transform from control pairs given as
 //! arrays, its quality report, and applying it to point arrays in place.
 
+use std::ffi::{c_char, CStr};
+use std::path::Path;
+
 use super::{
-    boundary, copy_to_buffer, free_box, invalid, map_points_in_place, null, read_points, to_boxed_ptr, try_ref, write_out,
+    boundary, copy_str, copy_to_buffer, path_arg, free_box, invalid, map_points_in_place, null, read_points, to_boxed_ptr, try_ref, write_out,
     Castable, Coord, FfiResult, tunnelscan_status,
 };
+use crate::io::pairs::{parse_pairs, read_pairs};
 use crate::registration::{register, register_robust, ControlPair, Registration, RegistrationOptions, RobustOptions, Verdict};
 
 /// A registration result: the scan→BIM transform and its report. Create with
@@ -67,9 +71,7 @@ unsafe fn register_strided<T: Coord>(
         if out.is_null() {
             return Err(null("out"));
         }
-        if flags & !(TUNNELSCAN_REGISTER_SCALE | TUNNELSCAN_REGISTER_ROBUST) != 0 {
-            return Err(invalid(format!("flags = {flags:#x}: only TUNNELSCAN_REGISTER_SCALE (1) and TUNNELSCAN_REGISTER_ROBUST (2) are defined")));
-        }
+        check_flags(flags)?;
         let scan = read_points(scan, count, scan_stride, "scan")?;
         let bim = read_points(bim, count, bim_stride, "bim")?;
         // Pair ids are the 0-based indices, so messages and rejections name them.
@@ -80,15 +82,98 @@ unsafe fn register_strided<T: Coord>(
                 p.weight = w;
             }
         }
-        let options = RegistrationOptions { estimate_scale: flags & TUNNELSCAN_REGISTER_SCALE != 0, ..Default::default() };
-        let reg = if flags & TUNNELSCAN_REGISTER_ROBUST != 0 {
-            register_robust(&pairs, &options, &RobustOptions::default())?
-        } else {
-            register(&pairs, &options)?
-        };
-        write_out(out, to_boxed_ptr::<tunnelscan_registration>(reg));
-        Ok(())
+        fit(&pairs, flags, out)
     })
+}
+
+/// Checks `flags`, fits `pairs` and writes the handle to `out` (not NULL).
+unsafe fn fit(pairs: &[ControlPair], flags: u32, out: *mut *mut tunnelscan_registration) -> FfiResult {
+    let options = RegistrationOptions { estimate_scale: flags & TUNNELSCAN_REGISTER_SCALE != 0, ..Default::default() };
+    let reg = if flags & TUNNELSCAN_REGISTER_ROBUST != 0 {
+        register_robust(pairs, &options, &RobustOptions::default())?
+    } else {
+        register(pairs, &options)?
+    };
+    write_out(out, to_boxed_ptr::<tunnelscan_registration>(reg));
+    Ok(())
+}
+
+fn check_flags(flags: u32) -> FfiResult {
+    if flags & !(TUNNELSCAN_REGISTER_SCALE | TUNNELSCAN_REGISTER_ROBUST) != 0 {
+        return Err(invalid(format!("flags = {flags:#x}: only TUNNELSCAN_REGISTER_SCALE (1) and TUNNELSCAN_REGISTER_ROBUST (2) are defined")));
+    }
+    Ok(())
+}
+
+/// As `tunnelscan_register_d`, with the control pairs read from a CSV file
+/// with header `id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z[,weight]` (scan =
+/// source, BIM = target; the ids name the pairs in messages, residuals and
+/// rejections: see `tunnelscan_registration_pair_id`).
+///
+/// # Safety
+/// `path` is a NUL-terminated UTF-8 path; `out` valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_register_csv(path: *const c_char, flags: u32, out: *mut *mut tunnelscan_registration) -> tunnelscan_status {
+    boundary(|| {
+        let path = path_arg(path, "path")?;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        check_flags(flags)?;
+        fit(&read_pairs(&path)?, flags, out)
+    })
+}
+
+/// As `tunnelscan_register_csv`, with the CSV text itself (header line
+/// included, rows separated by newlines); messages call it `<inline>`.
+///
+/// # Safety
+/// `text` is a NUL-terminated UTF-8 string; `out` valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_register_csv_text(text: *const c_char, flags: u32, out: *mut *mut tunnelscan_registration) -> tunnelscan_status {
+    boundary(|| {
+        if text.is_null() {
+            return Err(null("text"));
+        }
+        let text = CStr::from_ptr(text).to_str().map_err(|_| invalid("`text` is not valid UTF-8"))?;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        check_flags(flags)?;
+        fit(&parse_pairs(text, Path::new("<inline>"))?, flags, out)
+    })
+}
+
+/// Copies the id of pair `index` (input order; the 0-based index for pairs
+/// given as arrays) into `buf` of `len` bytes, NUL-terminated and truncated to
+/// fit, and its untruncated length to `out_n` (may be NULL). Fails with
+/// `TUNNELSCAN_STATUS_BUFFER_TOO_SMALL` if it was truncated and
+/// `TUNNELSCAN_STATUS_INVALID_PARAMETER` if `index` is not a pair.
+///
+/// # Safety
+/// `buf` is valid for `len` bytes (NULL when `len` is 0).
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_registration_pair_id(
+    registration: *const tunnelscan_registration,
+    index: usize,
+    buf: *mut c_char,
+    len: usize,
+    out_n: *mut usize,
+) -> tunnelscan_status {
+    let mut id = String::new();
+    let status = boundary(|| {
+        let r = try_ref(registration, "registration")?;
+        let pair = r
+            .residuals
+            .get(index)
+            .ok_or_else(|| invalid(format!("pair index {index} is out of range: there are {} pairs", r.residuals.len())))?;
+        id = pair.id.clone();
+        Ok(())
+    });
+    if status != tunnelscan_status::TUNNELSCAN_STATUS_OK {
+        return status;
+    }
+    copy_str(&id, buf, len, out_n)
 }
 
 /// Computes the transform that carries scan points onto BIM points from

@@ -338,6 +338,56 @@ static void test_registration(void) {
   tunnelscan_registration_free(NULL);
 }
 
+/* Pairs from CSV (file and inline text): ids name residuals and rejections. */
+static void test_registration_csv(const char *dir) {
+  static const char csv[] =
+      "id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z\n"
+      "portal-a,0,0,0,1,2,3\n"
+      "portal-b,100,0,0,101,2,3\n"
+      "vault,50,4,6,51,6,9\n"
+      "wall,20,-4,3,21,-2,6\n"
+      "blunder,70,3,-1,71,5,2.5\n";
+  char path[1024], id[16], small[4];
+  double m[16];
+  size_t n = 0, ids[5];
+  tunnelscan_registration *r = NULL, *bad = NULL;
+
+  snprintf(path, sizeof path, "%s/pairs.csv", dir);
+  write_file(path, csv);
+  CHECK_OK(tunnelscan_register_csv(path, TUNNELSCAN_REGISTER_ROBUST, &r));
+  CHECK_OK(tunnelscan_registration_matrix(r, m));
+  /* bim = scan + (1, 2, 3) */
+  CHECK_NEAR(m[3], 1.0, 1e-9);
+  CHECK_NEAR(m[7], 2.0, 1e-9);
+  CHECK_NEAR(m[11], 3.0, 1e-9);
+  CHECK_OK(tunnelscan_registration_rejected(r, ids, 5, &n));
+  CHECK(n == 1 && ids[0] == 4);
+  CHECK_OK(tunnelscan_registration_pair_id(r, ids[0], id, sizeof id, &n));
+  CHECK(strcmp(id, "blunder") == 0 && n == 7);
+  CHECK(tunnelscan_registration_pair_id(r, 0, small, sizeof small, &n) == TUNNELSCAN_STATUS_BUFFER_TOO_SMALL);
+  CHECK(n == 8 && strcmp(small, "por") == 0);
+  CHECK(tunnelscan_registration_pair_id(r, 5, id, sizeof id, &n) == TUNNELSCAN_STATUS_INVALID_PARAMETER);
+  CHECK(last_error_has("out of range"));
+  tunnelscan_registration_free(r);
+  r = NULL;
+
+  CHECK_OK(tunnelscan_register_csv_text(csv, 0, &r));
+  CHECK_OK(tunnelscan_registration_pair_id(r, 2, id, sizeof id, NULL));
+  CHECK(strcmp(id, "vault") == 0);
+  tunnelscan_registration_free(r);
+
+  CHECK(tunnelscan_register_csv_text("id,scan_x\nx,1\n", 0, &bad) == TUNNELSCAN_STATUS_PARSE_ERROR);
+  CHECK(last_error_has("<inline>"));
+  snprintf(path, sizeof path, "%s/no-such-pairs.csv", dir);
+  CHECK(tunnelscan_register_csv(path, 0, &bad) == TUNNELSCAN_STATUS_IO_ERROR);
+  CHECK(last_error_has("no-such-pairs.csv"));
+  CHECK(tunnelscan_register_csv(NULL, 0, &bad) == TUNNELSCAN_STATUS_NULL_ARGUMENT);
+  CHECK(tunnelscan_register_csv_text(csv, 8u, &bad) == TUNNELSCAN_STATUS_INVALID_PARAMETER);
+  CHECK(tunnelscan_register_csv_text(NULL, 0, &bad) == TUNNELSCAN_STATUS_NULL_ARGUMENT);
+  CHECK(tunnelscan_registration_pair_id(NULL, 0, id, sizeof id, &n) == TUNNELSCAN_STATUS_NULL_ARGUMENT);
+  CHECK(bad == NULL);
+}
+
 static void test_deviation_and_slab(void) {
   tunnelscan_alignment *a = straight_alignment();
   tunnelscan_profile *p = NULL;
@@ -464,6 +514,7 @@ int main(int argc, char **argv) {
   test_profile(dir);
   test_model(dir);
   test_registration();
+  test_registration_csv(dir);
   test_deviation_and_slab();
   if (check_failures) {
     fprintf(stderr, "%d check(s) failed\n", check_failures);
