@@ -1,9 +1,132 @@
-//! `tunnelscan simulate` (being written).
+//! `tunnelscan simulate`: a synthetic laser scan of the BIM model with known truth.
+
+use anyhow::Context;
+use serde_json::json;
+use std::path::PathBuf;
+use tunnelscan::io;
+use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
+use tunnelscan::simulate::{write_outputs, Deformation, OutputPaths, ScanOptions, SimulationOptions, Simulator, TransformChoice};
 
 /// Simulate a terrestrial laser scan of the BIM model with known truth.
+///
+/// Places scanner setups every N m of station on the centreline, 1.5 m above
+/// the road; casts rays on a regular angular grid (full circle in azimuth,
+/// elevation from −60° to the zenith) at the as-built intrados — the design
+/// lining, moved by the given deformations — keeps the first hit within
+/// range, adds Gaussian range noise along the beam, and moves every point by
+/// the inverse of a known scan→BIM transform, as a scan in the scanner's own
+/// system. Writes the scan (LAS 1.2 point format 1: GPS time, intensity,
+/// point source id = setup index; LAZ if the name ends in .laz), nine control
+/// pairs at both portals, the vault crown and the road centreline (CSV
+/// id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z,weight, with picking noise) and
+/// the ground truth (JSON: the transform as 16 row-major numbers and its
+/// inverse, setups, deformations, noise, seed). The same seed gives the same
+/// bytes. Prints {"points","setups","rays_per_setup","pairs","scan_to_bim",
+/// "seconds"}.
 #[derive(Debug, clap::Args)]
-pub struct SimulateArgs {}
+#[command(after_help = "Deformations (--deform, repeatable; they add):
+  KIND:FROM:TO:AMPLITUDE[:TAPER]   metres; AMPLITUDE is signed like a deviation:
+                                   negative moves the lining inward, positive outward
+  KIND = crown                     the arch, most at the crown (settlement)
+       | wall                      the walls and haunches (convergence)
+       | bulge@CENTRE[/HALF_WIDTH] local, around the direction CENTRE (degrees from
+                                   the crown, positive to the left), half-width
+                                   HALF_WIDTH degrees (default 30)
+  FROM..TO is the station range; the amplitude ramps up over TAPER metres at each
+  end with a cosine (default: a quarter of the range).
 
-pub fn run(_args: SimulateArgs) -> anyhow::Result<()> {
-    anyhow::bail!("simulate is not implemented yet")
+Examples:
+  tunnelscan simulate --piles piles.csv --out scan.laz --pairs pairs.csv --truth truth.json
+  tunnelscan simulate --piles piles.csv --out scan.las --pairs pairs.csv --truth truth.json \\
+      --deform crown:240:280:-0.015 --deform wall:100:140:-0.005:5 --seed 7")]
+pub struct SimulateArgs {
+    /// Piles CSV: header `station,x,y,z` (metres), strictly increasing stations.
+    #[arg(long, value_name = "P.csv")]
+    piles: PathBuf,
+    /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
+    #[arg(long, value_name = "PROFILE.toml")]
+    profile: Option<PathBuf>,
+    /// Unit length S of the BIM model, metres (the lining is built with a ring at every unit boundary).
+    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    unit_length: f64,
+    /// Output scan: `.las` or `.laz`, in the scan frame.
+    #[arg(long, value_name = "SCAN.las")]
+    out: PathBuf,
+    /// Output control pairs CSV (scan = source, BIM = target).
+    #[arg(long, value_name = "PAIRS.csv")]
+    pairs: PathBuf,
+    /// Output ground-truth JSON.
+    #[arg(long, value_name = "TRUTH.json")]
+    truth: PathBuf,
+    /// Station spacing of the scanner setups, metres (the first half a spacing from the start).
+    #[arg(long, value_name = "M", default_value_t = 20.0)]
+    setup_every: f64,
+    /// Scanner height above the road centreline, metres.
+    #[arg(long, value_name = "M", default_value_t = 1.5)]
+    setup_height: f64,
+    /// Angular step of the ray grid in azimuth and elevation, degrees.
+    #[arg(long, value_name = "DEG", default_value_t = 0.5)]
+    step_deg: f64,
+    /// Azimuth step, degrees (overrides --step-deg).
+    #[arg(long, value_name = "DEG")]
+    step_h_deg: Option<f64>,
+    /// Elevation step, degrees (overrides --step-deg).
+    #[arg(long, value_name = "DEG")]
+    step_v_deg: Option<f64>,
+    /// Longest range measured, metres.
+    #[arg(long, value_name = "M", default_value_t = 30.0)]
+    max_range: f64,
+    /// Range noise σ along the beam (Gaussian), metres.
+    #[arg(long, value_name = "M", default_value_t = 0.002)]
+    noise: f64,
+    /// Picking noise σ of the control pairs per axis (Gaussian), metres.
+    #[arg(long, value_name = "M", default_value_t = 0.001)]
+    pick_noise: f64,
+    /// A deformation of the lining, KIND:FROM:TO:AMPLITUDE[:TAPER] (see below); repeatable.
+    #[arg(long = "deform", value_name = "SPEC", allow_hyphen_values = true)]
+    deform: Vec<String>,
+    /// The scan→BIM transform: `identity` (scan in the BIM frame) or `random`
+    /// (a scanner frame near the first setup with a random heading, from the seed).
+    #[arg(long, default_value = "random", value_parser = ["identity", "random"])]
+    transform: String,
+    /// Seed of every random stream (noise, picking, transform).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let deformations = a
+        .deform
+        .iter()
+        .map(|s| s.parse::<Deformation>().with_context(|| format!("--deform {s}")))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let alignment = io::piles::read_alignment(&a.piles)?;
+    let profiles = match &a.profile {
+        Some(p) => io::profile::read_profile(p)?,
+        None => ProfileTable::constant(Profile::Arch(ArchParams::PAPER)),
+    };
+    let options = SimulationOptions {
+        scan: ScanOptions {
+            setup_every: a.setup_every,
+            setup_height: a.setup_height,
+            step_h_deg: a.step_h_deg.unwrap_or(a.step_deg),
+            step_v_deg: a.step_v_deg.unwrap_or(a.step_deg),
+            max_range: a.max_range,
+            range_noise: a.noise,
+            unit_length: a.unit_length,
+            ..ScanOptions::default()
+        },
+        deformations,
+        pick_noise: a.pick_noise,
+        transform: a.transform.parse::<TransformChoice>()?,
+        seed: a.seed,
+        features: None,
+    };
+    let sim = Simulator::new(&alignment, &profiles, &options)?;
+    let paths = OutputPaths { scan: a.out, pairs: a.pairs, truth: a.truth };
+    let summary = write_outputs(&sim, &paths)?;
+    let mut v = serde_json::to_value(&summary)?;
+    v["seconds"] = json!(started.elapsed().as_secs_f64());
+    super::print_json(&v)
 }

@@ -10,19 +10,13 @@
 //! feature inside a deformed range is **not** displaced, so the pairs carry
 //! only the transform and the picking noise.
 
-use super::{contour, xyz};
+use super::rng::Rng;
+use super::{contour, xyz, STREAM_PICK};
 use crate::alignment::{Alignment, Plane};
-use crate::math::{Iso3, Point3, Real, Vector2, Vector3};
+use crate::math::{Point3, Real, Vector2, Vector3};
 use crate::profile::ProfileTable;
-use crate::registration::ControlPair;
+use crate::registration::{ControlPair, Transform};
 use crate::{Error, Result};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
-
-/// The random stream of the picking noise; the scan's streams are indexed by
-/// setup and column below 2³², so they never meet this one.
-const PICK_STREAM: u64 = u64::MAX;
 
 /// A feature point of the design intrados, in section coordinates.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -106,7 +100,7 @@ pub fn default_features(alignment: &Alignment, profiles: &ProfileTable) -> Resul
 /// `bim = C(s) + u·û + v·v̂` (the section frame at the feature's station,
 /// [`Plane::Normal`]), `scan = T⁻¹(bim) + e` with `T` the scan→BIM
 /// `transform` and `e` isotropic Gaussian with standard deviation
-/// `pick_noise` (metres) per axis, drawn from `seed` (a stream of its own, so
+/// `pick_noise` (metres) per axis, drawn from `seed` (one stream per feature, so
 /// the pairs do not change with the scan's options).
 ///
 /// # Errors
@@ -116,35 +110,36 @@ pub fn default_features(alignment: &Alignment, profiles: &ProfileTable) -> Resul
 /// # Examples
 /// ```
 /// use tunnelscan::alignment::{Alignment, Pile};
-/// use tunnelscan::math::{Iso3, Point3, Vector3};
+/// use tunnelscan::math::{Matrix3, Point3, Vector3};
 /// use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
+/// use tunnelscan::registration::Transform;
 /// use tunnelscan::simulate::{control_pairs, default_features};
 /// let a = Alignment::new(vec![
 ///     Pile { station: 0.0, point: Point3::new(0.0, 0.0, 0.0) },
 ///     Pile { station: 90.0, point: Point3::new(90.0, 0.0, 0.9) },
 /// ]).unwrap();
 /// let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
-/// let t = Iso3::translation(100.0, 200.0, 10.0);
+/// let t = Transform { rotation: Matrix3::identity(), translation: Vector3::new(100.0, 200.0, 10.0), scale: 1.0 };
 /// let pairs = control_pairs(&a, &default_features(&a, &table).unwrap(), &t, 0.0, 7).unwrap();
 /// assert_eq!(pairs.len(), 9);
-/// assert!((t * pairs[0].scan - pairs[0].bim).norm() < 1e-9);
+/// assert!((t.apply(&pairs[0].scan) - pairs[0].bim).norm() < 1e-9);
 /// ```
 pub fn control_pairs(
     alignment: &Alignment,
     features: &[Feature],
-    transform: &Iso3,
+    transform: &Transform,
     pick_noise: Real,
     seed: u64,
 ) -> Result<Vec<SimulatedPair>> {
     if !(pick_noise.is_finite() && pick_noise >= 0.0) {
         return Err(Error::invalid("pick_noise", pick_noise, "must be a finite number of metres ≥ 0"));
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(PICK_STREAM);
+    let inverse = transform.inverse();
     let mut seen = std::collections::HashSet::new();
     features
         .iter()
-        .map(|f| {
+        .enumerate()
+        .map(|(i, f)| {
             if f.id.is_empty() || !seen.insert(f.id.as_str()) {
                 return Err(Error::invalid("feature id", format!("`{}`", f.id), "ids must be non-empty and unique"));
             }
@@ -153,9 +148,9 @@ pub fn control_pairs(
             }
             let frame = alignment.frame(f.station, Plane::Normal)?;
             let bim = frame.to_world(f.u, f.v);
-            let exact = transform.inverse_transform_point(&bim);
-            let mut draw = || -> Real { rng.sample::<Real, _>(StandardNormal) * pick_noise };
-            let pick_error = Vector3::new(draw(), draw(), draw());
+            let exact = inverse.apply(&bim);
+            let mut rng = Rng::stream(seed, STREAM_PICK, i as u64);
+            let pick_error = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * pick_noise;
             Ok(SimulatedPair { id: f.id.clone(), station: f.station, u: f.u, v: f.v, bim, scan: exact + pick_error, pick_error })
         })
         .collect()

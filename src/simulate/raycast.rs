@@ -136,6 +136,9 @@ pub(crate) struct Hit {
     pub(crate) t: Real,
     /// The tag of the triangle hit.
     pub(crate) tag: u32,
+    /// Index of the triangle hit inside the hierarchy (the input order is
+    /// not kept; pass the hit to [`Bvh::normal`]).
+    pub(crate) triangle: u32,
 }
 
 impl Bvh {
@@ -149,8 +152,16 @@ impl Bvh {
         Bvh { nodes, triangles }
     }
 
+    /// The unit normal `e1 × e2` of the triangle of a [`Hit`] (the winding
+    /// given to [`Triangle::new`] decides its side).
+    pub(crate) fn normal(&self, hit: &Hit) -> Vector3 {
+        let t = &self.triangles[hit.triangle as usize];
+        t.e1.cross(&t.e2).normalize()
+    }
+
     /// Number of triangles held.
-    pub(crate) fn len(&self) -> usize {
+    #[cfg(test)]
+    fn len(&self) -> usize {
         self.triangles.len()
     }
 
@@ -173,10 +184,10 @@ impl Bvh {
             let n = &self.nodes[node];
             if n.count > 0 {
                 let first = n.first as usize;
-                for tri in &self.triangles[first..first + n.count as usize] {
+                for (k, tri) in self.triangles[first..first + n.count as usize].iter().enumerate() {
                     if let Some(t) = tri.intersect(o, d, limit) {
                         limit = t;
-                        best = Some(Hit { t, tag: tri.tag });
+                        best = Some(Hit { t, tag: tri.tag, triangle: (first + k) as u32 });
                     }
                 }
             } else {
@@ -325,7 +336,7 @@ mod tests {
         let mut best: Option<Hit> = None;
         for t in tris {
             if let Some(tt) = t.intersect(o, d, best.map_or(t_max, |h| h.t)) {
-                best = Some(Hit { t: tt, tag: t.tag });
+                best = Some(Hit { t: tt, tag: t.tag, triangle: 0 });
             }
         }
         best
@@ -365,6 +376,7 @@ mod tests {
         let up = Vector3::z();
         let h = bvh.first_hit(&Vector3::zeros(), &up, 10.0).unwrap();
         assert!((h.t - 2.0).abs() < 1e-15);
+        assert!((bvh.normal(&h) - up).norm() < 1e-15);
         assert!(bvh.first_hit(&Vector3::zeros(), &up, 1.5).is_none());
         assert!(bvh.first_hit(&Vector3::zeros(), &-up, 10.0).is_none());
         assert!(bvh.first_hit(&Vector3::zeros(), &Vector3::x(), 10.0).is_none());
