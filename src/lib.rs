@@ -15,6 +15,9 @@
 //!   scan-vs-design deviations (paper §3.2, Fig. 11);
 //! - [`terrain`] — the mountain TIN and its cut by a section plane;
 //! - [`simulate`] — synthetic laser scans with known truth, for tests and the demo;
+//! - [`demo`] — the paper's tunnel with a simulated scan, as a ready project;
+//! - [`project`] — the project file `tunnel.toml`;
+//! - [`report`] — the self-contained HTML report;
 //! - [`mesh`] — triangle meshes and their closed-form checks;
 //! - [`io`] — files in and out (CSV, TOML, OBJ, PLY, LAS/LAZ);
 //! - [`svg`] — drawings of profiles and sections.
@@ -24,6 +27,7 @@
 //! Geometry never reads files or prints: [`io`] turns records into domain types.
 
 pub mod alignment;
+pub mod demo;
 pub mod error;
 pub mod ffi;
 pub mod io;
@@ -31,6 +35,7 @@ pub mod math;
 pub mod mesh;
 pub mod model;
 pub mod profile;
+pub mod project;
 pub mod registration;
 pub mod section;
 pub mod simulate;

@@ -1,0 +1,304 @@
+//! The demo case: the paper's tunnel (§4) rebuilt from first principles with a
+//! simulated scan and known truth, written into a directory ready for
+//! `tunnelscan run tunnel.toml`.
+//!
+//! - **Centreline**: 515 m, georeferenced (start at x = 512 000, y = 3 400 000,
+//!   z = 300, heading 30° from east), a 180 m straight then a circular curve of
+//!   radius 800 m to the right, a constant 1.5 % up-grade; piles every 20 m
+//!   and at the end (`piles.csv`).
+//! - **Profile**: the paper's straight-wall arch, `h = 1.56`, `r = 4.2`,
+//!   `l = 7.0`, `d = 0.2` (`profile.toml`), unit length 5 m.
+//! - **Terrain**: a hill over the tunnel (`terrain.obj`, a 10 m grid TIN): the
+//!   ground along the axis is `z_road(s) + 6.8 + 55 sin(π s / L)` (1 m above
+//!   the crown at the portals, 10–56 m of cover over most of the tunnel),
+//!   falling off laterally as `exp(−(lateral / 150 m)²)` towards a valley at
+//!   road level, and outside the portals sloping to road level within 20 m,
+//!   so the portals sit at the hill's feet.
+//! - **Scan**: [`crate::simulate`] with setups every 20 m, a crown settlement
+//!   of −15 mm over stations 240–280 (10 m tapers), 2 mm range noise, nine
+//!   control pairs with 1 mm picking noise, a random scanner frame
+//!   (`scan.las`, `pairs.csv`, `truth.json`).
+//! - **Project**: `tunnel.toml` ([`crate::project`]).
+
+use crate::alignment::{Alignment, Pile, Plane};
+use crate::io::write_atomic;
+use crate::math::{Point3, Real};
+use crate::mesh::TriMesh;
+use crate::profile::{ArchParams, Profile, ProfileTable};
+use crate::simulate::{
+    write_outputs, Deformation, DeformationKind, OutputPaths, ScanOptions, SimulationOptions, SimulationSummary, Simulator,
+    TransformChoice,
+};
+use crate::{Error, Result};
+use std::f64::consts::PI;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Length of the demo tunnel, metres.
+pub const LENGTH: Real = 515.0;
+/// Length of the initial straight, metres.
+pub const STRAIGHT: Real = 180.0;
+/// Radius of the curve, metres.
+pub const RADIUS: Real = 800.0;
+/// Longitudinal grade (rise over horizontal run).
+pub const GRADE: Real = 0.015;
+/// Start of the centreline (world metres).
+pub const START: [Real; 3] = [512_000.0, 3_400_000.0, 300.0];
+/// Initial heading, degrees counter-clockwise from east (+x).
+pub const HEADING_DEG: Real = 30.0;
+
+/// Options of [`generate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoOptions {
+    /// Angular step of the scan, degrees (default 0.8: about 2 M points).
+    pub step_deg: Real,
+    /// Setup spacing, metres (default 20).
+    pub setup_every: Real,
+    /// Range noise σ, metres (default 2 mm).
+    pub noise: Real,
+    /// Picking noise σ, metres (default 1 mm).
+    pub pick_noise: Real,
+    /// The deformations (default: crown settlement −15 mm over 240–280 m).
+    pub deformations: Vec<Deformation>,
+    /// Seed (default 1).
+    pub seed: u64,
+    /// Write `scan.laz` instead of `scan.las`.
+    pub laz: bool,
+}
+
+impl Default for DemoOptions {
+    fn default() -> Self {
+        DemoOptions {
+            step_deg: 0.8,
+            setup_every: 20.0,
+            noise: 0.002,
+            pick_noise: 0.001,
+            deformations: vec![Deformation {
+                kind: DeformationKind::CrownSettlement,
+                from: 240.0,
+                to: 280.0,
+                amplitude: -0.015,
+                taper: 10.0,
+            }],
+            seed: 1,
+            laz: false,
+        }
+    }
+}
+
+/// What [`generate`] wrote (absolute or as given under `dir`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoFiles {
+    /// `tunnel.toml`.
+    pub project: PathBuf,
+    /// `piles.csv`.
+    pub piles: PathBuf,
+    /// `profile.toml`.
+    pub profile: PathBuf,
+    /// `terrain.obj`.
+    pub terrain: PathBuf,
+    /// `scan.las` or `scan.laz`.
+    pub scan: PathBuf,
+    /// `pairs.csv`.
+    pub pairs: PathBuf,
+    /// `truth.json`.
+    pub truth: PathBuf,
+    /// The simulation's summary.
+    pub summary: SimulationSummary,
+}
+
+/// The demo centreline's piles (module doc): every 20 m and at 515 m.
+pub fn piles() -> Vec<Pile> {
+    let h0 = HEADING_DEG.to_radians();
+    let mut stations: Vec<Real> = (0..).map(|k| 20.0 * k as Real).take_while(|&s| s < LENGTH).collect();
+    stations.push(LENGTH);
+    stations
+        .into_iter()
+        .map(|s| {
+            let (x, y) = if s <= STRAIGHT {
+                (s * h0.cos(), s * h0.sin())
+            } else {
+                // Right-hand curve: heading θ = θ₀ − (s − s_TC)/R, and
+                // d/ds (−R (sin θ − sin θ₀), R (cos θ − cos θ₀)) = (cos θ, sin θ).
+                let th = h0 - (s - STRAIGHT) / RADIUS;
+                (STRAIGHT * h0.cos() - RADIUS * (th.sin() - h0.sin()), STRAIGHT * h0.sin() + RADIUS * (th.cos() - h0.cos()))
+            };
+            Pile { station: s, point: Point3::new(START[0] + x, START[1] + y, START[2] + GRADE * s) }
+        })
+        .collect()
+}
+
+/// Ground height at a point of the plan (module doc).
+fn ground(alignment: &Alignment, x: Real, y: Real) -> Result<Real> {
+    let (s0, s1) = (alignment.start(), alignment.end());
+    let length = s1 - s0;
+    let p = Point3::new(x, y, alignment.position(s0)?.z);
+    // Station, lateral offset and distance beyond a portal.
+    let (s, lateral, beyond) = match alignment.locate(&p, Plane::Vertical) {
+        Ok(l) => (l.station, l.lateral, 0.0),
+        Err(Error::OutsideAlignment { .. }) => {
+            let portal = |s: Real, sign: Real| -> Result<(Real, Real, Real)> {
+                let f = alignment.frame(s, Plane::Vertical)?;
+                let d = p - f.origin;
+                Ok((s, d.dot(&f.lateral), (sign * d.dot(&f.normal)).max(0.0)))
+            };
+            let (a, b) = (portal(s0, -1.0)?, portal(s1, 1.0)?);
+            let da = (p - alignment.position(s0)?).xy().norm();
+            let db = (p - alignment.position(s1)?).xy().norm();
+            if da <= db { a } else { b }
+        }
+        Err(e) => return Err(e),
+    };
+    let road = alignment.position(s.clamp(s0, s1))?.z;
+    let along = 6.8 * (1.0 - beyond / 20.0).max(0.0) + 55.0 * (PI * (s - s0) / length).sin().max(0.0);
+    Ok(road + along * (-(lateral / 150.0).powi(2)).exp())
+}
+
+/// The terrain TIN over `alignment` (module doc): a regular grid of
+/// `spacing` metres covering the plan with a 150 m margin, two triangles per
+/// cell, counter-clockwise seen from above.
+///
+/// # Errors
+/// Alignment evaluation errors (none for a valid alignment).
+pub fn terrain(alignment: &Alignment, spacing: Real) -> Result<TriMesh> {
+    if !(spacing.is_finite() && spacing > 0.0) {
+        return Err(Error::invalid("spacing", spacing, "must be > 0 metres"));
+    }
+    let (mut lo, mut hi) = (Point3::new(Real::INFINITY, Real::INFINITY, 0.0), Point3::new(Real::NEG_INFINITY, Real::NEG_INFINITY, 0.0));
+    for p in alignment.piles() {
+        lo = lo.inf(&p.point);
+        hi = hi.sup(&p.point);
+    }
+    let margin = 150.0;
+    let (x0, y0) = (((lo.x - margin) / spacing).floor() * spacing, ((lo.y - margin) / spacing).floor() * spacing);
+    let nx = ((hi.x + margin - x0) / spacing).ceil() as usize + 1;
+    let ny = ((hi.y + margin - y0) / spacing).ceil() as usize + 1;
+    let mut mesh = TriMesh::default();
+    for j in 0..ny {
+        for i in 0..nx {
+            let (x, y) = (x0 + spacing * i as Real, y0 + spacing * j as Real);
+            mesh.vertices.push(Point3::new(x, y, ground(alignment, x, y)?));
+        }
+    }
+    let at = |i: usize, j: usize| (j * nx + i) as u32;
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            mesh.triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            mesh.triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    Ok(mesh)
+}
+
+fn write_text(path: &Path, text: &str) -> Result<()> {
+    write_atomic(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(path, e)))
+}
+
+/// Writes the demo case into `dir` (created if missing; files there are
+/// replaced): `piles.csv`, `profile.toml`, `terrain.obj`, `scan.las|laz`,
+/// `pairs.csv`, `truth.json` and `tunnel.toml`.
+///
+/// # Errors
+/// Invalid options (named), or an I/O error naming the file.
+pub fn generate(dir: &Path, opts: &DemoOptions) -> Result<DemoFiles> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let piles = piles();
+    let alignment = Alignment::new(piles.clone())?;
+    let params = ArchParams::PAPER;
+    let profiles = ProfileTable::constant(Profile::Arch(params));
+    let options = SimulationOptions {
+        scan: ScanOptions {
+            step_h_deg: opts.step_deg,
+            step_v_deg: opts.step_deg,
+            setup_every: opts.setup_every,
+            range_noise: opts.noise,
+            ..ScanOptions::default()
+        },
+        deformations: opts.deformations.clone(),
+        pick_noise: opts.pick_noise,
+        transform: TransformChoice::Random,
+        seed: opts.seed,
+        features: None,
+    };
+    let sim = Simulator::new(&alignment, &profiles, &options)?;
+    let scan_name = if opts.laz { "scan.laz" } else { "scan.las" };
+    let files = DemoFiles {
+        project: dir.join("tunnel.toml"),
+        piles: dir.join("piles.csv"),
+        profile: dir.join("profile.toml"),
+        terrain: dir.join("terrain.obj"),
+        scan: dir.join(scan_name),
+        pairs: dir.join("pairs.csv"),
+        truth: dir.join("truth.json"),
+        summary: write_outputs(&sim, &OutputPaths { scan: dir.join(scan_name), pairs: dir.join("pairs.csv"), truth: dir.join("truth.json") })?,
+    };
+    let mut csv = String::from("station,x,y,z\n");
+    for p in &piles {
+        csv.push_str(&format!("{},{:.4},{:.4},{:.4}\n", p.station, p.point.x, p.point.y, p.point.z));
+    }
+    write_text(&files.piles, &csv)?;
+    write_text(
+        &files.profile,
+        &format!(
+            "# The paper's straight-wall arch (Fig. 8, §4.3), metres.\nkind = \"straight-wall-arch\"\nwall_height = {}\narch_radius = {}\nroad_width = {}\nlining_thickness = {}\n",
+            params.wall_height, params.arch_radius, params.road_width, params.lining_thickness
+        ),
+    )?;
+    crate::io::mesh::write_mesh(&files.terrain, &terrain(&alignment, 10.0)?)?;
+    let deformed = opts.deformations.iter().map(Deformation::spec).collect::<Vec<_>>().join(", ");
+    write_text(
+        &files.project,
+        &format!(
+            "# tunnelscan demo: the paper's 515 m tunnel with a simulated scan.\n# Known deformation(s): {deformed}\npiles = \"piles.csv\"\nprofile = \"profile.toml\"\nunit_length = 5.0\nscan = \"{scan_name}\"\npairs = \"pairs.csv\"\nterrain = \"terrain.obj\"\ntruth = \"truth.json\"\n\n[sections]\nevery = 20.0\nfrom = 10.0\nat = [250.0, 260.0, 270.0]\nthickness = 0.1\nplane = \"normal\"\n\n[registration]\nrobust = true\nicp = false\n\n[thresholds]\ndeviation_tolerance = 0.01\n"
+        ),
+    )?;
+    Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn piles_follow_the_straight_and_the_curve_at_unit_speed() {
+        let p = piles();
+        assert_eq!(p.first().unwrap().station, 0.0);
+        assert_eq!(p.last().unwrap().station, LENGTH);
+        assert_eq!(p.len(), 27);
+        // Horizontal chords between piles never exceed their station difference
+        // (arc ≥ chord) and are within the arc's sagitta of it.
+        for w in p.windows(2) {
+            let ds = w[1].station - w[0].station;
+            let chord = (w[1].point - w[0].point).xy().norm();
+            let exact = 2.0 * RADIUS * (ds / (2.0 * RADIUS)).sin();
+            assert!(chord <= ds + 1e-9 && chord >= exact - 1e-9, "{ds} {chord}");
+            assert!(((w[1].point.z - w[0].point.z) - GRADE * ds).abs() < 1e-9);
+        }
+        // Points on the curve are R from its centre.
+        let h0 = HEADING_DEG.to_radians();
+        let tc = Point3::new(START[0] + STRAIGHT * h0.cos(), START[1] + STRAIGHT * h0.sin(), 0.0);
+        let centre = tc.xy() + nalgebra::Vector2::new(h0.sin(), -h0.cos()) * RADIUS;
+        for q in p.iter().filter(|q| q.station >= STRAIGHT) {
+            assert!(((q.point.xy() - centre).norm() - RADIUS).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn terrain_covers_the_tunnel_with_10_to_60_m_and_meets_the_portals() {
+        let a = Alignment::new(piles()).unwrap();
+        let crown = 1.56 + 4.0;
+        for s in [60.0, 100.0, 257.5, 400.0, 450.0] {
+            let c = a.position(s).unwrap();
+            let cover = ground(&a, c.x, c.y).unwrap() - (c.z + crown);
+            assert!((10.0..=60.0).contains(&cover), "cover {cover} at {s}");
+        }
+        for s in [0.0, LENGTH] {
+            let c = a.position(s).unwrap();
+            let g = ground(&a, c.x, c.y).unwrap() - c.z;
+            assert!((g - 6.8).abs() < 0.1, "portal ground {g} above the road at {s}");
+        }
+        let mesh = terrain(&a, 10.0).unwrap();
+        assert!(mesh.triangles.len() > 1000);
+        assert!(mesh.vertices.iter().all(|v| v.z.is_finite()));
+    }
+}
