@@ -37,6 +37,7 @@ pub mod model;
 pub mod profile;
 pub mod project;
 pub mod registration;
+pub mod report;
 pub mod section;
 pub mod simulate;
 pub mod svg;

@@ -1,0 +1,377 @@
+//! The monitoring report: one self-contained HTML file (inline CSS and SVG,
+//! no script, no network) from a plain [`ReportInput`].
+//!
+//! It holds, in order: the inputs; the registration (scan→BIM matrix,
+//! per-pair residuals, RMS, σ₀, rejected pairs, warnings); the alignment in
+//! plan and long section (road, crown and terrain lines against station,
+//! vertically exaggerated) with the section stations marked; a summary table
+//! of every section; each section's drawing (SVG rendered by the caller,
+//! embedded as is) with its statistics; and, for a simulated scan, the
+//! recovered deformation against the truth. Rows out of tolerance are
+//! highlighted (class `out`, red background): a section whose largest
+//! outward or inward deviation exceeds the tolerance, a truth row whose
+//! recovered value misses the truth by more than the tolerance, a pair that
+//! registration did not keep.
+//!
+//! Sign convention (DESIGN.md): deviations are positive outside the design
+//! intrados (overbreak, outward displacement), negative inside.
+
+mod chart;
+
+use crate::io::write_atomic;
+use crate::math::{Point2, Real};
+use crate::svg::escape;
+use crate::{Error, Result};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+/// One control pair's residual after registration, metres (`BIM − T(scan)`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResidualRow {
+    /// Pair id.
+    pub id: String,
+    /// Residual components.
+    pub dx: Real,
+    /// Residual components.
+    pub dy: Real,
+    /// Residual components.
+    pub dz: Real,
+    /// Residual norm.
+    pub norm: Real,
+    /// Whether the pair was kept by the fit.
+    pub inlier: bool,
+}
+
+/// The registration part of the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegistrationSummary {
+    /// Per-pair residuals.
+    pub residuals: Vec<ResidualRow>,
+    /// RMS of the inlier residual norms, metres.
+    pub rms: Real,
+    /// A-posteriori standard deviation of unit weight σ₀, metres.
+    pub sigma0: Real,
+    /// Rejected pairs, each with its reason.
+    pub rejected: Vec<String>,
+    /// The scan→BIM matrix, 16 numbers row-major (PDAL layout).
+    pub matrix: [Real; 16],
+    /// Warnings (conditioning, reflection fix…).
+    pub warnings: Vec<String>,
+}
+
+/// The alignment drawings' data, world metres.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct AlignmentView {
+    /// The centreline in plan, `(x, y)`.
+    pub plan: Vec<Point2>,
+    /// The road centreline level against station, `(station, z)`.
+    pub road: Vec<Point2>,
+    /// The intrados crown level against station, `(station, z)` (may be empty).
+    pub crown: Vec<Point2>,
+    /// The terrain above the centreline against station, `(station, z)` (may be empty).
+    pub terrain: Vec<Point2>,
+    /// Marked stations with their plan position, `(station, (x, y))`: the sections.
+    pub marks: Vec<(Real, Point2)>,
+}
+
+/// A section's statistics, metres and square metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SectionStats {
+    /// Station.
+    pub station: Real,
+    /// Points counted (within the band around the design intrados).
+    pub points: usize,
+    /// Mean deviation.
+    pub mean: Real,
+    /// RMS deviation.
+    pub rms: Real,
+    /// Largest outward deviation (≥ 0 when any point is outside).
+    pub max_outward: Real,
+    /// Largest inward deviation (≤ 0 when any point is inside).
+    pub max_inward: Real,
+    /// Overbreak area (scan outside the design), m².
+    pub overbreak_area: Real,
+    /// Underbreak area (scan inside the design), m².
+    pub underbreak_area: Real,
+    /// Terrain cover above the crown, metres, when a terrain is given.
+    pub cover: Option<Real>,
+}
+
+impl SectionStats {
+    /// Whether the largest deviation either way exceeds `tolerance`.
+    pub fn out_of_tolerance(&self, tolerance: Real) -> bool {
+        self.max_outward.abs() > tolerance || self.max_inward.abs() > tolerance
+    }
+}
+
+/// One section of the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SectionEntry {
+    /// Station.
+    pub station: Real,
+    /// The section drawing, a complete `<svg>` document (an XML prolog, if
+    /// any, is dropped).
+    pub svg: String,
+    /// Its statistics.
+    pub stats: SectionStats,
+}
+
+/// A recovered deformation against the truth at one station, metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TruthRow {
+    /// Station.
+    pub station: Real,
+    /// The simulated deformation (deviation) there.
+    pub true_deformation: Real,
+    /// What the section analysis recovered.
+    pub recovered: Real,
+}
+
+/// Everything the report shows.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ReportInput {
+    /// Title, e.g. the project name.
+    pub title: String,
+    /// Inputs and settings as `(name, value)` rows (files, unit length, …).
+    pub inputs: Vec<(String, String)>,
+    /// The registration, if one was run.
+    pub registration: Option<RegistrationSummary>,
+    /// Plan and long section.
+    pub alignment: AlignmentView,
+    /// Sections in station order.
+    pub sections: Vec<SectionEntry>,
+    /// Deviation tolerance, metres.
+    pub tolerance: Real,
+    /// Recovered vs true deformation, for a simulated scan.
+    pub truth: Option<Vec<TruthRow>>,
+}
+
+const STYLE: &str = "body{font-family:sans-serif;margin:24px;color:#222;max-width:1200px}\
+h1{font-size:24px}h2{font-size:19px;border-bottom:1px solid #ccc;padding-bottom:4px;margin-top:32px}\
+h3{font-size:16px}table{border-collapse:collapse;margin:8px 0;font-size:13px}\
+th,td{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}\
+td.l,th.l{text-align:left}tr.out td{background:#f8d0d0;font-weight:bold}\
+pre{background:#f4f4f4;padding:8px;font-size:13px}.warn{color:#a33}\
+figure{margin:8px 0}figure svg{max-width:100%;height:auto;border:1px solid #ddd}\
+.note{font-size:12px;color:#555}";
+
+fn mm(v: Real) -> String {
+    if v.is_finite() { format!("{:.1}", v * 1000.0) } else { "–".into() }
+}
+
+fn m3(v: Real) -> String {
+    if v.is_finite() { format!("{v:.3}") } else { "–".into() }
+}
+
+fn row_class(out: bool) -> &'static str {
+    if out { " class=\"out\"" } else { "" }
+}
+
+/// The section drawing with any XML prolog or doctype removed, so it can sit
+/// inside HTML.
+fn inline_svg(svg: &str) -> &str {
+    let s = svg.trim_start();
+    match s.find("<svg") {
+        Some(i) if s.starts_with("<?xml") || s.starts_with("<!DOCTYPE") => &s[i..],
+        _ => s,
+    }
+}
+
+/// Renders the report (module doc) as one HTML document.
+///
+/// # Examples
+/// ```
+/// use tunnelscan::report::{render, ReportInput};
+/// let html = render(&ReportInput { title: "Demo".into(), tolerance: 0.01, ..ReportInput::default() });
+/// assert!(html.starts_with("<!DOCTYPE html>") && html.contains("<h1>Demo</h1>"));
+/// ```
+pub fn render(input: &ReportInput) -> String {
+    let mut h = String::with_capacity(64 * 1024 + input.sections.iter().map(|s| s.svg.len()).sum::<usize>());
+    let title = escape(&input.title);
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{title}</title><style>{STYLE}</style></head><body>\n<h1>{title}</h1>\n"
+    );
+    let _ = writeln!(
+        h,
+        "<p class=\"note\">Deviations are signed distances from the design intrados in the section plane, in millimetres: positive outside (overbreak, outward displacement), negative inside (underbreak, convergence). Tolerance ±{} mm; rows beyond it are highlighted.</p>",
+        mm(input.tolerance)
+    );
+    inputs(&mut h, input);
+    registration(&mut h, input);
+    alignment(&mut h, input);
+    sections(&mut h, input);
+    truth(&mut h, input);
+    h.push_str("</body></html>\n");
+    h
+}
+
+fn inputs(h: &mut String, input: &ReportInput) {
+    if input.inputs.is_empty() {
+        return;
+    }
+    h.push_str("<h2 id=\"inputs\">Inputs</h2>\n<table>\n");
+    for (k, v) in &input.inputs {
+        let _ = writeln!(h, "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>", escape(k), escape(v));
+    }
+    h.push_str("</table>\n");
+}
+
+fn registration(h: &mut String, input: &ReportInput) {
+    let Some(r) = &input.registration else { return };
+    h.push_str("<h2 id=\"registration\">Registration (scan → BIM)</h2>\n");
+    let _ = writeln!(h, "<p>RMS {} mm, σ₀ {} mm, {} pairs, {} rejected.</p>", mm(r.rms), mm(r.sigma0), r.residuals.len(), r.rejected.len());
+    h.push_str("<p>Transform, 4×4 row-major (PDAL <code>filters.transformation</code> layout):</p>\n<pre>");
+    for row in r.matrix.chunks(4) {
+        let _ = writeln!(h, "{}", row.iter().map(|v| format!("{v:>18.9}")).collect::<Vec<_>>().join(" "));
+    }
+    h.push_str("</pre>\n<table>\n<tr><th class=\"l\">pair</th><th>dx (mm)</th><th>dy (mm)</th><th>dz (mm)</th><th>|d| (mm)</th><th class=\"l\">used</th></tr>\n");
+    for p in &r.residuals {
+        let _ = writeln!(
+            h,
+            "<tr{}><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            row_class(!p.inlier),
+            escape(&p.id),
+            mm(p.dx),
+            mm(p.dy),
+            mm(p.dz),
+            mm(p.norm),
+            if p.inlier { "yes" } else { "rejected" }
+        );
+    }
+    h.push_str("</table>\n");
+    for (label, list) in [("Rejected", &r.rejected), ("Warning", &r.warnings)] {
+        for w in list {
+            let _ = writeln!(h, "<p class=\"warn\">{label}: {}</p>", escape(w));
+        }
+    }
+}
+
+fn alignment(h: &mut String, input: &ReportInput) {
+    let a = &input.alignment;
+    if a.plan.is_empty() && a.road.is_empty() {
+        return;
+    }
+    h.push_str("<h2 id=\"alignment\">Alignment</h2>\n");
+    if !a.plan.is_empty() {
+        let _ = writeln!(h, "<figure>{}</figure>", chart::plan(a));
+    }
+    if !a.road.is_empty() {
+        let _ = writeln!(h, "<figure>{}</figure>", chart::long_section(a));
+    }
+}
+
+fn sections(h: &mut String, input: &ReportInput) {
+    if input.sections.is_empty() {
+        return;
+    }
+    let tol = input.tolerance;
+    let out = input.sections.iter().filter(|s| s.stats.out_of_tolerance(tol)).count();
+    let _ = writeln!(h, "<h2 id=\"sections\">Sections</h2>\n<p>{} sections, {out} beyond ±{} mm.</p>", input.sections.len(), mm(tol));
+    h.push_str("<table>\n<tr><th>station (m)</th><th>points</th><th>mean (mm)</th><th>RMS (mm)</th><th>max out (mm)</th><th>max in (mm)</th><th>overbreak (m²)</th><th>underbreak (m²)</th><th>cover (m)</th></tr>\n");
+    for (i, s) in input.sections.iter().enumerate() {
+        let st = &s.stats;
+        let _ = writeln!(
+            h,
+            "<tr{}><td><a href=\"#section-{i}\">{:.3}</a></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            row_class(st.out_of_tolerance(tol)),
+            s.station,
+            st.points,
+            mm(st.mean),
+            mm(st.rms),
+            mm(st.max_outward),
+            mm(st.max_inward),
+            m3(st.overbreak_area),
+            m3(st.underbreak_area),
+            st.cover.map_or("–".into(), |c| format!("{c:.2}"))
+        );
+    }
+    h.push_str("</table>\n");
+    for (i, s) in input.sections.iter().enumerate() {
+        let st = &s.stats;
+        let flag = if st.out_of_tolerance(tol) { " <span class=\"warn\">(beyond tolerance)</span>" } else { "" };
+        let _ = writeln!(
+            h,
+            "<h3 id=\"section-{i}\">Station {:.3} m{flag}</h3>\n<figure class=\"section\">{}</figure>\n<p>{} points; mean {} mm, RMS {} mm, max outward {} mm, max inward {} mm.</p>",
+            s.station,
+            inline_svg(&s.svg),
+            st.points,
+            mm(st.mean),
+            mm(st.rms),
+            mm(st.max_outward),
+            mm(st.max_inward)
+        );
+    }
+}
+
+fn truth(h: &mut String, input: &ReportInput) {
+    let Some(rows) = &input.truth else { return };
+    let tol = input.tolerance;
+    h.push_str("<h2 id=\"truth\">Recovered vs simulated deformation</h2>\n<table>\n<tr><th>station (m)</th><th>true (mm)</th><th>recovered (mm)</th><th>error (mm)</th></tr>\n");
+    for r in rows {
+        let err = r.recovered - r.true_deformation;
+        let _ = writeln!(
+            h,
+            "<tr{}><td>{:.3}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            row_class(!(err.abs() <= tol)),
+            r.station,
+            mm(r.true_deformation),
+            mm(r.recovered),
+            mm(err)
+        );
+    }
+    h.push_str("</table>\n");
+}
+
+/// Renders and writes the report to `path` atomically.
+///
+/// # Errors
+/// [`Error::Io`] naming the file; `path` is then untouched.
+pub fn write(path: &Path, input: &ReportInput) -> Result<()> {
+    let html = render(input);
+    write_atomic(path, |w| w.write_all(html.as_bytes()).map_err(|e| Error::io(path, e)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stats(station: Real, max_in: Real) -> SectionStats {
+        SectionStats {
+            station,
+            points: 100,
+            mean: -0.001,
+            rms: 0.002,
+            max_outward: 0.004,
+            max_inward: max_in,
+            overbreak_area: 0.01,
+            underbreak_area: 0.02,
+            cover: Some(30.0),
+        }
+    }
+
+    #[test]
+    fn out_of_tolerance_rows_are_highlighted_and_text_is_escaped() {
+        let input = ReportInput {
+            title: "A <b> & C".into(),
+            inputs: vec![("scan".into(), "x<y>.las".into())],
+            sections: vec![
+                SectionEntry { station: 100.0, svg: "<?xml version=\"1.0\"?><svg id=\"s1\"></svg>".into(), stats: stats(100.0, -0.005) },
+                SectionEntry { station: 260.0, svg: "<svg id=\"s2\"></svg>".into(), stats: stats(260.0, -0.016) },
+            ],
+            tolerance: 0.01,
+            truth: Some(vec![TruthRow { station: 260.0, true_deformation: -0.015, recovered: -0.0148 }]),
+            ..ReportInput::default()
+        };
+        let html = render(&input);
+        assert!(html.contains("<h1>A &lt;b&gt; &amp; C</h1>"));
+        assert!(html.contains("x&lt;y&gt;.las"));
+        assert!(!html.contains("<?xml"));
+        assert!(html.contains("<svg id=\"s1\">") && html.contains("<svg id=\"s2\">"));
+        assert_eq!(html.matches("<tr class=\"out\">").count(), 1);
+        assert!(html.contains("<tr class=\"out\"><td><a href=\"#section-1\">260.000</a>"));
+        assert!(html.contains("<td>-16.0</td>"));
+        assert!(!html.contains("<script"));
+    }
+}
