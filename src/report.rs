@@ -20,13 +20,15 @@ mod chart;
 
 use crate::io::write_atomic;
 use crate::math::{Point2, Real};
+use crate::registration::Registration;
 use crate::svg::escape;
 use crate::{Error, Result};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
-/// One control pair's residual after registration, metres (`BIM − T(scan)`).
+/// One control pair's residual after registration, metres: `T(scan) − BIM`
+/// (as [`crate::registration::PairResidual`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ResidualRow {
     /// Pair id.
@@ -58,6 +60,31 @@ pub struct RegistrationSummary {
     pub matrix: [Real; 16],
     /// Warnings (conditioning, reflection fix…).
     pub warnings: Vec<String>,
+}
+
+impl RegistrationSummary {
+    /// The report's view of a registration result.
+    pub fn from_registration(r: &Registration) -> Self {
+        RegistrationSummary {
+            residuals: r
+                .residuals
+                .iter()
+                .map(|p| ResidualRow {
+                    id: p.id.clone(),
+                    dx: p.residual.x,
+                    dy: p.residual.y,
+                    dz: p.residual.z,
+                    norm: p.norm,
+                    inlier: p.inlier,
+                })
+                .collect(),
+            rms: r.rms,
+            sigma0: r.sigma0,
+            rejected: r.rejected.iter().map(|x| format!("{}: {}", x.id, x.reason)).collect(),
+            matrix: r.transform.to_pdal_matrix(),
+            warnings: r.warnings.clone(),
+        }
+    }
 }
 
 /// The alignment drawings' data, world metres.
@@ -349,6 +376,23 @@ mod tests {
             underbreak_area: 0.02,
             cover: Some(30.0),
         }
+    }
+
+    #[test]
+    fn summary_of_a_registration_keeps_residuals_and_matrix() {
+        use crate::math::Point3;
+        use crate::registration::{register, ControlPair};
+        let pts = [(0.0, 0.0, 0.0), (10.0, 0.0, 0.0), (0.0, 5.0, 0.0), (0.0, 0.0, 3.0), (4.0, 4.0, 1.0)];
+        let pairs: Vec<ControlPair> = pts
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y, z))| ControlPair::new(format!("p{i}"), Point3::new(x, y, z), Point3::new(x + 100.0, y, z)))
+            .collect();
+        let r = register(&pairs, &Default::default()).unwrap();
+        let s = RegistrationSummary::from_registration(&r);
+        assert_eq!(s.residuals.len(), 5);
+        assert!((s.matrix[3] - 100.0).abs() < 1e-9);
+        assert!(s.residuals.iter().all(|p| p.inlier && p.norm < 1e-9));
     }
 
     #[test]

@@ -50,7 +50,7 @@ pub use deformation::{
     expected_deviation, Deformation, DeformationKind, DEFAULT_BULGE_HALF_WIDTH_DEG, MAX_AMPLITUDE, SYNTAX as DEFORMATION_SYNTAX,
 };
 pub use output::{write_outputs, write_pairs_csv, write_scan, OutputPaths, SimulationSummary};
-pub use pairs::{control_pairs, default_features, Feature, SimulatedPair};
+pub use pairs::{control_pairs, default_features, Feature, SimulatedPair, PORTAL_INSET};
 
 use crate::alignment::{Alignment, Plane};
 use crate::math::{Matrix3, Point2, Point3, Real, Vector2, Vector3};
@@ -378,7 +378,6 @@ impl Truth {
 /// A ring of the as-built lining: world points (BIM frame) around the section.
 #[derive(Debug, Clone)]
 struct Ring {
-    station: Real,
     points: Vec<Point3>,
 }
 
@@ -388,6 +387,8 @@ pub struct Simulator {
     alignment: Alignment,
     options: SimulationOptions,
     rings: Vec<Ring>,
+    bvh: Bvh,
+    origin: Point3,
     setups: Vec<Setup>,
     transform: Transform,
     inverse: Transform,
@@ -440,6 +441,8 @@ impl Simulator {
         if setups.len() > usize::from(u16::MAX) {
             return Err(Error::invalid("setup_every", o.setup_every, "gives more than 65535 setups"));
         }
+        let origin = positions[0];
+        let bvh = lining_bvh(&rings, &origin);
         let features = match &options.features {
             Some(f) => f.clone(),
             None => default_features(alignment, profiles)?,
@@ -448,6 +451,8 @@ impl Simulator {
             alignment: alignment.clone(),
             options: options.clone(),
             rings,
+            bvh,
+            origin,
             setups,
             transform,
             inverse,
@@ -496,21 +501,8 @@ impl Simulator {
         let o = &self.options.scan;
         let setup = &self.setups[index];
         let origin = Point3::from(setup.bim);
-        let reach = o.max_range + 10.0;
-        let lo = self.rings.partition_point(|r| r.station < setup.station - reach).saturating_sub(1);
-        let hi = (self.rings.partition_point(|r| r.station <= setup.station + reach) + 1).min(self.rings.len());
-        let mut triangles = Vec::new();
-        for k in lo..hi.saturating_sub(1) {
-            let (a, b) = (&self.rings[k].points, &self.rings[k + 1].points);
-            let n = a.len();
-            for j in 0..n {
-                let j1 = (j + 1) % n;
-                let rel = |p: &Point3| p - origin;
-                triangles.push(Triangle::new(rel(&a[j]), rel(&a[j1]), rel(&b[j1]), k as u32));
-                triangles.push(Triangle::new(rel(&a[j]), rel(&b[j1]), rel(&b[j]), k as u32));
-            }
-        }
-        let bvh = Bvh::new(triangles);
+        let local = origin - self.origin;
+        let bvh = &self.bvh;
         let (columns, rows) = (o.columns(), o.rows());
         let step_h = (360.0 / columns as Real).to_radians();
         let step_v = o.step_v_deg.to_radians();
@@ -522,7 +514,7 @@ impl Simulator {
             let (sa, ca) = (step_h * j as Real).sin_cos();
             for (i, &(se, ce)) in elevations.iter().enumerate() {
                 let d = Vector3::new(ce * ca, ce * sa, se);
-                let Some(hit) = bvh.first_hit(&Vector3::zeros(), &d, o.max_range) else { continue };
+                let Some(hit) = bvh.first_hit(&local, &d, o.max_range) else { continue };
                 if hit.t < o.min_range {
                     continue;
                 }
@@ -639,6 +631,23 @@ pub fn random_transform(seed: u64, first_setup: &Point3) -> Transform {
     Transform { rotation, translation: first_setup.coords + offset, scale: 1.0 }
 }
 
+/// One hierarchy over the whole lining, coordinates relative to `origin`:
+/// two triangles per quad between consecutive rings, tagged with the ring.
+fn lining_bvh(rings: &[Ring], origin: &Point3) -> Bvh {
+    let mut triangles = Vec::with_capacity(rings.len() * rings.first().map_or(0, |r| 2 * r.points.len()));
+    for (k, w) in rings.windows(2).enumerate() {
+        let (a, b) = (&w[0].points, &w[1].points);
+        let n = a.len();
+        let rel = |p: &Point3| p - origin;
+        for j in 0..n {
+            let j1 = (j + 1) % n;
+            triangles.push(Triangle::new(rel(&a[j]), rel(&a[j1]), rel(&b[j1]), k as u32));
+            triangles.push(Triangle::new(rel(&a[j]), rel(&b[j1]), rel(&b[j]), k as u32));
+        }
+    }
+    Bvh::new(triangles)
+}
+
 /// The as-built lining rings (module doc, step 2).
 fn build_rings(alignment: &Alignment, profiles: &ProfileTable, o: &ScanOptions, deformations: &[Deformation]) -> Result<Vec<Ring>> {
     let units = unit_stations(alignment.start(), alignment.end(), o.unit_length)?;
@@ -678,7 +687,7 @@ fn build_rings(alignment: &Alignment, profiles: &ProfileTable, o: &ScanOptions, 
                     points.push(frame.to_world(moved.x, moved.y));
                 }
             }
-            Ok(Ring { station: s, points })
+            Ok(Ring { points })
         })
         .collect()
 }

@@ -47,7 +47,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "PROFILE.toml")]
     profile: Option<PathBuf>,
     /// Unit length S of the BIM model, metres (the lining is built with a ring at every unit boundary).
-    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    #[arg(long, value_name = "S", default_value_t = 5.0, allow_negative_numbers = true)]
     unit_length: f64,
     /// Output scan: `.las` or `.laz`, in the scan frame.
     #[arg(long, value_name = "SCAN.las")]
@@ -59,28 +59,28 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "TRUTH.json")]
     truth: PathBuf,
     /// Station spacing of the scanner setups, metres (the first half a spacing from the start).
-    #[arg(long, value_name = "M", default_value_t = 20.0)]
+    #[arg(long, value_name = "M", default_value_t = 20.0, allow_negative_numbers = true)]
     setup_every: f64,
     /// Scanner height above the road centreline, metres.
-    #[arg(long, value_name = "M", default_value_t = 1.5)]
+    #[arg(long, value_name = "M", default_value_t = 1.5, allow_negative_numbers = true)]
     setup_height: f64,
     /// Angular step of the ray grid in azimuth and elevation, degrees.
-    #[arg(long, value_name = "DEG", default_value_t = 0.5)]
+    #[arg(long, value_name = "DEG", default_value_t = 0.5, allow_negative_numbers = true)]
     step_deg: f64,
     /// Azimuth step, degrees (overrides --step-deg).
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     step_h_deg: Option<f64>,
     /// Elevation step, degrees (overrides --step-deg).
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     step_v_deg: Option<f64>,
     /// Longest range measured, metres.
-    #[arg(long, value_name = "M", default_value_t = 30.0)]
+    #[arg(long, value_name = "M", default_value_t = 30.0, allow_negative_numbers = true)]
     max_range: f64,
     /// Range noise σ along the beam (Gaussian), metres.
-    #[arg(long, value_name = "M", default_value_t = 0.002)]
+    #[arg(long, value_name = "M", default_value_t = 0.002, allow_negative_numbers = true)]
     noise: f64,
     /// Picking noise σ of the control pairs per axis (Gaussian), metres.
-    #[arg(long, value_name = "M", default_value_t = 0.001)]
+    #[arg(long, value_name = "M", default_value_t = 0.001, allow_negative_numbers = true)]
     pick_noise: f64,
     /// A deformation of the lining, KIND:FROM:TO:AMPLITUDE[:TAPER] (see below); repeatable.
     #[arg(long = "deform", value_name = "SPEC", allow_hyphen_values = true)]

@@ -18,6 +18,9 @@ use crate::profile::ProfileTable;
 use crate::registration::{ControlPair, Transform};
 use crate::{Error, Result};
 
+/// Distance of the portal features inside the end stations, metres.
+pub const PORTAL_INSET: Real = 1.0;
+
 /// A feature point of the design intrados, in section coordinates.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Feature {
@@ -62,23 +65,28 @@ impl SimulatedPair {
 }
 
 /// The default nine features, spread along the tunnel and not collinear: at
-/// both portals (first and last station) the crown and both springings; the
+/// both portals ([`PORTAL_INSET`] inside the first and last station) the crown and both springings; the
 /// crown at one and two thirds of the length; the road centre at mid-length.
 ///
 /// # Errors
 /// A profile on which a feature direction does not meet the intrados (a drawn
 /// profile whose bounding-box centre lies outside it).
 pub fn default_features(alignment: &Alignment, profiles: &ProfileTable) -> Result<Vec<Feature>> {
-    let (s0, s1) = (alignment.start(), alignment.end());
-    let l = s1 - s0;
+    let (start, end) = (alignment.start(), alignment.end());
+    let l = end - start;
+    // Portal features sit just inside the tunnel, so that every feature
+    // locates on the alignment (a point at the very first station may fall a
+    // rounding error before it).
+    let inset = PORTAL_INSET.min(l / 10.0);
+    let (s0, s1) = (start + inset, end - inset);
     let (up, left, right, down) = (Vector2::new(0.0, 1.0), Vector2::new(1.0, 0.0), Vector2::new(-1.0, 0.0), Vector2::new(0.0, -1.0));
     let plan = [
         ("portal-start-crown", s0, up),
         ("portal-start-springing-left", s0, left),
         ("portal-start-springing-right", s0, right),
-        ("vault-crown-1", s0 + l / 3.0, up),
-        ("road-centre", s0 + l / 2.0, down),
-        ("vault-crown-2", s0 + 2.0 * l / 3.0, up),
+        ("vault-crown-1", start + l / 3.0, up),
+        ("road-centre", start + l / 2.0, down),
+        ("vault-crown-2", start + 2.0 * l / 3.0, up),
         ("portal-end-crown", s1, up),
         ("portal-end-springing-left", s1, left),
         ("portal-end-springing-right", s1, right),

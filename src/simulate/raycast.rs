@@ -3,10 +3,9 @@
 //! child first with early termination.
 //!
 //! Coordinates are whatever frame the caller builds the hierarchy in; the
-//! simulator uses one hierarchy per scanner setup, in coordinates relative to
-//! the scanner, holding only the lining units within range of it, so every
-//! query starts at the origin and georeferenced magnitudes never enter the
-//! intersection arithmetic.
+//! simulator builds one hierarchy over the whole lining in coordinates
+//! relative to a local origin (the first setup), so georeferenced magnitudes
+//! (x ≈ 500 000 m) never enter the intersection arithmetic.
 //!
 //! The ray–triangle test is Möller & Trumbore (1997), two-sided, with the
 //! barycentric bounds inclusive so a ray through a shared edge is not lost.
@@ -29,12 +28,17 @@ impl Triangle {
     }
 
     fn bounds(&self) -> Aabb {
-        let (b, c) = (self.a + self.e1, self.a + self.e2);
-        Aabb { min: self.a.inf(&b).inf(&c), max: self.a.sup(&b).sup(&c) }
+        let mut b = Aabb::empty();
+        for k in 0..3 {
+            let (a, e1, e2) = (self.a[k], self.e1[k], self.e2[k]);
+            b.min[k] = a.min(a + e1).min(a + e2);
+            b.max[k] = a.max(a + e1).max(a + e2);
+        }
+        b
     }
 
-    fn centroid(&self) -> Vector3 {
-        self.a + (self.e1 + self.e2) / 3.0
+    fn centroid(&self) -> [Real; 3] {
+        [0, 1, 2].map(|k| self.a[k] + (self.e1[k] + self.e2[k]) / 3.0)
     }
 
     /// Möller–Trumbore: the ray parameter of the hit, if any, in `(T_MIN, t_max)`.
@@ -68,33 +72,39 @@ const LEAF_SIZE: usize = 4;
 /// Bins of the surface-area heuristic.
 const BINS: usize = 12;
 
+/// An axis-aligned box. Plain arrays rather than nalgebra vectors: the build
+/// touches every box many times, and this keeps unoptimised (test) builds fast.
 #[derive(Debug, Clone, Copy)]
 struct Aabb {
-    min: Vector3,
-    max: Vector3,
+    min: [Real; 3],
+    max: [Real; 3],
 }
 
 impl Aabb {
     fn empty() -> Self {
-        Aabb { min: Vector3::repeat(Real::INFINITY), max: Vector3::repeat(Real::NEG_INFINITY) }
+        Aabb { min: [Real::INFINITY; 3], max: [Real::NEG_INFINITY; 3] }
     }
 
     fn grow(&mut self, other: &Aabb) {
-        self.min = self.min.inf(&other.min);
-        self.max = self.max.sup(&other.max);
+        for k in 0..3 {
+            self.min[k] = self.min[k].min(other.min[k]);
+            self.max[k] = self.max[k].max(other.max[k]);
+        }
     }
 
-    fn grow_point(&mut self, p: &Vector3) {
-        self.min = self.min.inf(p);
-        self.max = self.max.sup(p);
+    fn grow_point(&mut self, p: &[Real; 3]) {
+        for k in 0..3 {
+            self.min[k] = self.min[k].min(p[k]);
+            self.max[k] = self.max[k].max(p[k]);
+        }
     }
 
     fn half_area(&self) -> Real {
-        let e = self.max - self.min;
-        if e.x < 0.0 {
+        let e = [self.max[0] - self.min[0], self.max[1] - self.min[1], self.max[2] - self.min[2]];
+        if e[0] < 0.0 {
             return 0.0;
         }
-        e.x * e.y + e.y * e.z + e.z * e.x
+        e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
     }
 
     /// Slab test: the entry parameter if the ray meets the box before `t_max`.
@@ -143,12 +153,18 @@ pub(crate) struct Hit {
 
 impl Bvh {
     /// Builds the hierarchy (binned SAH, leaves of at most four triangles).
-    pub(crate) fn new(mut triangles: Vec<Triangle>) -> Self {
+    /// Triangle bounds and centroids are computed once and the build works on
+    /// indices; the triangles are reordered to the leaves' order at the end.
+    pub(crate) fn new(triangles: Vec<Triangle>) -> Self {
+        let boxes: Vec<Aabb> = triangles.iter().map(Triangle::bounds).collect();
+        let centroids: Vec<[Real; 3]> = triangles.iter().map(Triangle::centroid).collect();
+        let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
         let mut nodes = Vec::with_capacity(2 * triangles.len() / LEAF_SIZE + 1);
         if !triangles.is_empty() {
-            let n = triangles.len();
-            build(&mut nodes, &mut triangles, 0, n);
+            let n = order.len();
+            build(&mut nodes, &Prims { boxes: &boxes, centroids: &centroids }, &mut order, 0, n);
         }
+        let triangles = order.iter().map(|&i| triangles[i as usize]).collect();
         Bvh { nodes, triangles }
     }
 
@@ -233,13 +249,19 @@ impl Bvh {
     }
 }
 
-/// Builds the subtree over `tris[lo..hi]`, returning its node index.
-fn build(nodes: &mut Vec<Node>, tris: &mut [Triangle], lo: usize, hi: usize) -> usize {
+/// Precomputed bounds and centroids of the triangles, by input index.
+struct Prims<'a> {
+    boxes: &'a [Aabb],
+    centroids: &'a [[Real; 3]],
+}
+
+/// Builds the subtree over `order[lo..hi]`, returning its node index.
+fn build(nodes: &mut Vec<Node>, prims: &Prims, order: &mut [u32], lo: usize, hi: usize) -> usize {
     let mut bounds = Aabb::empty();
     let mut centroids = Aabb::empty();
-    for t in &tris[lo..hi] {
-        bounds.grow(&t.bounds());
-        centroids.grow_point(&t.centroid());
+    for &i in &order[lo..hi] {
+        bounds.grow(&prims.boxes[i as usize]);
+        centroids.grow_point(&prims.centroids[i as usize]);
     }
     let index = nodes.len();
     nodes.push(Node { bounds, first: lo as u32, count: (hi - lo) as u32 });
@@ -247,24 +269,24 @@ fn build(nodes: &mut Vec<Node>, tris: &mut [Triangle], lo: usize, hi: usize) -> 
     if count <= LEAF_SIZE {
         return index;
     }
-    let Some((axis, split)) = best_split(&tris[lo..hi], &centroids, bounds.half_area() * count as Real) else {
+    let Some((axis, split)) = best_split(prims, &order[lo..hi], &centroids, bounds.half_area() * count as Real) else {
         return index;
     };
     // Partition by the chosen bin boundary.
     let (cmin, extent) = (centroids.min[axis], centroids.max[axis] - centroids.min[axis]);
-    let bin_of = |t: &Triangle| (((t.centroid()[axis] - cmin) / extent * BINS as Real) as usize).min(BINS - 1);
+    let bin_of = |i: u32| (((prims.centroids[i as usize][axis] - cmin) / extent * BINS as Real) as usize).min(BINS - 1);
     let mut mid = lo;
     for i in lo..hi {
-        if bin_of(&tris[i]) < split {
-            tris.swap(i, mid);
+        if bin_of(order[i]) < split {
+            order.swap(i, mid);
             mid += 1;
         }
     }
     if mid == lo || mid == hi {
         return index;
     }
-    build(nodes, tris, lo, mid);
-    let right = build(nodes, tris, mid, hi);
+    build(nodes, prims, order, lo, mid);
+    let right = build(nodes, prims, order, mid, hi);
     nodes[index].first = right as u32;
     nodes[index].count = 0;
     index
@@ -272,7 +294,7 @@ fn build(nodes: &mut Vec<Node>, tris: &mut [Triangle], lo: usize, hi: usize) -> 
 
 /// The axis and bin boundary (triangles in bins `< split` go left) minimising
 /// the surface-area cost `A_L n_L + A_R n_R`, if it beats the leaf cost `leaf`.
-fn best_split(tris: &[Triangle], centroids: &Aabb, leaf: Real) -> Option<(usize, usize)> {
+fn best_split(prims: &Prims, order: &[u32], centroids: &Aabb, leaf: Real) -> Option<(usize, usize)> {
     let mut best: Option<(Real, usize, usize)> = None;
     for axis in 0..3 {
         let (cmin, extent) = (centroids.min[axis], centroids.max[axis] - centroids.min[axis]);
@@ -280,9 +302,9 @@ fn best_split(tris: &[Triangle], centroids: &Aabb, leaf: Real) -> Option<(usize,
             continue;
         }
         let mut bins = [(Aabb::empty(), 0usize); BINS];
-        for t in tris {
-            let b = (((t.centroid()[axis] - cmin) / extent * BINS as Real) as usize).min(BINS - 1);
-            bins[b].0.grow(&t.bounds());
+        for &i in order {
+            let b = (((prims.centroids[i as usize][axis] - cmin) / extent * BINS as Real) as usize).min(BINS - 1);
+            bins[b].0.grow(&prims.boxes[i as usize]);
             bins[b].1 += 1;
         }
         // Sweep from the right for suffix areas and counts, then from the left.

@@ -1,0 +1,171 @@
+//! The HTML report renders in a real browser: headless Chromium takes a
+//! screenshot that is not blank, and the file holds the section drawings and
+//! the tables, with no script and no network reference. Skips (with a note)
+//! when Chromium or python3 is absent.
+
+use std::path::Path;
+use std::process::Command;
+use tunnelscan::math::{Point2, Real};
+use tunnelscan::profile::{ArchParams, Profile};
+use tunnelscan::report::{
+    AlignmentView, RegistrationSummary, ReportInput, ResidualRow, SectionEntry, SectionStats, TruthRow,
+};
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+
+fn sample_input() -> ReportInput {
+    let plan: Vec<Point2> = (0..=50)
+        .map(|k| {
+            let s = 10.0 * k as Real;
+            Point2::new(512_000.0 + s * 0.866, 3_400_000.0 + s * 0.5 - (s / 200.0).powi(2) * 10.0)
+        })
+        .collect();
+    let road: Vec<Point2> = (0..=50).map(|k| Point2::new(10.0 * k as Real, 300.0 + 0.15 * k as Real)).collect();
+    let crown: Vec<Point2> = road.iter().map(|p| Point2::new(p.x, p.y + 5.56)).collect();
+    let terrain: Vec<Point2> =
+        road.iter().map(|p| Point2::new(p.x, p.y + 6.8 + 55.0 * (std::f64::consts::PI * p.x / 500.0).sin())).collect();
+    let stations = [100.0, 260.0, 400.0];
+    let sections = stations
+        .iter()
+        .enumerate()
+        .map(|(i, &s)| SectionEntry {
+            station: s,
+            svg: tunnelscan::svg::profile_drawing(&Profile::Arch(ArchParams::PAPER)).replacen("<svg ", &format!("<svg id=\"drawing-{i}\" "), 1),
+            stats: SectionStats {
+                station: s,
+                points: 4000 + i,
+                mean: if s == 260.0 { -0.012 } else { 0.0001 },
+                rms: 0.002,
+                max_outward: 0.006,
+                max_inward: if s == 260.0 { -0.019 } else { -0.006 },
+                overbreak_area: 0.001,
+                underbreak_area: 0.03,
+                cover: Some(20.0 + s / 10.0),
+            },
+        })
+        .collect();
+    ReportInput {
+        title: "Demo tunnel — scan vs BIM".into(),
+        inputs: vec![("piles".into(), "piles.csv".into()), ("unit length".into(), "5 m".into())],
+        registration: Some(RegistrationSummary {
+            residuals: (0..9)
+                .map(|k| ResidualRow {
+                    id: format!("pair-{k}"),
+                    dx: 0.001,
+                    dy: -0.0005,
+                    dz: 0.0002,
+                    norm: 0.0011,
+                    inlier: k != 4,
+                })
+                .collect(),
+            rms: 0.0012,
+            sigma0: 0.0009,
+            rejected: vec!["pair-4: residual 0.31 m > 0.05 m".into()],
+            matrix: [1.0, 0.0, 0.0, 512_000.0, 0.0, 1.0, 0.0, 3_400_000.0, 0.0, 0.0, 1.0, 300.0, 0.0, 0.0, 0.0, 1.0],
+            warnings: vec!["weak roll".into()],
+        }),
+        alignment: AlignmentView {
+            marks: stations.iter().map(|&s| (s, plan[(s / 10.0) as usize])).collect(),
+            plan,
+            road,
+            crown,
+            terrain,
+        },
+        sections,
+        tolerance: 0.01,
+        truth: Some(vec![
+            TruthRow { station: 100.0, true_deformation: 0.0, recovered: 0.0002 },
+            TruthRow { station: 260.0, true_deformation: -0.015, recovered: -0.0147 },
+        ]),
+    }
+}
+
+#[test]
+fn report_holds_every_section_drawing_and_table() {
+    let html = tunnelscan::report::render(&sample_input());
+    for i in 0..3 {
+        assert!(html.contains(&format!("<svg id=\"drawing-{i}\"")), "section drawing {i} missing");
+    }
+    assert!(html.contains("id=\"registration\"") && html.contains("pair-8"));
+    assert!(html.contains("Recovered vs simulated deformation"));
+    assert!(html.contains("Plan (centreline") && html.contains("Long section"));
+    // Section 260 (max inward −19 mm) and the rejected pair are highlighted.
+    assert_eq!(html.matches("<tr class=\"out\">").count(), 2);
+    // No script, and the only URLs are SVG namespace names (never fetched).
+    assert!(!html.contains("<script"));
+    assert_eq!(html.matches("http").count(), html.matches("http://www.w3.org/2000/svg").count());
+}
+
+/// Decodes an 8-bit RGB/RGBA PNG with python3's zlib and returns the
+/// fraction of pixels that are not white, or `None` if python3 is missing.
+fn ink_fraction(png: &Path) -> Option<Real> {
+    let script = r#"
+import sys, zlib, struct
+data = open(sys.argv[1], 'rb').read()
+assert data[:8] == b'\x89PNG\r\n\x1a\n'
+pos, idat, w, h, ct = 8, b'', 0, 0, 0
+while pos < len(data):
+    n, kind = struct.unpack('>I4s', data[pos:pos+8]); body = data[pos+8:pos+8+n]; pos += 12 + n
+    if kind == b'IHDR':
+        w, h, depth, ct = struct.unpack('>IIBB', body[:10]); assert depth == 8 and ct in (2, 6)
+    elif kind == b'IDAT':
+        idat += body
+bpp = 3 if ct == 2 else 4
+raw = zlib.decompress(idat); stride = w * bpp
+prev = bytearray(stride); ink = 0; i = 0
+for y in range(h):
+    f = raw[i]; line = bytearray(raw[i+1:i+1+stride]); i += 1 + stride
+    for x in range(stride):
+        a = line[x-bpp] if x >= bpp else 0; b = prev[x]; c = prev[x-bpp] if x >= bpp else 0
+        if f == 1: line[x] = (line[x] + a) & 255
+        elif f == 2: line[x] = (line[x] + b) & 255
+        elif f == 3: line[x] = (line[x] + (a + b) // 2) & 255
+        elif f == 4:
+            p = a + b - c; pa, pb, pc = abs(p-a), abs(p-b), abs(p-c)
+            line[x] = (line[x] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+    ink += sum(1 for x in range(0, stride, bpp) if min(line[x], line[x+1], line[x+2]) < 200)
+    prev = line
+print(ink / (w * h))
+"#;
+    let out = Command::new("python3").args(["-c", script, png.to_str()?]).output().ok()?;
+    if !out.status.success() {
+        panic!("PNG check failed: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    String::from_utf8_lossy(&out.stdout).trim().parse().ok()
+}
+
+#[test]
+fn report_renders_in_headless_chromium_and_is_not_blank() {
+    if !Path::new(CHROMIUM).exists() {
+        eprintln!("note: {CHROMIUM} not found; skipping");
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let html = d.path().join("report.html");
+    tunnelscan::report::write(&html, &sample_input()).unwrap();
+    let png = d.path().join("out.png");
+    let profile = d.path().join("chromium-profile");
+    let status = Command::new(CHROMIUM)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            &format!("--user-data-dir={}", profile.display()),
+            &format!("--screenshot={}", png.display()),
+            "--window-size=1280,2000",
+            &format!("file://{}", html.display()),
+        ])
+        .output()
+        .expect("run chromium");
+    assert!(png.exists(), "no screenshot: {}", String::from_utf8_lossy(&status.stderr));
+    let Some(ink) = ink_fraction(&png) else {
+        eprintln!("note: python3 unavailable; screenshot produced but not inspected");
+        return;
+    };
+    assert!(ink > 0.02, "screenshot looks blank: {:.4} of pixels inked", ink);
+}
