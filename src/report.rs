@@ -18,6 +18,7 @@
 
 mod chart;
 
+use crate::alignment::Alignment;
 use crate::io::write_atomic;
 use crate::math::{Point2, Real};
 use crate::registration::Registration;
@@ -100,6 +101,37 @@ pub struct AlignmentView {
     pub terrain: Vec<Point2>,
     /// Marked stations with their plan position, `(station, (x, y))`: the sections.
     pub marks: Vec<(Real, Point2)>,
+}
+
+impl AlignmentView {
+    /// Samples `alignment` every `step` metres of station (and at its end):
+    /// the plan, the road level and the crown level `crown_height` above the
+    /// road (the intrados crown `h + a` of the profile, e.g. 5.56 m for the
+    /// paper's arch), with `marks` (section stations) placed in plan. The
+    /// terrain line is left empty for the caller to fill.
+    ///
+    /// # Errors
+    /// A non-positive `step`; a mark outside the alignment.
+    pub fn sample(alignment: &Alignment, step: Real, crown_height: Real, marks: &[Real]) -> Result<AlignmentView> {
+        if !(step.is_finite() && step > 0.0) {
+            return Err(Error::invalid("step", step, "must be > 0 metres"));
+        }
+        let (s0, s1) = (alignment.start(), alignment.end());
+        let n = ((s1 - s0) / step).ceil().max(1.0) as usize;
+        let mut view = AlignmentView::default();
+        for k in 0..=n {
+            let s = (s0 + step * k as Real).min(s1);
+            let p = alignment.position(s)?;
+            view.plan.push(Point2::new(p.x, p.y));
+            view.road.push(Point2::new(s, p.z));
+            view.crown.push(Point2::new(s, p.z + crown_height));
+        }
+        view.marks = marks
+            .iter()
+            .map(|&s| alignment.position(s).map(|p| (s, Point2::new(p.x, p.y))))
+            .collect::<Result<_>>()?;
+        Ok(view)
+    }
 }
 
 /// A section's statistics, metres and square metres.
@@ -341,7 +373,7 @@ fn truth(h: &mut String, input: &ReportInput) {
         let _ = writeln!(
             h,
             "<tr{}><td>{:.3}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            row_class(!(err.abs() <= tol)),
+            row_class(err.is_nan() || err.abs() > tol),
             r.station,
             mm(r.true_deformation),
             mm(r.recovered),
@@ -376,6 +408,23 @@ mod tests {
             underbreak_area: 0.02,
             cover: Some(30.0),
         }
+    }
+
+    #[test]
+    fn sampled_view_follows_the_alignment() {
+        use crate::alignment::Pile;
+        use crate::math::Point3;
+        let a = Alignment::new(vec![
+            Pile { station: 0.0, point: Point3::new(512_000.0, 3_400_000.0, 300.0) },
+            Pile { station: 95.0, point: Point3::new(512_095.0, 3_400_000.0, 301.425) },
+        ])
+        .unwrap();
+        let v = AlignmentView::sample(&a, 10.0, 5.56, &[50.0]).unwrap();
+        assert_eq!(v.plan.len(), 11);
+        assert_eq!(v.road.last().unwrap().x, 95.0);
+        assert!((v.crown[0].y - 305.56).abs() < 1e-9);
+        assert!((v.marks[0].1.x - 512_050.0).abs() < 1e-9);
+        assert!(AlignmentView::sample(&a, 10.0, 5.56, &[200.0]).is_err());
     }
 
     #[test]

@@ -366,6 +366,17 @@ impl Truth {
         Transform::from_pdal_matrix(&self.scan_to_bim)
     }
 
+    /// The simulated deformation — the deviation the as-built lining has by
+    /// construction — at station `station` for the design point `p = (u, v)`
+    /// of `profile` (the profile at that station): the sum over the
+    /// deformations of `amplitude · w_s · w_n` ([`expected_deviation`]).
+    ///
+    /// # Errors
+    /// As [`Truth::deformations`].
+    pub fn deformation_at(&self, profile: &crate::profile::Profile, station: Real, p: &Point2) -> Result<Real> {
+        Ok(expected_deviation(&self.deformations()?, profile, station, p))
+    }
+
     /// The deformations, parsed back from their specs.
     ///
     /// # Errors
@@ -752,6 +763,28 @@ mod tests {
         assert!(t.inverse().apply(&p).coords.norm() < 10.0);
         assert_ne!(random_transform(6, &p), t);
         assert_eq!(random_transform(5, &p), t);
+    }
+
+    #[test]
+    fn truth_round_trips_and_gives_the_deformation_at_the_crown() {
+        let a = straight(100.0);
+        let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
+        let mut o = coarse();
+        o.deformations = vec!["crown:40:80:-0.015:10".parse().unwrap()];
+        let sim = Simulator::new(&a, &table, &o).unwrap();
+        let truth = sim.truth(7).unwrap();
+        // JSON keeps every value to within an ulp (serde_json's default float parser).
+        let back: Truth = serde_json::from_str(&serde_json::to_string(&truth).unwrap()).unwrap();
+        assert_eq!((&back.deformations, &back.setups, back.seed, back.points), (&truth.deformations, &truth.setups, 1, 7));
+        for (b, t) in back.pairs.iter().zip(&truth.pairs) {
+            assert_eq!(b.id, t.id);
+            assert!((0..3).all(|k| (b.pick_error[k] - t.pick_error[k]).abs() < 1e-15));
+        }
+        let prof = table.at(60.0);
+        let crown = Point2::new(0.0, 5.56);
+        assert!((truth.deformation_at(&prof, 60.0, &crown).unwrap() + 0.015).abs() < 1e-15);
+        assert!((truth.deformation_at(&prof, 45.0, &crown).unwrap() + 0.0075).abs() < 1e-12);
+        assert_eq!(truth.deformation_at(&prof, 20.0, &crown).unwrap(), 0.0);
     }
 
     #[test]

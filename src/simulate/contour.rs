@@ -67,7 +67,7 @@ pub(crate) fn foot(contour: &Contour, p: &Point2) -> Foot {
 pub(crate) fn ray_exit(contour: &Contour, origin: &Point2, dir: &Vector2) -> Option<Point2> {
     let mut best: Option<Real> = None;
     let mut keep = |l: Real| {
-        if l > 1e-12 && best.is_none_or(|b| l < b) {
+        if l > 1e-12 && best.map_or(true, |b| l < b) {
             best = Some(l);
         }
     };

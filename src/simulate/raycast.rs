@@ -93,9 +93,9 @@ impl Aabb {
     }
 
     fn grow_point(&mut self, p: &[Real; 3]) {
-        for k in 0..3 {
-            self.min[k] = self.min[k].min(p[k]);
-            self.max[k] = self.max[k].max(p[k]);
+        for (k, &c) in p.iter().enumerate() {
+            self.min[k] = self.min[k].min(c);
+            self.max[k] = self.max[k].max(c);
         }
     }
 
@@ -193,9 +193,7 @@ impl Bvh {
         let mut stack = [0u32; 64];
         let mut top = 0usize;
         let mut node = 0usize;
-        if self.nodes[0].bounds.entry(o, &inv_d, limit).is_none() {
-            return None;
-        }
+        self.nodes[0].bounds.entry(o, &inv_d, limit)?;
         loop {
             let n = &self.nodes[node];
             if n.count > 0 {
@@ -298,7 +296,7 @@ fn best_split(prims: &Prims, order: &[u32], centroids: &Aabb, leaf: Real) -> Opt
     let mut best: Option<(Real, usize, usize)> = None;
     for axis in 0..3 {
         let (cmin, extent) = (centroids.min[axis], centroids.max[axis] - centroids.min[axis]);
-        if !(extent > 0.0) {
+        if extent.is_nan() || extent <= 0.0 {
             continue;
         }
         let mut bins = [(Aabb::empty(), 0usize); BINS];
@@ -324,7 +322,7 @@ fn best_split(prims: &Prims, order: &[u32], centroids: &Aabb, leaf: Real) -> Opt
                 continue;
             }
             let cost = acc.half_area() * n as Real + ra * rn as Real;
-            if best.is_none_or(|(c, _, _)| cost < c) {
+            if best.map_or(true, |(c, _, _)| cost < c) {
                 best = Some((cost, axis, split));
             }
         }
