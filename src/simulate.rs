@@ -49,7 +49,7 @@ mod rng;
 pub use deformation::{
     expected_deviation, Deformation, DeformationKind, DEFAULT_BULGE_HALF_WIDTH_DEG, MAX_AMPLITUDE, SYNTAX as DEFORMATION_SYNTAX,
 };
-pub use output::{write_outputs, write_pairs_csv, write_scan, OutputPaths, SimulationSummary};
+pub use output::{write_outputs, write_pairs_csv, write_scan, write_truth, OutputPaths, SimulationSummary};
 pub use pairs::{control_pairs, default_features, Feature, SimulatedPair, PORTAL_INSET};
 
 use crate::alignment::{Alignment, Plane};

@@ -187,29 +187,6 @@ impl Deformation {
         self.deviation(s, &n)
     }
 
-    /// The deformation as a JSON record (for ground-truth files):
-    /// `{"kind","from","to","amplitude","taper"}` plus
-    /// `"centre_deg","half_width_deg"` for a bulge.
-    pub fn to_json(&self) -> serde_json::Value {
-        let mut v = serde_json::json!({
-            "kind": match self.kind {
-                DeformationKind::CrownSettlement => "crown",
-                DeformationKind::WallConvergence => "wall",
-                DeformationKind::Bulge { .. } => "bulge",
-            },
-            "spec": self.spec(),
-            "from": self.from,
-            "to": self.to,
-            "amplitude": self.amplitude,
-            "taper": self.taper,
-        });
-        if let DeformationKind::Bulge { centre_deg, half_width_deg } = self.kind {
-            v["centre_deg"] = centre_deg.into();
-            v["half_width_deg"] = half_width_deg.into();
-        }
-        v
-    }
-
     /// The command-line form `KIND:FROM:TO:AMPLITUDE:TAPER` (parses back to `self`).
     pub fn spec(&self) -> String {
         format!("{}:{}:{}:{}:{}", self.kind.name(), self.from, self.to, self.amplitude, self.taper)
