@@ -112,8 +112,9 @@ impl Default for LocateOptions {
     }
 }
 
-/// One cubic piece in power form on the unit parameter `τ = (s − s0) / h`:
-/// `C(τ) = a + bτ + cτ² + dτ³` (local coordinates).
+/// One cubic piece in power form in the station offset `σ = s − s0`:
+/// `C(σ) = a + bσ + cσ² + dσ³` (local coordinates), so evaluation needs no
+/// division (it runs several times per located scan point).
 #[derive(Debug, Clone, Copy)]
 struct Segment {
     s0: Real,
@@ -131,23 +132,19 @@ impl Segment {
     fn hermite(s0: Real, s1: Real, p0: Vector3, p1: Vector3, m0: Vector3, m1: Vector3) -> Self {
         let h = s1 - s0;
         let (hm0, hm1) = (m0 * h, m1 * h);
-        Segment {
-            s0,
-            h,
-            a: p0,
-            b: hm0,
-            c: (p1 - p0) * 3.0 - hm0 * 2.0 - hm1,
-            d: (p0 - p1) * 2.0 + hm0 + hm1,
-        }
+        // Coefficients of τ = σ / h, then rescaled to σ.
+        let c = (p1 - p0) * 3.0 - hm0 * 2.0 - hm1;
+        let d = (p0 - p1) * 2.0 + hm0 + hm1;
+        Segment { s0, h, a: p0, b: m0, c: c / (h * h), d: d / (h * h * h) }
     }
 
     /// Position, first and second derivatives with respect to the station.
     #[inline]
     fn eval(&self, s: Real) -> (Vector3, Vector3, Vector3) {
-        let t = (s - self.s0) / self.h;
+        let t = s - self.s0;
         let p = self.a + (self.b + (self.c + self.d * t) * t) * t;
-        let d1 = (self.b + (self.c * 2.0 + self.d * (3.0 * t)) * t) / self.h;
-        let d2 = (self.c * 2.0 + self.d * (6.0 * t)) / (self.h * self.h);
+        let d1 = self.b + (self.c * 2.0 + self.d * (3.0 * t)) * t;
+        let d2 = self.c * 2.0 + self.d * (6.0 * t);
         (p, d1, d2)
     }
 }
@@ -458,7 +455,13 @@ impl Alignment {
             fk1 = f(self.table[k + 1]).0;
         }
         let (mut lo, mut hi) = (self.table[k], self.table[k + 1]);
-        let mut s = if fk1 == 0.0 { hi } else { 0.5 * (lo + hi) };
+        let mut s = if fk1 == 0.0 {
+            hi
+        } else if s0 > lo && s0 < hi {
+            s0
+        } else {
+            0.5 * (lo + hi)
+        };
         for _ in 0..opts.max_iterations {
             let (value, c, d1, d2) = f(s);
             if value >= 0.0 {
@@ -472,10 +475,20 @@ impl Alignment {
                 Plane::Vertical => -d1.xy().norm_squared() + r.xy().dot(&d2.xy()),
             };
             let newton = s - value / slope;
-            let next = if slope < 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+            // A converged Newton step is taken even when rounding puts it a
+            // hair outside the (now one-sided) bracket; otherwise a step that
+            // leaves the bracket is replaced by bisection.
+            let converged = slope < 0.0 && (newton - s).abs() <= opts.station_tolerance;
+            let next = if converged {
+                newton.clamp(lo, hi)
+            } else if slope < 0.0 && newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
             let step = (next - s).abs();
             s = next;
-            if step <= opts.station_tolerance || hi - lo <= opts.station_tolerance {
+            if converged || step <= opts.station_tolerance || hi - lo <= opts.station_tolerance {
                 let (_, c, d1, _) = f(s);
                 let frame = frame_from(s, Point3::from(c + self.origin), d1, plane).ok_or_else(|| {
                     Error::Degenerate(format!("the centreline is vertical at station {s}"))
