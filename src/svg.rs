@@ -242,3 +242,99 @@ pub fn profile_drawing(p: &Profile) -> String {
     }
     c.finish(&title, &sub)
 }
+
+/// The colour of a deviation on a diverging scale: blue (inward, `−range`)
+/// through white (0) to red (outward, `+range`).
+pub fn deviation_colour(d: Real, range: Real) -> String {
+    let t = (d / range).clamp(-1.0, 1.0);
+    let (r, g, b) = if t >= 0.0 {
+        (255.0, 255.0 * (1.0 - t), 255.0 * (1.0 - t))
+    } else {
+        (255.0 * (1.0 + t), 255.0 * (1.0 + t), 255.0)
+    };
+    format!("#{:02x}{:02x}{:02x}", r.round() as u8, g.round() as u8, b.round() as u8)
+}
+
+/// What [`section_drawing`] draws.
+#[derive(Debug, Clone, Copy)]
+pub struct SectionLayers<'a> {
+    /// The design profile at the station.
+    pub profile: &'a Profile,
+    /// Scan points `(u, v)` with their deviations.
+    pub points: &'a [(Point2, Real)],
+    /// Deviations beyond `±band` are drawn grey (not counted).
+    pub band: Real,
+    /// The BIM model's cut.
+    pub bim: &'a [Vec<Point2>],
+    /// The terrain line.
+    pub terrain: &'a [Vec<Point2>],
+    /// Title (station and statistics).
+    pub title: &'a str,
+    /// Lines under the title.
+    pub subtitle: &'a [String],
+}
+
+/// A section drawing: scan points coloured by deviation with a colour bar, the
+/// design intrados (red dashed) and extrados (blue dashed), the BIM cut (black),
+/// the terrain line (brown), axes in metres.
+pub fn section_drawing(l: &SectionLayers<'_>) -> String {
+    let intr = l.profile.intrados().points(1e-3);
+    let extr = l.profile.extrados().points(1e-3);
+    let all = extr.iter().chain(l.points.iter().map(|(p, _)| p)).chain(l.terrain.iter().flatten());
+    let (lo, hi) = all.fold((Point2::new(Real::MAX, Real::MAX), Point2::new(Real::MIN, Real::MIN)), |(lo, hi), q| {
+        (Point2::new(lo.x.min(q.x), lo.y.min(q.y)), Point2::new(hi.x.max(q.x), hi.y.max(q.y)))
+    });
+    let span = (hi.x - lo.x).max(hi.y - lo.y).max(1.0);
+    let pad = 0.06 * span;
+    // Room for the colour bar on the page's right (low u).
+    let bar = 0.12 * span;
+    let (lo, hi) = (Point2::new(lo.x - pad - bar, lo.y - pad), Point2::new(hi.x + pad, hi.y + pad));
+    let mut c = Canvas::new(lo, hi, 900.0);
+    c.grid(nice_step((hi.x - lo.x).max(hi.y - lo.y)));
+    const BINS: usize = 20;
+    let mut groups: Vec<Vec<Point2>> = vec![Vec::new(); BINS + 1];
+    for (p, d) in l.points {
+        let k = if d.abs() > l.band || !d.is_finite() {
+            BINS
+        } else {
+            (((d / l.band + 1.0) / 2.0 * BINS as Real) as usize).min(BINS - 1)
+        };
+        groups[k].push(*p);
+    }
+    c.dots(&groups[BINS], 2.0, "#b0b0b0");
+    for (k, g) in groups.iter().take(BINS).enumerate() {
+        let mid = ((k as Real + 0.5) / BINS as Real * 2.0 - 1.0) * l.band;
+        c.dots(g, 2.5, &deviation_colour(mid, l.band));
+    }
+    for t in l.terrain {
+        c.polyline(t, false, "#8b5a2b", 2.0, "");
+    }
+    c.polyline(&extr, true, "#1f3b70", 1.5, r#"stroke-dasharray="6 4""#);
+    c.polyline(&intr, true, "#b02020", 1.5, r#"stroke-dasharray="6 4""#);
+    for b in l.bim {
+        c.polyline(b, true, "#000", 1.0, "");
+    }
+    // Colour bar: a column of boxes at the right edge.
+    let (u0, u1) = (lo.x + 0.3 * bar, lo.x + 0.5 * bar);
+    let (v0, v1) = (lo.y + 0.2 * (hi.y - lo.y), lo.y + 0.8 * (hi.y - lo.y));
+    for k in 0..BINS {
+        let (a, b) = (v0 + (v1 - v0) * k as Real / BINS as Real, v0 + (v1 - v0) * (k + 1) as Real / BINS as Real);
+        let mid = ((k as Real + 0.5) / BINS as Real * 2.0 - 1.0) * l.band;
+        let (x, y) = (c.x(u0), c.y(b));
+        let (w, h) = (c.x(u1) - c.x(u0), c.y(a) - c.y(b));
+        c.raw(&format!(
+            r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{}" stroke="none"/>"#,
+            x.min(x + w),
+            y,
+            w.abs(),
+            h.abs(),
+            deviation_colour(mid, l.band)
+        ));
+    }
+    c.text(Point2::new(u1, v1), 0.0, -8.0, 11.0, "middle", &format!("+{:.2} m out", l.band));
+    c.text(Point2::new(u1, v0), 0.0, 16.0, 11.0, "middle", &format!("−{:.2} m in", l.band));
+    c.text(Point2::new(u1, 0.5 * (v0 + v1)), -4.0, 4.0, 11.0, "end", "0");
+    let mut sub = l.subtitle.to_vec();
+    sub.push("dots: scan points coloured by deviation (grey: outside the band, not counted); black: BIM cut; dashed red/blue: design intrados/extrados; brown: terrain".into());
+    c.finish(l.title, &sub)
+}

@@ -1,17 +1,277 @@
-//! `tunnelscan section | deviation` (being written).
+//! `tunnelscan section | deviation`: cross-sections of a scan with the BIM cut
+//! and terrain, and the per-point deviation pass over a whole scan.
+
+use anyhow::Context;
+use rayon::prelude::*;
+use serde_json::json;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use tunnelscan::alignment::Plane;
+use tunnelscan::io;
+use tunnelscan::math::Point2;
+use tunnelscan::model::{sweep, SweepOptions};
+use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
+use tunnelscan::section::{self, cut_las, deviation_pass, DeviationOptions, Polyline2, SliceOptions, StatsOptions};
+use tunnelscan::svg::{section_drawing, SectionLayers};
+use tunnelscan::terrain::Terrain;
 
 /// Cut cross-sections at stations: scan, BIM and terrain in one frame.
+///
+/// At each station the slab |distance to the plane| ≤ thickness/2 within
+/// --extent of the centreline point is cut from the scan in ONE pass over the
+/// file, however many stations. Each point's deviation is its signed distance
+/// from the design intrados (positive outside). Statistics count only points
+/// within --band of the intrados (mountain points are drawn, not counted).
+/// Writes DIR/section_<station>.svg (points coloured by deviation, design
+/// contours, BIM cut, terrain) and DIR/section_<station>.csv (u,v,w,deviation),
+/// and prints a JSON array, one object per section: station, points, mean, rms,
+/// max_outward, max_inward, overbreak_area, underbreak_area, cover, and more.
 #[derive(Debug, clap::Args)]
-pub struct SectionArgs {}
-
-/// Per-point scan-vs-BIM deviation of a whole scan.
-#[derive(Debug, clap::Args)]
-pub struct DeviationArgs {}
-
-pub fn section(_args: SectionArgs) -> anyhow::Result<()> {
-    anyhow::bail!("section is not implemented yet")
+#[command(after_help = "Examples:\n  tunnelscan section --piles piles.csv --scan scan.las --at 12.5,250 --out sections/\n  tunnelscan section --piles piles.csv --scan scan.las --every 10 --from 100 --to 600 --terrain dem.obj --out sections/")]
+pub struct SectionArgs {
+    /// Piles CSV: header `station,x,y,z` (metres), strictly increasing stations.
+    #[arg(long, value_name = "P.csv")]
+    piles: PathBuf,
+    /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
+    #[arg(long, value_name = "PR.toml")]
+    profile: Option<PathBuf>,
+    /// The scan, LAS or LAZ, in the piles' coordinate system (registered).
+    #[arg(long, value_name = "S.las")]
+    scan: PathBuf,
+    /// Stations of the sections, comma-separated metres.
+    #[arg(long, value_name = "S1,S2,..", allow_hyphen_values = true, conflicts_with = "every", required_unless_present = "every")]
+    at: Option<String>,
+    /// A section every this many metres (from --from to --to).
+    #[arg(long, value_name = "M")]
+    every: Option<f64>,
+    /// First station with --every (default: the alignment's start).
+    #[arg(long, value_name = "A", requires = "every", allow_hyphen_values = true)]
+    from: Option<f64>,
+    /// Last station with --every (default: the alignment's end).
+    #[arg(long, value_name = "B", requires = "every", allow_hyphen_values = true)]
+    to: Option<f64>,
+    /// Slab thickness across the plane, metres.
+    #[arg(long, value_name = "T", default_value_t = 0.05)]
+    thickness: f64,
+    /// Keep points within this distance of the centreline point, metres.
+    #[arg(long, value_name = "M", default_value_t = 50.0)]
+    extent: f64,
+    /// Cutting plane: `normal` (to the tangent, the paper's) or `vertical`.
+    #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
+    plane: String,
+    /// Terrain TIN (OBJ or PLY) to cut and to measure the cover against.
+    #[arg(long, value_name = "T.obj")]
+    terrain: Option<PathBuf>,
+    /// BIM model mesh (OBJ or PLY) to cut; default: sweep it from piles and profile.
+    #[arg(long, value_name = "M.ply")]
+    model: Option<PathBuf>,
+    /// Unit length S of the swept model when --model is not given, metres.
+    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    unit_length: f64,
+    /// Statistics count points within this distance of the design intrados, metres.
+    #[arg(long, value_name = "M", default_value_t = 0.5)]
+    band: f64,
+    /// Width of the reported angular sectors, degrees.
+    #[arg(long, value_name = "DEG", default_value_t = 10.0)]
+    sector: f64,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
 }
 
-pub fn deviation(_args: DeviationArgs) -> anyhow::Result<()> {
-    anyhow::bail!("deviation is not implemented yet")
+/// Per-point scan-vs-BIM deviation of a whole scan.
+///
+/// Every point gets four `double` extra-bytes dimensions: Station, Lateral
+/// (u, positive left), Vertical (v) and Deviation (signed distance from the
+/// design intrados, positive outside). All original attributes are kept byte
+/// for byte. Points whose foot is outside the alignment or farther than
+/// --max-distance from the centreline are flagged: NaN values, counted.
+/// Prints {"points","flagged","in_band","mean","rms","max_outward","max_inward"}
+/// (statistics over located points within --band of the intrados).
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Example:\n  tunnelscan deviation --piles piles.csv --scan scan.las --out scan_dev.las")]
+pub struct DeviationArgs {
+    /// Piles CSV: header `station,x,y,z`.
+    #[arg(long, value_name = "P.csv")]
+    piles: PathBuf,
+    /// Profile TOML (default: the paper's straight-wall arch).
+    #[arg(long, value_name = "PR.toml")]
+    profile: Option<PathBuf>,
+    /// Input scan, LAS or LAZ.
+    #[arg(long, value_name = "IN.las")]
+    scan: PathBuf,
+    /// Output LAS (or LAZ by extension).
+    #[arg(long, value_name = "OUT.las")]
+    out: PathBuf,
+    /// Plane points are located in: `normal` or `vertical`.
+    #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
+    plane: String,
+    /// Flag points farther than this from the centreline, metres.
+    #[arg(long, value_name = "D", default_value_t = 50.0)]
+    max_distance: f64,
+    /// Summary statistics count points within this distance of the intrados, metres.
+    #[arg(long, value_name = "M", default_value_t = 0.5)]
+    band: f64,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn load_profiles(path: Option<&Path>) -> anyhow::Result<ProfileTable> {
+    Ok(match path {
+        Some(p) => io::profile::read_profile(p)?,
+        None => ProfileTable::constant(Profile::Arch(ArchParams::PAPER)),
+    })
+}
+
+/// A progress bar on stderr over the scan's points, hidden when stderr is not
+/// a terminal or with --quiet.
+fn progress_bar(scan: &Path, quiet: bool) -> anyhow::Result<indicatif::ProgressBar> {
+    if quiet || !std::io::stderr().is_terminal() {
+        return Ok(indicatif::ProgressBar::hidden());
+    }
+    let total = io::las::LasReader::open(scan)?.header().number_of_points();
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points {per_sec} eta {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    Ok(bar)
+}
+
+fn parse_stations(a: &SectionArgs, start: f64, end: f64) -> anyhow::Result<Vec<f64>> {
+    if let Some(list) = &a.at {
+        return list
+            .split(',')
+            .map(|s| {
+                s.trim().parse::<f64>().ok().filter(|v| v.is_finite()).with_context(|| format!("--at `{list}`: `{s}` is not a finite station"))
+            })
+            .collect();
+    }
+    let every = a.every.context("give --at or --every")?;
+    anyhow::ensure!(every.is_finite() && every > 0.0, "--every {every}: must be > 0 metres");
+    let (from, to) = (a.from.unwrap_or(start), a.to.unwrap_or(end));
+    anyhow::ensure!(from.is_finite() && to.is_finite() && from <= to, "--from {from} --to {to}: need from ≤ to");
+    let n = ((to - from) / every + 1e-9).floor() as usize + 1;
+    anyhow::ensure!(n <= 1_000_000, "--every {every} gives {n} sections; at most 1 000 000");
+    Ok((0..n).map(|k| from + k as f64 * every).collect())
+}
+
+fn station_name(s: f64) -> String {
+    format!("{s:.3}")
+}
+
+pub fn section(a: SectionArgs) -> anyhow::Result<()> {
+    let alignment = io::piles::read_alignment(&a.piles)?;
+    let profiles = load_profiles(a.profile.as_deref())?;
+    let plane: Plane = a.plane.parse()?;
+    let stations = parse_stations(&a, alignment.start(), alignment.end())?;
+    let slice = SliceOptions { plane, thickness: a.thickness, extent: a.extent };
+    slice.validate()?;
+    let stats_opts = StatsOptions { band: a.band, sector_deg: a.sector, ..StatsOptions::default() };
+    stats_opts.validate()?;
+    for &s in &stations {
+        alignment.frame(s, plane)?;
+    }
+    enum Bim {
+        Swept(tunnelscan::model::Model),
+        Mesh(tunnelscan::mesh::TriMesh),
+    }
+    let bim = match &a.model {
+        Some(p) => Bim::Mesh(io::mesh::read_mesh(p)?),
+        None => Bim::Swept(sweep(&alignment, &profiles, &SweepOptions { unit_length: a.unit_length, ..SweepOptions::default() })?),
+    };
+    let terrain = match &a.terrain {
+        Some(p) => Some(Terrain::new(io::mesh::read_mesh(p)?).with_context(|| format!("terrain {}", p.display()))?),
+        None => None,
+    };
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let bar = progress_bar(&a.scan, a.quiet)?;
+    let sections = cut_las(&alignment, &profiles, &stations, &slice, &a.scan, &|n| bar.set_position(n))?;
+    bar.finish_and_clear();
+    let summaries = sections
+        .par_iter()
+        .map(|sec| -> anyhow::Result<serde_json::Value> {
+            let stats = sec.stats(&stats_opts);
+            let bim_cut: Vec<Polyline2> = match &bim {
+                Bim::Swept(m) => section::cut_model(m, &sec.frame, a.extent, 2.0 * a.unit_length),
+                Bim::Mesh(m) => section::cut_mesh_within(m, &sec.frame, a.extent),
+            };
+            let (terrain_cut, cover) = match &terrain {
+                Some(t) => (t.cut(&sec.frame, a.extent), t.cover(&sec.frame, &sec.profile).depth()),
+                None => (Vec::new(), None),
+            };
+            let name = station_name(sec.station());
+            let pts: Vec<(Point2, f64)> = sec.points.iter().zip(&sec.deviations).map(|(p, &d)| (Point2::new(p.u, p.v), d)).collect();
+            let fmt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:+.3}"));
+            let title = format!("Section at station {} ({} plane)", name, a.plane);
+            let subtitle = vec![
+                format!(
+                    "{} points counted (±{} m band), {} left out; mean {} m, RMS {} m, max out {} m, max in {} m",
+                    stats.points,
+                    a.band,
+                    stats.left_out,
+                    fmt(stats.mean),
+                    stats.rms.map_or("–".into(), |x| format!("{x:.3}")),
+                    fmt(stats.max_outward),
+                    fmt(stats.max_inward)
+                ),
+                format!(
+                    "overbreak {:.3} m², underbreak {:.3} m² (coverage {:.0}%), clear width {} m, crown {} m, cover {} m",
+                    stats.overbreak_area,
+                    stats.underbreak_area,
+                    100.0 * stats.area_coverage,
+                    stats.clear_width.map_or("–".into(), |x| format!("{x:.3}")),
+                    stats.crown_height.map_or("–".into(), |x| format!("{x:.3}")),
+                    cover.map_or("–".into(), |x| format!("{x:.3}"))
+                ),
+            ];
+            let bim_pts: Vec<Vec<Point2>> = bim_cut.iter().map(|p| p.points.clone()).collect();
+            let terrain_pts: Vec<Vec<Point2>> = terrain_cut.iter().map(|p| p.points.clone()).collect();
+            let svg = section_drawing(&SectionLayers {
+                profile: &sec.profile,
+                points: &pts,
+                band: a.band,
+                bim: &bim_pts,
+                terrain: &terrain_pts,
+                title: &title,
+                subtitle: &subtitle,
+            });
+            let svg_path = a.out.join(format!("section_{name}.svg"));
+            io::write_atomic(&svg_path, |w| w.write_all(svg.as_bytes()).map_err(|e| tunnelscan::Error::io(&svg_path, e)))?;
+            let csv_path = a.out.join(format!("section_{name}.csv"));
+            io::write_atomic(&csv_path, |w| {
+                let err = |e| tunnelscan::Error::io(&csv_path, e);
+                writeln!(w, "u,v,w,deviation").map_err(err)?;
+                for (p, d) in sec.points.iter().zip(&sec.deviations) {
+                    writeln!(w, "{},{},{},{}", p.u, p.v, p.w, d).map_err(err)?;
+                }
+                Ok(())
+            })?;
+            let mut v = serde_json::to_value(&stats)?;
+            if let Some(o) = v.as_object_mut() {
+                o.insert("cover".into(), json!(cover));
+                o.insert("bim_cut_polylines".into(), json!(bim_cut.len()));
+                o.insert("terrain_polylines".into(), json!(terrain_cut.len()));
+                o.insert("svg".into(), json!(svg_path));
+                o.insert("csv".into(), json!(csv_path));
+            }
+            Ok(v)
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    super::print_json(&serde_json::Value::Array(summaries))
+}
+
+pub fn deviation(a: DeviationArgs) -> anyhow::Result<()> {
+    let alignment = io::piles::read_alignment(&a.piles)?;
+    let profiles = load_profiles(a.profile.as_deref())?;
+    let opts = DeviationOptions { plane: a.plane.parse()?, max_distance: a.max_distance, band: a.band };
+    let bar = progress_bar(&a.scan, a.quiet)?;
+    let summary = deviation_pass(&alignment, &profiles, &a.scan, &a.out, &opts, &|n| bar.set_position(n))
+        .with_context(|| format!("deviation of {}", a.scan.display()))?;
+    bar.finish_and_clear();
+    super::print_json(&serde_json::to_value(summary)?)
 }

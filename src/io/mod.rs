@@ -9,6 +9,7 @@ pub mod las;
 pub mod mesh;
 pub mod pairs;
 pub mod piles;
+pub mod points;
 pub mod profile;
 
 use crate::{Error, Result};

@@ -1,0 +1,358 @@
+//! The fast raw path for uncompressed LAS point records, for passes over whole
+//! scans (100 M points): the header is read with the `las` crate, then point
+//! records are read as raw bytes in large chunks, `X, Y, Z` decoded straight
+//! from the record's first 12 bytes (`i32` little-endian, LAS 1.4 R15 §2.6:
+//! `x = X · scale + offset`), and records written back byte for byte with
+//! `f64` extra bytes appended.
+//!
+//! Files the raw path does not handle — LAZ, and files with EVLRs or with
+//! extra-bytes layouts it would have to rewrite — are reported by
+//! [`RawLasReader::open`] returning `None`, so callers fall back to
+//! [`crate::io::las`] (slower, but complete).
+//!
+//! # Output layout ([`RawLasWriter`])
+//! Header, VLRs (minus any LASzip record and the old extra-bytes record) and the
+//! point records of the input are kept unchanged, including scale and offset
+//! (the coordinates are copied, not recomputed, so nothing is rounded). The
+//! point format gains `8 · k` extra bytes per record, described by a
+//! `LASF_Spec` record 4 VLR (192-byte descriptors, data type 10 = `double`)
+//! appended after the input's own descriptors, so laspy and PDAL see the new
+//! dimensions by name.
+
+use crate::math::{Point3, Real};
+use crate::{Error, Result};
+use std::fs::File;
+use std::io::{BufReader, Read, Seek, Write};
+use std::path::{Path, PathBuf};
+
+const EXTRA_BYTES_USER_ID: &str = "LASF_Spec";
+const EXTRA_BYTES_RECORD_ID: u16 = 4;
+const DESCRIPTOR_LEN: usize = 192;
+const DOUBLE: u8 = 10;
+const LASZIP_USER_ID: &str = "laszip encoded";
+
+fn las_error(path: &Path, e: las::Error) -> Error {
+    Error::Las { path: path.to_path_buf(), message: e.to_string() }
+}
+
+/// Reads an uncompressed LAS file's point records as raw bytes.
+#[derive(Debug)]
+pub struct RawLasReader {
+    file: File,
+    header: las::Header,
+    path: PathBuf,
+    record_len: usize,
+    remaining: u64,
+    scale: [Real; 3],
+    offset: [Real; 3],
+}
+
+impl RawLasReader {
+    /// Opens `path`. Returns `Ok(None)` when the file is valid but not for the
+    /// raw path (compressed, or with EVLRs); use [`crate::io::las`] then.
+    ///
+    /// # Errors
+    /// [`Error::Io`] if it cannot be opened, [`Error::Las`] for an invalid
+    /// header or a file shorter than its header's point count says.
+    pub fn open(path: &Path) -> Result<Option<RawLasReader>> {
+        let file = File::open(path).map_err(|e| Error::io(path, e))?;
+        let mut buffered = BufReader::new(file);
+        let header = las::Header::new(&mut buffered).map_err(|e| las_error(path, e))?;
+        if header.point_format().is_compressed || !header.evlrs().is_empty() {
+            return Ok(None);
+        }
+        let start = buffered.stream_position().map_err(|e| Error::io(path, e))?;
+        let mut file = buffered.into_inner();
+        file.seek(std::io::SeekFrom::Start(start)).map_err(|e| Error::io(path, e))?;
+        let record_len = usize::from(header.point_format().len());
+        let n = header.number_of_points();
+        let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+        if len < start + n * record_len as u64 {
+            return Err(Error::Las {
+                path: path.to_path_buf(),
+                message: format!(
+                    "file is truncated: the header declares {n} points of {record_len} bytes after byte {start}, but the file has {len} bytes"
+                ),
+            });
+        }
+        let t = header.transforms();
+        Ok(Some(RawLasReader {
+            file,
+            path: path.to_path_buf(),
+            record_len,
+            remaining: n,
+            scale: [t.x.scale, t.y.scale, t.z.scale],
+            offset: [t.x.offset, t.y.offset, t.z.offset],
+            header,
+        }))
+    }
+
+    /// The file's header.
+    pub fn header(&self) -> &las::Header {
+        &self.header
+    }
+
+    /// Bytes per point record.
+    pub fn record_len(&self) -> usize {
+        self.record_len
+    }
+
+    /// Points not read yet.
+    pub fn remaining(&self) -> u64 {
+        self.remaining
+    }
+
+    /// Replaces `buf` with the next (up to) `max_points` raw records and returns
+    /// how many were read: 0 at the end.
+    ///
+    /// # Errors
+    /// [`Error::Io`] on a read failure.
+    pub fn read_chunk(&mut self, max_points: usize, buf: &mut Vec<u8>) -> Result<usize> {
+        let n = (max_points as u64).min(self.remaining) as usize;
+        buf.resize(n * self.record_len, 0);
+        self.file.read_exact(buf).map_err(|e| Error::io(&self.path, e))?;
+        self.remaining -= n as u64;
+        Ok(n)
+    }
+
+    /// A decoder of world `x, y, z` from this file's records.
+    pub fn decoder(&self) -> XyzDecoder {
+        XyzDecoder { scale: self.scale, offset: self.offset, record_len: self.record_len }
+    }
+}
+
+/// Decodes world coordinates from raw point records.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct XyzDecoder {
+    scale: [Real; 3],
+    offset: [Real; 3],
+    record_len: usize,
+}
+
+impl XyzDecoder {
+    /// Bytes per record.
+    pub fn record_len(&self) -> usize {
+        self.record_len
+    }
+
+    /// The world point of one record (`record.len() ≥ 12`).
+    #[inline]
+    pub fn xyz(&self, record: &[u8]) -> Point3 {
+        let int = |k: usize| i32::from_le_bytes([record[4 * k], record[4 * k + 1], record[4 * k + 2], record[4 * k + 3]]);
+        Point3::new(
+            Real::from(int(0)) * self.scale[0] + self.offset[0],
+            Real::from(int(1)) * self.scale[1] + self.offset[1],
+            Real::from(int(2)) * self.scale[2] + self.offset[2],
+        )
+    }
+
+    /// Appends the world points of every record in `records` to `out`.
+    pub fn decode_all(&self, records: &[u8], out: &mut Vec<Point3>) {
+        out.extend(records.chunks_exact(self.record_len).map(|r| self.xyz(r)));
+    }
+}
+
+/// A 192-byte extra-bytes descriptor (LAS 1.4 R15 Table 24).
+fn descriptor(data_type: u8, options: u8, name: &str, description: &str) -> Vec<u8> {
+    let mut d = vec![0u8; DESCRIPTOR_LEN];
+    d[2] = data_type;
+    d[3] = options;
+    let n = name.len().min(32);
+    d[4..4 + n].copy_from_slice(&name.as_bytes()[..n]);
+    let desc: Vec<u8> = description.bytes().filter(u8::is_ascii).take(32).collect();
+    d[160..160 + desc.len()].copy_from_slice(&desc);
+    d
+}
+
+fn is_extra_bytes_vlr(v: &las::Vlr) -> bool {
+    v.user_id == EXTRA_BYTES_USER_ID && v.record_id == EXTRA_BYTES_RECORD_ID
+}
+
+/// Bytes per field of an extra-bytes descriptor's data type (0 = `options` bytes).
+fn field_size(data_type: u8, options: u8) -> Option<usize> {
+    match data_type {
+        0 => Some(usize::from(options)),
+        1 | 2 => Some(1),
+        3 | 4 => Some(2),
+        5 | 6 | 9 => Some(4),
+        7 | 8 | 10 => Some(8),
+        _ => None,
+    }
+}
+
+/// Writes raw point records of an input file with `f64` extra bytes appended
+/// (module doc), to a temporary sibling renamed into place by
+/// [`RawLasWriter::finish`]; dropped unfinished, it removes the temporary.
+#[derive(Debug)]
+pub struct RawLasWriter {
+    file: Option<std::io::BufWriter<File>>,
+    tmp: PathBuf,
+    path: PathBuf,
+    record_len: usize,
+    expected: u64,
+    written: u64,
+}
+
+impl RawLasWriter {
+    /// Starts `path` with the layout of `input` plus one `double` per
+    /// `(name, description)` in `dims`, expecting exactly `input`'s point count.
+    /// Returns `Ok(None)` when the input's extra-bytes layout needs the general
+    /// writer (a name already present, bytes the descriptors do not cover).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a bad name, [`Error::Las`]/[`Error::Io`].
+    pub fn create(path: &Path, input: &las::Header, dims: &[(&str, &str)]) -> Result<Option<RawLasWriter>> {
+        let mut records: Vec<u8> = Vec::new();
+        let mut described = 0usize;
+        let mut names = Vec::new();
+        if let Some(v) = input.all_vlrs().find(|v| is_extra_bytes_vlr(v)) {
+            for d in v.data.chunks(DESCRIPTOR_LEN) {
+                let size = match (d.len() == DESCRIPTOR_LEN).then(|| field_size(d[2], d[3])).flatten() {
+                    Some(s) => s,
+                    None => return Ok(None),
+                };
+                described += size;
+                let end = d[4..36].iter().position(|&b| b == 0).unwrap_or(32);
+                names.push(String::from_utf8_lossy(&d[4..4 + end]).into_owned());
+            }
+            records.extend_from_slice(&v.data);
+        }
+        let input_extra = usize::from(input.point_format().extra_bytes);
+        if described != input_extra {
+            return Ok(None);
+        }
+        for (name, description) in dims {
+            if name.is_empty() || name.len() > 32 || !name.is_ascii() {
+                return Err(Error::invalid("extra dimension name", format!("'{name}'"), "must be 1–32 ASCII characters"));
+            }
+            if names.iter().any(|n| n == name) {
+                return Ok(None);
+            }
+            records.extend(descriptor(DOUBLE, 0, name, description));
+        }
+        let mut builder = las::Builder::from(input.clone());
+        builder.point_format.extra_bytes = (input_extra + 8 * dims.len()) as u16;
+        builder.point_format.is_compressed = false;
+        builder.generating_software = format!("tunnelscan {}", env!("CARGO_PKG_VERSION"));
+        builder.point_padding.clear();
+        builder.vlrs.retain(|v| !is_extra_bytes_vlr(v) && v.user_id != LASZIP_USER_ID);
+        builder.vlrs.push(las::Vlr {
+            user_id: EXTRA_BYTES_USER_ID.to_string(),
+            record_id: EXTRA_BYTES_RECORD_ID,
+            description: "Extra Bytes Record".to_string(),
+            data: records,
+        });
+        let header = builder.into_header().map_err(|e| las_error(path, e))?;
+        let record_len = usize::from(header.point_format().len());
+        let tmp = crate::io::temp_path(path);
+        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let mut file = std::io::BufWriter::with_capacity(1 << 22, file);
+        if let Err(e) = header.write_to(&mut file) {
+            drop(file);
+            let _ = std::fs::remove_file(&tmp);
+            return Err(las_error(path, e));
+        }
+        Ok(Some(RawLasWriter { file: Some(file), tmp, path: path.to_path_buf(), record_len, expected: input.number_of_points(), written: 0 }))
+    }
+
+    /// Bytes per output record.
+    pub fn record_len(&self) -> usize {
+        self.record_len
+    }
+
+    /// Appends complete output records (`bytes.len()` a multiple of
+    /// [`RawLasWriter::record_len`]).
+    ///
+    /// # Errors
+    /// [`Error::Io`]; [`Error::InvalidParameter`] for a partial record.
+    pub fn write_records(&mut self, bytes: &[u8]) -> Result<()> {
+        if bytes.len() % self.record_len != 0 {
+            return Err(Error::invalid("record bytes", bytes.len(), format!("not a multiple of the record length {}", self.record_len)));
+        }
+        let f = self.file.as_mut().ok_or_else(|| Error::invalid("LAS writer", self.path.display(), "is closed"))?;
+        f.write_all(bytes).map_err(|e| Error::io(&self.tmp, e))?;
+        self.written += (bytes.len() / self.record_len) as u64;
+        Ok(())
+    }
+
+    /// Flushes, syncs and renames into place; returns the points written.
+    ///
+    /// # Errors
+    /// [`Error::Io`]; [`Error::InvalidParameter`] if the count differs from
+    /// the input header's (the header would lie).
+    pub fn finish(mut self) -> Result<u64> {
+        let f = self.file.take().ok_or_else(|| Error::invalid("LAS writer", self.path.display(), "is closed"))?;
+        let result = (|| {
+            if self.written != self.expected {
+                return Err(Error::invalid("points written", self.written, format!("the header declares {}", self.expected)));
+            }
+            let file = f.into_inner().map_err(|e| Error::io(&self.tmp, e.into_error()))?;
+            file.sync_all().map_err(|e| Error::io(&self.tmp, e))?;
+            std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+        })();
+        if result.is_err() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+        result.map(|()| self.written)
+    }
+}
+
+impl Drop for RawLasWriter {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(name: &str) -> Option<PathBuf> {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/pdal").join(name);
+        if p.exists() {
+            Some(p)
+        } else {
+            eprintln!("skipping: {} not found", p.display());
+            None
+        }
+    }
+
+    #[test]
+    fn raw_xyz_matches_the_las_crate_on_real_files() {
+        for name in ["las_autzen_trim.las", "las_simple.las", "las_100-points.las"] {
+            let Some(path) = data(name) else { return };
+            let mut raw = RawLasReader::open(&path).unwrap().expect("uncompressed LAS takes the raw path");
+            let dec = raw.decoder();
+            let mut buf = Vec::new();
+            let mut xyz = Vec::new();
+            while raw.read_chunk(10_000, &mut buf).unwrap() > 0 {
+                dec.decode_all(&buf, &mut xyz);
+            }
+            let mut reader = las::Reader::from_path(&path).unwrap();
+            let reference: Vec<las::Point> = reader.read_all().unwrap().points().map(|p| p.unwrap()).collect();
+            assert_eq!(xyz.len(), reference.len(), "{name}");
+            for (a, b) in xyz.iter().zip(&reference) {
+                assert!((a.x - b.x).abs() < 1e-9 && (a.y - b.y).abs() < 1e-9 && (a.z - b.z).abs() < 1e-9, "{name}");
+            }
+        }
+    }
+
+    #[test]
+    fn laz_is_left_to_the_general_reader() {
+        let Some(path) = data("laz_autzen_trim.laz") else { return };
+        assert!(RawLasReader::open(&path).unwrap().is_none());
+    }
+
+    #[test]
+    fn unfinished_writer_leaves_nothing() {
+        let Some(path) = data("las_simple.las") else { return };
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("o.las");
+        let raw = RawLasReader::open(&path).unwrap().unwrap();
+        let w = RawLasWriter::create(&out, raw.header(), &[("Station", "m")]).unwrap().unwrap();
+        drop(w);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+}

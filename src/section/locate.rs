@@ -1,0 +1,138 @@
+//! A warm-started point locator for the per-point pass: the same curve and the
+//! same answer as [`Alignment::locate_from`], at a fraction of the cost when
+//! consecutive points are near each other (as in any scan).
+//!
+//! # Method
+//! The centreline is re-expressed from the alignment's public accessors: on each
+//! piece between piles `i` and `i + 1` the two-point cubic Hermite curve is
+//! fixed by `C(s_i)`, `C(s_{i+1})` and the (C¹, hence one-valued) derivatives
+//! there, so the power form `a + bτ + cτ² + dτ³`, `τ = (s − s_i)/h`, rebuilt
+//! from them is the alignment's own curve. The foot of `P` solves
+//! `f(s) = (P − C(s)) · C'(s) = 0` (horizontal components only for the vertical
+//! plane); Newton's method `s ← s − f/f'` with `f' = −|C'|² + (P − C) · C''`
+//! starts at the hint (the previous point's station) and runs at most
+//! [`MAX_STEPS`] steps of at most [`MAX_STEP`] metres. Whenever that does not
+//! converge cleanly (no hint, `f' ≥ 0`, a long step, leaving the alignment) the
+//! caller falls back to [`Alignment::locate_from`], which brackets the root on
+//! its station table. Section coordinates then come from the frame of
+//! DESIGN.md: `u = normalize(ẑ × t)`, `v = t × u` (or `ẑ` for the vertical
+//! plane).
+
+use crate::alignment::{Alignment, Location, Plane};
+use crate::math::{Point3, Real, Vector3};
+
+/// Newton steps before giving up to the bracketing solver.
+pub const MAX_STEPS: usize = 8;
+/// Longest Newton step accepted, metres.
+pub const MAX_STEP: Real = 5.0;
+
+#[derive(Debug, Clone, Copy)]
+struct Piece {
+    s0: Real,
+    h: Real,
+    a: Vector3,
+    b: Vector3,
+    c: Vector3,
+    d: Vector3,
+}
+
+impl Piece {
+    #[inline]
+    fn eval(&self, s: Real) -> (Vector3, Vector3, Vector3) {
+        let t = (s - self.s0) / self.h;
+        let p = self.a + (self.b + (self.c + self.d * t) * t) * t;
+        let d1 = (self.b + (self.c * 2.0 + self.d * (3.0 * t)) * t) / self.h;
+        let d2 = (self.c * 2.0 + self.d * (6.0 * t)) / (self.h * self.h);
+        (p, d1, d2)
+    }
+}
+
+/// The warm-started locator (module doc).
+#[derive(Debug, Clone)]
+pub struct FastLocator {
+    origin: Vector3,
+    pieces: Vec<Piece>,
+    start: Real,
+    end: Real,
+    tolerance: Real,
+}
+
+impl FastLocator {
+    /// Rebuilds `alignment`'s pieces; `tolerance` is the station convergence
+    /// tolerance, metres.
+    pub fn new(alignment: &Alignment, tolerance: Real) -> FastLocator {
+        let origin = alignment.origin().coords;
+        let piles = alignment.piles();
+        let pieces = piles
+            .windows(2)
+            .map(|w| {
+                let (s0, s1) = (w[0].station, w[1].station);
+                let h = s1 - s0;
+                let p0 = w[0].point.coords - origin;
+                let p1 = w[1].point.coords - origin;
+                let m0 = alignment.derivative(s0).unwrap_or_else(|_| (p1 - p0) / h) * h;
+                let m1 = alignment.derivative(s1).unwrap_or_else(|_| (p1 - p0) / h) * h;
+                Piece { s0, h, a: p0, b: m0, c: (p1 - p0) * 3.0 - m0 * 2.0 - m1, d: (p0 - p1) * 2.0 + m0 + m1 }
+            })
+            .collect();
+        FastLocator { origin, pieces, start: alignment.start(), end: alignment.end(), tolerance }
+    }
+
+    #[inline]
+    fn piece_index(&self, s: Real, mut k: usize) -> usize {
+        let last = self.pieces.len() - 1;
+        k = k.min(last);
+        while k > 0 && s < self.pieces[k].s0 {
+            k -= 1;
+        }
+        while k < last && s >= self.pieces[k + 1].s0 {
+            k += 1;
+        }
+        k
+    }
+
+    /// Locates `p` by Newton from `hint`; `None` means "use the bracketing
+    /// solver" (module doc), not that the point is outside.
+    #[inline]
+    pub fn locate(&self, p: &Point3, plane: Plane, hint: Real) -> Option<Location> {
+        if !(hint >= self.start && hint <= self.end) {
+            return None;
+        }
+        let q = p.coords - self.origin;
+        let mut s = hint;
+        let mut k = self.piece_index(s, self.pieces.partition_point(|pc| pc.s0 <= s).saturating_sub(1));
+        for _ in 0..MAX_STEPS {
+            let (c, d1, d2) = self.pieces[k].eval(s);
+            let r = q - c;
+            let (f, slope) = match plane {
+                Plane::Normal => (r.dot(&d1), -d1.norm_squared() + r.dot(&d2)),
+                Plane::Vertical => (r.xy().dot(&d1.xy()), -d1.xy().norm_squared() + r.xy().dot(&d2.xy())),
+            };
+            if !(slope < 0.0) {
+                return None;
+            }
+            let step = f / slope;
+            if !(step.abs() <= MAX_STEP) {
+                return None;
+            }
+            s -= step;
+            if !(s >= self.start && s <= self.end) {
+                return None;
+            }
+            k = self.piece_index(s, k);
+            if step.abs() <= self.tolerance {
+                let (c, d1, _) = self.pieces[k].eval(s);
+                let t = d1.try_normalize(1e-300)?;
+                let lateral = Vector3::z().cross(&t).try_normalize(1e-12)?;
+                let up = match plane {
+                    Plane::Normal => t.cross(&lateral),
+                    Plane::Vertical => Vector3::z(),
+                };
+                let r = q - c;
+                let (u, v) = (r.dot(&lateral), r.dot(&up));
+                return Some(Location { station: s, lateral: u, vertical: v, distance: u.hypot(v) });
+            }
+        }
+        None
+    }
+}
