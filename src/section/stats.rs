@@ -19,7 +19,8 @@
 //! the **median** of the points' radial offsets `ρ_p − r_d(θ_p)` (`r_d(θ)` the
 //! design intrados' distance from `c` along the ray at `θ`), and the bin
 //! contributes `½((r_d + δ)² − r_d²) Δθ` with `r_d` at the bin's middle angle —
-//! the exact area between two arcs of radii `r_d` and `r_d + δ`. Positive
+//! the exact area between two arcs of radii `r_d` and `r_d + δ` (`r_d` is
+//! computed exactly on the contour's lines and arcs). Positive
 //! contributions sum to the overbreak area, negative ones (as a positive
 //! number) to the underbreak area. Bins without enough points contribute
 //! nothing; `area_coverage` is the fraction of the circle that had data. The
@@ -27,8 +28,8 @@
 //! template and of road-tunnel profiles).
 
 use super::Section;
-use crate::math::{Point2, Real};
-use crate::profile::Profile;
+use crate::math::{Point2, Real, Vector2};
+use crate::profile::{Profile, Seg};
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -155,37 +156,63 @@ fn polygon_centroid(pts: &[Point2]) -> Point2 {
     Point2::new(cx / (3.0 * a), cy / (3.0 * a))
 }
 
-/// Distances of the design intrados from a centre along rays.
+/// Distances of the design intrados from a centre along rays, exact on the
+/// contour's lines and arcs.
 #[derive(Debug, Clone)]
 pub struct RadialDesign {
     centre: Point2,
-    ring: Vec<Point2>,
+    segments: Vec<Seg>,
 }
 
 impl RadialDesign {
-    /// The intrados of `p` about `centre`, with chords within `tolerance`.
-    pub fn new(p: &Profile, centre: Point2, tolerance: Real) -> RadialDesign {
-        RadialDesign { centre, ring: p.intrados().points(tolerance) }
+    /// The intrados of `p` about `centre`.
+    pub fn new(p: &Profile, centre: Point2) -> RadialDesign {
+        RadialDesign { centre, segments: p.intrados().segments }
     }
 
     /// The farthest crossing of the ray at angle `theta` (radians) with the
     /// contour, or `None` if it misses.
     pub fn radius(&self, theta: Real) -> Option<Real> {
-        let d = Point2::new(theta.cos(), theta.sin()) - Point2::origin();
-        let n = self.ring.len();
+        let d = Vector2::new(theta.cos(), theta.sin());
+        let o = self.centre;
         let mut best: Option<Real> = None;
-        for i in 0..n {
-            let (a, b) = (self.ring[i] - self.centre, self.ring[(i + 1) % n] - self.centre);
-            let e = b - a;
-            // Solve t·d = a + s·e for t ≥ 0, s ∈ [0, 1].
-            let den = d.x * (-e.y) - d.y * (-e.x);
-            if den.abs() < 1e-300 {
-                continue;
-            }
-            let t = (a.x * (-e.y) - a.y * (-e.x)) / den;
-            let s = (d.x * a.y - d.y * a.x) / den;
-            if t >= 0.0 && (-1e-12..=1.0 + 1e-12).contains(&s) {
+        let mut keep = |t: Real| {
+            if t >= 0.0 {
                 best = Some(best.map_or(t, |b: Real| b.max(t)));
+            }
+        };
+        for seg in &self.segments {
+            match *seg {
+                Seg::Line { a, b } => {
+                    // o + t·d = a + σ·(b − a), σ ∈ [0, 1] (Cramer's rule).
+                    let e = b - a;
+                    let den = e.x * d.y - e.y * d.x;
+                    if den.abs() < 1e-300 {
+                        continue;
+                    }
+                    let m = a - o;
+                    let t = (e.x * m.y - e.y * m.x) / den;
+                    let sigma = (d.x * m.y - d.y * m.x) / den;
+                    if (-1e-12..=1.0 + 1e-12).contains(&sigma) {
+                        keep(t);
+                    }
+                }
+                Seg::Arc { center, radius, start, sweep } => {
+                    // |o + t·d − centre|² = r²: t = −β ± √(β² − |m|² + r²), β = m·d.
+                    let m = o - center;
+                    let beta = m.dot(&d);
+                    let disc = beta * beta - m.norm_squared() + radius * radius;
+                    if disc < 0.0 {
+                        continue;
+                    }
+                    for t in [-beta - disc.sqrt(), -beta + disc.sqrt()] {
+                        let q = m + d * t;
+                        let rel = ((q.y.atan2(q.x) - start) * sweep.signum()).rem_euclid(2.0 * PI);
+                        if rel <= sweep.abs() + 1e-12 || rel >= 2.0 * PI - 1e-12 {
+                            keep(t);
+                        }
+                    }
+                }
             }
         }
         best
@@ -204,7 +231,7 @@ fn median(v: &mut [Real]) -> Option<Real> {
 /// Statistics of `section` (module doc).
 pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
     let c = profile_centre(&section.profile);
-    let radial = RadialDesign::new(&section.profile, c, 1e-4);
+    let radial = RadialDesign::new(&section.profile, c);
     let counted: Vec<(Point2, Real)> = section
         .points
         .iter()
@@ -311,9 +338,9 @@ mod tests {
     #[test]
     fn radial_design_of_the_template_is_closed_form() {
         let p = Profile::Arch(ArchParams::PAPER);
-        let r = RadialDesign::new(&p, profile_centre(&p), 1e-6);
+        let r = RadialDesign::new(&p, profile_centre(&p));
         let a = ArchParams::PAPER.inner_radius();
-        assert!((r.radius(PI / 3.0).unwrap() - a).abs() < 1e-5);
+        assert!((r.radius(PI / 3.0).unwrap() - a).abs() < 1e-12);
         // Below the springing line the ray meets the wall u = a at a / cos θ.
         let th = -0.2;
         assert!((r.radius(th).unwrap() - a / th.cos()).abs() < 1e-9);
