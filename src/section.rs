@@ -193,6 +193,8 @@ pub enum PointOutcome {
     OutsideRange,
     /// It is farther than the maximum distance from the centreline.
     TooFar {
+        /// The station whose plane holds it, metres.
+        station: Real,
         /// Its distance from `C(station)`, metres.
         distance: Real,
     },
@@ -302,7 +304,7 @@ impl<'a> Deviator<'a> {
             None => self.alignment.locate_from(p, self.plane, hint, &self.locate),
         };
         match located {
-            Ok(loc) if loc.distance > self.max_distance => PointOutcome::TooFar { distance: loc.distance },
+            Ok(loc) if loc.distance > self.max_distance => PointOutcome::TooFar { station: loc.station, distance: loc.distance },
             Ok(loc) => PointOutcome::Located(PointResult {
                 station: loc.station,
                 lateral: loc.lateral,
@@ -313,27 +315,33 @@ impl<'a> Deviator<'a> {
         }
     }
 
-    /// Results for a batch, each point warm-started from the previous located
-    /// one; flagged points get [`PointResult::FLAGGED`]. Returns the number
-    /// flagged. `out` is cleared first.
+    /// The result of `p` warm-started at `*hint`, which is moved to its station
+    /// (also for a point too far, so the next point starts near it); flagged
+    /// points give [`PointResult::FLAGGED`].
+    #[inline]
+    pub fn next(&self, p: &Point3, hint: &mut Option<Real>) -> PointResult {
+        match self.classify(p, *hint) {
+            PointOutcome::Located(r) => {
+                *hint = Some(r.station);
+                r
+            }
+            PointOutcome::TooFar { station, .. } => {
+                *hint = Some(station);
+                PointResult::FLAGGED
+            }
+            PointOutcome::OutsideRange => PointResult::FLAGGED,
+        }
+    }
+
+    /// Results for a batch, each point warm-started from the previous one
+    /// ([`Deviator::next`]); flagged points get [`PointResult::FLAGGED`].
+    /// Returns the number flagged. `out` is cleared first.
     pub fn batch(&self, points: &[Point3], out: &mut Vec<PointResult>) -> usize {
         out.clear();
         out.reserve(points.len());
         let mut hint = None;
-        let mut flagged = 0;
-        for p in points {
-            match self.classify(p, hint) {
-                PointOutcome::Located(r) => {
-                    hint = Some(r.station);
-                    out.push(r);
-                }
-                _ => {
-                    flagged += 1;
-                    out.push(PointResult::FLAGGED);
-                }
-            }
-        }
-        flagged
+        out.extend(points.iter().map(|p| self.next(p, &mut hint)));
+        out.iter().filter(|r| !r.is_located()).count()
     }
 }
 

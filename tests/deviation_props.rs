@@ -103,7 +103,7 @@ fn points_beyond_the_ends_or_too_far_are_flagged_not_errors() {
     let p = before.origin - before.tangent * 5.0;
     assert_eq!(dev.classify(&p, None), PointOutcome::OutsideRange);
     let far = a.frame(500.0, Plane::Normal).unwrap().to_world(30.0, 0.0);
-    assert!(matches!(dev.classify(&far, Some(500.0)), PointOutcome::TooFar { distance } if (distance - 30.0).abs() < 1e-6));
+    assert!(matches!(dev.classify(&far, Some(500.0)), PointOutcome::TooFar { distance, .. } if (distance - 30.0).abs() < 1e-6));
     let nan = Point3::new(Real::NAN, 0.0, 0.0);
     assert_eq!(dev.classify(&nan, Some(10.0)), PointOutcome::OutsideRange);
     let mut out = Vec::new();

@@ -250,13 +250,7 @@ fn deviation_block(deviator: &Deviator<'_>, dec: &XyzDecoder, src: &[u8], dst: &
     let mut acc = Acc::EMPTY;
     let mut hint = None;
     for (rec, out) in src.chunks_exact(in_len).zip(dst.chunks_exact_mut(out_len)) {
-        let r = match deviator.classify(&dec.xyz(rec), hint) {
-            super::PointOutcome::Located(r) => {
-                hint = Some(r.station);
-                r
-            }
-            _ => PointResult::FLAGGED,
-        };
+        let r = deviator.next(&dec.xyz(rec), &mut hint);
         acc.add(&r, band);
         out[..in_len].copy_from_slice(rec);
         let extra = &mut out[in_len..];
