@@ -244,15 +244,40 @@ pub fn profile_drawing(p: &Profile) -> String {
 }
 
 /// The colour of a deviation on a diverging scale: blue (inward, `−range`)
-/// through white (0) to red (outward, `+range`).
+/// through green (0) to red (outward, `+range`), all visible on white.
 pub fn deviation_colour(d: Real, range: Real) -> String {
     let t = (d / range).clamp(-1.0, 1.0);
-    let (r, g, b) = if t >= 0.0 {
-        (255.0, 255.0 * (1.0 - t), 255.0 * (1.0 - t))
-    } else {
-        (255.0 * (1.0 + t), 255.0 * (1.0 + t), 255.0)
-    };
-    format!("#{:02x}{:02x}{:02x}", r.round() as u8, g.round() as u8, b.round() as u8)
+    let mix = |a: [Real; 3], b: [Real; 3], f: Real| [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * f);
+    let (blue, green, red) = ([33.0, 64.0, 230.0], [26.0, 152.0, 80.0], [215.0, 25.0, 28.0]);
+    let c = if t >= 0.0 { mix(green, red, t) } else { mix(green, blue, -t) };
+    format!("#{:02x}{:02x}{:02x}", c[0].round() as u8, c[1].round() as u8, c[2].round() as u8)
+}
+
+/// The parts of `line` with `lo ≤ u ≤ hi`, cut at the limits (each segment
+/// clipped parametrically; pieces that continue each other are joined).
+fn clip_u(line: &[Point2], lo: Real, hi: Real) -> Vec<Vec<Point2>> {
+    let mut out: Vec<Vec<Point2>> = Vec::new();
+    let mut open = false;
+    for w in line.windows(2) {
+        let (p, q) = (w[0], w[1]);
+        let (t0, t1) = if p.x == q.x {
+            if p.x >= lo && p.x <= hi { (0.0, 1.0) } else { (1.0, 0.0) }
+        } else {
+            let (ta, tb) = ((lo - p.x) / (q.x - p.x), (hi - p.x) / (q.x - p.x));
+            (ta.min(tb).max(0.0), ta.max(tb).min(1.0))
+        };
+        if t0 > t1 {
+            open = false;
+            continue;
+        }
+        let (a, b) = (p + (q - p) * t0, p + (q - p) * t1);
+        match out.last_mut() {
+            Some(last) if open && t0 == 0.0 => last.push(b),
+            _ => out.push(vec![a, b]),
+        }
+        open = t1 == 1.0;
+    }
+    out
 }
 
 /// What [`section_drawing`] draws.
@@ -280,16 +305,25 @@ pub struct SectionLayers<'a> {
 pub fn section_drawing(l: &SectionLayers<'_>) -> String {
     let intr = l.profile.intrados().points(1e-3);
     let extr = l.profile.extrados().points(1e-3);
-    let all = extr.iter().chain(l.points.iter().map(|(p, _)| p)).chain(l.terrain.iter().flatten());
-    let (lo, hi) = all.fold((Point2::new(Real::MAX, Real::MAX), Point2::new(Real::MIN, Real::MIN)), |(lo, hi), q| {
-        (Point2::new(lo.x.min(q.x), lo.y.min(q.y)), Point2::new(hi.x.max(q.x), hi.y.max(q.y)))
-    });
+    let bounds = |pts: &mut dyn Iterator<Item = &Point2>| {
+        pts.fold((Point2::new(Real::MAX, Real::MAX), Point2::new(Real::MIN, Real::MIN)), |(lo, hi), q| {
+            (Point2::new(lo.x.min(q.x), lo.y.min(q.y)), Point2::new(hi.x.max(q.x), hi.y.max(q.y)))
+        })
+    };
+    // The box holds the lining and the scan; the terrain is drawn across it
+    // (clipped laterally) and the box grows upwards to show it.
+    let (lo, hi) = bounds(&mut extr.iter().chain(l.points.iter().map(|(p, _)| p)));
+    let margin = 0.25 * (hi.x - lo.x);
+    let terrain: Vec<Vec<Point2>> = l.terrain.iter().flat_map(|t| clip_u(t, lo.x - margin, hi.x + margin)).collect();
+    let (tlo, thi) = bounds(&mut terrain.iter().flatten());
+    let (lo, hi) = (Point2::new(lo.x, lo.y.min(tlo.y)), Point2::new(hi.x, hi.y.max(thi.y)));
     let span = (hi.x - lo.x).max(hi.y - lo.y).max(1.0);
     let pad = 0.06 * span;
     // Room for the colour bar on the page's right (low u).
-    let bar = 0.12 * span;
+    let bar = 0.12 * (hi.x - lo.x).max(1.0);
     let (lo, hi) = (Point2::new(lo.x - pad - bar, lo.y - pad), Point2::new(hi.x + pad, hi.y + pad));
-    let mut c = Canvas::new(lo, hi, 900.0);
+    let width_px = (900.0 * (hi.x - lo.x) / (hi.x - lo.x).max(hi.y - lo.y)).max(700.0);
+    let mut c = Canvas::new(lo, hi, width_px);
     c.grid(nice_step((hi.x - lo.x).max(hi.y - lo.y)));
     const BINS: usize = 20;
     let mut groups: Vec<Vec<Point2>> = vec![Vec::new(); BINS + 1];
@@ -306,7 +340,7 @@ pub fn section_drawing(l: &SectionLayers<'_>) -> String {
         let mid = ((k as Real + 0.5) / BINS as Real * 2.0 - 1.0) * l.band;
         c.dots(g, 2.5, &deviation_colour(mid, l.band));
     }
-    for t in l.terrain {
+    for t in &terrain {
         c.polyline(t, false, "#8b5a2b", 2.0, "");
     }
     c.polyline(&extr, true, "#1f3b70", 1.5, r#"stroke-dasharray="6 4""#);
@@ -335,6 +369,26 @@ pub fn section_drawing(l: &SectionLayers<'_>) -> String {
     c.text(Point2::new(u1, v0), 0.0, 16.0, 11.0, "middle", &format!("−{:.2} m in", l.band));
     c.text(Point2::new(u1, 0.5 * (v0 + v1)), -4.0, 4.0, 11.0, "end", "0");
     let mut sub = l.subtitle.to_vec();
-    sub.push("dots: scan points coloured by deviation (grey: outside the band, not counted); black: BIM cut; dashed red/blue: design intrados/extrados; brown: terrain".into());
+    sub.push("dots: scan points coloured by deviation (grey: outside the band, not counted)".into());
+    sub.push("black: BIM cut; dashed red/blue: design intrados/extrados; brown: terrain".into());
     c.finish(l.title, &sub)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clipping_cuts_a_polyline_at_both_limits() {
+        let line = [Point2::new(-10.0, 0.0), Point2::new(0.0, 10.0), Point2::new(10.0, 0.0), Point2::new(20.0, 5.0)];
+        let parts = clip_u(&line, -5.0, 5.0);
+        assert_eq!(parts, vec![vec![Point2::new(-5.0, 5.0), Point2::new(0.0, 10.0), Point2::new(5.0, 5.0)]]);
+        assert!(clip_u(&line, 30.0, 40.0).is_empty());
+    }
+
+    #[test]
+    fn zero_deviation_is_not_white() {
+        assert_ne!(deviation_colour(0.0, 0.5), "#ffffff");
+        assert_eq!(deviation_colour(1.0, 0.5), deviation_colour(0.5, 0.5));
+    }
 }
