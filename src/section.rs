@@ -284,7 +284,7 @@ impl<'a> Deviator<'a> {
     /// # Errors
     /// `d` not > 0 (NaN included).
     pub fn with_max_distance(mut self, d: Real) -> Result<Self> {
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return Err(Error::invalid("max_distance", d, "must be > 0 metres"));
         }
         self.max_distance = d;

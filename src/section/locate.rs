@@ -11,7 +11,9 @@
 //! `f(s) = (P − C(s)) · C'(s) = 0` (horizontal components only for the vertical
 //! plane); Newton's method `s ← s − f/f'` with `f' = −|C'|² + (P − C) · C''`
 //! starts at the hint (the previous point's station) and runs at most
-//! [`MAX_STEPS`] steps of at most [`MAX_STEP`] metres. Whenever that does not
+//! [`MAX_STEPS`] steps of at most [`MAX_STEP`] metres; it stops after a step
+//! `δ` with `δ² ≤ tolerance` (Newton's next error is about `C δ²`,
+//! `C = |f''| / 2|f'|` well under 1 m⁻¹ on road curves). Whenever that does not
 //! converge cleanly (no hint, `f' ≥ 0`, a long step, leaving the alignment) the
 //! caller falls back to [`Alignment::locate_from`], which brackets the root on
 //! its station table. Section coordinates then come from the frame of
@@ -29,7 +31,7 @@ pub const MAX_STEP: Real = 5.0;
 #[derive(Debug, Clone, Copy)]
 struct Piece {
     s0: Real,
-    h: Real,
+    inv_h: Real,
     a: Vector3,
     b: Vector3,
     c: Vector3,
@@ -39,10 +41,10 @@ struct Piece {
 impl Piece {
     #[inline]
     fn eval(&self, s: Real) -> (Vector3, Vector3, Vector3) {
-        let t = (s - self.s0) / self.h;
+        let t = (s - self.s0) * self.inv_h;
         let p = self.a + (self.b + (self.c + self.d * t) * t) * t;
-        let d1 = (self.b + (self.c * 2.0 + self.d * (3.0 * t)) * t) / self.h;
-        let d2 = (self.c * 2.0 + self.d * (6.0 * t)) / (self.h * self.h);
+        let d1 = (self.b + (self.c * 2.0 + self.d * (3.0 * t)) * t) * self.inv_h;
+        let d2 = (self.c * 2.0 + self.d * (6.0 * t)) * (self.inv_h * self.inv_h);
         (p, d1, d2)
     }
 }
@@ -54,6 +56,7 @@ pub struct FastLocator {
     pieces: Vec<Piece>,
     start: Real,
     end: Real,
+    pieces_per_metre: Real,
     tolerance: Real,
 }
 
@@ -72,10 +75,12 @@ impl FastLocator {
                 let p1 = w[1].point.coords - origin;
                 let m0 = alignment.derivative(s0).unwrap_or_else(|_| (p1 - p0) / h) * h;
                 let m1 = alignment.derivative(s1).unwrap_or_else(|_| (p1 - p0) / h) * h;
-                Piece { s0, h, a: p0, b: m0, c: (p1 - p0) * 3.0 - m0 * 2.0 - m1, d: (p0 - p1) * 2.0 + m0 + m1 }
+                Piece { s0, inv_h: 1.0 / h, a: p0, b: m0, c: (p1 - p0) * 3.0 - m0 * 2.0 - m1, d: (p0 - p1) * 2.0 + m0 + m1 }
             })
             .collect();
-        FastLocator { origin, pieces, start: alignment.start(), end: alignment.end(), tolerance }
+        let (start, end) = (alignment.start(), alignment.end());
+        let pieces_per_metre = (piles.len() - 1) as Real / (end - start);
+        FastLocator { origin, pieces, start, end, pieces_per_metre, tolerance }
     }
 
     #[inline]
@@ -95,12 +100,14 @@ impl FastLocator {
     /// solver" (module doc), not that the point is outside.
     #[inline]
     pub fn locate(&self, p: &Point3, plane: Plane, hint: Real) -> Option<Location> {
-        if !(hint >= self.start && hint <= self.end) {
+        if !(self.start..=self.end).contains(&hint) {
             return None;
         }
         let q = p.coords - self.origin;
         let mut s = hint;
-        let mut k = self.piece_index(s, self.pieces.partition_point(|pc| pc.s0 <= s).saturating_sub(1));
+        // Start the piece walk at the guess for evenly spaced piles.
+        let guess = ((s - self.start) * self.pieces_per_metre) as usize;
+        let mut k = self.piece_index(s, guess);
         for _ in 0..MAX_STEPS {
             let (c, d1, d2) = self.pieces[k].eval(s);
             let r = q - c;
@@ -108,19 +115,22 @@ impl FastLocator {
                 Plane::Normal => (r.dot(&d1), -d1.norm_squared() + r.dot(&d2)),
                 Plane::Vertical => (r.xy().dot(&d1.xy()), -d1.xy().norm_squared() + r.xy().dot(&d2.xy())),
             };
-            if !(slope < 0.0) {
+            if slope.is_nan() || slope >= 0.0 {
                 return None;
             }
             let step = f / slope;
-            if !(step.abs() <= MAX_STEP) {
+            if step.is_nan() || step.abs() > MAX_STEP {
                 return None;
             }
             s -= step;
-            if !(s >= self.start && s <= self.end) {
+            if !(self.start..=self.end).contains(&s) {
                 return None;
             }
             k = self.piece_index(s, k);
-            if step.abs() <= self.tolerance {
+            // Newton's error after a step δ is about C·δ² with C = |f''| / 2|f'|,
+            // under 1 m⁻¹ for any road curve: once δ² ≤ tolerance the new
+            // station is converged and needs no confirming step.
+            if step * step <= self.tolerance {
                 let (c, d1, _) = self.pieces[k].eval(s);
                 let t = d1.try_normalize(1e-300)?;
                 let lateral = Vector3::z().cross(&t).try_normalize(1e-12)?;
@@ -130,7 +140,7 @@ impl FastLocator {
                 };
                 let r = q - c;
                 let (u, v) = (r.dot(&lateral), r.dot(&up));
-                return Some(Location { station: s, lateral: u, vertical: v, distance: u.hypot(v) });
+                return Some(Location { station: s, lateral: u, vertical: v, distance: (u * u + v * v).sqrt() });
             }
         }
         None

@@ -93,14 +93,16 @@ impl SectionCutter {
     /// Routes `points` (scan indices `first_index..`) into `out`.
     pub fn route(&self, points: &[Point3], first_index: u64, out: &mut SlabBuckets) {
         let n = self.frames.len();
-        // Bracket index k ∈ [-1, n-1] stored as k + 1 ∈ [0, n].
-        let mut hint = 0usize;
+        // The bracket b ∈ [0, n]: planes 0..b have w ≥ 0, planes b..n have w < 0.
+        let mut b = 0usize;
         for (i, p) in points.iter().enumerate() {
             if !p.iter().all(|c| c.is_finite()) {
                 continue;
             }
-            let valid = |b: usize| (b == 0 || self.w(b - 1, p) >= 0.0) && (b == n || self.w(b, p) < 0.0);
-            if !valid(hint) {
+            let below = |k: usize| if k == 0 { Real::INFINITY } else { self.w(k - 1, p) };
+            let above = |k: usize| if k == n { Real::NEG_INFINITY } else { self.w(k, p) };
+            let (mut w_lo, mut w_hi) = (below(b), above(b));
+            if !(w_lo >= 0.0 && w_hi < 0.0) {
                 // Bisection for the count of planes with w ≥ 0.
                 let (mut lo, mut hi) = (0usize, n);
                 while lo < hi {
@@ -111,7 +113,11 @@ impl SectionCutter {
                         hi = mid;
                     }
                 }
-                hint = lo;
+                b = lo;
+                (w_lo, w_hi) = (below(b), above(b));
+            }
+            if w_lo > self.half && w_hi < -self.half {
+                continue;
             }
             let index = first_index + i as u64;
             let mut try_plane = |k: usize, w: Real| {
@@ -122,19 +128,19 @@ impl SectionCutter {
                     out.points[self.order[k]].push(SectionPoint { index, u, v, w });
                 }
             };
-            for k in (0..hint).rev() {
-                let w = self.w(k, p);
-                if w > self.half {
-                    break;
-                }
-                try_plane(k, w);
+            let mut k = b;
+            let mut w = w_lo;
+            while k > 0 && w <= self.half {
+                try_plane(k - 1, w);
+                k -= 1;
+                w = below(k);
             }
-            for k in hint..n {
-                let w = self.w(k, p);
-                if w < -self.half {
-                    break;
-                }
+            let mut k = b;
+            let mut w = w_hi;
+            while k < n && w >= -self.half {
                 try_plane(k, w);
+                k += 1;
+                w = above(k);
             }
         }
     }

@@ -27,12 +27,12 @@ use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::Path;
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::mpsc::sync_channel;
 
 /// Points read per chunk.
-pub const CHUNK_POINTS: usize = 1 << 20;
+pub const CHUNK_POINTS: usize = 1 << 18;
 /// Points per parallel block within a chunk.
-pub const BLOCK_POINTS: usize = 1 << 15;
+pub const BLOCK_POINTS: usize = 1 << 14;
 
 /// The extra dimensions written by [`deviation_pass`], in order.
 pub const DIMENSIONS: [(&str, &str); 4] = [
@@ -139,7 +139,7 @@ fn raw_chunks<F>(mut reader: RawLasReader, mut work: F) -> Result<()>
 where
     F: FnMut(Vec<u8>) -> Result<Vec<u8>>,
 {
-    let (tx, rx): (SyncSender<Result<Vec<u8>>>, Receiver<Result<Vec<u8>>>) = sync_channel(1);
+    let (tx, rx) = sync_channel::<Result<Vec<u8>>>(1);
     let (back_tx, back_rx) = sync_channel::<Vec<u8>>(2);
     std::thread::scope(|scope| {
         scope.spawn(move || loop {
