@@ -73,12 +73,6 @@ impl SectionCutter {
         self.frames.is_empty()
     }
 
-    /// The frame of section `i` (caller's order).
-    pub fn frame(&self, i: usize) -> &Frame {
-        let k = self.order.iter().position(|&o| o == i).unwrap_or(0);
-        &self.frames[k]
-    }
-
     /// Empty buckets, one per section.
     pub fn buckets(&self) -> SlabBuckets {
         SlabBuckets { points: vec![Vec::new(); self.frames.len()] }

@@ -237,7 +237,8 @@ fn raw_deviation(
         });
         drop(wtx);
         let written = write_thread.join().unwrap_or_else(|_| Err(Error::Degenerate("the writer thread panicked".into())));
-        computed.and(written)
+        // A writer failure also stops the computation; report its cause.
+        written.and(computed)
     });
     result?;
     let points = writer.finish()?;
