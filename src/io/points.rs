@@ -30,6 +30,10 @@ const EXTRA_BYTES_RECORD_ID: u16 = 4;
 const DESCRIPTOR_LEN: usize = 192;
 const DOUBLE: u8 = 10;
 const LASZIP_USER_ID: &str = "laszip encoded";
+/// [`RawLasWriter`] syncs its data to disk every this many bytes, so the final
+/// sync of a multi-gigabyte output is short and the disk works while points
+/// are computed.
+pub const SYNC_EVERY: u64 = 128 << 20;
 
 fn las_error(path: &Path, e: las::Error) -> Error {
     Error::Las { path: path.to_path_buf(), message: e.to_string() }
@@ -191,6 +195,7 @@ pub struct RawLasWriter {
     record_len: usize,
     expected: u64,
     written: u64,
+    unsynced: u64,
 }
 
 impl RawLasWriter {
@@ -252,7 +257,7 @@ impl RawLasWriter {
             let _ = std::fs::remove_file(&tmp);
             return Err(las_error(path, e));
         }
-        Ok(Some(RawLasWriter { file: Some(file), tmp, path: path.to_path_buf(), record_len, expected: input.number_of_points(), written: 0 }))
+        Ok(Some(RawLasWriter { file: Some(file), tmp, path: path.to_path_buf(), record_len, expected: input.number_of_points(), written: 0, unsynced: 0 }))
     }
 
     /// Bytes per output record.
@@ -272,6 +277,12 @@ impl RawLasWriter {
         let f = self.file.as_mut().ok_or_else(|| Error::invalid("LAS writer", self.path.display(), "is closed"))?;
         f.write_all(bytes).map_err(|e| Error::io(&self.tmp, e))?;
         self.written += (bytes.len() / self.record_len) as u64;
+        self.unsynced += bytes.len() as u64;
+        if self.unsynced >= SYNC_EVERY {
+            f.flush().map_err(|e| Error::io(&self.tmp, e))?;
+            f.get_ref().sync_data().map_err(|e| Error::io(&self.tmp, e))?;
+            self.unsynced = 0;
+        }
         Ok(())
     }
 
