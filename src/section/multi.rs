@@ -15,7 +15,7 @@
 
 use super::{Section, SectionPoint, SliceOptions};
 use crate::alignment::{Alignment, Frame};
-use crate::math::{Point3, Real};
+use crate::math::{Point3, Real, Vector3};
 use crate::profile::ProfileTable;
 use crate::{Error, Result};
 
@@ -26,6 +26,10 @@ pub struct SectionCutter {
     frames: Vec<Frame>,
     /// `order[k]` = caller's index of the `k`-th frame by station.
     order: Vec<usize>,
+    /// Plane `k` as `(n, c)` with `w = n · (P − local) − c`, at index `k + 1`;
+    /// index 0 and `n + 1` are sentinels with `w = +∞` and `w = −∞`.
+    planes: Vec<[Real; 4]>,
+    local: Vector3,
     half: Real,
     extent2: Real,
 }
@@ -59,8 +63,15 @@ impl SectionCutter {
         }
         let mut order: Vec<usize> = (0..stations.len()).collect();
         order.sort_by(|&a, &b| stations[a].total_cmp(&stations[b]));
-        let frames = order.iter().map(|&i| alignment.frame(stations[i], opts.plane)).collect::<Result<Vec<_>>>()?;
-        Ok(SectionCutter { frames, order, half: opts.thickness / 2.0, extent2: opts.extent * opts.extent })
+        let frames: Vec<Frame> = order.iter().map(|&i| alignment.frame(stations[i], opts.plane)).collect::<Result<_>>()?;
+        let local = frames[0].origin.coords;
+        let mut planes = vec![[0.0, 0.0, 0.0, Real::NEG_INFINITY]];
+        planes.extend(frames.iter().map(|f| {
+            let nrm = f.normal;
+            [nrm.x, nrm.y, nrm.z, nrm.dot(&(f.origin.coords - local))]
+        }));
+        planes.push([0.0, 0.0, 0.0, Real::INFINITY]);
+        Ok(SectionCutter { frames, order, planes, local, half: opts.thickness / 2.0, extent2: opts.extent * opts.extent })
     }
 
     /// Number of sections.
@@ -78,46 +89,47 @@ impl SectionCutter {
         SlabBuckets { points: vec![Vec::new(); self.frames.len()] }
     }
 
+    /// `w` of the local point `q` from padded plane `j` (plane `j − 1`).
     #[inline]
-    fn w(&self, k: usize, p: &Point3) -> Real {
-        let f = &self.frames[k];
-        (p - f.origin).dot(&f.normal)
+    fn w(&self, j: usize, q: &Vector3) -> Real {
+        let pl = &self.planes[j];
+        pl[0] * q.x + pl[1] * q.y + pl[2] * q.z - pl[3]
     }
 
     /// Routes `points` (scan indices `first_index..`) into `out`.
     pub fn route(&self, points: &[Point3], first_index: u64, out: &mut SlabBuckets) {
         let n = self.frames.len();
-        // The bracket b ∈ [0, n]: planes 0..b have w ≥ 0, planes b..n have w < 0.
+        // The bracket b ∈ [0, n]: planes 0..b have w ≥ 0, planes b..n have w < 0,
+        // i.e. padded planes b (below) and b + 1 (above).
         let mut b = 0usize;
         for (i, p) in points.iter().enumerate() {
-            if !p.iter().all(|c| c.is_finite()) {
-                continue;
-            }
-            let below = |k: usize| if k == 0 { Real::INFINITY } else { self.w(k - 1, p) };
-            let above = |k: usize| if k == n { Real::NEG_INFINITY } else { self.w(k, p) };
-            let (mut w_lo, mut w_hi) = (below(b), above(b));
+            let q = p.coords - self.local;
+            let (mut w_lo, mut w_hi) = (self.w(b, &q), self.w(b + 1, &q));
             if !(w_lo >= 0.0 && w_hi < 0.0) {
-                // Bisection for the count of planes with w ≥ 0.
+                // Bisection for the count of planes with w ≥ 0 (a non-finite
+                // point ends at b = 0 and falls in no slab).
                 let (mut lo, mut hi) = (0usize, n);
                 while lo < hi {
                     let mid = (lo + hi) / 2;
-                    if self.w(mid, p) >= 0.0 {
+                    if self.w(mid + 1, &q) >= 0.0 {
                         lo = mid + 1;
                     } else {
                         hi = mid;
                     }
                 }
                 b = lo;
-                (w_lo, w_hi) = (below(b), above(b));
+                (w_lo, w_hi) = (self.w(b, &q), self.w(b + 1, &q));
             }
             if w_lo > self.half && w_hi < -self.half {
                 continue;
             }
             let index = first_index + i as u64;
-            let mut try_plane = |k: usize, w: Real| {
+            // The routing `w` decides; the stored one is measured from the
+            // plane's own origin, independent of the set of sections.
+            let mut try_plane = |k: usize| {
                 let f = &self.frames[k];
                 let d = p - f.origin;
-                let (u, v) = (d.dot(&f.lateral), d.dot(&f.up));
+                let (u, v, w) = (d.dot(&f.lateral), d.dot(&f.up), d.dot(&f.normal));
                 if u * u + v * v <= self.extent2 {
                     out.points[self.order[k]].push(SectionPoint { index, u, v, w });
                 }
@@ -125,16 +137,16 @@ impl SectionCutter {
             let mut k = b;
             let mut w = w_lo;
             while k > 0 && w <= self.half {
-                try_plane(k - 1, w);
+                try_plane(k - 1);
                 k -= 1;
-                w = below(k);
+                w = self.w(k, &q);
             }
             let mut k = b;
             let mut w = w_hi;
             while k < n && w >= -self.half {
-                try_plane(k, w);
+                try_plane(k);
                 k += 1;
-                w = above(k);
+                w = self.w(k + 1, &q);
             }
         }
     }
