@@ -126,12 +126,14 @@ impl FastLocator {
             if !(self.start..=self.end).contains(&s) {
                 return None;
             }
-            k = self.piece_index(s, k);
             // Newton's error after a step δ is about C·δ² with C = |f''| / 2|f'|,
             // under 1 m⁻¹ for any road curve: once δ² ≤ tolerance the new
-            // station is converged and needs no confirming step.
+            // station is converged and needs no confirming step, and C and C'
+            // there follow from a second-order Taylor step (error O(δ³),
+            // below 1e-13 m).
             if step * step <= self.tolerance {
-                let (c, d1, _) = self.pieces[k].eval(s);
+                let c = c - d1 * step + d2 * (0.5 * step * step);
+                let d1 = d1 - d2 * step;
                 let t = d1.try_normalize(1e-300)?;
                 let lateral = Vector3::z().cross(&t).try_normalize(1e-12)?;
                 let up = match plane {
@@ -142,7 +144,44 @@ impl FastLocator {
                 let (u, v) = (r.dot(&lateral), r.dot(&up));
                 return Some(Location { station: s, lateral: u, vertical: v, distance: (u * u + v * v).sqrt() });
             }
+            k = self.piece_index(s, k);
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::alignment::Pile;
+
+    #[test]
+    fn warm_newton_agrees_with_the_bracketing_solver() {
+        let r = 120.0;
+        let piles = (0..=12)
+            .map(|i| {
+                let s = i as Real * 10.0 + (i % 3) as Real;
+                Pile { station: s, point: Point3::new(r * (s / r).sin(), r * (1.0 - (s / r).cos()), 0.04 * s) }
+            })
+            .collect();
+        let a = Alignment::new(piles).unwrap();
+        let fast = FastLocator::new(&a, 1e-9);
+        for plane in [Plane::Normal, Plane::Vertical] {
+            let mut hint = 1.0;
+            let mut used = 0;
+            for i in 0..5000 {
+                let s = 1.0 + i as Real * 0.023;
+                let th = i as Real * 0.37;
+                let p = a.frame(s, plane).unwrap().to_world(5.0 * th.cos(), 1.5 + 5.0 * th.sin().abs());
+                let exact = a.locate(&p, plane).unwrap();
+                if let Some(l) = fast.locate(&p, plane, hint) {
+                    used += 1;
+                    assert!((l.station - exact.station).abs() < 1e-9, "{plane:?} station {} vs {}", l.station, exact.station);
+                    assert!((l.lateral - exact.lateral).abs() < 1e-9 && (l.vertical - exact.vertical).abs() < 1e-9);
+                }
+                hint = exact.station;
+            }
+            assert!(used > 4900, "{plane:?}: the warm path answered only {used} of 5000");
+        }
     }
 }
