@@ -7,6 +7,7 @@
 
 mod geometry;
 mod register;
+mod run;
 mod section;
 mod simulate;
 
@@ -38,6 +39,8 @@ enum Command {
     Section(section::SectionArgs),
     Deviation(section::DeviationArgs),
     Simulate(simulate::SimulateArgs),
+    Run(run::RunArgs),
+    Demo(run::DemoArgs),
 }
 
 /// Parses the command line, runs the command and maps the outcome to an exit code.
@@ -65,6 +68,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Section(a) => section::section(a),
         Command::Deviation(a) => section::deviation(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Run(a) => run::run(a),
+        Command::Demo(a) => run::demo(a),
     }
 }
 

@@ -120,7 +120,7 @@ pub struct DeviationArgs {
     quiet: bool,
 }
 
-fn load_profiles(path: Option<&Path>) -> anyhow::Result<ProfileTable> {
+pub(super) fn load_profiles(path: Option<&Path>) -> anyhow::Result<ProfileTable> {
     Ok(match path {
         Some(p) => io::profile::read_profile(p)?,
         None => ProfileTable::constant(Profile::Arch(ArchParams::PAPER)),
@@ -129,7 +129,7 @@ fn load_profiles(path: Option<&Path>) -> anyhow::Result<ProfileTable> {
 
 /// A progress bar on stderr over the scan's points, hidden when stderr is not
 /// a terminal or with --quiet.
-fn progress_bar(scan: &Path, quiet: bool) -> anyhow::Result<indicatif::ProgressBar> {
+pub(super) fn progress_bar(scan: &Path, quiet: bool) -> anyhow::Result<indicatif::ProgressBar> {
     if quiet || !std::io::stderr().is_terminal() {
         return Ok(indicatif::ProgressBar::hidden());
     }
@@ -164,6 +164,103 @@ fn station_name(s: f64) -> String {
     format!("{s:.3}")
 }
 
+/// The BIM geometry a section is cut from.
+pub(super) enum Bim {
+    /// The model swept from piles and profile (cut near the station only).
+    Swept(tunnelscan::model::Model),
+    /// A mesh read from a file.
+    Mesh(tunnelscan::mesh::TriMesh),
+}
+
+/// How sections are drawn and counted.
+pub(super) struct SectionRender<'a> {
+    pub(super) bim: &'a Bim,
+    pub(super) terrain: Option<&'a Terrain>,
+    pub(super) extent: f64,
+    pub(super) unit_length: f64,
+    pub(super) plane_name: &'a str,
+    pub(super) stats: &'a StatsOptions,
+    pub(super) out: &'a Path,
+}
+
+/// One section's results: statistics, cover, drawing, and its JSON summary.
+pub(super) struct SectionOutput {
+    pub(super) stats: section::SectionStats,
+    pub(super) cover: Option<f64>,
+    pub(super) svg: String,
+    pub(super) json: serde_json::Value,
+}
+
+/// Cuts the BIM and terrain at `sec`, computes its statistics, and writes
+/// `section_<station>.svg` and `.csv` into `r.out`.
+pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyhow::Result<SectionOutput> {
+    let stats = sec.stats(r.stats);
+    let bim_cut: Vec<Polyline2> = match r.bim {
+        Bim::Swept(m) => section::cut_model(m, &sec.frame, r.extent, 2.0 * r.unit_length),
+        Bim::Mesh(m) => section::cut_mesh_within(m, &sec.frame, r.extent),
+    };
+    let (terrain_cut, cover) = match r.terrain {
+        Some(t) => (t.cut(&sec.frame, r.extent), t.cover(&sec.frame, &sec.profile).depth()),
+        None => (Vec::new(), None),
+    };
+    let name = station_name(sec.station());
+    let pts: Vec<(Point2, f64)> = sec.points.iter().zip(&sec.deviations).map(|(p, &d)| (Point2::new(p.u, p.v), d)).collect();
+    let fmt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:+.3}"));
+    let title = format!("Section at station {} ({} plane)", name, r.plane_name);
+    let subtitle = vec![
+        format!(
+            "{} points counted (±{} m band), {} left out; mean {} m, RMS {} m, max out {} m, max in {} m",
+            stats.points,
+            r.stats.band,
+            stats.left_out,
+            fmt(stats.mean),
+            stats.rms.map_or("–".into(), |x| format!("{x:.3}")),
+            fmt(stats.max_outward),
+            fmt(stats.max_inward)
+        ),
+        format!(
+            "overbreak {:.3} m², underbreak {:.3} m² (coverage {:.0}%), clear width {} m, crown {} m, cover {} m",
+            stats.overbreak_area,
+            stats.underbreak_area,
+            100.0 * stats.area_coverage,
+            stats.clear_width.map_or("–".into(), |x| format!("{x:.3}")),
+            stats.crown_height.map_or("–".into(), |x| format!("{x:.3}")),
+            cover.map_or("–".into(), |x| format!("{x:.3}"))
+        ),
+    ];
+    let bim_pts: Vec<Vec<Point2>> = bim_cut.iter().map(|p| p.points.clone()).collect();
+    let terrain_pts: Vec<Vec<Point2>> = terrain_cut.iter().map(|p| p.points.clone()).collect();
+    let svg = section_drawing(&SectionLayers {
+        profile: &sec.profile,
+        points: &pts,
+        band: r.stats.band,
+        bim: &bim_pts,
+        terrain: &terrain_pts,
+        title: &title,
+        subtitle: &subtitle,
+    });
+    let svg_path = r.out.join(format!("section_{name}.svg"));
+    io::write_atomic(&svg_path, |w| w.write_all(svg.as_bytes()).map_err(|e| tunnelscan::Error::io(&svg_path, e)))?;
+    let csv_path = r.out.join(format!("section_{name}.csv"));
+    io::write_atomic(&csv_path, |w| {
+        let err = |e| tunnelscan::Error::io(&csv_path, e);
+        writeln!(w, "u,v,w,deviation").map_err(err)?;
+        for (p, d) in sec.points.iter().zip(&sec.deviations) {
+            writeln!(w, "{},{},{},{}", p.u, p.v, p.w, d).map_err(err)?;
+        }
+        Ok(())
+    })?;
+    let mut json = serde_json::to_value(&stats)?;
+    if let Some(o) = json.as_object_mut() {
+        o.insert("cover".into(), json!(cover));
+        o.insert("bim_cut_polylines".into(), json!(bim_cut.len()));
+        o.insert("terrain_polylines".into(), json!(terrain_cut.len()));
+        o.insert("svg".into(), json!(svg_path));
+        o.insert("csv".into(), json!(csv_path));
+    }
+    Ok(SectionOutput { stats, cover, svg, json })
+}
+
 pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     let alignment = io::piles::read_alignment(&a.piles)?;
     let profiles = load_profiles(a.profile.as_deref())?;
@@ -175,10 +272,6 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     stats_opts.validate()?;
     for &s in &stations {
         alignment.frame(s, plane)?;
-    }
-    enum Bim {
-        Swept(tunnelscan::model::Model),
-        Mesh(tunnelscan::mesh::TriMesh),
     }
     let bim = match &a.model {
         Some(p) => Bim::Mesh(io::mesh::read_mesh(p)?),
@@ -192,75 +285,18 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     let bar = progress_bar(&a.scan, a.quiet)?;
     let sections = cut_las(&alignment, &profiles, &stations, &slice, &a.scan, &|n| bar.set_position(n))?;
     bar.finish_and_clear();
+    let render = SectionRender {
+        bim: &bim,
+        terrain: terrain.as_ref(),
+        extent: a.extent,
+        unit_length: a.unit_length,
+        plane_name: &a.plane,
+        stats: &stats_opts,
+        out: &a.out,
+    };
     let summaries = sections
         .par_iter()
-        .map(|sec| -> anyhow::Result<serde_json::Value> {
-            let stats = sec.stats(&stats_opts);
-            let bim_cut: Vec<Polyline2> = match &bim {
-                Bim::Swept(m) => section::cut_model(m, &sec.frame, a.extent, 2.0 * a.unit_length),
-                Bim::Mesh(m) => section::cut_mesh_within(m, &sec.frame, a.extent),
-            };
-            let (terrain_cut, cover) = match &terrain {
-                Some(t) => (t.cut(&sec.frame, a.extent), t.cover(&sec.frame, &sec.profile).depth()),
-                None => (Vec::new(), None),
-            };
-            let name = station_name(sec.station());
-            let pts: Vec<(Point2, f64)> = sec.points.iter().zip(&sec.deviations).map(|(p, &d)| (Point2::new(p.u, p.v), d)).collect();
-            let fmt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:+.3}"));
-            let title = format!("Section at station {} ({} plane)", name, a.plane);
-            let subtitle = vec![
-                format!(
-                    "{} points counted (±{} m band), {} left out; mean {} m, RMS {} m, max out {} m, max in {} m",
-                    stats.points,
-                    a.band,
-                    stats.left_out,
-                    fmt(stats.mean),
-                    stats.rms.map_or("–".into(), |x| format!("{x:.3}")),
-                    fmt(stats.max_outward),
-                    fmt(stats.max_inward)
-                ),
-                format!(
-                    "overbreak {:.3} m², underbreak {:.3} m² (coverage {:.0}%), clear width {} m, crown {} m, cover {} m",
-                    stats.overbreak_area,
-                    stats.underbreak_area,
-                    100.0 * stats.area_coverage,
-                    stats.clear_width.map_or("–".into(), |x| format!("{x:.3}")),
-                    stats.crown_height.map_or("–".into(), |x| format!("{x:.3}")),
-                    cover.map_or("–".into(), |x| format!("{x:.3}"))
-                ),
-            ];
-            let bim_pts: Vec<Vec<Point2>> = bim_cut.iter().map(|p| p.points.clone()).collect();
-            let terrain_pts: Vec<Vec<Point2>> = terrain_cut.iter().map(|p| p.points.clone()).collect();
-            let svg = section_drawing(&SectionLayers {
-                profile: &sec.profile,
-                points: &pts,
-                band: a.band,
-                bim: &bim_pts,
-                terrain: &terrain_pts,
-                title: &title,
-                subtitle: &subtitle,
-            });
-            let svg_path = a.out.join(format!("section_{name}.svg"));
-            io::write_atomic(&svg_path, |w| w.write_all(svg.as_bytes()).map_err(|e| tunnelscan::Error::io(&svg_path, e)))?;
-            let csv_path = a.out.join(format!("section_{name}.csv"));
-            io::write_atomic(&csv_path, |w| {
-                let err = |e| tunnelscan::Error::io(&csv_path, e);
-                writeln!(w, "u,v,w,deviation").map_err(err)?;
-                for (p, d) in sec.points.iter().zip(&sec.deviations) {
-                    writeln!(w, "{},{},{},{}", p.u, p.v, p.w, d).map_err(err)?;
-                }
-                Ok(())
-            })?;
-            let mut v = serde_json::to_value(&stats)?;
-            if let Some(o) = v.as_object_mut() {
-                o.insert("cover".into(), json!(cover));
-                o.insert("bim_cut_polylines".into(), json!(bim_cut.len()));
-                o.insert("terrain_polylines".into(), json!(terrain_cut.len()));
-                o.insert("svg".into(), json!(svg_path));
-                o.insert("csv".into(), json!(csv_path));
-            }
-            Ok(v)
-        })
+        .map(|sec| render_section(sec, &render).map(|o| o.json))
         .collect::<anyhow::Result<Vec<_>>>()?;
     super::print_json(&serde_json::Value::Array(summaries))
 }

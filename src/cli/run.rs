@@ -1,0 +1,472 @@
+//! `tunnelscan run | demo`: the paper's whole workflow on a project file —
+//! BIM sweep → registration (pairs, optionally ICP) → registered scan →
+//! per-point deviation → sections → report — and the built-in demo case that
+//! generates a project and runs it. Glue only: every step is a library call.
+
+use super::section::{load_profiles, progress_bar, render_section, Bim, SectionRender};
+use anyhow::Context;
+use rayon::prelude::*;
+use serde_json::{json, Value};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use tunnelscan::alignment::{Alignment, Plane};
+use tunnelscan::demo::{self, DemoOptions};
+use tunnelscan::io;
+use tunnelscan::math::{Matrix3, Point2, Point3, Real};
+use tunnelscan::model::{sweep, SweepOptions};
+use tunnelscan::profile::{Profile, ProfileTable};
+use tunnelscan::project::Project;
+use tunnelscan::registration::{self, IcpOptions, Registration, RegistrationOptions, RobustOptions, Transform};
+use tunnelscan::report::{self, AlignmentView, RegistrationSummary, ReportInput, SectionEntry, TruthRow};
+use tunnelscan::section::{self, DeviationOptions, SliceOptions, StatsOptions};
+use tunnelscan::simulate::Truth;
+use tunnelscan::terrain::{extrados_crown, Terrain};
+
+/// Run the whole workflow on a project file: model, registration, per-point
+/// deviation, sections, report.
+///
+/// PROJECT.toml names the inputs (paths relative to it): `piles`, `profile`,
+/// `unit_length`, `scan` (in the scanner's frame), `pairs` (scan↔BIM control
+/// points), `terrain`, optional `truth`, a `[sections]` table (`every`,
+/// `from`, `to`, `at`, `thickness`, `plane`), `[registration]` (`robust`,
+/// `icp`) and `[thresholds]` (`deviation_tolerance`). Every input is read and
+/// checked before anything is written. DIR receives `model.ply`,
+/// `registered.las` (the scan in the BIM frame), `deviation.las` (plus
+/// `Station`, `Lateral`, `Vertical`, `Deviation`), `sections/`
+/// (`section_<station>.svg|csv`), `sections.csv`, `summary.json` and
+/// `report.html` (one self-contained page). Prints the summary as JSON.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Example:\n  tunnelscan run tunnel.toml --out results/\n  (open results/report.html)")]
+pub struct RunArgs {
+    /// The project file.
+    #[arg(value_name = "PROJECT.toml")]
+    project: PathBuf,
+    /// Output directory (created; files in it are replaced).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// No progress on stderr.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Generate the paper's case and run the whole workflow on it.
+///
+/// The demo is the paper's 515 m road tunnel (straight-wall arch h = 1.56 m,
+/// r = 4.2 m, d = 0.2 m, units of S = 5 m) on a curved (R = 800 m), graded
+/// (1.5 %) alignment under a synthetic hill, scanned by a simulated
+/// terrestrial laser scanner every 20 m (2 mm range noise) in its own
+/// coordinate frame, with a 15 mm crown settlement between stations 240 and
+/// 280, and nine control pairs picked with 1 mm noise. DIR/input holds the
+/// generated project (tunnel.toml and its files, and truth.json); DIR holds
+/// the results as `tunnelscan run` writes them, with the recovered
+/// deformation compared against the truth in report.html.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Example:\n  tunnelscan demo --out demo\n  (open demo/report.html)")]
+pub struct DemoArgs {
+    /// Output directory.
+    #[arg(long, value_name = "DIR", default_value = "demo")]
+    out: PathBuf,
+    /// Angular step of the simulated scanner, degrees (smaller = denser scan).
+    #[arg(long, value_name = "DEG", default_value_t = DemoOptions::default().step_deg)]
+    step_deg: Real,
+    /// Seed of the simulated noise and transform.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// No progress on stderr.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Smallest normal-equation eigenvalue, relative to the largest, of a motion
+/// that ICP refines in `run` (see [`IcpOptions::observability_threshold`]).
+const ICP_OBSERVABILITY: Real = 1e-2;
+
+/// Runs `tunnelscan run`.
+pub fn run(a: RunArgs) -> anyhow::Result<()> {
+    let summary = run_project(&a.project, &a.out, a.quiet)?;
+    super::print_json(&summary)
+}
+
+/// Runs `tunnelscan demo`.
+pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
+    let input = a.out.join("input");
+    let opts = DemoOptions { step_deg: a.step_deg, seed: a.seed, ..DemoOptions::default() };
+    say(a.quiet, &format!("generating the demo case into {}", input.display()));
+    let files = demo::generate(&input, &opts).context("generating the demo case")?;
+    let summary = run_project(&files.project, &a.out, a.quiet)?;
+    eprintln!("tunnelscan: report written to {}", a.out.join("report.html").display());
+    super::print_json(&summary)
+}
+
+fn say(quiet: bool, message: &str) {
+    if !quiet {
+        eprintln!("tunnelscan: {message}");
+    }
+}
+
+/// Everything read and checked before any output is written.
+struct Inputs {
+    project: Project,
+    alignment: Alignment,
+    profiles: ProfileTable,
+    pairs: Vec<registration::ControlPair>,
+    terrain: Option<Terrain>,
+    truth: Option<Truth>,
+    stations: Vec<Real>,
+}
+
+fn load(path: &Path) -> anyhow::Result<Inputs> {
+    let project = Project::load(path)?;
+    let alignment = io::piles::read_alignment(&project.piles)?;
+    let profiles = load_profiles(project.profile.as_deref())?;
+    let pairs = io::pairs::read_pairs(&project.pairs)?;
+    let terrain = match &project.terrain {
+        Some(p) => Some(Terrain::new(io::mesh::read_mesh(p)?).with_context(|| format!("terrain {}", p.display()))?),
+        None => None,
+    };
+    let truth = project.truth.as_deref().map(Truth::read).transpose()?;
+    let stations = project.sections.stations(alignment.start(), alignment.end());
+    anyhow::ensure!(
+        !stations.is_empty(),
+        "{}: [sections] gives no station within the alignment ({} to {})",
+        path.display(),
+        alignment.start(),
+        alignment.end()
+    );
+    io::las::LasReader::open(&project.scan)?;
+    Ok(Inputs { project, alignment, profiles, pairs, terrain, truth, stations })
+}
+
+/// The workflow; returns the summary also written to `out/summary.json`.
+fn run_project(path: &Path, out: &Path, quiet: bool) -> anyhow::Result<Value> {
+    let inp = load(path)?;
+    let p = &inp.project;
+    let plane = p.sections.plane;
+    std::fs::create_dir_all(out.join("sections")).with_context(|| format!("creating {}", out.display()))?;
+
+    say(quiet, &format!("[1/5] sweeping the BIM model in {} m units", p.unit_length));
+    let model = sweep(&inp.alignment, &inp.profiles, &SweepOptions { unit_length: p.unit_length, ..SweepOptions::default() })?;
+    let model_path = out.join("model.ply");
+    io::mesh::write_model(&model_path, &model)?;
+
+    say(quiet, &format!("[2/5] registering the scan from {} control pairs", inp.pairs.len()));
+    let options = RegistrationOptions::default();
+    let reg = if p.registration.robust {
+        registration::register_robust(&inp.pairs, &options, &RobustOptions::default())
+    } else {
+        registration::register(&inp.pairs, &options)
+    }
+    .with_context(|| format!("registering the pairs of {}", p.pairs.display()))?;
+    let mut transform = reg.transform;
+    let mut icp_json = Value::Null;
+    if p.registration.icp {
+        let points = io::las::read_xyz(&p.scan, 100_000)?;
+        // Only motions the lining determines well are refined: on a gently
+        // curved open tube the slide along the axis is observed only through
+        // the curvature (eigenvalue ~1e-3 of the largest), where a lining
+        // deformation would bias it; those keep the pairs' value.
+        let icp_options = IcpOptions { observability_threshold: ICP_OBSERVABILITY, ..IcpOptions::default() };
+        let icp = registration::refine_icp(&points, &model.intrados_mesh(), &reg.transform, &icp_options)
+            .with_context(|| format!("ICP of {} against the model", p.scan.display()))?;
+        icp_json = json!({
+            "iterations": icp.iterations,
+            "correspondences": icp.correspondences,
+            "initial_rms": icp.initial_rms,
+            "rms": icp.rms,
+            "unobservable": icp.unobservable.len(),
+            "warnings": icp.warnings,
+        });
+        transform = icp.transform;
+    }
+    let registered = out.join("registered.las");
+    io::las::transform_las(&p.scan, &registered, &transform)?;
+
+    say(quiet, "[3/5] per-point deviation of the registered scan");
+    let deviation_path = out.join("deviation.las");
+    let bar = progress_bar(&registered, quiet)?;
+    let dev_opts = DeviationOptions { plane, ..DeviationOptions::default() };
+    let deviation = section::deviation_pass(&inp.alignment, &inp.profiles, &registered, &deviation_path, &dev_opts, &|n| {
+        bar.set_position(n)
+    })?;
+    bar.finish_and_clear();
+
+    say(quiet, &format!("[4/5] cutting {} sections in one pass", inp.stations.len()));
+    let slice = SliceOptions { plane, thickness: p.sections.thickness, ..SliceOptions::default() };
+    let bar = progress_bar(&registered, quiet)?;
+    let sections = section::cut_las(&inp.alignment, &inp.profiles, &inp.stations, &slice, &registered, &|n| bar.set_position(n))?;
+    bar.finish_and_clear();
+    let stats_opts = StatsOptions::default();
+    let bim = Bim::Swept(model);
+    let plane_name = match plane {
+        Plane::Normal => "normal",
+        Plane::Vertical => "vertical",
+    };
+    let render = SectionRender {
+        bim: &bim,
+        terrain: inp.terrain.as_ref(),
+        extent: slice.extent,
+        unit_length: p.unit_length,
+        plane_name,
+        stats: &stats_opts,
+        out: &out.join("sections"),
+    };
+    let rendered = sections.par_iter().map(|s| render_section(s, &render)).collect::<anyhow::Result<Vec<_>>>()?;
+    write_sections_csv(&out.join("sections.csv"), &rendered)?;
+
+    say(quiet, "[5/5] writing the report");
+    let truth_rows = match &inp.truth {
+        Some(t) => Some(truth_comparison(t, &sections, &rendered, &inp.profiles)?),
+        None => None,
+    };
+    let registration_error = match &inp.truth {
+        Some(t) => Some(registration_error(&inp.alignment, &inp.profiles, t, &transform, &inp.pairs)?),
+        None => None,
+    };
+    let tolerance = p.deviation_tolerance;
+    let report_path = out.join("report.html");
+    report::write(&report_path, &report_input(&inp, &reg, &transform, &rendered, truth_rows.as_deref(), registration_error.as_ref(), &deviation)?)?;
+
+    let summary = json!({
+        "project": path,
+        "model": {"path": model_path, "units": match &bim { Bim::Swept(m) => m.units.len(), Bim::Mesh(_) => 0 }},
+        "registration": {
+            "pairs": inp.pairs.len(),
+            "rms": reg.rms,
+            "sigma0": reg.sigma0,
+            "max_residual": reg.max_residual,
+            "rejected": reg.rejected.iter().map(|r| r.id.clone()).collect::<Vec<_>>(),
+            "warnings": reg.warnings,
+            "matrix": transform.to_pdal_matrix(),
+            "icp": icp_json,
+            "error_against_truth": registration_error.as_ref().map(|e| json!({
+                "max": e.max, "rms": e.rms, "predicted_rms": e.predicted_rms,
+            })),
+        },
+        "deviation": deviation,
+        "sections": rendered.iter().map(|r| {
+            let mut v = r.json.clone();
+            if let Some(o) = v.as_object_mut() {
+                o.remove("sectors");
+                o.insert("out_of_tolerance".into(), json!(out_of_tolerance(&r.stats, tolerance)));
+            }
+            v
+        }).collect::<Vec<_>>(),
+        "deformation": truth_rows.as_ref().map(|rows| rows.iter().map(|r| json!({
+            "station": r.station, "true": r.true_deformation, "recovered": r.recovered,
+        })).collect::<Vec<_>>()),
+        "files": {
+            "registered": registered,
+            "deviation": deviation_path,
+            "sections": out.join("sections"),
+            "sections_csv": out.join("sections.csv"),
+            "report": report_path,
+        },
+    });
+    let summary_path = out.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary)?;
+    io::write_atomic(&summary_path, |w| w.write_all(text.as_bytes()).map_err(|e| tunnelscan::Error::io(&summary_path, e)))?;
+    Ok(summary)
+}
+
+fn out_of_tolerance(s: &section::SectionStats, tolerance: Real) -> bool {
+    s.max_outward.is_some_and(|d| d > tolerance) || s.max_inward.is_some_and(|d| -d > tolerance)
+}
+
+fn write_sections_csv(path: &Path, rendered: &[super::section::SectionOutput]) -> anyhow::Result<()> {
+    let opt = |v: Option<Real>| v.map_or(String::new(), |x| x.to_string());
+    io::write_atomic(path, |w| {
+        let err = |e| tunnelscan::Error::io(path, e);
+        writeln!(w, "station,points,left_out,mean,rms,max_outward,max_inward,overbreak_area,underbreak_area,clear_width,crown_height,cover")
+            .map_err(err)?;
+        for r in rendered {
+            let s = &r.stats;
+            writeln!(
+                w,
+                "{},{},{},{},{},{},{},{},{},{},{},{}",
+                s.station,
+                s.points,
+                s.left_out,
+                opt(s.mean),
+                opt(s.rms),
+                opt(s.max_outward),
+                opt(s.max_inward),
+                s.overbreak_area,
+                s.underbreak_area,
+                opt(s.clear_width),
+                opt(s.crown_height),
+                opt(r.cover)
+            )
+            .map_err(err)?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// The design crown of the intrados at a station, `(u, v)`.
+fn crown(profile: &Profile) -> Point2 {
+    let c = extrados_crown(profile);
+    let inner = profile.intrados().points(1e-4);
+    let top = inner.iter().filter(|q| (q.x - c.x).abs() < 0.05).map(|q| q.y).fold(f64::NEG_INFINITY, f64::max);
+    Point2::new(c.x, if top.is_finite() { top } else { c.y })
+}
+
+/// True deformation at the crown against the measured one: the mean deviation
+/// of the section's points in the sector over the crown (±10°).
+fn truth_comparison(
+    truth: &Truth,
+    sections: &[section::Section],
+    rendered: &[super::section::SectionOutput],
+    profiles: &ProfileTable,
+) -> anyhow::Result<Vec<TruthRow>> {
+    sections
+        .iter()
+        .zip(rendered)
+        .map(|(sec, r)| {
+            let profile = profiles.at(sec.station());
+            let expected = truth.deformation_at(&profile, sec.station(), &crown(&profile))?;
+            let recovered = r
+                .stats
+                .sectors
+                .iter()
+                .filter(|x| x.from_deg >= 80.0 - 1e-9 && x.to_deg <= 100.0 + 1e-9)
+                .filter_map(|x| x.mean.map(|m| (m, x.count)))
+                .fold((0.0, 0usize), |(s, n), (m, c)| (s + m * c as Real, n + c));
+            let recovered = if recovered.1 > 0 { recovered.0 / recovered.1 as Real } else { f64::NAN };
+            Ok(TruthRow { station: sec.station(), true_deformation: expected, recovered })
+        })
+        .collect()
+}
+
+/// How far the recovered scan→BIM transform puts points of the lining from
+/// where the true one does, over the whole tunnel (every 5 m, around the
+/// intrados), against the RMS predicted from the pick noise σ and the pairs'
+/// geometry by first-order propagation of the rigid fit: with `xᵢ` the BIM
+/// pair points about their centroid `c`, the translation error has variance
+/// `σ²/n` per axis and the rotation error covariance `σ² J⁻¹`,
+/// `J = Σ (|xᵢ|² I − xᵢxᵢᵀ)`, so at `q` (`r = q − c`)
+/// `E|δ|² = 3σ²/n + σ² tr(J⁻¹ (|r|² I − r rᵀ))`.
+struct RegistrationError {
+    max: Real,
+    rms: Real,
+    predicted_rms: Real,
+}
+
+fn registration_error(
+    alignment: &Alignment,
+    profiles: &ProfileTable,
+    truth: &Truth,
+    recovered: &Transform,
+    pairs: &[registration::ControlPair],
+) -> anyhow::Result<RegistrationError> {
+    let n = pairs.len() as Real;
+    let centroid = pairs.iter().fold(Point3::origin().coords, |acc, p| acc + p.bim.coords) / n;
+    let inertia = pairs.iter().fold(Matrix3::zeros(), |acc, p| {
+        let x = p.bim.coords - centroid;
+        acc + Matrix3::identity() * x.norm_squared() - x * x.transpose()
+    });
+    let j_inv = inertia.try_inverse().context("the control pairs are collinear: no rotation error bound")?;
+    let sigma2 = truth.pick_noise * truth.pick_noise;
+    let back = truth.transform()?.inverse();
+    let (mut max, mut sum, mut predicted, mut count) = (0.0_f64, 0.0, 0.0, 0usize);
+    let mut s = alignment.start();
+    while s <= alignment.end() {
+        let frame = alignment.frame(s, Plane::Normal)?;
+        for q in profiles.at(s).intrados().points(0.05) {
+            let bim = frame.to_world(q.x, q.y);
+            let err = (recovered.apply(&back.apply(&bim)) - bim).norm();
+            max = max.max(err);
+            sum += err * err;
+            let r = bim.coords - centroid;
+            predicted += sigma2 * (3.0 / n + (j_inv * (Matrix3::identity() * r.norm_squared() - r * r.transpose())).trace());
+            count += 1;
+        }
+        s += 5.0;
+    }
+    let count = count.max(1) as Real;
+    Ok(RegistrationError { max, rms: (sum / count).sqrt(), predicted_rms: (predicted / count).sqrt() })
+}
+
+fn report_input(
+    inp: &Inputs,
+    reg: &Registration,
+    transform: &Transform,
+    rendered: &[super::section::SectionOutput],
+    truth: Option<&[TruthRow]>,
+    error: Option<&RegistrationError>,
+    deviation: &section::DeviationSummary,
+) -> anyhow::Result<ReportInput> {
+    let p = &inp.project;
+    let crown_height = crown(&inp.profiles.at(inp.alignment.start())).y;
+    let mut alignment = AlignmentView::sample(&inp.alignment, 5.0, crown_height, &inp.stations)?;
+    if let Some(t) = &inp.terrain {
+        alignment.terrain = alignment
+            .plan
+            .iter()
+            .zip(&alignment.road)
+            .filter_map(|(xy, sz)| t.height_at(xy.x, xy.y).map(|z| Point2::new(sz.x, z)))
+            .collect();
+    }
+    let mut registration = RegistrationSummary::from_registration(reg);
+    registration.matrix = transform.to_pdal_matrix();
+    let fmt_mm = |v: Option<Real>| v.map_or("–".to_string(), |x| format!("{:+.1} mm", 1000.0 * x));
+    let mut inputs = vec![
+        ("Project".to_string(), p.path.display().to_string()),
+        ("Piles".to_string(), p.piles.display().to_string()),
+        ("Profile".to_string(), p.profile.as_ref().map_or("paper's straight-wall arch".into(), |x| x.display().to_string())),
+        ("Unit length S".to_string(), format!("{} m", p.unit_length)),
+        ("Scan".to_string(), format!("{} ({} points)", p.scan.display(), deviation.points)),
+        ("Control pairs".to_string(), format!("{} ({} pairs)", p.pairs.display(), inp.pairs.len())),
+        ("Alignment".to_string(), format!("stations {:.3} to {:.3}", inp.alignment.start(), inp.alignment.end())),
+        (
+            "Deviation, whole scan".to_string(),
+            format!(
+                "{} points in band, {} flagged; mean {}, RMS {}, max out {}, max in {}",
+                deviation.in_band,
+                deviation.flagged,
+                fmt_mm(deviation.mean),
+                deviation.rms.map_or("–".into(), |x| format!("{:.1} mm", 1000.0 * x)),
+                fmt_mm(deviation.max_outward),
+                fmt_mm(deviation.max_inward)
+            ),
+        ),
+    ];
+    if let Some(e) = error {
+        inputs.push((
+            "Registration error vs truth".to_string(),
+            format!(
+                "max {:.2} mm, RMS {:.2} mm over the lining (predicted from the pick noise and the pairs: RMS {:.2} mm)",
+                1000.0 * e.max,
+                1000.0 * e.rms,
+                1000.0 * e.predicted_rms
+            ),
+        ));
+    }
+    let sections = rendered
+        .iter()
+        .map(|r| SectionEntry {
+            station: r.stats.station,
+            svg: r.svg.clone(),
+            stats: report::SectionStats {
+                station: r.stats.station,
+                points: r.stats.points,
+                mean: r.stats.mean.unwrap_or(f64::NAN),
+                rms: r.stats.rms.unwrap_or(f64::NAN),
+                max_outward: r.stats.max_outward.unwrap_or(f64::NAN),
+                max_inward: r.stats.max_inward.unwrap_or(f64::NAN),
+                overbreak_area: r.stats.overbreak_area,
+                underbreak_area: r.stats.underbreak_area,
+                cover: r.cover,
+            },
+        })
+        .collect();
+    Ok(ReportInput {
+        title: format!("Tunnel scan vs BIM — {}", p.path.file_name().map_or("project".into(), |n| n.to_string_lossy().to_string())),
+        inputs,
+        registration: Some(registration),
+        alignment,
+        sections,
+        tolerance: p.deviation_tolerance,
+        truth: truth.map(|t| t.to_vec()),
+    })
+}
