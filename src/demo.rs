@@ -249,7 +249,7 @@ pub fn generate(dir: &Path, opts: &DemoOptions) -> Result<DemoFiles> {
     write_text(
         &files.project,
         &format!(
-            "# tunnelscan demo: the paper's 515 m tunnel with a simulated scan.\n# Known deformation(s): {deformed}\npiles = \"piles.csv\"\nprofile = \"profile.toml\"\nunit_length = 5.0\nscan = \"{scan_name}\"\npairs = \"pairs.csv\"\nterrain = \"terrain.obj\"\ntruth = \"truth.json\"\n\n[sections]\nevery = 20.0\nfrom = 10.0\nat = [250.0, 260.0, 270.0]\nthickness = 0.1\nplane = \"normal\"\n\n[registration]\nrobust = true\nicp = false\n\n[thresholds]\ndeviation_tolerance = 0.01\n"
+            "# tunnelscan demo: the paper's 515 m tunnel with a simulated scan.\n# Known deformation(s): {deformed}\npiles = \"piles.csv\"\nprofile = \"profile.toml\"\nunit_length = 5.0\nscan = \"{scan_name}\"\npairs = \"pairs.csv\"\nterrain = \"terrain.obj\"\ntruth = \"truth.json\"\n\n[sections]\nevery = 20.0\nfrom = 10.0\nat = [250.0, 260.0, 270.0]\nthickness = 0.1\nplane = \"normal\"\n\n[registration]\nrobust = true\nicp = true\n\n[thresholds]\ndeviation_tolerance = 0.01\n"
         ),
     )?;
     Ok(files)

@@ -21,7 +21,8 @@ fn f(v: &Value) -> f64 {
 /// A coarser scan than the default (1.5° steps) keeps the test quick; the
 /// checks are the issue's: registration error < 3 mm along the tunnel with
 /// 1 mm picking noise, and the deformation found at the right stations with
-/// the right sign and amplitude (±2 mm).
+/// the right sign and amplitude (±2 mm), and ICP bringing the error under
+/// 1 mm.
 #[test]
 fn demo_recovers_the_transform_and_the_crown_settlement() {
     let dir = tempfile::tempdir().unwrap();
@@ -40,10 +41,13 @@ fn demo_recovers_the_transform_and_the_crown_settlement() {
     }
 
     let err = &summary["registration"]["error_against_truth"];
-    let (max, rms, predicted) = (f(&err["max"]), f(&err["rms"]), f(&err["predicted_rms"]));
-    assert!(max < 0.003, "registration error up to {max} m along the tunnel");
-    // The error is the one the pick noise and the pairs' geometry predict.
+    let (max, rms, predicted) = (f(&err["pairs_max"]), f(&err["pairs_rms"]), f(&err["pairs_predicted_rms"]));
+    assert!(max < 0.003, "pair registration error up to {max} m along the tunnel");
+    // The pairs' error is the one the pick noise and their geometry predict.
     assert!(rms < 2.5 * predicted && rms > predicted / 5.0, "rms {rms} vs predicted {predicted}");
+    // The demo refines by ICP against the design surface: under 1 mm everywhere.
+    assert!(summary["registration"]["icp"]["iterations"].as_u64().is_some());
+    assert!(f(&err["max"]) < 0.001, "ICP leaves up to {} m", f(&err["max"]));
     assert!(summary["registration"]["rejected"].as_array().unwrap().is_empty());
 
     let rows = summary["deformation"].as_array().unwrap();

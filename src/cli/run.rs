@@ -81,6 +81,10 @@ pub struct DemoArgs {
 /// that ICP refines in `run` (see [`IcpOptions::observability_threshold`]).
 const ICP_OBSERVABILITY: Real = 1e-2;
 
+/// Scan points farther than this from the model are not matched by ICP in
+/// `run`, metres.
+const ICP_MAX_DISTANCE: Real = 0.01;
+
 /// Runs `tunnelscan run`.
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let summary = run_project(&a.project, &a.out, a.quiet)?;
@@ -165,8 +169,16 @@ fn run_project(path: &Path, out: &Path, quiet: bool) -> anyhow::Result<Value> {
         // curved open tube the slide along the axis is observed only through
         // the curvature (eigenvalue ~1e-3 of the largest), where a lining
         // deformation would bias it; those keep the pairs' value.
-        let icp_options = IcpOptions { observability_threshold: ICP_OBSERVABILITY, ..IcpOptions::default() };
-        let icp = registration::refine_icp(&points, &model.intrados_mesh(), &reg.transform, &icp_options)
+        // The pairs leave millimetres of error, so a 1 cm cut-off keeps ICP
+        // off deformed or damaged lining (what the survey is looking for).
+        let icp_options =
+            IcpOptions { observability_threshold: ICP_OBSERVABILITY, max_distance: ICP_MAX_DISTANCE, ..IcpOptions::default() };
+        // ICP matches against the design surface, not the S-unit model: a
+        // unit lofted straight between sections on a curve of radius R sits
+        // up to S²/8R inside it (4 mm for S = 5 m, R = 800 m), which would bias
+        // the fit. A 1 m sweep with 0.1 mm chords is within 0.2 mm.
+        let fine = sweep(&inp.alignment, &inp.profiles, &SweepOptions { unit_length: 1.0, chord_tolerance: 1e-4 })?;
+        let icp = registration::refine_icp(&points, &fine.intrados_mesh(), &reg.transform, &icp_options)
             .with_context(|| format!("ICP of {} against the model", p.scan.display()))?;
         icp_json = json!({
             "iterations": icp.iterations,
@@ -218,13 +230,19 @@ fn run_project(path: &Path, out: &Path, quiet: bool) -> anyhow::Result<Value> {
         Some(t) => Some(truth_comparison(t, &sections, &rendered, &inp.profiles)?),
         None => None,
     };
-    let registration_error = match &inp.truth {
-        Some(t) => Some(registration_error(&inp.alignment, &inp.profiles, t, &transform, &inp.pairs)?),
-        None => None,
+    let (pairs_error, registration_error) = match &inp.truth {
+        Some(t) => (
+            Some(registration_error(&inp.alignment, &inp.profiles, t, &reg.transform, &inp.pairs)?),
+            Some(registration_error(&inp.alignment, &inp.profiles, t, &transform, &inp.pairs)?),
+        ),
+        None => (None, None),
     };
     let tolerance = p.deviation_tolerance;
     let report_path = out.join("report.html");
-    report::write(&report_path, &report_input(&inp, &reg, &transform, &rendered, truth_rows.as_deref(), registration_error.as_ref(), &deviation)?)?;
+    report::write(
+        &report_path,
+        &report_input(&inp, &reg, &transform, &rendered, truth_rows.as_deref(), registration_error.as_ref().zip(pairs_error.as_ref()), &deviation)?,
+    )?;
 
     let summary = json!({
         "project": path,
@@ -238,8 +256,9 @@ fn run_project(path: &Path, out: &Path, quiet: bool) -> anyhow::Result<Value> {
             "warnings": reg.warnings,
             "matrix": transform.to_pdal_matrix(),
             "icp": icp_json,
-            "error_against_truth": registration_error.as_ref().map(|e| json!({
-                "max": e.max, "rms": e.rms, "predicted_rms": e.predicted_rms,
+            "error_against_truth": registration_error.as_ref().zip(pairs_error.as_ref()).map(|(e, pe)| json!({
+                "max": e.max, "rms": e.rms,
+                "pairs_max": pe.max, "pairs_rms": pe.rms, "pairs_predicted_rms": pe.predicted_rms,
             })),
         },
         "deviation": deviation,
@@ -393,7 +412,7 @@ fn report_input(
     transform: &Transform,
     rendered: &[super::section::SectionOutput],
     truth: Option<&[TruthRow]>,
-    error: Option<&RegistrationError>,
+    error: Option<(&RegistrationError, &RegistrationError)>,
     deviation: &section::DeviationSummary,
 ) -> anyhow::Result<ReportInput> {
     let p = &inp.project;
@@ -431,14 +450,17 @@ fn report_input(
             ),
         ),
     ];
-    if let Some(e) = error {
+    if let Some((e, pe)) = error {
         inputs.push((
             "Registration error vs truth".to_string(),
             format!(
-                "max {:.2} mm, RMS {:.2} mm over the lining (predicted from the pick noise and the pairs: RMS {:.2} mm)",
+                "pairs: max {:.2} mm, RMS {:.2} mm over the lining (predicted from the pick noise and the pairs' geometry: RMS {:.2} mm); final{}: max {:.2} mm, RMS {:.2} mm",
+                1000.0 * pe.max,
+                1000.0 * pe.rms,
+                1000.0 * pe.predicted_rms,
+                if p.registration.icp { " (after ICP)" } else { "" },
                 1000.0 * e.max,
-                1000.0 * e.rms,
-                1000.0 * e.predicted_rms
+                1000.0 * e.rms
             ),
         ));
     }
