@@ -33,7 +33,7 @@ struct TunnelStationArgs
     std::string piles;
     std::string profilePath;
     std::string planeName;
-    double maxDistance = 0.0;
+    double maxDistance = 50.0;
 
     uint32_t plane = TUNNELSCAN_PLANE_NORMAL;
     tunnelscan_abi::Alignment alignment;
@@ -73,8 +73,9 @@ void TunnelStationFilter::addArgs(ProgramArgs& args)
         "tangent, the default) or 'vertical'", m_args->planeName,
         std::string("normal"));
     args.add("max_distance", "Points farther than this (metres) from the "
-        "centreline get NaN and are counted in metadata 'flagged'; 0 = no "
-        "limit", m_args->maxDistance, 0.0);
+        "centreline get NaN and are counted in metadata 'flagged' (as "
+        "`tunnelscan deviation --max-distance`); 0 = no limit",
+        m_args->maxDistance, 50.0);
 }
 
 void TunnelStationFilter::initialize()
