@@ -247,9 +247,10 @@ typedef struct tunnelscan_slab_params {
   // Full thickness of the slab across the cutting plane, metres (> 0):
   // points with `|w| ≤ thickness / 2` are kept.
   double thickness;
-  // Points farther than this from `C(station)` are left out, metres (> 0;
-  // 50 is the usual value), so that a plane through a curved alignment does
-  // not pick up the tunnel again far away.
+  // Points farther than this from `C(station)` within the cutting plane
+  // (`√(u² + v²)`) are left out, metres (> 0; 50 is the usual value), so
+  // that a plane through a curved alignment does not pick up the tunnel
+  // again far away.
   double extent;
   // The cutting plane, a `tunnelscan_plane` (`TUNNELSCAN_PLANE_NORMAL` is the paper's).
   uint32_t plane;
@@ -593,8 +594,10 @@ tunnelscan_status tunnelscan_registration_apply_f(const struct tunnelscan_regist
 // `count` scan points (`double x, y, z` at the start of each `stride`-byte
 // record, 0 = packed) into `out[count]`, using the cutting `plane` (a
 // `tunnelscan_plane`). Points that cannot be located get NaN in all four
-// fields and are counted in `*out_flagged` (may be NULL). Each point's search
-// starts from the previous point's station, so pass points in scan order.
+// fields and are counted in `*out_flagged` (may be NULL). The results do not
+// depend on the order of the points (to 1e-9 m), but scan order is fastest:
+// each point's search starts from the previous point's station. Batches of
+// more than 16384 points are processed in parallel.
 //
 // # Safety
 // `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.

@@ -2,18 +2,22 @@
 //! design (station, lateral, vertical, deviation), and the section slab at a
 //! station (indices and section coordinates of the points it holds).
 //!
-//! The slab test is glue over [`Frame::to_section`](crate::alignment::Frame::to_section):
-//! a point is in the slab at `s` when `|w| ≤ thickness/2` (distance to the
-//! cutting plane) and `|P − C(s)| ≤ extent` (DESIGN.md, "What a section holds").
+//! Both are glue over [`crate::section`]: the per-point pass over
+//! [`Deviator`] (warm-started locate, run in parallel over chunks of 16384
+//! points), the slab over [`slab_points`] (a point is in the slab at
+//! `s` when `|w| ≤ thickness/2` and `√(u² + v²) ≤ extent`; DESIGN.md, "What a
+//! section holds").
 
 use super::{
-    boundary, copy_to_buffer, free_box, invalid, null, read_points, to_boxed_ptr, try_ref, write_out, Castable, Coord,
+    boundary, copy_to_buffer, free_box, null, read_points, to_boxed_ptr, try_ref, write_out, Castable, Coord,
     Failure, FfiResult, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status,
 };
 use super::alignment::plane_arg;
-use crate::alignment::{Alignment, LocateOptions, Plane};
+use crate::alignment::Alignment;
 use crate::math::{Point2, Point3};
 use crate::profile::ProfileTable;
+use crate::section::{slab_points, Design, Deviator, PointResult};
+use rayon::prelude::*;
 
 /// Where a scan point sits against the design. All four fields are NaN for a
 /// point that could not be located (outside the alignment's station range, or
@@ -42,9 +46,10 @@ pub struct tunnelscan_slab_params {
     /// Full thickness of the slab across the cutting plane, metres (> 0):
     /// points with `|w| ≤ thickness / 2` are kept.
     pub thickness: f64,
-    /// Points farther than this from `C(station)` are left out, metres (> 0;
-    /// 50 is the usual value), so that a plane through a curved alignment does
-    /// not pick up the tunnel again far away.
+    /// Points farther than this from `C(station)` within the cutting plane
+    /// (`√(u² + v²)`) are left out, metres (> 0; 50 is the usual value), so
+    /// that a plane through a curved alignment does not pick up the tunnel
+    /// again far away.
     pub extent: f64,
     /// The cutting plane, a `tunnelscan_plane` (`TUNNELSCAN_PLANE_NORMAL` is the paper's).
     pub plane: u32,
@@ -83,24 +88,26 @@ impl Castable for tunnelscan_slab {
     type Rust = Slab;
 }
 
-fn deviate_all(a: &Alignment, table: &ProfileTable, points: &[Point3], plane: Plane, out: &mut [tunnelscan_point_deviation]) -> usize {
-    let opts = LocateOptions::default();
-    let mut hint = None;
-    let mut flagged = 0;
-    for (p, o) in points.iter().zip(out.iter_mut()) {
-        *o = match a.locate_from(p, plane, hint, &opts) {
-            Ok(l) => {
-                hint = Some(l.station);
-                let deviation = table.at(l.station).deviation(&Point2::new(l.lateral, l.vertical));
-                tunnelscan_point_deviation { station: l.station, lateral: l.lateral, vertical: l.vertical, deviation }
-            }
-            Err(_) => {
-                flagged += 1;
-                tunnelscan_point_deviation { station: f64::NAN, lateral: f64::NAN, vertical: f64::NAN, deviation: f64::NAN }
-            }
-        };
+impl From<&PointResult> for tunnelscan_point_deviation {
+    fn from(r: &PointResult) -> Self {
+        tunnelscan_point_deviation { station: r.station, lateral: r.lateral, vertical: r.vertical, deviation: r.deviation }
     }
-    flagged
+}
+
+/// Writes the result of each of `points` into `out` (same length), in
+/// parallel over chunks of `chunk` points; returns the number flagged.
+fn deviate_all(deviator: &Deviator, points: &[Point3], chunk: usize, out: &mut [tunnelscan_point_deviation]) -> usize {
+    points
+        .par_chunks(chunk)
+        .zip(out.par_chunks_mut(chunk))
+        .map_init(Vec::new, |results, (p, o)| {
+            let flagged = deviator.batch(p, results);
+            for (o, r) in o.iter_mut().zip(results.iter()) {
+                *o = r.into();
+            }
+            flagged
+        })
+        .sum()
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -122,8 +129,13 @@ unsafe fn deviation_strided<T: Coord>(
         if out.is_null() && count > 0 {
             return Err(null("out"));
         }
+        // Points per parallel chunk. Each chunk warm-starts from its own first
+        // point; the located station does not depend on the hint (to the
+        // locator's 1e-9 m tolerance), so the results are those of one
+        // sequential pass.
+        const CHUNK: usize = 16384;
         let mut results = vec![tunnelscan_point_deviation::default(); count];
-        let flagged = deviate_all(a, t, &points, plane, &mut results);
+        let flagged = deviate_all(&Deviator::new(a, t, plane), &points, CHUNK, &mut results);
         if count > 0 {
             std::ptr::copy_nonoverlapping(results.as_ptr(), out, count);
         }
@@ -138,8 +150,10 @@ unsafe fn deviation_strided<T: Coord>(
 /// `count` scan points (`double x, y, z` at the start of each `stride`-byte
 /// record, 0 = packed) into `out[count]`, using the cutting `plane` (a
 /// `tunnelscan_plane`). Points that cannot be located get NaN in all four
-/// fields and are counted in `*out_flagged` (may be NULL). Each point's search
-/// starts from the previous point's station, so pass points in scan order.
+/// fields and are counted in `*out_flagged` (may be NULL). The results do not
+/// depend on the order of the points (to 1e-9 m), but scan order is fastest:
+/// each point's search starts from the previous point's station. Batches of
+/// more than 16384 points are processed in parallel.
 ///
 /// # Safety
 /// `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.
@@ -176,28 +190,18 @@ pub unsafe extern "C" fn tunnelscan_deviation_f(
     deviation_strided(alignment, profile, xyz, count, stride, plane, out, out_flagged)
 }
 
-/// Cuts the slab described by `params` out of `points`. The lead should route
-/// this through `crate::section` once it provides the slab.
+/// Cuts the slab described by `params` out of `points` ([`slab_points`]), with
+/// each point's deviation from the design at the slab's station when a profile
+/// table is given.
 fn cut_slab(a: &Alignment, table: Option<&ProfileTable>, params: &tunnelscan_slab_params, points: &[Point3]) -> Result<Slab, Failure> {
-    if !(params.thickness.is_finite() && params.thickness > 0.0) {
-        return Err(invalid(format!("thickness = {}: must be finite and > 0 (metres)", params.thickness)));
-    }
-    if !(params.extent.is_finite() && params.extent > 0.0) {
-        return Err(invalid(format!("extent = {}: must be finite and > 0 (metres)", params.extent)));
-    }
-    let frame = a.frame(params.station, plane_arg(params.plane)?)?;
-    let profile = table.map(|t| t.at(params.station));
-    let half = params.thickness / 2.0;
-    let mut slab = Slab { indices: Vec::new(), points: Vec::new() };
-    for (i, p) in points.iter().enumerate() {
-        let (u, v, w) = frame.to_section(p);
-        if w.abs() <= half && (p - frame.origin).norm() <= params.extent {
-            let deviation = profile.as_ref().map_or(f64::NAN, |pr| pr.deviation(&Point2::new(u, v)));
-            slab.indices.push(i);
-            slab.points.push(tunnelscan_section_point { u, v, w, deviation });
-        }
-    }
-    Ok(slab)
+    let plane = plane_arg(params.plane)?;
+    let kept = slab_points(a, params.station, plane, params.thickness, params.extent, points)?;
+    let design = table.map(|t| Design::from_profile(t.at(params.station)));
+    let deviation = |u, v| design.as_ref().map_or(f64::NAN, |d| d.deviation(params.station, &Point2::new(u, v)));
+    Ok(Slab {
+        indices: kept.iter().map(|p| p.index as usize).collect(),
+        points: kept.iter().map(|p| tunnelscan_section_point { u: p.u, v: p.v, w: p.w, deviation: deviation(p.u, p.v) }).collect(),
+    })
 }
 
 unsafe fn slab_of<T: Coord>(
@@ -389,13 +393,36 @@ pub unsafe extern "C" fn tunnelscan_slab_free(slab: *mut tunnelscan_slab) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::alignment::Pile;
+    use crate::alignment::{Pile, Plane};
     use crate::profile::{ArchParams, Profile};
 
     /// Along +x: station = x, u = y, v = z.
     fn straight() -> Alignment {
         let piles = [0.0, 50.0, 100.0].iter().map(|&s| Pile { station: s, point: Point3::new(s, 0.0, 0.0) }).collect();
         Alignment::new(piles).unwrap()
+    }
+
+    /// A 200 m alignment curving left on a 150 m radius with a 2 % grade
+    /// (piles every 10 m), and points around it in scan order: rings of 25
+    /// points every 0.25 m of station, inside and outside the arch, plus a few
+    /// past either end.
+    fn curve_and_scan() -> (Alignment, Vec<Point3>) {
+        let r = 150.0;
+        let on_curve = |s: f64| Point3::new(r * (s / r).sin(), r * (1.0 - (s / r).cos()), 0.02 * s);
+        let a = Alignment::new((0..=20).map(|i| Pile { station: 10.0 * i as f64, point: on_curve(10.0 * i as f64) }).collect()).unwrap();
+        let mut points = Vec::new();
+        for ring in 0..796 {
+            let s = 0.05 + 0.25 * ring as f64;
+            let c = on_curve(s);
+            let (left, up) = (Point3::new(-(s / r).sin(), (s / r).cos(), 0.0).coords, Point3::new(0.0, 0.0, 1.0).coords);
+            for k in 0..25 {
+                let angle = std::f64::consts::PI * k as f64 / 24.0;
+                let radius = 4.0 + 0.3 * ((ring * 7 + k) % 11) as f64 / 10.0 - 0.15;
+                points.push(c + left * (radius * angle.cos()) + up * (1.56 + radius * angle.sin()));
+            }
+        }
+        points.extend([Point3::new(-3.0, 0.0, 0.0), Point3::new(f64::NAN, 1.0, 1.0), on_curve(230.0)]);
+        (a, points)
     }
 
     #[test]
@@ -409,9 +436,10 @@ mod tests {
             Point3::new(40.126, 0.0, 1.0),   // just beyond
             Point3::new(40.0, 10.5, 0.0),    // beyond the extent
             Point3::new(39.9, -9.0, 0.0),    // within: mountain side, 5 m outside the wall
+            Point3::new(40.1, 6.0, 8.0),     // on the extent: √(6² + 8²) = 10
         ];
         let slab = cut_slab(&a, Some(&table), &params, &points).ok().unwrap();
-        assert_eq!(slab.indices, vec![0, 3]);
+        assert_eq!(slab.indices, vec![0, 3, 4]);
         let (p, q) = (slab.points[0], slab.points[1]);
         assert_eq!(p.w, 0.125);
         assert!((p.deviation - 0.1).abs() < 1e-12 && (p.v - crown).abs() < 1e-12);
@@ -419,10 +447,20 @@ mod tests {
     }
 
     #[test]
+    fn slab_without_profile_has_nan_deviations() {
+        let params = tunnelscan_slab_params { station: 40.0, thickness: 0.25, extent: 10.0, plane: 0 };
+        let slab = cut_slab(&straight(), None, &params, &[Point3::new(40.0, 1.0, 2.0)]).ok().unwrap();
+        assert_eq!(slab.indices, vec![0]);
+        assert!(slab.points[0].deviation.is_nan() && (slab.points[0].v - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
     fn slab_refuses_bad_thickness_and_station() {
         let a = straight();
-        for (station, thickness, extent) in [(40.0, 0.0, 1.0), (40.0, f64::NAN, 1.0), (40.0, 0.1, -1.0), (140.0, 0.1, 1.0)] {
-            let params = tunnelscan_slab_params { station, thickness, extent, plane: 0 };
+        for (station, thickness, extent, plane) in
+            [(40.0, 0.0, 1.0, 0), (40.0, f64::NAN, 1.0, 0), (40.0, 0.1, -1.0, 0), (140.0, 0.1, 1.0, 0), (40.0, 0.1, 1.0, 7)]
+        {
+            let params = tunnelscan_slab_params { station, thickness, extent, plane };
             assert!(cut_slab(&a, None, &params, &[]).is_err());
         }
     }
@@ -433,8 +471,50 @@ mod tests {
         let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
         let points = [Point3::new(30.0, 4.2, 1.0), Point3::new(-5.0, 0.0, 0.0), Point3::new(f64::NAN, 0.0, 0.0)];
         let mut out = [tunnelscan_point_deviation::default(); 3];
-        assert_eq!(deviate_all(&a, &table, &points, Plane::Normal, &mut out), 2);
+        assert_eq!(deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 2, &mut out), 2);
         assert!((out[0].station - 30.0).abs() < 1e-9 && (out[0].deviation - 0.2).abs() < 1e-9);
         assert!(out[1].deviation.is_nan() && out[2].station.is_nan());
+    }
+
+    /// Chunking changes only where each warm start begins; every point must
+    /// get what the cold bracketing solver gives it alone (to 1e-9 m), in any
+    /// chunking and any point order.
+    #[test]
+    fn chunked_parallel_deviation_matches_cold_locate_of_each_point() {
+        let (a, mut points) = curve_and_scan();
+        let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
+        for plane in [Plane::Normal, Plane::Vertical] {
+            let deviator = Deviator::new(&a, &table, plane);
+            let cold: Vec<Option<(f64, f64, f64)>> =
+                points.iter().map(|p| a.locate(p, plane).ok().map(|l| (l.station, l.lateral, l.vertical))).collect();
+            let expected_flagged = cold.iter().filter(|c| c.is_none()).count();
+            assert_eq!(expected_flagged, 3);
+            for chunk in [points.len(), 1000, 37] {
+                let mut out = vec![tunnelscan_point_deviation::default(); points.len()];
+                assert_eq!(deviate_all(&deviator, &points, chunk, &mut out), expected_flagged);
+                for (i, (o, c)) in out.iter().zip(&cold).enumerate() {
+                    match c {
+                        None => assert!(o.station.is_nan() && o.lateral.is_nan() && o.vertical.is_nan() && o.deviation.is_nan()),
+                        Some((s, u, v)) => {
+                            let d = table.at(*s).deviation(&Point2::new(*u, *v));
+                            let err = [o.station - s, o.lateral - u, o.vertical - v, o.deviation - d];
+                            assert!(err.iter().all(|e| e.abs() <= 1e-9), "point {i}, chunk {chunk}: {err:?}");
+                        }
+                    }
+                }
+            }
+        }
+        // Reversed order: the same answers, point by point.
+        let forward = {
+            let mut out = vec![tunnelscan_point_deviation::default(); points.len()];
+            deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 500, &mut out);
+            out
+        };
+        points.reverse();
+        let mut out = vec![tunnelscan_point_deviation::default(); points.len()];
+        deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 500, &mut out);
+        for (f, r) in forward.iter().zip(out.iter().rev()) {
+            assert!(f.station.is_nan() && r.station.is_nan() || (f.station - r.station).abs() <= 1e-9);
+        }
     }
 }
