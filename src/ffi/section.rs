@@ -13,7 +13,7 @@ use super::{
     Failure, FfiResult, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status,
 };
 use super::alignment::plane_arg;
-use crate::alignment::Alignment;
+use crate::alignment::{Alignment, LocateOptions, Plane};
 use crate::math::{Point2, Point3};
 use crate::profile::ProfileTable;
 use crate::section::{slab_points, Design, Deviator, PointResult};
@@ -94,19 +94,60 @@ impl From<&PointResult> for tunnelscan_point_deviation {
     }
 }
 
-/// Writes the result of each of `points` into `out` (same length), in
-/// parallel over chunks of `chunk` points; returns the number flagged.
-fn deviate_all(deviator: &Deviator, points: &[Point3], chunk: usize, out: &mut [tunnelscan_point_deviation]) -> usize {
+/// Writes the result of each of `points` into `out` (same length), one
+/// warm-started pass reusing the buffer `results`; returns the number flagged.
+fn deviate_chunk(deviator: &Deviator, points: &[Point3], out: &mut [tunnelscan_point_deviation], results: &mut Vec<PointResult>) -> usize {
+    let flagged = deviator.batch(points, results);
+    for (o, r) in out.iter_mut().zip(results.iter()) {
+        *o = r.into();
+    }
+    flagged
+}
+
+/// Writes the result of each of `points` into `out` (same length); returns
+/// the number flagged. A short batch is located by the bracketing solver
+/// (warm-started from the previous point), a longer one by a [`Deviator`], in
+/// parallel over chunks of `chunk` points when it holds more than one; a
+/// single chunk runs on the calling thread.
+fn deviate_all(
+    a: &Alignment,
+    table: &ProfileTable,
+    plane: Plane,
+    points: &[Point3],
+    chunk: usize,
+    out: &mut [tunnelscan_point_deviation],
+) -> usize {
+    // Shorter batches skip the Deviator: building its warm-start locator costs
+    // O(piles), more than it saves on a few points (PDAL's streaming mode
+    // passes one point per call).
+    const WARM_MIN: usize = 64;
+    if points.len() < WARM_MIN {
+        let (design, opts) = (Design::new(table), LocateOptions::default());
+        let mut hint = None;
+        let mut flagged = 0;
+        for (p, o) in points.iter().zip(out.iter_mut()) {
+            *o = match a.locate_from(p, plane, hint, &opts) {
+                Ok(l) => {
+                    hint = Some(l.station);
+                    let deviation = design.deviation(l.station, &Point2::new(l.lateral, l.vertical));
+                    tunnelscan_point_deviation { station: l.station, lateral: l.lateral, vertical: l.vertical, deviation }
+                }
+                Err(_) => {
+                    flagged += 1;
+                    (&PointResult::FLAGGED).into()
+                }
+            };
+        }
+        return flagged;
+    }
+    let deviator = Deviator::new(a, table, plane);
+    if points.len() <= chunk {
+        return deviate_chunk(&deviator, points, out, &mut Vec::new());
+    }
     points
         .par_chunks(chunk)
         .zip(out.par_chunks_mut(chunk))
-        .map_init(Vec::new, |results, (p, o)| {
-            let flagged = deviator.batch(p, results);
-            for (o, r) in o.iter_mut().zip(results.iter()) {
-                *o = r.into();
-            }
-            flagged
-        })
+        .map_init(Vec::new, |results, (p, o)| deviate_chunk(&deviator, p, o, results))
         .sum()
 }
 
@@ -135,7 +176,7 @@ unsafe fn deviation_strided<T: Coord>(
         // sequential pass.
         const CHUNK: usize = 16384;
         let mut results = vec![tunnelscan_point_deviation::default(); count];
-        let flagged = deviate_all(&Deviator::new(a, t, plane), &points, CHUNK, &mut results);
+        let flagged = deviate_all(a, t, plane, &points, CHUNK, &mut results);
         if count > 0 {
             std::ptr::copy_nonoverlapping(results.as_ptr(), out, count);
         }
@@ -393,7 +434,7 @@ pub unsafe extern "C" fn tunnelscan_slab_free(slab: *mut tunnelscan_slab) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::alignment::{Pile, Plane};
+    use crate::alignment::Pile;
     use crate::profile::{ArchParams, Profile};
 
     /// Along +x: station = x, u = y, v = z.
@@ -471,48 +512,48 @@ mod tests {
         let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
         let points = [Point3::new(30.0, 4.2, 1.0), Point3::new(-5.0, 0.0, 0.0), Point3::new(f64::NAN, 0.0, 0.0)];
         let mut out = [tunnelscan_point_deviation::default(); 3];
-        assert_eq!(deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 2, &mut out), 2);
+        assert_eq!(deviate_all(&a, &table, Plane::Normal, &points, 16384, &mut out), 2);
         assert!((out[0].station - 30.0).abs() < 1e-9 && (out[0].deviation - 0.2).abs() < 1e-9);
         assert!(out[1].deviation.is_nan() && out[2].station.is_nan());
     }
 
-    /// Chunking changes only where each warm start begins; every point must
-    /// get what the cold bracketing solver gives it alone (to 1e-9 m), in any
-    /// chunking and any point order.
+    /// Chunking changes only where each warm start begins, and short batches
+    /// take the bracketing solver; every point must get what that solver gives
+    /// it alone, cold (to 1e-9 m), for any batch, chunking and point order.
     #[test]
     fn chunked_parallel_deviation_matches_cold_locate_of_each_point() {
         let (a, mut points) = curve_and_scan();
         let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
+        let n = points.len();
         for plane in [Plane::Normal, Plane::Vertical] {
-            let deviator = Deviator::new(&a, &table, plane);
             let cold: Vec<Option<(f64, f64, f64)>> =
                 points.iter().map(|p| a.locate(p, plane).ok().map(|l| (l.station, l.lateral, l.vertical))).collect();
-            let expected_flagged = cold.iter().filter(|c| c.is_none()).count();
-            assert_eq!(expected_flagged, 3);
-            for chunk in [points.len(), 1000, 37] {
-                let mut out = vec![tunnelscan_point_deviation::default(); points.len()];
-                assert_eq!(deviate_all(&deviator, &points, chunk, &mut out), expected_flagged);
-                for (i, (o, c)) in out.iter().zip(&cold).enumerate() {
+            assert_eq!(cold.iter().filter(|c| c.is_none()).count(), 3);
+            // (batch range, chunk): one sequential chunk, parallel chunks, a
+            // short batch, the shortest Deviator batch, the flagged tail.
+            for (range, chunk) in [(0..n, n), (0..n, 1000), (0..n, 37), (5000..5010, 16384), (5000..5064, 16384), (n - 70..n, 16384)] {
+                let mut out = vec![tunnelscan_point_deviation::default(); range.len()];
+                let expected = &cold[range.clone()];
+                let flagged = deviate_all(&a, &table, plane, &points[range.clone()], chunk, &mut out);
+                assert_eq!(flagged, expected.iter().filter(|c| c.is_none()).count());
+                for (i, (o, c)) in out.iter().zip(expected).enumerate() {
                     match c {
                         None => assert!(o.station.is_nan() && o.lateral.is_nan() && o.vertical.is_nan() && o.deviation.is_nan()),
                         Some((s, u, v)) => {
                             let d = table.at(*s).deviation(&Point2::new(*u, *v));
                             let err = [o.station - s, o.lateral - u, o.vertical - v, o.deviation - d];
-                            assert!(err.iter().all(|e| e.abs() <= 1e-9), "point {i}, chunk {chunk}: {err:?}");
+                            assert!(err.iter().all(|e| e.abs() <= 1e-9), "point {i} of {range:?}, chunk {chunk}: {err:?}");
                         }
                     }
                 }
             }
         }
         // Reversed order: the same answers, point by point.
-        let forward = {
-            let mut out = vec![tunnelscan_point_deviation::default(); points.len()];
-            deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 500, &mut out);
-            out
-        };
+        let mut forward = vec![tunnelscan_point_deviation::default(); n];
+        deviate_all(&a, &table, Plane::Normal, &points, 500, &mut forward);
         points.reverse();
-        let mut out = vec![tunnelscan_point_deviation::default(); points.len()];
-        deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 500, &mut out);
+        let mut out = vec![tunnelscan_point_deviation::default(); n];
+        deviate_all(&a, &table, Plane::Normal, &points, 500, &mut out);
         for (f, r) in forward.iter().zip(out.iter().rev()) {
             assert!(f.station.is_nan() && r.station.is_nan() || (f.station - r.station).abs() <= 1e-9);
         }
