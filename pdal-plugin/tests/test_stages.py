@@ -102,14 +102,17 @@ class Station(unittest.TestCase):
         with tempfile.TemporaryDirectory() as tmp:
             piles, profile = write_piles(tmp), write_profile(tmp)
             cli_out = Path(tmp) / "cli.las"
+            # Autzen spans ~1.2 km: compare every point, not only those within
+            # the default 50 m of the centreline.
             run([TUNNELSCAN, "deviation", "--piles", piles, "--profile", profile, "--scan", AUTZEN,
-                 "--out", cli_out, "--quiet"])
+                 "--out", cli_out, "--max-distance", "2000", "--quiet"])
             cli = laspy.read(cli_out)
             for stream in (False, True):
                 out = Path(tmp) / f"pdal-{stream}.las"
                 _, meta = pipeline(tmp, [
                     str(AUTZEN),
-                    {"type": "filters.tunnelstation", "piles": str(piles), "profile": str(profile)},
+                    {"type": "filters.tunnelstation", "piles": str(piles), "profile": str(profile),
+                     "max_distance": 2000},
                     {"type": "writers.las", "filename": str(out), "extra_dims": "all", "forward": "all"},
                 ], stream=stream)
                 got = laspy.read(out)
