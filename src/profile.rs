@@ -551,13 +551,16 @@ fn arch_signed_distance(p: &ArchParams, q: &Point2) -> Real {
     let a = p.inner_radius();
     let h = p.wall_height;
     let (u, v) = (q.x.abs(), q.y);
+    // Plain sqrt rather than `hypot`: section coordinates are metres, far from
+    // overflow, and this runs once per scan point.
     if v >= h {
-        let rho = u.hypot(v - h);
+        let rho = (u * u + (v - h) * (v - h)).sqrt();
         if rho >= a { rho - a } else { -(a - rho).min(v) }
     } else if u <= a && v >= 0.0 {
         -(a - u).min(v)
     } else {
-        (u - a).max(0.0).hypot((-v).max(0.0))
+        let (du, dv) = ((u - a).max(0.0), (-v).max(0.0));
+        (du * du + dv * dv).sqrt()
     }
 }
 
