@@ -25,9 +25,6 @@ CREATE_SHARED_STAGE(TunnelRegisterFilter, s_info)
 
 namespace
 {
-// Points per C ABI call in standard mode.
-constexpr size_t kBatch = 65536;
-
 std::string pairId(const tunnelscan_registration* r, size_t i)
 {
     char buf[256];
@@ -143,16 +140,10 @@ void TunnelRegisterFilter::ready(PointTableRef)
 void TunnelRegisterFilter::filter(PointView& view)
 {
     TunnelRegisterArgs& a = *m_args;
-    for (PointId begin = 0; begin < view.size(); begin += kBatch)
+    for (PointId begin = 0; begin < view.size(); begin += tunnelscan_abi::kBatch)
     {
-        const size_t n = std::min<size_t>(kBatch, view.size() - begin);
-        a.xyz.resize(3 * n);
-        for (size_t i = 0; i < n; ++i)
-        {
-            a.xyz[3 * i] = view.getFieldAs<double>(Dimension::Id::X, begin + i);
-            a.xyz[3 * i + 1] = view.getFieldAs<double>(Dimension::Id::Y, begin + i);
-            a.xyz[3 * i + 2] = view.getFieldAs<double>(Dimension::Id::Z, begin + i);
-        }
+        const size_t n = std::min<size_t>(tunnelscan_abi::kBatch, view.size() - begin);
+        tunnelscan_abi::gatherXyz(view, begin, n, a.xyz);
         if (tunnelscan_registration_apply_d(a.registration.get(), a.xyz.data(),
                 n, 0) != TUNNELSCAN_STATUS_OK)
             throwError(tunnelscan_abi::lastError());

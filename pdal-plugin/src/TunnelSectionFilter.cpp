@@ -21,12 +21,6 @@ static StaticPluginInfo const s_info
 
 CREATE_SHARED_STAGE(TunnelSectionFilter, s_info)
 
-namespace
-{
-// Points per C ABI call in standard mode.
-constexpr size_t kBatch = 65536;
-}
-
 struct TunnelSectionArgs
 {
     std::string piles;
@@ -202,16 +196,10 @@ PointViewSet TunnelSectionFilter::run(PointViewPtr view)
     TunnelSectionArgs& a = *m_args;
     PointViewPtr out = view->makeNew();
     PointRef point = view->point(0);
-    for (PointId begin = 0; begin < view->size(); begin += kBatch)
+    for (PointId begin = 0; begin < view->size(); begin += tunnelscan_abi::kBatch)
     {
-        const size_t n = std::min<size_t>(kBatch, view->size() - begin);
-        a.xyz.resize(3 * n);
-        for (size_t i = 0; i < n; ++i)
-        {
-            a.xyz[3 * i] = view->getFieldAs<double>(Dimension::Id::X, begin + i);
-            a.xyz[3 * i + 1] = view->getFieldAs<double>(Dimension::Id::Y, begin + i);
-            a.xyz[3 * i + 2] = view->getFieldAs<double>(Dimension::Id::Z, begin + i);
-        }
+        const size_t n = std::min<size_t>(tunnelscan_abi::kBatch, view->size() - begin);
+        tunnelscan_abi::gatherXyz(*view, begin, n, a.xyz);
         classify(n);
         for (size_t i = 0; i < n; ++i)
         {
@@ -228,10 +216,7 @@ PointViewSet TunnelSectionFilter::run(PointViewPtr view)
 bool TunnelSectionFilter::processOne(PointRef& point)
 {
     TunnelSectionArgs& a = *m_args;
-    a.xyz.resize(3);
-    a.xyz[0] = point.getFieldAs<double>(Dimension::Id::X);
-    a.xyz[1] = point.getFieldAs<double>(Dimension::Id::Y);
-    a.xyz[2] = point.getFieldAs<double>(Dimension::Id::Z);
+    tunnelscan_abi::gatherXyz(point, a.xyz);
     classify(1);
     return store(point, 0);
 }

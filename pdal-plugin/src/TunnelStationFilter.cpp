@@ -23,8 +23,6 @@ CREATE_SHARED_STAGE(TunnelStationFilter, s_info)
 
 namespace
 {
-// Points per C ABI call in standard mode.
-constexpr size_t kBatch = 65536;
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 }
 
@@ -167,16 +165,10 @@ void TunnelStationFilter::filter(PointView& view)
 {
     TunnelStationArgs& a = *m_args;
     PointRef point = view.point(0);
-    for (PointId begin = 0; begin < view.size(); begin += kBatch)
+    for (PointId begin = 0; begin < view.size(); begin += tunnelscan_abi::kBatch)
     {
-        const size_t n = std::min<size_t>(kBatch, view.size() - begin);
-        a.xyz.resize(3 * n);
-        for (size_t i = 0; i < n; ++i)
-        {
-            a.xyz[3 * i] = view.getFieldAs<double>(Dimension::Id::X, begin + i);
-            a.xyz[3 * i + 1] = view.getFieldAs<double>(Dimension::Id::Y, begin + i);
-            a.xyz[3 * i + 2] = view.getFieldAs<double>(Dimension::Id::Z, begin + i);
-        }
+        const size_t n = std::min<size_t>(tunnelscan_abi::kBatch, view.size() - begin);
+        tunnelscan_abi::gatherXyz(view, begin, n, a.xyz);
         compute(n);
         for (size_t i = 0; i < n; ++i)
         {
@@ -189,10 +181,7 @@ void TunnelStationFilter::filter(PointView& view)
 bool TunnelStationFilter::processOne(PointRef& point)
 {
     TunnelStationArgs& a = *m_args;
-    a.xyz.resize(3);
-    a.xyz[0] = point.getFieldAs<double>(Dimension::Id::X);
-    a.xyz[1] = point.getFieldAs<double>(Dimension::Id::Y);
-    a.xyz[2] = point.getFieldAs<double>(Dimension::Id::Z);
+    tunnelscan_abi::gatherXyz(point, a.xyz);
     compute(1);
     store(point, 0);
     return true;

@@ -6,8 +6,12 @@
 
 #include <tunnelscan.h>
 
+#include <pdal/PointRef.hpp>
+#include <pdal/PointView.hpp>
+
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace pdal
 {
@@ -51,6 +55,32 @@ inline bool parsePlane(const std::string& s, uint32_t& out)
     else
         return false;
     return true;
+}
+
+// Points per C ABI call in standard mode.
+constexpr size_t kBatch = 65536;
+
+// Packs X, Y, Z of points [begin, begin + n) of `view` into `xyz` (3n
+// doubles, the packed layout of the C ABI's point arrays).
+inline void gatherXyz(const PointView& view, PointId begin, size_t n,
+    std::vector<double>& xyz)
+{
+    xyz.resize(3 * n);
+    for (size_t i = 0; i < n; ++i)
+    {
+        xyz[3 * i] = view.getFieldAs<double>(Dimension::Id::X, begin + i);
+        xyz[3 * i + 1] = view.getFieldAs<double>(Dimension::Id::Y, begin + i);
+        xyz[3 * i + 2] = view.getFieldAs<double>(Dimension::Id::Z, begin + i);
+    }
+}
+
+// Packs X, Y, Z of one point into `xyz` (3 doubles).
+inline void gatherXyz(const PointRef& point, std::vector<double>& xyz)
+{
+    xyz.resize(3);
+    xyz[0] = point.getFieldAs<double>(Dimension::Id::X);
+    xyz[1] = point.getFieldAs<double>(Dimension::Id::Y);
+    xyz[2] = point.getFieldAs<double>(Dimension::Id::Z);
 }
 
 } // namespace tunnelscan_abi
