@@ -342,6 +342,23 @@ pub unsafe extern "C" fn tunnelscan_slab_extract_f(
     boundary(|| extract_strided(alignment, profile, params, xyz, count, stride, out_indices, out_points, capacity, out_count))
 }
 
+unsafe fn new_strided<T: Coord>(
+    alignment: *const tunnelscan_alignment,
+    profile: *const tunnelscan_profile,
+    params: *const tunnelscan_slab_params,
+    xyz: *const T,
+    count: usize,
+    stride: usize,
+    out: *mut *mut tunnelscan_slab,
+) -> FfiResult {
+    if out.is_null() {
+        return Err(null("out"));
+    }
+    let slab = slab_of(alignment, profile, params, xyz, count, stride)?;
+    write_out(out, to_boxed_ptr::<tunnelscan_slab>(slab));
+    Ok(())
+}
+
 /// As `tunnelscan_slab_extract_d`, but the result is a library-owned handle
 /// `*out` (read it with `tunnelscan_slab_get`, release it with
 /// `tunnelscan_slab_free`).
@@ -358,14 +375,7 @@ pub unsafe extern "C" fn tunnelscan_slab_new_d(
     stride: usize,
     out: *mut *mut tunnelscan_slab,
 ) -> tunnelscan_status {
-    boundary(|| {
-        if out.is_null() {
-            return Err(null("out"));
-        }
-        let slab = slab_of(alignment, profile, params, xyz, count, stride)?;
-        write_out(out, to_boxed_ptr::<tunnelscan_slab>(slab));
-        Ok(())
-    })
+    boundary(|| new_strided(alignment, profile, params, xyz, count, stride, out))
 }
 
 /// As `tunnelscan_slab_new_d` for `float` coordinates.
@@ -382,14 +392,7 @@ pub unsafe extern "C" fn tunnelscan_slab_new_f(
     stride: usize,
     out: *mut *mut tunnelscan_slab,
 ) -> tunnelscan_status {
-    boundary(|| {
-        if out.is_null() {
-            return Err(null("out"));
-        }
-        let slab = slab_of(alignment, profile, params, xyz, count, stride)?;
-        write_out(out, to_boxed_ptr::<tunnelscan_slab>(slab));
-        Ok(())
-    })
+    boundary(|| new_strided(alignment, profile, params, xyz, count, stride, out))
 }
 
 /// Borrows the slab's contents: `*out_count` points, their input indices
