@@ -7,7 +7,7 @@ use tunnelscan::alignment::{Alignment, Plane};
 use tunnelscan::io;
 use tunnelscan::math::Point3;
 use tunnelscan::model::{sweep, SweepOptions};
-use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
+use tunnelscan::profile::Profile;
 
 /// Sweep the design profile along the centreline into the BIM lining model.
 ///
@@ -92,20 +92,13 @@ fn load_alignment(path: &std::path::Path) -> anyhow::Result<Alignment> {
     Ok(io::piles::read_alignment(path)?)
 }
 
-fn load_profiles(path: Option<&std::path::Path>) -> anyhow::Result<ProfileTable> {
-    Ok(match path {
-        Some(p) => io::profile::read_profile(p)?,
-        None => ProfileTable::constant(Profile::Arch(ArchParams::PAPER)),
-    })
-}
-
 fn parse_plane(s: &str) -> anyhow::Result<Plane> {
     Ok(s.parse::<Plane>()?)
 }
 
 pub fn model(a: ModelArgs) -> anyhow::Result<()> {
     let alignment = load_alignment(&a.piles)?;
-    let profiles = load_profiles(a.profile.as_deref())?;
+    let profiles = super::load_profiles(a.profile.as_deref())?;
     let opts = SweepOptions { unit_length: a.unit_length, chord_tolerance: a.chord_tolerance };
     let m = sweep(&alignment, &profiles, &opts)?;
     io::mesh::write_model(&a.out, &m).with_context(|| format!("writing {}", a.out.display()))?;
@@ -153,7 +146,7 @@ pub fn frame(a: FrameArgs) -> anyhow::Result<()> {
 }
 
 pub fn profile(a: ProfileArgs) -> anyhow::Result<()> {
-    let table = load_profiles(a.profile.as_deref())?;
+    let table = super::load_profiles(a.profile.as_deref())?;
     let p = table.at(a.at);
     let svg = tunnelscan::svg::profile_drawing(&p);
     io::write_atomic(&a.svg, |w| {

@@ -79,6 +79,16 @@ fn is_broken_pipe(err: &anyhow::Error) -> bool {
     })
 }
 
+/// The profile table of `--profile PROFILE.toml`, or the paper's
+/// straight-wall arch when none is given.
+fn load_profiles(path: Option<&std::path::Path>) -> anyhow::Result<tunnelscan::profile::ProfileTable> {
+    use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
+    Ok(match path {
+        Some(p) => tunnelscan::io::profile::read_profile(p)?,
+        None => ProfileTable::constant(Profile::Arch(ArchParams::PAPER)),
+    })
+}
+
 /// Prints one JSON value on stdout, followed by a newline.
 fn print_json(value: &serde_json::Value) -> anyhow::Result<()> {
     use std::io::Write;

@@ -3,7 +3,8 @@
 //! per-point deviation → sections → report — and the built-in demo case that
 //! generates a project and runs it. Glue only: every step is a library call.
 
-use super::section::{load_profiles, progress_bar, render_section, Bim, SectionRender};
+use super::load_profiles;
+use super::section::{progress_bar, render_section, Bim, SectionRender};
 use anyhow::Context;
 use rayon::prelude::*;
 use serde_json::{json, Value};
@@ -20,7 +21,8 @@ use tunnelscan::registration::{self, IcpOptions, Registration, RegistrationOptio
 use tunnelscan::report::{self, AlignmentView, RegistrationSummary, ReportInput, SectionEntry, TruthRow};
 use tunnelscan::section::{self, DeviationOptions, SliceOptions, StatsOptions};
 use tunnelscan::simulate::Truth;
-use tunnelscan::terrain::{extrados_crown, Terrain};
+use tunnelscan::section::stats::{profile_centre, RadialDesign};
+use tunnelscan::terrain::Terrain;
 
 /// Run the whole workflow on a project file: model, registration, per-point
 /// deviation, sections, report.
@@ -322,12 +324,13 @@ fn write_sections_csv(path: &Path, rendered: &[super::section::SectionOutput]) -
     Ok(())
 }
 
-/// The design crown of the intrados at a station, `(u, v)`.
+/// The design crown of the intrados, `(u, v)`: where the vertical ray from
+/// the profile's centre leaves it, as the section statistics measure the
+/// crown height.
 fn crown(profile: &Profile) -> Point2 {
-    let c = extrados_crown(profile);
-    let inner = profile.intrados().points(1e-4);
-    let top = inner.iter().filter(|q| (q.x - c.x).abs() < 0.05).map(|q| q.y).fold(f64::NEG_INFINITY, f64::max);
-    Point2::new(c.x, if top.is_finite() { top } else { c.y })
+    let c = profile_centre(profile);
+    let r = RadialDesign::new(profile, c).radius(std::f64::consts::FRAC_PI_2).unwrap_or(0.0);
+    Point2::new(c.x, c.y + r)
 }
 
 /// True deformation at the crown against the measured one: the mean deviation

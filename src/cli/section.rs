@@ -10,7 +10,6 @@ use tunnelscan::alignment::Plane;
 use tunnelscan::io;
 use tunnelscan::math::Point2;
 use tunnelscan::model::{sweep, SweepOptions};
-use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
 use tunnelscan::section::{self, cut_las, deviation_pass, DeviationOptions, Polyline2, SliceOptions, StatsOptions};
 use tunnelscan::svg::{section_drawing, SectionLayers};
 use tunnelscan::terrain::Terrain;
@@ -118,13 +117,6 @@ pub struct DeviationArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
-}
-
-pub(super) fn load_profiles(path: Option<&Path>) -> anyhow::Result<ProfileTable> {
-    Ok(match path {
-        Some(p) => io::profile::read_profile(p)?,
-        None => ProfileTable::constant(Profile::Arch(ArchParams::PAPER)),
-    })
 }
 
 /// A progress bar on stderr over the scan's points, hidden when stderr is not
@@ -263,7 +255,7 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
 
 pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     let alignment = io::piles::read_alignment(&a.piles)?;
-    let profiles = load_profiles(a.profile.as_deref())?;
+    let profiles = super::load_profiles(a.profile.as_deref())?;
     let plane: Plane = a.plane.parse()?;
     let stations = parse_stations(&a, alignment.start(), alignment.end())?;
     let slice = SliceOptions { plane, thickness: a.thickness, extent: a.extent };
@@ -303,7 +295,7 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
 
 pub fn deviation(a: DeviationArgs) -> anyhow::Result<()> {
     let alignment = io::piles::read_alignment(&a.piles)?;
-    let profiles = load_profiles(a.profile.as_deref())?;
+    let profiles = super::load_profiles(a.profile.as_deref())?;
     let opts = DeviationOptions { plane: a.plane.parse()?, max_distance: a.max_distance, band: a.band };
     let bar = progress_bar(&a.scan, a.quiet)?;
     let summary = deviation_pass(&alignment, &profiles, &a.scan, &a.out, &opts, &|n| bar.set_position(n))
