@@ -3,9 +3,11 @@
 //! file, `--apply` and `--icp` through real files.
 
 mod registration_common;
+mod support;
 
 use nalgebra::{Rotation3, Unit};
-use registration_common::{arc_frames, arch_contour, sample_surface, shared_data, sweep, Rng};
+use support::shared_data;
+use registration_common::{arc_frames, arch_contour, sample_surface, sweep, Rng};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

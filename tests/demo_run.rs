@@ -6,6 +6,8 @@
 //! and the report as a browser renders it. `run` on a broken project names
 //! the problem and writes nothing.
 
+mod support;
+
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
@@ -78,11 +80,7 @@ fn demo_recovers_the_transform_and_the_crown_settlement() {
 /// tables (skips when Chromium is not installed).
 #[test]
 fn demo_report_renders_in_chromium() {
-    let chromium = Path::new("/usr/bin/chromium");
-    if !chromium.exists() {
-        eprintln!("note: /usr/bin/chromium not found; skipping");
-        return;
-    }
+    let Some(chromium) = support::chromium() else { return };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
     let run = tunnelscan().args(["demo", "--out", out.to_str().unwrap(), "--step-deg", "3", "--quiet"]).output().unwrap();

@@ -2,6 +2,8 @@
 //! files written with the `las` crate, checked with laspy (skipped when
 //! python3/laspy are absent), and on PDAL's real test files.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use tunnelscan::alignment::{Alignment, Pile, Plane};
@@ -89,11 +91,7 @@ fn write_scan(dir: &Path) -> (PathBuf, Vec<Truth>) {
 }
 
 fn has_laspy() -> bool {
-    let ok = Command::new("python3").args(["-c", "import laspy, numpy"]).output().is_ok_and(|o| o.status.success());
-    if !ok {
-        eprintln!("skipping the laspy check: python3 with laspy is not available");
-    }
-    ok
+    support::python("laspy, numpy")
 }
 
 /// laspy's view of input and output: whether every input dimension other than
@@ -179,13 +177,7 @@ fn deviation_bad_input_exits_1_and_leaves_no_output() {
 }
 
 fn data(name: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/pdal").join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("skipping: {} not found", p.display());
-        None
-    }
+    support::shared_data(&format!("pdal/{name}"))
 }
 
 #[test]

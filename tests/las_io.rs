@@ -2,10 +2,10 @@
 //! an independent reader: laspy 2 with the lazrs backend, run as `python3 -c`.
 //! Tests skip (with a note) when the data or laspy is missing.
 
-mod registration_common;
+mod support;
 
 use nalgebra::{Rotation3, Unit};
-use registration_common::shared_data;
+use support::shared_data;
 use std::path::Path;
 use std::process::Command;
 use tunnelscan::io::las::{transform_las, LasReader};
@@ -59,15 +59,7 @@ print(json.dumps({"points": len(b.points), "max_error": err.tolist(), "scales": 
 "#;
 
 fn laspy_available() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import laspy, lazrs, numpy"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !ok {
-        eprintln!("note: python3 with laspy, lazrs and numpy not found; skipping the laspy check");
-    }
-    ok
+    support::python("laspy, lazrs, numpy")
 }
 
 fn laspy_check(input: &Path, output: &Path, t: &Transform) -> serde_json::Value {

@@ -4,10 +4,12 @@
 //! of the reflection-corrected rotation (Umeyama 1991, Lemma).
 
 mod registration_common;
+mod support;
 
 use nalgebra::{Rotation3, Unit, UnitQuaternion, SVD};
 use proptest::prelude::*;
-use registration_common::{arc_frames, arch_contour, read_pcd_xyz, shared_data, Frame, Rng};
+use support::shared_data;
+use registration_common::{arc_frames, arch_contour, read_pcd_xyz, Frame, Rng};
 use tunnelscan::math::{Matrix3, Point3, Real, Vector3};
 use tunnelscan::registration::{
     register, register_robust, ControlPair, RegistrationOptions, RobustOptions, Transform, Verdict,

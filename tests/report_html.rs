@@ -3,6 +3,8 @@
 //! the tables, with no script and no network reference. Skips (with a note)
 //! when Chromium or python3 is absent.
 
+mod support;
+
 use std::path::Path;
 use std::process::Command;
 use tunnelscan::math::{Point2, Real};
@@ -11,7 +13,6 @@ use tunnelscan::report::{
     AlignmentView, RegistrationSummary, ReportInput, ResidualRow, SectionEntry, SectionStats, TruthRow,
 };
 
-const CHROMIUM: &str = "/usr/bin/chromium";
 
 fn sample_input() -> ReportInput {
     let plan: Vec<Point2> = (0..=50)
@@ -136,16 +137,13 @@ print(ink / (w * h))
 
 #[test]
 fn report_renders_in_headless_chromium_and_is_not_blank() {
-    if !Path::new(CHROMIUM).exists() {
-        eprintln!("note: {CHROMIUM} not found; skipping");
-        return;
-    }
+    let Some(chromium) = support::chromium() else { return };
     let d = tempfile::tempdir().unwrap();
     let html = d.path().join("report.html");
     tunnelscan::report::write(&html, &sample_input()).unwrap();
     let png = d.path().join("out.png");
     let profile = d.path().join("chromium-profile");
-    let status = Command::new(CHROMIUM)
+    let status = Command::new(chromium)
         .args([
             "--headless",
             "--no-sandbox",
@@ -163,9 +161,9 @@ fn report_renders_in_headless_chromium_and_is_not_blank() {
         .output()
         .expect("run chromium");
     assert!(png.exists(), "no screenshot: {}", String::from_utf8_lossy(&status.stderr));
-    let Some(ink) = ink_fraction(&png) else {
-        eprintln!("note: python3 unavailable; screenshot produced but not inspected");
+    if !support::python("zlib") {
         return;
-    };
+    }
+    let ink = ink_fraction(&png).expect("the screenshot is a PNG python3 can decode");
     assert!(ink > 0.02, "screenshot looks blank: {:.4} of pixels inked", ink);
 }

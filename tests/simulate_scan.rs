@@ -6,6 +6,8 @@
 //! The expected geometry is computed here in closed form (the arch's outward
 //! normal, the Tukey window), not with the simulator's own helpers.
 
+mod support;
+
 use serde_json::Value;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -245,17 +247,11 @@ fn scan_attributes_read_back_with_laspy() {
     let script = "import sys, laspy, numpy as np\n\
 f = laspy.read(sys.argv[1])\n\
 print(len(f.points), int(f.header.point_format.id), int(f.point_source_id.max()), float(np.min(f.gps_time)), float(np.max(f.gps_time)), int(f.intensity.min()), int(f.intensity.max()), float(f.header.scales[0]))\n";
-    let out = match Command::new("python3").args(["-c", script, run.scan.to_str().unwrap()]).output() {
-        Ok(o) if o.status.success() => o,
-        Ok(o) => {
-            eprintln!("note: laspy unavailable ({}); skipping", String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or(""));
-            return;
-        }
-        Err(e) => {
-            eprintln!("note: python3 unavailable ({e}); skipping");
-            return;
-        }
-    };
+    if !support::python("laspy, numpy") {
+        return;
+    }
+    let out = Command::new("python3").args(["-c", script, run.scan.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success(), "laspy: {}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     let f: Vec<Real> = text.split_whitespace().map(|x| x.parse().unwrap()).collect();
     assert_eq!(f[0] as u64, run.summary["points"].as_u64().unwrap());

@@ -1,25 +1,12 @@
-//! Helpers shared by the registration and LAS integration tests: the shared
-//! data directory, a seeded Gaussian generator, an ASCII PCD reader, and
+//! Helpers shared by the registration and LAS integration tests: a seeded
+//! Gaussian generator, an ASCII PCD reader, and
 //! tunnel-like triangle meshes built from first principles.
 
 // Each test crate that includes this module uses only part of it.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
 use tunnelscan::math::{Point3, Real, Vector3};
 use tunnelscan::mesh::TriMesh;
-
-/// `../shared/data/<rel>` beside the crate, or `None` (with a note on stderr)
-/// when it is not there, so the caller can skip.
-pub fn shared_data(rel: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data").join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("note: {} not found; skipping this test", p.display());
-        None
-    }
-}
 
 /// SplitMix64 with Box–Muller normals: deterministic test noise.
 pub struct Rng(u64);

@@ -1,0 +1,69 @@
+//! Prerequisites of the integration tests that this crate does not ship: the
+//! real data in `../shared/data`, Python readers (laspy, IfcOpenShell, ezdxf)
+//! and headless Chromium.
+//!
+//! On a user's machine a test whose prerequisite is missing prints a note and
+//! passes without checking anything. With `TUNNELSCAN_TEST_DATA=required`
+//! (set by `.ci/test`) a missing prerequisite fails the test instead, so CI
+//! can never pass by skipping.
+
+// Each test crate that includes this module uses only part of it.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The environment switch that turns skips into failures.
+pub const REQUIRE_VAR: &str = "TUNNELSCAN_TEST_DATA";
+
+/// Whether missing prerequisites must fail (`TUNNELSCAN_TEST_DATA=required`).
+pub fn required() -> bool {
+    std::env::var(REQUIRE_VAR).is_ok_and(|v| v == "required")
+}
+
+/// Reports a missing prerequisite: a note on a user's machine, a test failure
+/// under `TUNNELSCAN_TEST_DATA=required`.
+///
+/// # Panics
+/// When prerequisites are required.
+pub fn missing(what: &str) {
+    if required() {
+        panic!("{what} is missing and {REQUIRE_VAR}=required is set");
+    }
+    eprintln!("note: {what} is missing; skipping this check");
+}
+
+/// `../shared/data/<rel>` beside the crate, or `None` after [`missing`].
+pub fn shared_data(rel: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data").join(rel);
+    if p.exists() {
+        Some(p)
+    } else {
+        missing(&p.display().to_string());
+        None
+    }
+}
+
+/// Whether `python3` imports every module of `modules` (comma separated, as
+/// in an `import` statement); otherwise [`missing`].
+pub fn python(modules: &str) -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", &format!("import {modules}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        missing(&format!("python3 with {modules}"));
+    }
+    ok
+}
+
+/// Debian's headless Chromium, or `None` after [`missing`].
+pub fn chromium() -> Option<&'static Path> {
+    let p = Path::new("/usr/bin/chromium");
+    if p.exists() {
+        Some(p)
+    } else {
+        missing("/usr/bin/chromium");
+        None
+    }
+}
