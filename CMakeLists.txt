@@ -20,6 +20,15 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 option(TUNNELSCAN_BUILD_PDAL_PLUGIN "Build the PDAL plugin when PDAL is found" ON)
+set(TUNNELSCAN_PDAL_PREFIX "/opt/pdal" CACHE PATH
+  "Where to look for PDAL first (the prefix ../shared/third_party/build-pdal.sh installs into)")
+# Under CI (TUNNELSCAN_TEST_DATA=required, set by .ci/test) nothing may be
+# skipped: a missing PCL or PDAL fails the configure step instead.
+if("$ENV{TUNNELSCAN_TEST_DATA}" STREQUAL "required")
+  set(TUNNELSCAN_REQUIRE_ALL ON)
+else()
+  set(TUNNELSCAN_REQUIRE_ALL OFF)
+endif()
 
 find_package(Threads REQUIRED)
 find_program(CARGO cargo REQUIRED)
@@ -76,6 +85,9 @@ if(TUNNELSCAN_WITH_PCL)
     set(TUNNELSCAN_PCL_FOUND ON)
     message(STATUS "PCL ${PCL_VERSION} found: building the PCL cross-checks, benchmark and SectionFilter example")
   else()
+    if(TUNNELSCAN_REQUIRE_ALL)
+      message(FATAL_ERROR "PCL (common, registration, io) not found and TUNNELSCAN_TEST_DATA=required: run .ci/setup")
+    endif()
     message(WARNING "PCL (common, registration, io) not found: the PCL cross-checks and the SectionFilter example are skipped")
   endif()
 endif()
@@ -94,10 +106,13 @@ if(TUNNELSCAN_BUILD_TESTS)
 endif()
 
 if(TUNNELSCAN_BUILD_PDAL_PLUGIN)
-  find_package(PDAL 2.8 CONFIG QUIET)
+  find_package(PDAL 2.8 CONFIG QUIET HINTS "${TUNNELSCAN_PDAL_PREFIX}")
   if(PDAL_FOUND)
     message(STATUS "PDAL ${PDAL_VERSION} found: building the PDAL plugin (filters.tunnelstation, filters.tunnelsection, filters.tunnelregister)")
     add_subdirectory(pdal-plugin)
+  elseif(TUNNELSCAN_REQUIRE_ALL)
+    message(FATAL_ERROR "PDAL (>= 2.8) not found in ${TUNNELSCAN_PDAL_PREFIX} or the default prefixes, and "
+      "TUNNELSCAN_TEST_DATA=required: the PDAL plugin must be built and tested (CI=true bash .ci/setup builds PDAL)")
   else()
     message(WARNING
       "\n*** PDAL (>= 2.8, CMake config) NOT FOUND: the PDAL plugin is SKIPPED. ***\n"

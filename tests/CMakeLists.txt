@@ -50,6 +50,9 @@ if(VALGRIND)
             --errors-for-leak-kinds=definite,indirect --error-exitcode=1
             $<TARGET_FILE:test_abi_cpp> "${TUNNELSCAN_TEST_SCRATCH}")
 else()
+  if(TUNNELSCAN_REQUIRE_ALL)
+    message(FATAL_ERROR "valgrind not found and TUNNELSCAN_TEST_DATA=required: run .ci/setup")
+  endif()
   message(STATUS "valgrind not found: tests c_abi_valgrind, cpp_abi_valgrind skipped (the ASan tests still check leaks)")
 endif()
 

@@ -6,7 +6,8 @@ frame the CLI reports, and PDAL's own filters.transformation.
 
 Environment: PDAL (the pdal application), PDAL_DRIVER_PATH (the directory of
 the built stages), TUNNELSCAN (the tunnelscan CLI), SHARED_DATA (the
-directory of the real LAS files; tests that need it skip without it).
+directory of the real LAS files; tests that need it skip without it, or
+fail when TUNNELSCAN_TEST_DATA=required, as under CI).
 """
 
 import json
@@ -74,7 +75,16 @@ def frame(piles, station, plane):
     return json.loads(out)
 
 
+REQUIRED = os.environ.get("TUNNELSCAN_TEST_DATA") == "required"
+
+
 def needs_data(test):
+    if REQUIRED:
+        def check(self):
+            self.assertTrue(AUTZEN.exists(), f"{AUTZEN} not found and TUNNELSCAN_TEST_DATA=required")
+            test(self)
+        check.__name__ = test.__name__
+        return check
     return unittest.skipUnless(AUTZEN.exists(), f"{AUTZEN} not found")(test)
 
 

@@ -26,6 +26,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <random>
 #include <string>
@@ -183,7 +184,13 @@ int main(int argc, char **argv) {
   T_ref.translation() = Eigen::Vector3d(0.5, -2.0, 1.0);
   for (int i = 1; i < argc; ++i) {
     if (!std::ifstream(argv[i]).good()) {
-      std::printf("%s: not found, skipped\n", argv[i]);
+      const char *required = std::getenv("TUNNELSCAN_TEST_DATA");
+      if (required && std::string(required) == "required") {
+        std::fprintf(stderr, "%s: not found and TUNNELSCAN_TEST_DATA=required\n", argv[i]);
+        ++failures;
+      } else {
+        std::printf("%s: not found, skipped\n", argv[i]);
+      }
       continue;
     }
     Cloud src;
