@@ -14,8 +14,8 @@ use std::path::Path;
 use tunnelscan::alignment::{Alignment, LocateOptions, Pile, Plane};
 use tunnelscan::math::{Point3, Real};
 use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
-use tunnelscan::section::pass::stream_xyz;
-use tunnelscan::section::{cut_las, deviation_pass, DeviationOptions, Deviator, SliceOptions};
+use tunnelscan::scan::{self, Stages};
+use tunnelscan::section::{Deviator, SectionCutter, SliceOptions};
 
 const R: Real = 500.0;
 
@@ -96,16 +96,18 @@ fn bench(c: &mut Criterion) {
             while f.read(&mut buf).expect("read") > 0 {}
         })
     });
-    g.bench_function("bare_read_xyz", |b| {
-        b.iter(|| stream_xyz(&scan, |_, blk| blk.len(), &|_| ()).expect("read").iter().sum::<usize>())
-    });
+    g.bench_function("bare_read_xyz", |b| b.iter(|| scan::run(&scan, &Stages::default(), None, &|_| ()).expect("read").points));
     let stations: Vec<Real> = (0..500).map(|k| 1.0 + k as Real * 1.996).collect();
+    let cutter = SectionCutter::new(&a, &stations, &SliceOptions::default()).expect("stations");
     g.bench_function("sections_500_one_pass", |b| {
-        b.iter(|| cut_las(&a, &table, &stations, &SliceOptions::default(), &scan, &|_| ()).expect("cut").len())
+        let stages = Stages { sections: Some(&cutter), ..Stages::default() };
+        b.iter(|| scan::run(&scan, &stages, None, &|_| ()).expect("cut").points)
     });
     let out = dir.path().join("dev.las");
+    let deviator = Deviator::new(&a, &table, Plane::Normal);
     g.bench_function("deviation_pass", |b| {
-        b.iter(|| deviation_pass(&a, &table, &scan, &out, &DeviationOptions::default(), &|_| ()).expect("pass").points)
+        let stages = Stages { deviation: Some(&deviator), ..Stages::default() };
+        b.iter(|| scan::run(&scan, &stages, Some(&out), &|_| ()).expect("pass").points)
     });
     g.finish();
 }

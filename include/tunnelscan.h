@@ -115,6 +115,18 @@ typedef uint32_t tunnelscan_plane;
 // between threads once built.
 typedef struct tunnelscan_alignment tunnelscan_alignment;
 
+// The slabs of many sections, for routing points to them in one call per
+// batch. Create with `tunnelscan_cutter_new`, release with
+// `tunnelscan_cutter_free`.
+typedef struct tunnelscan_cutter tunnelscan_cutter;
+
+// A per-point locator and deviation cursor that keeps its warm start (the
+// last located station) between calls, for callers that pass few points at
+// a time (PDAL's stream mode, a PCL filter). Create with
+// `tunnelscan_deviator_new`, use with `tunnelscan_deviator_run_d` /
+// `_f` from one thread at a time, release with `tunnelscan_deviator_free`.
+typedef struct tunnelscan_deviator tunnelscan_deviator;
+
 // The swept BIM lining model. Create with `tunnelscan_model_sweep`, release
 // with `tunnelscan_model_free`.
 typedef struct tunnelscan_model tunnelscan_model;
@@ -155,10 +167,10 @@ typedef struct tunnelscan_frame {
 typedef struct tunnelscan_location {
   // The station whose section plane holds the point.
   double station;
-  // Lateral offset `u`, positive left, metres.
-  double lateral;
-  // Vertical offset `v` in the section plane, metres.
-  double vertical;
+  // Lateral coordinate `u`, positive left, metres.
+  double u;
+  // Up coordinate `v` in the section plane, metres.
+  double v;
   // Distance from `C(station)`, metres.
   double distance;
 } tunnelscan_location;
@@ -230,15 +242,49 @@ typedef struct tunnelscan_registration_info {
 typedef struct tunnelscan_point_deviation {
   // The station whose section plane holds the point, metres of chainage.
   double station;
-  // Lateral coordinate `u`, positive left of increasing station, metres.
-  double lateral;
-  // Vertical coordinate `v` in the section plane, metres above the road
-  // centreline point `C(station)`.
-  double vertical;
+  // Lateral coordinate `u`, positive left of increasing station, metres
+  // (the LAS/PDAL dimension `Lateral`).
+  double u;
+  // Up coordinate `v` in the section plane, metres above the road
+  // centreline point `C(station)` (the LAS/PDAL dimension `Vertical`).
+  double v;
   // Signed distance from the design intrados at that station, metres:
-  // positive outside (overbreak), negative inside (underbreak, intrusion).
+  // positive outside (overbreak), negative inside (underbreak, intrusion);
+  // NaN when no profile was given.
   double deviation;
 } tunnelscan_point_deviation;
+
+// Which stations to cut: `at_count` explicit stations at `at` (may be NULL
+// when 0) and, when `every` > 0, a grid `from, from + every, … ≤ to`
+// (`from`/`to` NaN: the alignment's ends). Stations outside the alignment
+// (beyond 1e-6 m) are an error naming them; the result is sorted, with
+// stations closer than 1 mm merged (the crate's `StationList`).
+typedef struct tunnelscan_station_list {
+  // Explicit stations, metres (NULL when `at_count` is 0).
+  const double *at;
+  // Number of explicit stations.
+  size_t at_count;
+  // Grid spacing, metres; 0 for no grid.
+  double every;
+  // First grid station, metres; NaN for the alignment's start.
+  double from;
+  // Last grid station, metres; NaN for the alignment's end.
+  double to;
+} tunnelscan_station_list;
+
+// A point of a section slab in the section frame at the slab's station.
+typedef struct tunnelscan_section_point {
+  // Lateral coordinate `u`, positive left of increasing station, metres.
+  double u;
+  // Up coordinate `v` in the cutting plane, metres above `C(station)`.
+  double v;
+  // Signed distance from the cutting plane along its normal (positive
+  // towards increasing station), metres.
+  double w;
+  // Signed distance of `(u, v)` from the design intrados at the slab's
+  // station, positive outside; NaN when no profile was given.
+  double deviation;
+} tunnelscan_section_point;
 
 // Where and how thick a section slab is.
 typedef struct tunnelscan_slab_params {
@@ -255,20 +301,6 @@ typedef struct tunnelscan_slab_params {
   // The cutting plane, a `tunnelscan_plane` (`TUNNELSCAN_PLANE_NORMAL` is the paper's).
   uint32_t plane;
 } tunnelscan_slab_params;
-
-// A point of a section slab in the section frame at the slab's station.
-typedef struct tunnelscan_section_point {
-  // Lateral coordinate `u`, positive left of increasing station, metres.
-  double u;
-  // Up coordinate `v` in the cutting plane, metres above `C(station)`.
-  double v;
-  // Signed distance from the cutting plane along its normal (positive
-  // towards increasing station), metres.
-  double w;
-  // Signed distance of `(u, v)` from the design intrados at the slab's
-  // station, positive outside; NaN when no profile was given.
-  double deviation;
-} tunnelscan_section_point;
 
 #ifdef __cplusplus
 extern "C" {
@@ -593,11 +625,14 @@ tunnelscan_status tunnelscan_registration_apply_f(const struct tunnelscan_regist
 // The station, section coordinates and deviation from the design intrados of
 // `count` scan points (`double x, y, z` at the start of each `stride`-byte
 // record, 0 = packed) into `out[count]`, using the cutting `plane` (a
-// `tunnelscan_plane`). Points that cannot be located get NaN in all four
-// fields and are counted in `*out_flagged` (may be NULL). The results do not
-// depend on the order of the points (to 1e-9 m), but scan order is fastest:
-// each point's search starts from the previous point's station. Batches of
-// more than 16384 points are processed in parallel.
+// `tunnelscan_plane`). `profile` may be NULL: points are then located only
+// (deviation NaN). Points that cannot be located, and points farther than
+// `max_distance` metres from `C(station)` (`INFINITY`: no limit; must be
+// > 0), get NaN in all four fields and are counted in `*out_flagged` (may be
+// NULL). The results do not depend on the order of the points (to 1e-9 m),
+// but scan order is fastest: each point's search starts from the previous
+// point's station. Batches of more than 16384 points are processed in
+// parallel. For one point at a time, use a `tunnelscan_deviator`.
 //
 // # Safety
 // `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.
@@ -607,6 +642,7 @@ tunnelscan_status tunnelscan_deviation_d(const struct tunnelscan_alignment *alig
                                          size_t count,
                                          size_t stride,
                                          uint32_t plane,
+                                         double max_distance,
                                          struct tunnelscan_point_deviation *out,
                                          size_t *out_flagged);
 
@@ -621,8 +657,113 @@ tunnelscan_status tunnelscan_deviation_f(const struct tunnelscan_alignment *alig
                                          size_t count,
                                          size_t stride,
                                          uint32_t plane,
+                                         double max_distance,
                                          struct tunnelscan_point_deviation *out,
                                          size_t *out_flagged);
+
+// Creates a deviator over copies of `alignment` and `profile` (NULL: locate
+// only, deviations NaN), the cutting `plane` and `max_distance` as in
+// `tunnelscan_deviation_d`. The handles may be freed afterwards.
+//
+// # Safety
+// `alignment` and `profile` are NULL or live handles; `out` valid.
+tunnelscan_status tunnelscan_deviator_new(const struct tunnelscan_alignment *alignment,
+                                          const struct tunnelscan_profile *profile,
+                                          uint32_t plane,
+                                          double max_distance,
+                                          struct tunnelscan_deviator **out);
+
+// As `tunnelscan_deviation_d`, on the calling thread, each point's search
+// starting from the previous located point's station, also across calls.
+//
+// # Safety
+// `deviator` is a live handle not used by another thread during the call;
+// `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.
+tunnelscan_status tunnelscan_deviator_run_d(struct tunnelscan_deviator *deviator,
+                                            const double *xyz,
+                                            size_t count,
+                                            size_t stride,
+                                            struct tunnelscan_point_deviation *out,
+                                            size_t *out_flagged);
+
+// As `tunnelscan_deviator_run_d` for `float` coordinates.
+//
+// # Safety
+// As `tunnelscan_deviator_run_d`.
+tunnelscan_status tunnelscan_deviator_run_f(struct tunnelscan_deviator *deviator,
+                                            const float *xyz,
+                                            size_t count,
+                                            size_t stride,
+                                            struct tunnelscan_point_deviation *out,
+                                            size_t *out_flagged);
+
+// Releases a deviator. NULL is ignored.
+//
+// # Safety
+// `deviator` is NULL or a live handle, not used afterwards.
+void tunnelscan_deviator_free(struct tunnelscan_deviator *deviator);
+
+// Creates the slabs at the stations of `list`, `thickness` and `extent`
+// metres and the cutting `plane` (as in `tunnelscan_slab_params`); `profile`
+// may be NULL (deviations NaN). Sections are numbered 0, 1, … in increasing
+// station (`tunnelscan_cutter_station`).
+//
+// # Safety
+// Handles NULL or live; `list` valid, its `at` valid for `at_count`
+// doubles; `out` valid.
+tunnelscan_status tunnelscan_cutter_new(const struct tunnelscan_alignment *alignment,
+                                        const struct tunnelscan_profile *profile,
+                                        const struct tunnelscan_station_list *list,
+                                        double thickness,
+                                        double extent,
+                                        uint32_t plane,
+                                        struct tunnelscan_cutter **out);
+
+// The number of sections of `cutter` into `*out`.
+//
+// # Safety
+// `cutter` a live handle; `out` valid.
+tunnelscan_status tunnelscan_cutter_count(const struct tunnelscan_cutter *cutter, size_t *out);
+
+// The station of section `index` into `*out`.
+//
+// # Safety
+// `cutter` a live handle; `out` valid.
+tunnelscan_status tunnelscan_cutter_station(const struct tunnelscan_cutter *cutter,
+                                            size_t index,
+                                            double *out);
+
+// Routes `count` points (`double x, y, z` at the start of each
+// `stride`-byte record, 0 = packed) to the cutter's slabs: `out_section[i]`
+// is the index of the lowest-station section whose slab holds point `i`, or
+// -1, and `out_points[i]` its section coordinates there (NaN for -1).
+//
+// # Safety
+// `cutter` a live handle; `xyz` holds `count` records; both outputs hold
+// `count` entries.
+tunnelscan_status tunnelscan_cutter_route_d(const struct tunnelscan_cutter *cutter,
+                                            const double *xyz,
+                                            size_t count,
+                                            size_t stride,
+                                            int64_t *out_section,
+                                            struct tunnelscan_section_point *out_points);
+
+// As `tunnelscan_cutter_route_d` for `float` coordinates.
+//
+// # Safety
+// As `tunnelscan_cutter_route_d`.
+tunnelscan_status tunnelscan_cutter_route_f(const struct tunnelscan_cutter *cutter,
+                                            const float *xyz,
+                                            size_t count,
+                                            size_t stride,
+                                            int64_t *out_section,
+                                            struct tunnelscan_section_point *out_points);
+
+// Releases a cutter. NULL is ignored.
+//
+// # Safety
+// `cutter` is NULL or a live handle, not used afterwards.
+void tunnelscan_cutter_free(struct tunnelscan_cutter *cutter);
 
 // Cuts the section slab `params` out of `count` points (`double x, y, z` at
 // the start of each `stride`-byte record, 0 = packed) into caller buffers of

@@ -18,9 +18,20 @@
 //!   `v = ẑ`.
 //! - Coordinates are stored relative to the first pile (a local origin), so
 //!   georeferenced inputs keep full `f64` precision.
+//!
+//! # Locating points
+//! [`Alignment::locate_from`] is the one point locator of the crate (the
+//! per-point pass, sections, the C ABI and the PDAL stages all call it). Its
+//! set-up is part of [`Alignment::new`]: a table of stations at most
+//! [`TABLE_SPACING`] apart and a k-d tree (kiddo) of the curve points there.
+//! A point starts at its hint (warm: the previous point's station) or at the
+//! station of the nearest tabulated curve point (cold); Newton's method then
+//! usually converges in one to three steps, and whenever it does not converge
+//! cleanly the root is bracketed on the table and found by safeguarded Newton.
 
 use crate::math::{Point3, Real, Vector3};
 use crate::{Error, Result};
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
 /// A surveyed pile: a station and the centreline point there (world metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,10 +108,14 @@ pub struct Location {
     pub distance: Real,
 }
 
-/// Tolerances and caps of [`Alignment::locate`].
+/// Tolerances and caps of [`Alignment::locate_from`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LocateOptions {
-    /// Convergence tolerance on the station, metres.
+    /// Convergence tolerance on the station, metres (default 1e-9). The
+    /// bracketed solve stops once a step or the bracket is this small; the
+    /// unbracketed Newton steps stop after a step `δ` with `δ² ≤` this times
+    /// 1 m, since Newton's next error is about `C δ²` with `C = |f''| / 2|f'|`
+    /// well under 1 m⁻¹ on any road or rail curve.
     pub station_tolerance: Real,
     /// Iteration cap of the safeguarded Newton solve.
     pub max_iterations: usize,
@@ -155,8 +170,10 @@ pub struct Alignment {
     origin: Vector3,
     piles: Vec<Pile>,
     segments: Vec<Segment>,
-    /// Sample stations for bracketing in [`Alignment::locate`].
+    /// Sample stations for bracketing in [`Alignment::locate_from`].
     table: Vec<Real>,
+    /// The local curve points at the table's stations, for the cold start.
+    tree: std::sync::Arc<ImmutableKdTree<Real, 3>>,
 }
 
 /// Gauss–Legendre 8-point nodes and weights on [−1, 1] (Abramowitz & Stegun 25.4.30).
@@ -171,12 +188,24 @@ const GAUSS_8: [(Real, Real); 8] = [
     (0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
 ];
 
-/// Spacing of the locate table, metres (also at least 4 samples per segment).
-const TABLE_SPACING: Real = 1.0;
+/// Spacing of the locate table, metres (also at least 4 samples per segment),
+/// unless the alignment is so long that [`MAX_TABLE`] samples must do.
+pub const TABLE_SPACING: Real = 1.0;
+
+/// Most samples in the locate table: a centreline of 10 000 km at 1 m. Longer
+/// ones are tabulated more coarsely (the table only seeds the solver).
+pub const MAX_TABLE: usize = 10_000_000;
 
 /// Most tangent-projection jumps towards the foot before the table walk in
 /// [`Alignment::locate_from`].
 const MAX_JUMPS: usize = 8;
+
+/// Unbracketed Newton steps from the starting station before
+/// [`Alignment::locate_from`] brackets the root instead.
+const NEWTON_STEPS: usize = 8;
+
+/// Longest unbracketed Newton step accepted, metres.
+const NEWTON_MAX_STEP: Real = 5.0;
 
 impl Alignment {
     /// Builds the centreline through `piles` with the default tangents (module doc).
@@ -226,13 +255,27 @@ impl Alignment {
         let segments: Vec<Segment> = (0..piles.len() - 1)
             .map(|i| Segment::hermite(s[i], s[i + 1], local[i], local[i + 1], tangents[i], tangents[i + 1]))
             .collect();
+        let spacing = TABLE_SPACING.max((s[s.len() - 1] - s[0]) / MAX_TABLE as Real);
+        let per_segment = if 4 * segments.len() <= MAX_TABLE { 4 } else { 1 };
         let mut table = Vec::new();
         for seg in &segments {
-            let n = ((seg.h / TABLE_SPACING).ceil() as usize).max(4);
+            let n = ((seg.h / spacing).ceil() as usize).max(per_segment);
             table.extend((0..n).map(|k| seg.s0 + seg.h * k as Real / n as Real));
         }
         table.push(s[s.len() - 1]);
-        let alignment = Alignment { origin, piles, segments, table };
+        let points: Vec<[Real; 3]> = table
+            .iter()
+            .map(|&t| {
+                let i = piles.partition_point(|p| p.station <= t).saturating_sub(1).min(segments.len() - 1);
+                let c = segments[i].eval(t).0;
+                [c.x, c.y, c.z]
+            })
+            .collect();
+        let tree = std::sync::Arc::new(
+            ImmutableKdTree::new_from_slice(&points)
+                .map_err(|e| Error::Degenerate(format!("cannot index the centreline for point location: {e:?}")))?,
+        );
+        let alignment = Alignment { origin, piles, segments, table, tree };
         for (i, seg) in alignment.segments.iter().enumerate() {
             let degenerate = (0..=4).any(|k| seg.eval(seg.s0 + seg.h * k as Real / 4.0).1.norm() < 1e-9);
             if degenerate {
@@ -375,15 +418,22 @@ impl Alignment {
     }
 
     /// Locates `p`, starting the search at station `hint` (e.g. the previous
-    /// point's station in a scan, which makes the search a few evaluations).
+    /// point's station in a scan, which makes the search one to three curve
+    /// evaluations); without a usable hint, at the station of the nearest
+    /// tabulated curve point (module doc).
     ///
     /// Solves `f(s) = (P − C(s)) · C'(s) = 0` (for [`Plane::Vertical`], the same
-    /// with horizontal components only), `f` decreasing through the foot. A
-    /// bracket `[s_k, s_{k+1}]` with `f(s_k) ≥ 0 > f(s_{k+1})` is found on the
-    /// precomputed station table, walking from the hint (or, cold, from the
-    /// pile nearest `P`) after a few tangent-projection jumps; then safeguarded Newton with
-    /// `f'(s) = −|C'|² + (P − C)·C''` (bisection whenever a step leaves the
-    /// bracket) converges to `station_tolerance`.
+    /// with horizontal components only), `f` decreasing through the foot, by
+    /// Newton's method `s ← s − f/f'` with `f' = −|C'|² + (P − C)·C''`: at most
+    /// a few steps of at most 5 m each, stopping after a step `δ` with
+    /// `δ² ≤ station_tolerance · 1 m` (see [`LocateOptions`]); the position and
+    /// tangent at the converged station then come from a second-order Taylor
+    /// step (error O(δ³), below 1e-13 m). When Newton does not converge cleanly
+    /// (`f' ≥ 0`, a long step, leaving the alignment), a bracket
+    /// `[s_k, s_{k+1}]` with `f(s_k) ≥ 0 > f(s_{k+1})` is found on the station
+    /// table, walking from the start after a few tangent-projection jumps, and
+    /// safeguarded Newton (bisection whenever a step leaves the bracket)
+    /// converges to `station_tolerance`.
     ///
     /// # Errors
     /// As [`Alignment::locate`].
@@ -395,29 +445,94 @@ impl Alignment {
         opts: &LocateOptions,
     ) -> Result<Location> {
         let outside = || Error::OutsideAlignment { point: [p.x, p.y, p.z], min: self.start(), max: self.end() };
-        if !p.iter().all(|c| c.is_finite()) {
+        let q = p.coords - self.origin;
+        if !crate::math::all_finite(q.as_slice()) {
             return Err(outside());
         }
-        let q = p.coords - self.origin;
+        let s0 = match hint {
+            Some(h) if h.is_finite() => h.clamp(self.start(), self.end()),
+            _ => self.nearest_station(&q),
+        };
+        if let Some(loc) = self.newton(&q, plane, s0, opts) {
+            return Ok(loc);
+        }
+        self.bracketed(&q, plane, s0, opts)?.ok_or_else(outside)
+    }
+
+    /// The station of the tabulated curve point nearest the local point `q`.
+    fn nearest_station(&self, q: &Vector3) -> Real {
+        let nearest = self.tree.query(&[q.x, q.y, q.z]).nearest_one::<SquaredEuclidean<Real>>().execute();
+        self.table.get(nearest.item as usize).copied().unwrap_or(self.start())
+    }
+
+    /// `f(s)` and `f'(s)` of [`Alignment::locate_from`] at the local point `q`,
+    /// from `C`, `C'`, `C''` at `s`.
+    #[inline]
+    fn foot_equation(q: &Vector3, plane: Plane, (c, d1, d2): (Vector3, Vector3, Vector3)) -> (Real, Real) {
+        let r = q - c;
+        match plane {
+            Plane::Normal => (r.dot(&d1), -d1.norm_squared() + r.dot(&d2)),
+            Plane::Vertical => (r.xy().dot(&d1.xy()), -d1.xy().norm_squared() + r.xy().dot(&d2.xy())),
+        }
+    }
+
+    /// The segment holding `s`, walking from segment `k` (a neighbour of the
+    /// answer during Newton steps).
+    #[inline]
+    fn segment_near(&self, s: Real, mut k: usize) -> usize {
+        let last = self.segments.len() - 1;
+        k = k.min(last);
+        while k > 0 && s < self.segments[k].s0 {
+            k -= 1;
+        }
+        while k < last && s >= self.segments[k + 1].s0 {
+            k += 1;
+        }
+        k
+    }
+
+    /// Unbracketed Newton from `s0` (doc of [`Alignment::locate_from`]);
+    /// `None` means "bracket instead", not that the point is outside.
+    #[inline]
+    fn newton(&self, q: &Vector3, plane: Plane, s0: Real, opts: &LocateOptions) -> Option<Location> {
+        let mut s = s0;
+        let mut k = self.segment_index(s);
+        for _ in 0..NEWTON_STEPS {
+            let (c, d1, d2) = self.segments[k].eval(s);
+            let (f, slope) = Self::foot_equation(q, plane, (c, d1, d2));
+            if !(slope < 0.0) {
+                return None;
+            }
+            let step = f / slope;
+            if !(step.abs() <= NEWTON_MAX_STEP) {
+                return None;
+            }
+            s -= step;
+            if !(s >= self.start() && s <= self.end()) {
+                return None;
+            }
+            if step * step <= opts.station_tolerance {
+                let c = c - d1 * step + d2 * (0.5 * step * step);
+                let d1 = d1 - d2 * step;
+                return location(s, q, c, d1, plane);
+            }
+            k = self.segment_near(s, k);
+        }
+        None
+    }
+
+    /// The bracketing solve of [`Alignment::locate_from`] from `s0`: `Ok(None)`
+    /// when the foot is outside the alignment.
+    fn bracketed(&self, q: &Vector3, plane: Plane, mut s0: Real, opts: &LocateOptions) -> Result<Option<Location>> {
         let f = |s: Real| -> (Real, Vector3, Vector3, Vector3) {
             let (c, d1, d2) = self.eval_local(s);
-            let r = q - c;
-            let value = match plane {
-                Plane::Normal => r.dot(&d1),
-                Plane::Vertical => r.xy().dot(&d1.xy()),
-            };
-            (value, c, d1, d2)
+            (Self::foot_equation(q, plane, (c, d1, d2)).0, c, d1, d2)
         };
         let n = self.table.len();
-        // Starting station: the hint, or cold, the nearest pile's. Then up to
-        // `MAX_JUMPS` tangent projections `s ← s + f(s)/|C'(s)|²` (exact on a
-        // straight line, a few steps on any tunnel curve) bring it next to
-        // the foot, so a far or stale hint costs a few evaluations instead of
-        // a long walk along the table.
-        let mut s0 = match hint {
-            Some(h) if h.is_finite() => h.clamp(self.start(), self.end()),
-            _ => self.piles[self.nearest_pile(&q)].station,
-        };
+        // Up to `MAX_JUMPS` tangent projections `s ← s + f(s)/|C'(s)|²` (exact
+        // on a straight line, a few steps on any tunnel curve) bring the start
+        // next to the foot, so a far or stale start costs a few evaluations
+        // instead of a long walk along the table.
         for _ in 0..MAX_JUMPS {
             let (value, _, d1, _) = f(s0);
             let speed2 = match plane {
@@ -439,7 +554,7 @@ impl Alignment {
         let mut k = start;
         while f(self.table[k]).0 < 0.0 {
             if k == 0 {
-                return Err(outside());
+                return Ok(None);
             }
             k -= 1;
         }
@@ -449,7 +564,7 @@ impl Alignment {
                 if fk1 == 0.0 {
                     break;
                 }
-                return Err(outside());
+                return Ok(None);
             }
             k += 1;
             fk1 = f(self.table[k + 1]).0;
@@ -469,11 +584,7 @@ impl Alignment {
             } else {
                 hi = s;
             }
-            let r = q - c;
-            let slope = match plane {
-                Plane::Normal => -d1.norm_squared() + r.dot(&d2),
-                Plane::Vertical => -d1.xy().norm_squared() + r.xy().dot(&d2.xy()),
-            };
+            let slope = Self::foot_equation(q, plane, (c, d1, d2)).1;
             let newton = s - value / slope;
             // A converged Newton step is taken even when rounding puts it a
             // hair outside the (now one-sided) bracket; otherwise a step that
@@ -490,25 +601,29 @@ impl Alignment {
             s = next;
             if converged || step <= opts.station_tolerance || hi - lo <= opts.station_tolerance {
                 let (_, c, d1, _) = f(s);
-                let frame = frame_from(s, Point3::from(c + self.origin), d1, plane).ok_or_else(|| {
-                    Error::Degenerate(format!("the centreline is vertical at station {s}"))
-                })?;
-                let (u, v, _) = frame.to_section(p);
-                return Ok(Location { station: s, lateral: u, vertical: v, distance: u.hypot(v) });
+                return location(s, q, c, d1, plane)
+                    .map(Some)
+                    .ok_or_else(|| Error::Degenerate(format!("the centreline is vertical at station {s}")));
             }
         }
         Err(Error::NoConvergence { what: "locate (station of a point)".into(), iterations: opts.max_iterations })
     }
+}
 
-    fn nearest_pile(&self, q: &Vector3) -> usize {
-        self.piles
-            .iter()
-            .enumerate()
-            .map(|(i, p)| (i, (p.point.coords - self.origin - q).norm_squared()))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|(i, _)| i)
-            .unwrap_or(0)
-    }
+/// The location of the local point `q` in the frame at station `s` with local
+/// curve point `c` and derivative `d1` (DESIGN.md: `u = normalize(ẑ × t)`,
+/// `v = t × u`, or `ẑ` for the vertical plane); `None` for a vertical tangent.
+#[inline]
+fn location(s: Real, q: &Vector3, c: Vector3, d1: Vector3, plane: Plane) -> Option<Location> {
+    let t = d1.try_normalize(1e-300)?;
+    let lateral = Vector3::z().cross(&t).try_normalize(1e-12)?;
+    let up = match plane {
+        Plane::Normal => t.cross(&lateral),
+        Plane::Vertical => Vector3::z(),
+    };
+    let r = q - c;
+    let (u, v) = (r.dot(&lateral), r.dot(&up));
+    Some(Location { station: s, lateral: u, vertical: v, distance: (u * u + v * v).sqrt() })
 }
 
 /// The frame at `s` from position and derivative; `None` for a vertical tangent.
@@ -692,5 +807,58 @@ mod tests {
         let a = arc(250.0, 20.0, 100.0, 0.0);
         let e = a.position(100.5).unwrap_err().to_string();
         assert!(e.contains("0 .. 100"), "{e}");
+    }
+    #[test]
+    fn warm_newton_agrees_with_the_bracketing_solver() {
+        // Uneven pile spacing on a graded R = 120 m curve: the unbracketed
+        // Newton answer equals the bracketed solve's to 1e-9 and is the one
+        // taken for almost every warm-started point.
+        let r = 120.0;
+        let p = (0..=12)
+            .map(|i| {
+                let s = i as Real * 10.0 + (i % 3) as Real;
+                Pile { station: s, point: Point3::new(r * (s / r).sin(), r * (1.0 - (s / r).cos()), 0.04 * s) }
+            })
+            .collect();
+        let a = Alignment::new(p).unwrap();
+        let opts = LocateOptions::default();
+        for plane in [Plane::Normal, Plane::Vertical] {
+            let mut hint = 1.0;
+            let mut used = 0;
+            for i in 0..5000 {
+                let s = 1.0 + i as Real * 0.023;
+                let th = i as Real * 0.37;
+                let p = a.frame(s, plane).unwrap().to_world(5.0 * th.cos(), 1.5 + 5.0 * th.sin().abs());
+                let q = p.coords - a.origin;
+                let exact = a.bracketed(&q, plane, s, &opts).unwrap().unwrap();
+                if let Some(l) = a.newton(&q, plane, hint, &opts) {
+                    used += 1;
+                    assert!((l.station - exact.station).abs() < 1e-9, "{plane:?} station {} vs {}", l.station, exact.station);
+                    assert!((l.lateral - exact.lateral).abs() < 1e-9 && (l.vertical - exact.vertical).abs() < 1e-9);
+                }
+                hint = exact.station;
+            }
+            assert!(used > 4900, "{plane:?}: the warm path answered only {used} of 5000");
+        }
+    }
+
+    #[test]
+    fn cold_start_is_the_nearest_tabulated_station() {
+        let a = arc(300.0, 20.0, 400.0, 0.01);
+        for s in [0.0, 17.3, 200.0, 399.5] {
+            let p = a.frame(s, Plane::Normal).unwrap().to_world(3.0, 4.0);
+            let guess = a.nearest_station(&(p.coords - a.origin));
+            assert!((guess - s).abs() <= 1.0, "guess {guess} for {s}");
+            let loc = a.locate(&p, Plane::Normal).unwrap();
+            assert!((loc.station - s).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn a_huge_station_span_allocates_a_bounded_table() {
+        let a = Alignment::new(piles(&[(0., 0., 0., 0.), (1e12, 1e12, 0., 0.)])).unwrap();
+        assert!(a.table.len() <= MAX_TABLE + 1, "{}", a.table.len());
+        let loc = a.locate(&Point3::new(5e11, 3.0, 1.0), Plane::Normal).unwrap();
+        assert!((loc.station - 5e11).abs() < 1e-3 && (loc.lateral - 3.0).abs() < 1e-3);
     }
 }

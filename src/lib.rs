@@ -14,6 +14,8 @@
 //! - [`section`] — the cut at any station: scan, BIM and terrain in one frame,
 //!   scan-vs-design deviations (paper §3.2, Fig. 11);
 //! - [`terrain`] — the mountain TIN and its cut by a section plane;
+//! - [`scan`] — the one pass over a scan file (LAS/LAZ) that every per-point
+//!   command runs with its own stages;
 //! - [`simulate`] — synthetic laser scans with known truth, for tests and the demo;
 //! - [`demo`] — the paper's tunnel with a simulated scan, as a ready project;
 //! - [`project`] — the project file `tunnel.toml`;
@@ -24,7 +26,8 @@
 //!
 //! [`ffi`] is the C ABI over all of these (header `include/tunnelscan.h`).
 //!
-//! Geometry never reads files or prints: [`io`] turns records into domain types.
+//! Geometry never reads files or prints: [`io`] turns records into domain types
+//! and [`scan`] streams them through the geometry.
 
 pub mod alignment;
 pub mod demo;
@@ -38,6 +41,7 @@ pub mod profile;
 pub mod project;
 pub mod registration;
 pub mod report;
+pub mod scan;
 pub mod section;
 pub mod simulate;
 pub mod svg;

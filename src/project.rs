@@ -30,6 +30,7 @@
 //! rejected, and every error names the file and the key.
 
 use crate::alignment::Plane;
+use crate::section::StationList;
 use crate::math::Real;
 use crate::{Error, Result};
 use serde::Deserialize;
@@ -81,36 +82,13 @@ struct ThresholdsFile {
 /// Which sections to cut.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sections {
-    /// Spacing of regular sections, metres (`None`: only [`Sections::at`]).
-    pub every: Option<Real>,
-    /// First regular station (`None`: the alignment's start).
-    pub from: Option<Real>,
-    /// Last regular station (`None`: the alignment's end).
-    pub to: Option<Real>,
-    /// Extra stations.
-    pub at: Vec<Real>,
+    /// The stations (`every`, `from`, `to`, `at`), resolved against the
+    /// alignment by [`StationList::resolve`] (one rule for every front end).
+    pub stations: StationList,
     /// Slab thickness, metres.
     pub thickness: Real,
     /// Cutting plane.
     pub plane: Plane,
-}
-
-impl Sections {
-    /// The stations to cut on an alignment from `start` to `end`: the regular
-    /// ones `from, from + every, … ≤ to` and the extra ones, sorted, within
-    /// `[start, end]`, duplicates (within 1 mm) removed.
-    pub fn stations(&self, start: Real, end: Real) -> Vec<Real> {
-        let mut out: Vec<Real> = self.at.clone();
-        if let Some(every) = self.every {
-            let (a, b) = (self.from.unwrap_or(start).max(start), self.to.unwrap_or(end).min(end));
-            let n = ((b - a) / every + 1e-9).floor().max(-1.0) as i64;
-            out.extend((0..=n).map(|k| a + every * k as Real));
-        }
-        out.retain(|s| *s >= start && *s <= end);
-        out.sort_by(Real::total_cmp);
-        out.dedup_by(|a, b| (*a - *b).abs() < 1e-3);
-        out
-    }
 }
 
 /// Registration settings.
@@ -217,11 +195,14 @@ impl Project {
             None => Plane::Normal,
             Some(p) => p.parse::<Plane>().map_err(|e| bad("sections.plane", e.to_string()))?,
         };
-        let sections = Sections {
+        let stations = StationList {
             every: s.every.map(|v| positive("sections.every", v)).transpose()?,
             from: s.from,
             to: s.to,
             at: s.at.clone(),
+        };
+        let sections = Sections {
+            stations,
             thickness: positive("sections.thickness", s.thickness.unwrap_or(DEFAULT_THICKNESS))?,
             plane,
         };
@@ -273,9 +254,11 @@ mod tests {
         assert_eq!(p.sections.plane, Plane::Vertical);
         assert_eq!(p.registration, RegistrationSettings { robust: true, icp: true });
         assert_eq!(p.deviation_tolerance, 0.02);
-        let st = p.sections.stations(0.0, 60.0);
-        assert_eq!(st, vec![10.0, 30.0, 50.0]);
-        let st = p.sections.stations(0.0, 300.0);
+        // A listed station beyond the alignment is an error naming it (one
+        // rule with the CLI and the C ABI), not silently dropped.
+        let e = p.sections.stations.resolve(0.0, 60.0).unwrap_err().to_string();
+        assert!(e.contains("255.5"), "{e}");
+        let st = p.sections.stations.resolve(0.0, 300.0).unwrap();
         assert!(st.contains(&255.5) && st.contains(&250.0) && st[0] == 10.0);
     }
 

@@ -3,7 +3,7 @@
 //! model's cut and the design contour in the same frame, the signed deviation
 //! of each point from the design intrados, and per-section statistics; and the
 //! per-point pass that gives every point of a whole scan its station, lateral,
-//! vertical and deviation.
+//! vertical and deviation (the [`crate::scan`] pass runs them over files).
 //!
 //! # Conventions (DESIGN.md)
 //! - The plane at station `s` passes through `C(s)` with normal the tangent
@@ -24,19 +24,17 @@
 //!   the terrain line);
 //! - [`stats`] — per-section statistics (mean, RMS, extremes, over/underbreak
 //!   areas, clear width, crown height, sectors);
-//! - [`locate`] — the warm-started point locator of the per-point pass;
 //! - [`multi`] — many sections in one pass over a scan;
-//! - [`pass`] — whole-file passes over LAS/LAZ scans (per-point deviation, sections).
+//! - [`stations`] — which stations to cut (one rule for every front end).
 
 pub mod cut;
-pub mod locate;
 pub mod multi;
-pub mod pass;
+pub mod stations;
 pub mod stats;
 
 pub use cut::{cut_mesh, cut_mesh_within, cut_model, Polyline2};
 pub use multi::{cut_scan, SectionCutter, SlabBuckets};
-pub use pass::{cut_las, deviation_pass, DeviationOptions, DeviationSummary};
+pub use stations::StationList;
 pub use stats::{SectionStats, SectorStats, StatsOptions};
 
 use crate::alignment::{Alignment, Frame, LocateOptions, Plane};
@@ -206,6 +204,8 @@ pub enum PointOutcome {
 /// each station.
 #[derive(Debug, Clone)]
 pub enum Design {
+    /// No design: points are located only, their deviation is NaN.
+    Absent,
     /// One template everywhere.
     Template(Profile),
     /// One drawn profile everywhere, with its intrados contour.
@@ -235,11 +235,12 @@ impl Design {
         }
     }
 
-    /// The profile at station `s`.
-    pub fn profile(&self, s: Real) -> Profile {
+    /// The profile at station `s` (`None` without a design).
+    pub fn profile(&self, s: Real) -> Option<Profile> {
         match self {
-            Design::Template(p) | Design::Drawn(p, _) => p.clone(),
-            Design::Varying(t) => t.at(s),
+            Design::Absent => None,
+            Design::Template(p) | Design::Drawn(p, _) => Some(p.clone()),
+            Design::Varying(t) => Some(t.at(s)),
         }
     }
 
@@ -247,6 +248,7 @@ impl Design {
     #[inline]
     pub fn deviation(&self, s: Real, uv: &Point2) -> Real {
         match self {
+            Design::Absent => Real::NAN,
             Design::Template(p) => p.deviation(uv),
             Design::Drawn(_, c) => c.signed_distance(uv),
             Design::Varying(t) => t.at(s).deviation(uv),
@@ -255,12 +257,13 @@ impl Design {
 }
 
 /// Per-point station, offsets and deviation against an alignment and design,
-/// reusable across batches and threads (it is `Sync`).
+/// reusable across batches and threads (it is `Sync`). It borrows its
+/// alignment, or owns a copy ([`Deviator::owned`], for handles such as the C
+/// ABI's that outlive the caller's borrow).
 #[derive(Debug, Clone)]
 pub struct Deviator<'a> {
-    alignment: &'a Alignment,
+    alignment: std::borrow::Cow<'a, Alignment>,
     design: Design,
-    fast: locate::FastLocator,
     plane: Plane,
     max_distance: Real,
     locate: LocateOptions,
@@ -269,10 +272,19 @@ pub struct Deviator<'a> {
 impl<'a> Deviator<'a> {
     /// A deviator with no distance limit.
     pub fn new(alignment: &'a Alignment, profiles: &ProfileTable, plane: Plane) -> Deviator<'a> {
+        Deviator::with_design(std::borrow::Cow::Borrowed(alignment), Design::new(profiles), plane)
+    }
+
+    /// A deviator that owns `alignment`; `profiles` `None` locates points only
+    /// (NaN deviations).
+    pub fn owned(alignment: Alignment, profiles: Option<&ProfileTable>, plane: Plane) -> Deviator<'static> {
+        Deviator::with_design(std::borrow::Cow::Owned(alignment), profiles.map_or(Design::Absent, Design::new), plane)
+    }
+
+    fn with_design(alignment: std::borrow::Cow<'a, Alignment>, design: Design, plane: Plane) -> Deviator<'a> {
         Deviator {
             alignment,
-            fast: locate::FastLocator::new(alignment, 1e-9),
-            design: Design::new(profiles),
+            design,
             plane,
             max_distance: Real::INFINITY,
             locate: LocateOptions::default(),
@@ -291,19 +303,25 @@ impl<'a> Deviator<'a> {
         Ok(self)
     }
 
+    /// Locates points with `opts` instead of [`LocateOptions::default`].
+    pub fn with_locate_options(mut self, opts: LocateOptions) -> Self {
+        self.locate = opts;
+        self
+    }
+
     /// The prepared design.
     pub fn design(&self) -> &Design {
         &self.design
     }
 
+    /// The alignment points are located on.
+    pub fn alignment(&self) -> &Alignment {
+        &self.alignment
+    }
+
     /// Locates `p` (warm-started at station `hint`) and measures its deviation.
     pub fn classify(&self, p: &Point3, hint: Option<Real>) -> PointOutcome {
-        let fast = hint.and_then(|h| self.fast.locate(p, self.plane, h));
-        let located = match fast {
-            Some(loc) => Ok(loc),
-            None => self.alignment.locate_from(p, self.plane, hint, &self.locate),
-        };
-        match located {
+        match self.alignment.locate_from(p, self.plane, hint, &self.locate) {
             Ok(loc) if loc.distance > self.max_distance => PointOutcome::TooFar { station: loc.station, distance: loc.distance },
             Ok(loc) => PointOutcome::Located(PointResult {
                 station: loc.station,

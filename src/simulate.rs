@@ -39,6 +39,7 @@
 //! output is the same, byte for byte, for the same options and seed, however
 //! many threads run.
 
+pub mod check;
 mod contour;
 mod deformation;
 mod output;

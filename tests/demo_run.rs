@@ -9,7 +9,6 @@
 mod support;
 
 use serde_json::Value;
-use std::path::Path;
 use std::process::Command;
 
 fn tunnelscan() -> Command {
@@ -38,9 +37,30 @@ fn demo_recovers_the_transform_and_the_crown_settlement() {
     let summary: Value = serde_json::from_slice(&run.stdout).unwrap();
     let on_disk: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary, on_disk);
-    for file in ["report.html", "model.ply", "registered.las", "deviation.las", "sections.csv"] {
+    for file in ["report.html", "model.ply", "deviation.las", "sections.csv"] {
         assert!(out.join(file).is_file(), "{file} missing");
     }
+    assert!(!out.join("registered.las").exists(), "registered.las is written only with --registered");
+
+    // One read of the scan: what the process read in all (the kernel's count,
+    // /proc/self/io rchar) is at most 1.2 × the scan plus the ICP sample's
+    // records and the other (small) input files.
+    let reads = &summary["scan_reads"];
+    let scan_bytes = reads["scan_bytes"].as_u64().unwrap();
+    let scan = out.join("input").join("scan.las");
+    assert_eq!(std::fs::metadata(&scan).unwrap().len(), scan_bytes);
+    let record_len = u64::from(las::Reader::from_path(&scan).unwrap().header().point_format().len());
+    let others: u64 = std::fs::read_dir(out.join("input"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| *p != scan)
+        .map(|p| std::fs::metadata(p).unwrap().len())
+        .sum();
+    let bound = 1.2 * scan_bytes as f64 + (100_000 * record_len + others) as f64;
+    let process = reads["process_bytes_read"].as_u64().expect("Linux /proc/self/io") as f64;
+    assert!(process <= bound, "read {process} bytes; a scan of {scan_bytes} bytes allows {bound}");
+    let pass = reads["pass_bytes_read"].as_u64().unwrap() as f64;
+    assert!(pass <= 1.01 * scan_bytes as f64 && pass >= scan_bytes as f64 * 0.99, "the pass read {pass} bytes of {scan_bytes}");
 
     let err = &summary["registration"]["error_against_truth"];
     let (max, rms, predicted) = (f(&err["pairs_max"]), f(&err["pairs_rms"]), f(&err["pairs_predicted_rms"]));

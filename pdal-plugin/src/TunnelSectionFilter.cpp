@@ -34,8 +34,9 @@ struct TunnelSectionArgs
 
     uint32_t plane = TUNNELSCAN_PLANE_NORMAL;
     tunnelscan_abi::Alignment alignment;
+    tunnelscan_abi::Cutter cutter;
 
-    Dimension::Id station = Dimension::Id::Unknown;
+    Dimension::Id sectionStation = Dimension::Id::Unknown;
     Dimension::Id sectionU = Dimension::Id::Unknown;
     Dimension::Id sectionV = Dimension::Id::Unknown;
     Dimension::Id sectionIndex = Dimension::Id::Unknown;
@@ -43,8 +44,6 @@ struct TunnelSectionArgs
     std::vector<double> xyz;
     std::vector<int64_t> slab;
     std::vector<tunnelscan_section_point> coords;
-    std::vector<size_t> hitIndices;
-    std::vector<tunnelscan_section_point> hitPoints;
 
     point_count_t points = 0;
     std::vector<point_count_t> kept;
@@ -109,39 +108,32 @@ void TunnelSectionFilter::initialize()
             TUNNELSCAN_STATUS_OK)
         throwError("Option 'piles': " + tunnelscan_abi::lastError());
     a.alignment.reset(al);
-    double start = 0.0, end = 0.0;
-    if (tunnelscan_alignment_range(al, &start, &end) != TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
 
-    if (a.every > 0.0)
-    {
-        const double from = std::isnan(a.from) ? start : a.from;
-        const double to = std::isnan(a.to) ? end : a.to;
-        if (from < start || to > end || from > to)
-            throwError("Options 'from'/'to' must satisfy " +
-                std::to_string(start) + " <= from <= to <= " +
-                std::to_string(end) + " (the alignment's range).");
-        // Stations from + k·every, k = 0, 1, …, up to `to` (within 1 µm).
-        for (size_t k = 0;; ++k)
-        {
-            const double s = from + static_cast<double>(k) * a.every;
-            if (s > to + 1e-6)
-                break;
-            a.stations.push_back(std::min(s, to));
-        }
-    }
-    for (double s : a.stations)
-        if (!(s >= start && s <= end))
-            throwError("Option 'stations': station " + std::to_string(s) +
-                " is outside the alignment's range [" + std::to_string(start) +
-                ", " + std::to_string(end) + "].");
-    std::sort(a.stations.begin(), a.stations.end());
-    a.kept.assign(a.stations.size(), 0);
+    // The station list has one rule for every front end (the library's
+    // StationList): stations outside the alignment are an error naming them.
+    const tunnelscan_station_list list{a.stations.data(), a.stations.size(),
+        a.every, a.from, a.to};
+    tunnelscan_cutter* c = nullptr;
+    if (tunnelscan_cutter_new(al, nullptr, &list, a.thickness, a.extent,
+            a.plane, &c) != TUNNELSCAN_STATUS_OK)
+        throwError("Options 'stations'/'every'/'from'/'to': " +
+            tunnelscan_abi::lastError());
+    a.cutter.reset(c);
+    size_t count = 0;
+    if (tunnelscan_cutter_count(c, &count) != TUNNELSCAN_STATUS_OK)
+        throwError(tunnelscan_abi::lastError());
+    a.stations.assign(count, 0.0);
+    for (size_t k = 0; k < count; ++k)
+        if (tunnelscan_cutter_station(c, k, &a.stations[k]) !=
+                TUNNELSCAN_STATUS_OK)
+            throwError(tunnelscan_abi::lastError());
+    a.kept.assign(count, 0);
 }
 
 void TunnelSectionFilter::addDimensions(PointLayoutPtr layout)
 {
-    m_args->station = layout->registerOrAssignDim("Station", Dimension::Type::Double);
+    m_args->sectionStation = layout->registerOrAssignDim("SectionStation",
+        Dimension::Type::Double);
     m_args->sectionU = layout->registerOrAssignDim("SectionU", Dimension::Type::Double);
     m_args->sectionV = layout->registerOrAssignDim("SectionV", Dimension::Type::Double);
     m_args->sectionIndex = layout->registerOrAssignDim("SectionIndex",
@@ -151,29 +143,11 @@ void TunnelSectionFilter::addDimensions(PointLayoutPtr layout)
 void TunnelSectionFilter::classify(size_t n)
 {
     TunnelSectionArgs& a = *m_args;
-    a.slab.assign(n, -1);
+    a.slab.resize(n);
     a.coords.resize(n);
-    a.hitIndices.resize(n);
-    a.hitPoints.resize(n);
-    for (size_t k = 0; k < a.stations.size(); ++k)
-    {
-        const tunnelscan_slab_params params{a.stations[k], a.thickness,
-            a.extent, a.plane};
-        size_t hits = 0;
-        if (tunnelscan_slab_extract_d(a.alignment.get(), nullptr, &params,
-                a.xyz.data(), n, 0, a.hitIndices.data(), a.hitPoints.data(), n,
-                &hits) != TUNNELSCAN_STATUS_OK)
-            throwError(tunnelscan_abi::lastError());
-        for (size_t h = 0; h < hits; ++h)
-        {
-            const size_t i = a.hitIndices[h];
-            if (a.slab[i] < 0)
-            {
-                a.slab[i] = static_cast<int64_t>(k);
-                a.coords[i] = a.hitPoints[h];
-            }
-        }
-    }
+    if (tunnelscan_cutter_route_d(a.cutter.get(), a.xyz.data(), n, 0,
+            a.slab.data(), a.coords.data()) != TUNNELSCAN_STATUS_OK)
+        throwError(tunnelscan_abi::lastError());
 }
 
 bool TunnelSectionFilter::store(PointRef& point, size_t i)
@@ -184,7 +158,7 @@ bool TunnelSectionFilter::store(PointRef& point, size_t i)
         return false;
     const size_t k = static_cast<size_t>(a.slab[i]);
     ++a.kept[k];
-    point.setField(a.station, a.stations[k]);
+    point.setField(a.sectionStation, a.stations[k]);
     point.setField(a.sectionU, a.coords[i].u);
     point.setField(a.sectionV, a.coords[i].v);
     point.setField(a.sectionIndex, static_cast<uint32_t>(k));

@@ -21,11 +21,6 @@ static StaticPluginInfo const s_info
 
 CREATE_SHARED_STAGE(TunnelStationFilter, s_info)
 
-namespace
-{
-const double kNaN = std::numeric_limits<double>::quiet_NaN();
-}
-
 struct TunnelStationArgs
 {
     std::string piles;
@@ -42,8 +37,12 @@ struct TunnelStationArgs
     Dimension::Id vertical = Dimension::Id::Unknown;
     Dimension::Id deviation = Dimension::Id::Unknown;
 
+    // The limit passed to the C ABI: max_distance, or infinity for 0.
+    double limit = std::numeric_limits<double>::infinity();
+    // Stream mode: one point per call, the warm start kept in the handle.
+    tunnelscan_abi::Deviator cursor;
+
     std::vector<double> xyz;
-    std::vector<tunnelscan_location> locations;
     std::vector<tunnelscan_point_deviation> deviations;
 
     point_count_t points = 0;
@@ -101,6 +100,13 @@ void TunnelStationFilter::initialize()
             throwError("Option 'profile': " + tunnelscan_abi::lastError());
         m_args->profile.reset(p);
     }
+    if (m_args->maxDistance > 0.0)
+        m_args->limit = m_args->maxDistance;
+    tunnelscan_deviator* d = nullptr;
+    if (tunnelscan_deviator_new(m_args->alignment.get(), m_args->profile.get(),
+            m_args->plane, m_args->limit, &d) != TUNNELSCAN_STATUS_OK)
+        throwError(tunnelscan_abi::lastError());
+    m_args->cursor.reset(d);
 }
 
 void TunnelStationFilter::addDimensions(PointLayoutPtr layout)
@@ -116,49 +122,29 @@ void TunnelStationFilter::addDimensions(PointLayoutPtr layout)
 void TunnelStationFilter::compute(size_t n)
 {
     TunnelStationArgs& a = *m_args;
-    tunnelscan_status status;
-    if (a.profile)
-    {
-        a.deviations.resize(n);
-        status = tunnelscan_deviation_d(a.alignment.get(), a.profile.get(),
-            a.xyz.data(), n, 0, a.plane, a.deviations.data(), nullptr);
-    }
-    else
-    {
-        a.locations.resize(n);
-        status = tunnelscan_alignment_locate_d(a.alignment.get(), a.xyz.data(),
-            n, 0, a.plane, a.locations.data(), nullptr);
-    }
+    a.deviations.resize(n);
+    size_t flagged = 0;
+    const tunnelscan_status status = n == 1
+        ? tunnelscan_deviator_run_d(a.cursor.get(), a.xyz.data(), 1, 0,
+              a.deviations.data(), &flagged)
+        : tunnelscan_deviation_d(a.alignment.get(), a.profile.get(),
+              a.xyz.data(), n, 0, a.plane, a.limit, a.deviations.data(),
+              &flagged);
     if (status != TUNNELSCAN_STATUS_OK)
         throwError(tunnelscan_abi::lastError());
+    a.flagged += flagged;
+    a.points += n;
 }
 
 void TunnelStationFilter::store(PointRef& point, size_t i)
 {
     TunnelStationArgs& a = *m_args;
-    double s, u, v, d = kNaN;
+    const tunnelscan_point_deviation& r = a.deviations[i];
+    point.setField(a.station, r.station);
+    point.setField(a.lateral, r.u);
+    point.setField(a.vertical, r.v);
     if (a.profile)
-    {
-        const tunnelscan_point_deviation& r = a.deviations[i];
-        s = r.station; u = r.lateral; v = r.vertical; d = r.deviation;
-    }
-    else
-    {
-        const tunnelscan_location& r = a.locations[i];
-        s = r.station; u = r.lateral; v = r.vertical;
-    }
-    if (!std::isfinite(s) ||
-        (a.maxDistance > 0.0 && std::hypot(u, v) > a.maxDistance))
-    {
-        s = u = v = d = kNaN;
-        ++a.flagged;
-    }
-    point.setField(a.station, s);
-    point.setField(a.lateral, u);
-    point.setField(a.vertical, v);
-    if (a.profile)
-        point.setField(a.deviation, d);
-    ++a.points;
+        point.setField(a.deviation, r.deviation);
 }
 
 void TunnelStationFilter::filter(PointView& view)

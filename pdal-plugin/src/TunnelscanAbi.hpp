@@ -40,7 +40,18 @@ struct RegistrationFree
     void operator()(tunnelscan_registration* r) const { tunnelscan_registration_free(r); }
 };
 
+struct DeviatorFree
+{
+    void operator()(tunnelscan_deviator* d) const { tunnelscan_deviator_free(d); }
+};
+struct CutterFree
+{
+    void operator()(tunnelscan_cutter* c) const { tunnelscan_cutter_free(c); }
+};
+
 using Alignment = std::unique_ptr<tunnelscan_alignment, AlignmentFree>;
+using Deviator = std::unique_ptr<tunnelscan_deviator, DeviatorFree>;
+using Cutter = std::unique_ptr<tunnelscan_cutter, CutterFree>;
 using Profile = std::unique_ptr<tunnelscan_profile, ProfileFree>;
 using Registration = std::unique_ptr<tunnelscan_registration, RegistrationFree>;
 

@@ -190,7 +190,7 @@ class Section(unittest.TestCase):
                     {"type": "filters.tunnelsection", "piles": str(piles), "stations": stations,
                      "thickness": thickness, "extent": extent, "plane": "vertical"},
                     {"type": "writers.text", "filename": str(out),
-                     "order": "X,Y,Z,Station,SectionU,SectionV,SectionIndex", "precision": 9,
+                     "order": "X,Y,Z,SectionStation,SectionU,SectionV,SectionIndex", "precision": 9,
                      "keep_unspecified": False},
                 ], stream=stream)
                 results.append(np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2))
@@ -213,6 +213,27 @@ class Section(unittest.TestCase):
                 np.testing.assert_allclose(mine[:, 3], s)
             sections = meta["stages"]["filters.tunnelsection"]["sections"]
             self.assertEqual(sum(x["points"] for x in sections), len(got))
+
+    @needs_data
+    def test_section_and_station_stages_run_in_one_pipeline_without_colliding(self):
+        # tunnelstation's per-point Station and tunnelsection's SectionStation
+        # are different dimensions: both survive, and a slab point's own station
+        # lies within half the slab thickness of its section's station, times
+        # 1/(1 - extent/R) = 1.017 for the 50 m extent on the 3 km curve.
+        with tempfile.TemporaryDirectory() as tmp:
+            piles = write_piles(tmp)
+            out = Path(tmp) / "both.csv"
+            pipeline(tmp, [
+                str(AUTZEN),
+                {"type": "filters.tunnelstation", "piles": str(piles), "max_distance": 0},
+                {"type": "filters.tunnelsection", "piles": str(piles), "stations": [300.0], "thickness": 1.0},
+                {"type": "writers.text", "filename": str(out), "order": "Station,SectionStation",
+                 "precision": 9, "keep_unspecified": False},
+            ])
+            got = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
+            self.assertGreater(len(got), 10)
+            np.testing.assert_allclose(got[:, 1], 300.0)
+            self.assertLess(np.max(np.abs(got[:, 0] - 300.0)), 0.5 / (1 - 50.0 / 3000.0) + 1e-6)
 
     def test_bad_options_fail_with_a_message_naming_the_option(self):
         with tempfile.TemporaryDirectory() as tmp:

@@ -124,7 +124,7 @@ pub fn run(args: RegisterArgs) -> anyhow::Result<()> {
     let mut source = "pairs";
     if let (true, Some(model), Some(scan)) = (args.icp, &args.model, &args.scan) {
         let mesh = tunnelscan::io::mesh::read_mesh(model)?;
-        let points = tunnelscan::io::las::read_xyz(scan, args.icp_max_points)?;
+        let points = tunnelscan::scan::sample(scan, args.icp_max_points)?;
         let icp_options = IcpOptions {
             max_iterations: args.icp_max_iterations,
             max_distance: args.icp_max_distance,
@@ -138,15 +138,17 @@ pub fn run(args: RegisterArgs) -> anyhow::Result<()> {
         source = "icp";
     }
     if let (Some(input), Some(output)) = (&args.apply, &args.out) {
-        let summary = tunnelscan::io::las::transform_las(input, output, &applied)
+        let stages = tunnelscan::scan::Stages { transform: Some(&applied), ..Default::default() };
+        let summary = tunnelscan::scan::run(input, &stages, Some(output), &|_| ())
             .with_context(|| format!("applying the transform to {}", input.display()))?;
+        let t = summary.output_transforms.context("the pass wrote no output")?;
         out["applied"] = json!({
             "input": input.display().to_string(),
             "output": output.display().to_string(),
             "transform": source,
-            "points": summary.points,
-            "scale": summary.scale,
-            "offset": summary.offset,
+            "points": summary.written,
+            "scale": [t.x.scale, t.y.scale, t.z.scale],
+            "offset": [t.x.offset, t.y.offset, t.z.offset],
         });
     }
     super::print_json(&out)

@@ -1,7 +1,8 @@
 //! `tunnelscan run | demo`: the paper's whole workflow on a project file —
-//! BIM sweep → registration (pairs, optionally ICP) → registered scan →
-//! per-point deviation → sections → report — and the built-in demo case that
-//! generates a project and runs it. Glue only: every step is a library call.
+//! BIM sweep → registration (pairs, optionally ICP) → ONE pass over the scan
+//! (transform, per-point deviation, sections) → report — and the built-in
+//! demo case that generates a project and runs it. Glue only: every step is a
+//! library call.
 
 use super::load_profiles;
 use super::section::{progress_bar, render_section, Bim, SectionRender};
@@ -13,15 +14,16 @@ use std::path::{Path, PathBuf};
 use tunnelscan::alignment::{Alignment, Plane};
 use tunnelscan::demo::{self, DemoOptions};
 use tunnelscan::io;
-use tunnelscan::math::{Matrix3, Point2, Point3, Real};
+use tunnelscan::math::{Point2, Real};
 use tunnelscan::model::{sweep, SweepOptions};
-use tunnelscan::profile::{Profile, ProfileTable};
+use tunnelscan::profile::ProfileTable;
 use tunnelscan::project::Project;
 use tunnelscan::registration::{self, IcpOptions, Registration, RegistrationOptions, RobustOptions, Transform};
 use tunnelscan::report::{self, AlignmentView, RegistrationSummary, ReportInput, SectionEntry, TruthRow};
-use tunnelscan::section::{self, DeviationOptions, SliceOptions, StatsOptions};
+use tunnelscan::scan::{self, DeviationSummary, Stages};
+use tunnelscan::section::{self, Deviator, SectionCutter, SliceOptions, StatsOptions};
+use tunnelscan::simulate::check::{crown, crown_deformation, registration_error, RegistrationError};
 use tunnelscan::simulate::Truth;
-use tunnelscan::section::stats::{profile_centre, RadialDesign};
 use tunnelscan::terrain::Terrain;
 
 /// Run the whole workflow on a project file: model, registration, per-point
@@ -32,11 +34,14 @@ use tunnelscan::terrain::Terrain;
 /// points), `terrain`, optional `truth`, a `[sections]` table (`every`,
 /// `from`, `to`, `at`, `thickness`, `plane`), `[registration]` (`robust`,
 /// `icp`) and `[thresholds]` (`deviation_tolerance`). Every input is read and
-/// checked before anything is written. DIR receives `model.ply`,
-/// `registered.las` (the scan in the BIM frame), `deviation.las` (plus
-/// `Station`, `Lateral`, `Vertical`, `Deviation`), `sections/`
-/// (`section_<station>.svg|csv`), `sections.csv`, `summary.json` and
-/// `report.html` (one self-contained page). Prints the summary as JSON.
+/// checked before anything is written. The scan is read once (plus a strided
+/// sample of it for ICP): DIR receives `model.ply`, `deviation.las` (the scan
+/// in the BIM frame, every attribute kept, plus `Station`, `Lateral`,
+/// `Vertical`, `Deviation`), `sections/` (`section_<station>.svg|csv`),
+/// `sections.csv`, `summary.json` and `report.html` (one self-contained
+/// page), and with --registered also `registered.las` (the scan in the BIM
+/// frame without the extra dimensions, a second pass). Prints the summary as
+/// JSON.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Example:\n  tunnelscan run tunnel.toml --out results/\n  (open results/report.html)")]
 pub struct RunArgs {
@@ -46,6 +51,11 @@ pub struct RunArgs {
     /// Output directory (created; files in it are replaced).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    /// Also write DIR/registered.las: the scan in the BIM frame with its own
+    /// attributes only (deviation.las holds the same points with the extra
+    /// dimensions; this costs a second pass over the scan).
+    #[arg(long)]
+    registered: bool,
     /// No progress on stderr.
     #[arg(long)]
     quiet: bool,
@@ -87,9 +97,12 @@ const ICP_OBSERVABILITY: Real = 1e-2;
 /// `run`, metres.
 const ICP_MAX_DISTANCE: Real = 0.01;
 
+/// Most scan points ICP matches in `run` (a strided sample of the scan).
+const ICP_SAMPLE: usize = 100_000;
+
 /// Runs `tunnelscan run`.
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
-    let summary = run_project(&a.project, &a.out, a.quiet)?;
+    let summary = run_project(&a.project, &a.out, a.registered, a.quiet)?;
     super::print_json(&summary)
 }
 
@@ -99,7 +112,7 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
     let opts = DemoOptions { step_deg: a.step_deg, seed: a.seed, ..DemoOptions::default() };
     say(a.quiet, &format!("generating the demo case into {}", input.display()));
     let files = demo::generate(&input, &opts).context("generating the demo case")?;
-    let summary = run_project(&files.project, &a.out, a.quiet)?;
+    let summary = run_project(&files.project, &a.out, false, a.quiet)?;
     eprintln!("tunnelscan: report written to {}", a.out.join("report.html").display());
     super::print_json(&summary)
 }
@@ -119,6 +132,7 @@ struct Inputs {
     terrain: Option<Terrain>,
     truth: Option<Truth>,
     stations: Vec<Real>,
+    cutter: SectionCutter,
 }
 
 fn load(path: &Path) -> anyhow::Result<Inputs> {
@@ -131,31 +145,38 @@ fn load(path: &Path) -> anyhow::Result<Inputs> {
         None => None,
     };
     let truth = project.truth.as_deref().map(Truth::read).transpose()?;
-    let stations = project.sections.stations(alignment.start(), alignment.end());
-    anyhow::ensure!(
-        !stations.is_empty(),
-        "{}: [sections] gives no station within the alignment ({} to {})",
-        path.display(),
-        alignment.start(),
-        alignment.end()
-    );
-    io::las::LasReader::open(&project.scan)?;
-    Ok(Inputs { project, alignment, profiles, pairs, terrain, truth, stations })
+    let stations = project
+        .sections
+        .stations
+        .resolve(alignment.start(), alignment.end())
+        .with_context(|| format!("{}: [sections]", path.display()))?;
+    anyhow::ensure!(!stations.is_empty(), "{}: [sections] gives no station", path.display());
+    let slice = SliceOptions { plane: project.sections.plane, thickness: project.sections.thickness, ..SliceOptions::default() };
+    let cutter = SectionCutter::new(&alignment, &stations, &slice)?;
+    scan::Source::open(&project.scan)?;
+    Ok(Inputs { project, alignment, profiles, pairs, terrain, truth, stations, cutter })
+}
+
+/// Bytes this process has read through `read(2)` and friends so far (Linux
+/// `/proc/self/io`, `rchar`), for the record of how often the scan was read.
+fn process_read_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/io").ok()?;
+    text.lines().find_map(|l| l.strip_prefix("rchar:")).and_then(|v| v.trim().parse().ok())
 }
 
 /// The workflow; returns the summary also written to `out/summary.json`.
-fn run_project(path: &Path, out: &Path, quiet: bool) -> anyhow::Result<Value> {
+fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> anyhow::Result<Value> {
     let inp = load(path)?;
     let p = &inp.project;
     let plane = p.sections.plane;
     std::fs::create_dir_all(out.join("sections")).with_context(|| format!("creating {}", out.display()))?;
 
-    say(quiet, &format!("[1/5] sweeping the BIM model in {} m units", p.unit_length));
+    say(quiet, &format!("[1/4] sweeping the BIM model in {} m units", p.unit_length));
     let model = sweep(&inp.alignment, &inp.profiles, &SweepOptions { unit_length: p.unit_length, ..SweepOptions::default() })?;
     let model_path = out.join("model.ply");
     io::mesh::write_model(&model_path, &model)?;
 
-    say(quiet, &format!("[2/5] registering the scan from {} control pairs", inp.pairs.len()));
+    say(quiet, &format!("[2/4] registering the scan from {} control pairs", inp.pairs.len()));
     let options = RegistrationOptions::default();
     let reg = if p.registration.robust {
         registration::register_robust(&inp.pairs, &options, &RobustOptions::default())
@@ -166,7 +187,7 @@ fn run_project(path: &Path, out: &Path, quiet: bool) -> anyhow::Result<Value> {
     let mut transform = reg.transform;
     let mut icp_json = Value::Null;
     if p.registration.icp {
-        let points = io::las::read_xyz(&p.scan, 100_000)?;
+        let points = scan::sample(&p.scan, ICP_SAMPLE)?;
         // Only motions the lining determines well are refined: on a gently
         // curved open tube the slide along the axis is observed only through
         // the curvature (eigenvalue ~1e-3 of the largest), where a lining
@@ -192,23 +213,24 @@ fn run_project(path: &Path, out: &Path, quiet: bool) -> anyhow::Result<Value> {
         });
         transform = icp.transform;
     }
-    let registered = out.join("registered.las");
-    io::las::transform_las(&p.scan, &registered, &transform)?;
 
-    say(quiet, "[3/5] per-point deviation of the registered scan");
+    say(quiet, &format!("[3/4] one pass over the scan: BIM frame, per-point deviation, {} sections", inp.stations.len()));
     let deviation_path = out.join("deviation.las");
-    let bar = progress_bar(&registered, quiet)?;
-    let dev_opts = DeviationOptions { plane, ..DeviationOptions::default() };
-    let deviation = section::deviation_pass(&inp.alignment, &inp.profiles, &registered, &deviation_path, &dev_opts, &|n| {
-        bar.set_position(n)
-    })?;
+    let deviator = Deviator::new(&inp.alignment, &inp.profiles, plane);
+    let stages = Stages { transform: Some(&transform), deviation: Some(&deviator), sections: Some(&inp.cutter), ..Stages::default() };
+    let bar = progress_bar(&p.scan, quiet)?;
+    let mut pass = scan::run(&p.scan, &stages, Some(&deviation_path), &|n| bar.set_position(n))
+        .with_context(|| format!("the pass over {}", p.scan.display()))?;
     bar.finish_and_clear();
+    let deviation = pass.deviation.context("the pass computed no deviation")?;
+    let registered = out.join("registered.las");
+    if write_registered {
+        let stages = Stages { transform: Some(&transform), ..Stages::default() };
+        scan::run(&p.scan, &stages, Some(&registered), &|_| ()).with_context(|| format!("writing {}", registered.display()))?;
+    }
+    let sections = inp.cutter.sections(pass.slabs.take().unwrap_or_else(|| inp.cutter.buckets()), &inp.profiles);
 
-    say(quiet, &format!("[4/5] cutting {} sections in one pass", inp.stations.len()));
-    let slice = SliceOptions { plane, thickness: p.sections.thickness, ..SliceOptions::default() };
-    let bar = progress_bar(&registered, quiet)?;
-    let sections = section::cut_las(&inp.alignment, &inp.profiles, &inp.stations, &slice, &registered, &|n| bar.set_position(n))?;
-    bar.finish_and_clear();
+    say(quiet, "[4/4] drawing the sections and writing the report");
     let stats_opts = StatsOptions::default();
     let bim = Bim::Swept(model);
     let plane_name = match plane {
@@ -218,7 +240,7 @@ fn run_project(path: &Path, out: &Path, quiet: bool) -> anyhow::Result<Value> {
     let render = SectionRender {
         bim: &bim,
         terrain: inp.terrain.as_ref(),
-        extent: slice.extent,
+        extent: SliceOptions::default().extent,
         unit_length: p.unit_length,
         plane_name,
         stats: &stats_opts,
@@ -227,9 +249,19 @@ fn run_project(path: &Path, out: &Path, quiet: bool) -> anyhow::Result<Value> {
     let rendered = sections.par_iter().map(|s| render_section(s, &render)).collect::<anyhow::Result<Vec<_>>>()?;
     write_sections_csv(&out.join("sections.csv"), &rendered)?;
 
-    say(quiet, "[5/5] writing the report");
     let truth_rows = match &inp.truth {
-        Some(t) => Some(truth_comparison(t, &sections, &rendered, &inp.profiles)?),
+        Some(t) => Some(
+            rendered
+                .iter()
+                .map(|r| {
+                    crown_deformation(t, &r.stats, &inp.profiles).map(|c| TruthRow {
+                        station: c.station,
+                        true_deformation: c.planted,
+                        recovered: c.recovered,
+                    })
+                })
+                .collect::<tunnelscan::Result<Vec<_>>>()?,
+        ),
         None => None,
     };
     let (pairs_error, registration_error) = match &inp.truth {
@@ -275,8 +307,13 @@ fn run_project(path: &Path, out: &Path, quiet: bool) -> anyhow::Result<Value> {
         "deformation": truth_rows.as_ref().map(|rows| rows.iter().map(|r| json!({
             "station": r.station, "true": r.true_deformation, "recovered": r.recovered,
         })).collect::<Vec<_>>()),
+        "scan_reads": {
+            "scan_bytes": std::fs::metadata(&p.scan).map(|m| m.len()).ok(),
+            "pass_bytes_read": pass.bytes_read,
+            "process_bytes_read": process_read_bytes(),
+        },
         "files": {
-            "registered": registered,
+            "registered": write_registered.then_some(&registered),
             "deviation": deviation_path,
             "sections": out.join("sections"),
             "sections_csv": out.join("sections.csv"),
@@ -324,91 +361,6 @@ fn write_sections_csv(path: &Path, rendered: &[super::section::SectionOutput]) -
     Ok(())
 }
 
-/// The design crown of the intrados, `(u, v)`: where the vertical ray from
-/// the profile's centre leaves it, as the section statistics measure the
-/// crown height.
-fn crown(profile: &Profile) -> Point2 {
-    let c = profile_centre(profile);
-    let r = RadialDesign::new(profile, c).radius(std::f64::consts::FRAC_PI_2).unwrap_or(0.0);
-    Point2::new(c.x, c.y + r)
-}
-
-/// True deformation at the crown against the measured one: the mean deviation
-/// of the section's points in the sector over the crown (±10°).
-fn truth_comparison(
-    truth: &Truth,
-    sections: &[section::Section],
-    rendered: &[super::section::SectionOutput],
-    profiles: &ProfileTable,
-) -> anyhow::Result<Vec<TruthRow>> {
-    sections
-        .iter()
-        .zip(rendered)
-        .map(|(sec, r)| {
-            let profile = profiles.at(sec.station());
-            let expected = truth.deformation_at(&profile, sec.station(), &crown(&profile))?;
-            let recovered = r
-                .stats
-                .sectors
-                .iter()
-                .filter(|x| x.from_deg >= 80.0 - 1e-9 && x.to_deg <= 100.0 + 1e-9)
-                .filter_map(|x| x.mean.map(|m| (m, x.count)))
-                .fold((0.0, 0usize), |(s, n), (m, c)| (s + m * c as Real, n + c));
-            let recovered = if recovered.1 > 0 { recovered.0 / recovered.1 as Real } else { f64::NAN };
-            Ok(TruthRow { station: sec.station(), true_deformation: expected, recovered })
-        })
-        .collect()
-}
-
-/// How far the recovered scan→BIM transform puts points of the lining from
-/// where the true one does, over the whole tunnel (every 5 m, around the
-/// intrados), against the RMS predicted from the pick noise σ and the pairs'
-/// geometry by first-order propagation of the rigid fit: with `xᵢ` the BIM
-/// pair points about their centroid `c`, the translation error has variance
-/// `σ²/n` per axis and the rotation error covariance `σ² J⁻¹`,
-/// `J = Σ (|xᵢ|² I − xᵢxᵢᵀ)`, so at `q` (`r = q − c`)
-/// `E|δ|² = 3σ²/n + σ² tr(J⁻¹ (|r|² I − r rᵀ))`.
-struct RegistrationError {
-    max: Real,
-    rms: Real,
-    predicted_rms: Real,
-}
-
-fn registration_error(
-    alignment: &Alignment,
-    profiles: &ProfileTable,
-    truth: &Truth,
-    recovered: &Transform,
-    pairs: &[registration::ControlPair],
-) -> anyhow::Result<RegistrationError> {
-    let n = pairs.len() as Real;
-    let centroid = pairs.iter().fold(Point3::origin().coords, |acc, p| acc + p.bim.coords) / n;
-    let inertia = pairs.iter().fold(Matrix3::zeros(), |acc, p| {
-        let x = p.bim.coords - centroid;
-        acc + Matrix3::identity() * x.norm_squared() - x * x.transpose()
-    });
-    let j_inv = inertia.try_inverse().context("the control pairs are collinear: no rotation error bound")?;
-    let sigma2 = truth.pick_noise * truth.pick_noise;
-    let back = truth.transform()?.inverse();
-    let (mut max, mut sum, mut predicted, mut count) = (0.0_f64, 0.0, 0.0, 0usize);
-    let mut s = alignment.start();
-    while s <= alignment.end() {
-        let frame = alignment.frame(s, Plane::Normal)?;
-        for q in profiles.at(s).intrados().points(0.05) {
-            let bim = frame.to_world(q.x, q.y);
-            let err = (recovered.apply(&back.apply(&bim)) - bim).norm();
-            max = max.max(err);
-            sum += err * err;
-            let r = bim.coords - centroid;
-            predicted += sigma2 * (3.0 / n + (j_inv * (Matrix3::identity() * r.norm_squared() - r * r.transpose())).trace());
-            count += 1;
-        }
-        s += 5.0;
-    }
-    let count = count.max(1) as Real;
-    Ok(RegistrationError { max, rms: (sum / count).sqrt(), predicted_rms: (predicted / count).sqrt() })
-}
-
 fn report_input(
     inp: &Inputs,
     reg: &Registration,
@@ -416,7 +368,7 @@ fn report_input(
     rendered: &[super::section::SectionOutput],
     truth: Option<&[TruthRow]>,
     error: Option<(&RegistrationError, &RegistrationError)>,
-    deviation: &section::DeviationSummary,
+    deviation: &DeviationSummary,
 ) -> anyhow::Result<ReportInput> {
     let p = &inp.project;
     let crown_height = crown(&inp.profiles.at(inp.alignment.start())).y;

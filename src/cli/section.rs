@@ -10,7 +10,8 @@ use tunnelscan::alignment::Plane;
 use tunnelscan::io;
 use tunnelscan::math::Point2;
 use tunnelscan::model::{sweep, SweepOptions};
-use tunnelscan::section::{self, cut_las, deviation_pass, DeviationOptions, Polyline2, SliceOptions, StatsOptions};
+use tunnelscan::scan::{self, Stages};
+use tunnelscan::section::{self, Deviator, Polyline2, SectionCutter, SliceOptions, StationList, StatsOptions};
 use tunnelscan::svg::{section_drawing, SectionLayers};
 use tunnelscan::terrain::Terrain;
 
@@ -38,9 +39,10 @@ pub struct SectionArgs {
     #[arg(long, value_name = "S.las")]
     scan: PathBuf,
     /// Stations of the sections, comma-separated metres.
-    #[arg(long, value_name = "S1,S2,..", allow_hyphen_values = true, conflicts_with = "every", required_unless_present = "every")]
+    #[arg(long, value_name = "S1,S2,..", allow_hyphen_values = true, required_unless_present = "every")]
     at: Option<String>,
-    /// A section every this many metres (from --from to --to).
+    /// A section every this many metres (from --from to --to). Stations must
+    /// lie within the alignment; --at and --every may be combined.
     #[arg(long, value_name = "M")]
     every: Option<f64>,
     /// First station with --every (default: the alignment's start).
@@ -134,22 +136,12 @@ pub(super) fn progress_bar(scan: &Path, quiet: bool) -> anyhow::Result<indicatif
     Ok(bar)
 }
 
-fn parse_stations(a: &SectionArgs, start: f64, end: f64) -> anyhow::Result<Vec<f64>> {
-    if let Some(list) = &a.at {
-        return list
-            .split(',')
-            .map(|s| {
-                s.trim().parse::<f64>().ok().filter(|v| v.is_finite()).with_context(|| format!("--at `{list}`: `{s}` is not a finite station"))
-            })
-            .collect();
-    }
-    let every = a.every.context("give --at or --every")?;
-    anyhow::ensure!(every.is_finite() && every > 0.0, "--every {every}: must be > 0 metres");
-    let (from, to) = (a.from.unwrap_or(start), a.to.unwrap_or(end));
-    anyhow::ensure!(from.is_finite() && to.is_finite() && from <= to, "--from {from} --to {to}: need from ≤ to");
-    let n = ((to - from) / every + 1e-9).floor() as usize + 1;
-    anyhow::ensure!(n <= 1_000_000, "--every {every} gives {n} sections; at most 1 000 000");
-    Ok((0..n).map(|k| from + k as f64 * every).collect())
+fn station_list(a: &SectionArgs) -> anyhow::Result<StationList> {
+    let at = match &a.at {
+        Some(text) => StationList::parse_at(text).context("--at")?,
+        None => Vec::new(),
+    };
+    Ok(StationList { at, every: a.every, from: a.from, to: a.to })
 }
 
 fn station_name(s: f64) -> String {
@@ -257,14 +249,11 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     let alignment = io::piles::read_alignment(&a.piles)?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let plane: Plane = a.plane.parse()?;
-    let stations = parse_stations(&a, alignment.start(), alignment.end())?;
+    let stations = station_list(&a)?.resolve(alignment.start(), alignment.end()).context("the section stations")?;
     let slice = SliceOptions { plane, thickness: a.thickness, extent: a.extent };
-    slice.validate()?;
+    let cutter = SectionCutter::new(&alignment, &stations, &slice)?;
     let stats_opts = StatsOptions { band: a.band, sector_deg: a.sector, ..StatsOptions::default() };
     stats_opts.validate()?;
-    for &s in &stations {
-        alignment.frame(s, plane)?;
-    }
     let bim = match &a.model {
         Some(p) => Bim::Mesh(io::mesh::read_mesh(p)?),
         None => Bim::Swept(sweep(&alignment, &profiles, &SweepOptions { unit_length: a.unit_length, ..SweepOptions::default() })?),
@@ -275,8 +264,10 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     };
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let bar = progress_bar(&a.scan, a.quiet)?;
-    let sections = cut_las(&alignment, &profiles, &stations, &slice, &a.scan, &|n| bar.set_position(n))?;
+    let pass = scan::run(&a.scan, &Stages { sections: Some(&cutter), ..Stages::default() }, None, &|n| bar.set_position(n))
+        .with_context(|| format!("cutting sections from {}", a.scan.display()))?;
     bar.finish_and_clear();
+    let sections = cutter.sections(pass.slabs.unwrap_or_else(|| cutter.buckets()), &profiles);
     let render = SectionRender {
         bim: &bim,
         terrain: terrain.as_ref(),
@@ -296,10 +287,11 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
 pub fn deviation(a: DeviationArgs) -> anyhow::Result<()> {
     let alignment = io::piles::read_alignment(&a.piles)?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
-    let opts = DeviationOptions { plane: a.plane.parse()?, max_distance: a.max_distance, band: a.band };
+    let deviator = Deviator::new(&alignment, &profiles, a.plane.parse()?).with_max_distance(a.max_distance)?;
     let bar = progress_bar(&a.scan, a.quiet)?;
-    let summary = deviation_pass(&alignment, &profiles, &a.scan, &a.out, &opts, &|n| bar.set_position(n))
+    let stages = Stages { deviation: Some(&deviator), band: a.band, ..Stages::default() };
+    let pass = scan::run(&a.scan, &stages, Some(&a.out), &|n| bar.set_position(n))
         .with_context(|| format!("deviation of {}", a.scan.display()))?;
     bar.finish_and_clear();
-    super::print_json(&serde_json::to_value(summary)?)
+    super::print_json(&serde_json::to_value(pass.deviation)?)
 }

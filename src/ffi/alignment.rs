@@ -58,10 +58,10 @@ pub struct tunnelscan_frame {
 pub struct tunnelscan_location {
     /// The station whose section plane holds the point.
     pub station: f64,
-    /// Lateral offset `u`, positive left, metres.
-    pub lateral: f64,
-    /// Vertical offset `v` in the section plane, metres.
-    pub vertical: f64,
+    /// Lateral coordinate `u`, positive left, metres.
+    pub u: f64,
+    /// Up coordinate `v` in the section plane, metres.
+    pub v: f64,
     /// Distance from `C(station)`, metres.
     pub distance: f64,
 }
@@ -194,9 +194,9 @@ fn locate_all(a: &Alignment, points: &[Point3], plane: Plane, out: &mut [tunnels
             Ok(l) => {
                 hint = Some(l.station);
                 located += 1;
-                tunnelscan_location { station: l.station, lateral: l.lateral, vertical: l.vertical, distance: l.distance }
+                tunnelscan_location { station: l.station, u: l.lateral, v: l.vertical, distance: l.distance }
             }
-            Err(_) => tunnelscan_location { station: f64::NAN, lateral: f64::NAN, vertical: f64::NAN, distance: f64::NAN },
+            Err(_) => tunnelscan_location { station: f64::NAN, u: f64::NAN, v: f64::NAN, distance: f64::NAN },
         };
     }
     located

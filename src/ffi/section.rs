@@ -1,22 +1,26 @@
 //! C ABI of per-point results: the deviation of every scan point from the
-//! design (station, lateral, vertical, deviation), and the section slab at a
-//! station (indices and section coordinates of the points it holds).
+//! design (station, `u`, `v`, deviation), the section slab at a station
+//! (indices and section coordinates of the points it holds), and the routing
+//! of points to the slabs of many stations at once.
 //!
-//! Both are glue over [`crate::section`]: the per-point pass over
-//! [`Deviator`] (warm-started locate, run in parallel over chunks of 16384
-//! points), the slab over [`slab_points`] (a point is in the slab at
-//! `s` when `|w| ≤ thickness/2` and `√(u² + v²) ≤ extent`; DESIGN.md, "What a
-//! section holds").
+//! All are glue over [`crate::section`]: the per-point pass over
+//! [`Deviator`] (warm-started locate; a batch call runs in parallel over
+//! chunks of 16384 points, a `tunnelscan_deviator` handle keeps the warm
+//! start between calls for one-point-at-a-time callers such as PDAL's stream
+//! mode), the slab over [`slab_points`] and the routing over
+//! [`SectionCutter`] (a point is in the slab at `s` when `|w| ≤ thickness/2`
+//! and `√(u² + v²) ≤ extent`; DESIGN.md, "What a section holds"), stations
+//! from a [`StationList`].
 
 use super::{
     boundary, copy_to_buffer, free_box, null, read_points, to_boxed_ptr, try_ref, write_out, Castable, Coord,
     Failure, FfiResult, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status,
 };
 use super::alignment::plane_arg;
-use crate::alignment::{Alignment, LocateOptions, Plane};
+use crate::alignment::Alignment;
 use crate::math::{Point2, Point3};
 use crate::profile::ProfileTable;
-use crate::section::{slab_points, Design, Deviator, PointResult};
+use crate::section::{slab_points, Design, Deviator, PointResult, SectionCutter, SliceOptions, StationList};
 use rayon::prelude::*;
 
 /// Where a scan point sits against the design. All four fields are NaN for a
@@ -27,13 +31,15 @@ use rayon::prelude::*;
 pub struct tunnelscan_point_deviation {
     /// The station whose section plane holds the point, metres of chainage.
     pub station: f64,
-    /// Lateral coordinate `u`, positive left of increasing station, metres.
-    pub lateral: f64,
-    /// Vertical coordinate `v` in the section plane, metres above the road
-    /// centreline point `C(station)`.
-    pub vertical: f64,
+    /// Lateral coordinate `u`, positive left of increasing station, metres
+    /// (the LAS/PDAL dimension `Lateral`).
+    pub u: f64,
+    /// Up coordinate `v` in the section plane, metres above the road
+    /// centreline point `C(station)` (the LAS/PDAL dimension `Vertical`).
+    pub v: f64,
     /// Signed distance from the design intrados at that station, metres:
-    /// positive outside (overbreak), negative inside (underbreak, intrusion).
+    /// positive outside (overbreak), negative inside (underbreak, intrusion);
+    /// NaN when no profile was given.
     pub deviation: f64,
 }
 
@@ -90,7 +96,7 @@ impl Castable for tunnelscan_slab {
 
 impl From<&PointResult> for tunnelscan_point_deviation {
     fn from(r: &PointResult) -> Self {
-        tunnelscan_point_deviation { station: r.station, lateral: r.lateral, vertical: r.vertical, deviation: r.deviation }
+        tunnelscan_point_deviation { station: r.station, u: r.lateral, v: r.vertical, deviation: r.deviation }
     }
 }
 
@@ -105,50 +111,32 @@ fn deviate_chunk(deviator: &Deviator, points: &[Point3], out: &mut [tunnelscan_p
 }
 
 /// Writes the result of each of `points` into `out` (same length); returns
-/// the number flagged. A short batch is located by the bracketing solver
-/// (warm-started from the previous point), a longer one by a [`Deviator`], in
-/// parallel over chunks of `chunk` points when it holds more than one; a
-/// single chunk runs on the calling thread.
-fn deviate_all(
-    a: &Alignment,
-    table: &ProfileTable,
-    plane: Plane,
-    points: &[Point3],
-    chunk: usize,
-    out: &mut [tunnelscan_point_deviation],
-) -> usize {
-    // Shorter batches skip the Deviator: building its warm-start locator costs
-    // O(piles), more than it saves on a few points (PDAL's streaming mode
-    // passes one point per call).
-    const WARM_MIN: usize = 64;
-    if points.len() < WARM_MIN {
-        let (design, opts) = (Design::new(table), LocateOptions::default());
-        let mut hint = None;
-        let mut flagged = 0;
-        for (p, o) in points.iter().zip(out.iter_mut()) {
-            *o = match a.locate_from(p, plane, hint, &opts) {
-                Ok(l) => {
-                    hint = Some(l.station);
-                    let deviation = design.deviation(l.station, &Point2::new(l.lateral, l.vertical));
-                    tunnelscan_point_deviation { station: l.station, lateral: l.lateral, vertical: l.vertical, deviation }
-                }
-                Err(_) => {
-                    flagged += 1;
-                    (&PointResult::FLAGGED).into()
-                }
-            };
-        }
-        return flagged;
-    }
-    let deviator = Deviator::new(a, table, plane);
+/// the number flagged. In parallel over chunks of `chunk` points when there is
+/// more than one; a single chunk runs on the calling thread.
+fn deviate_all(deviator: &Deviator, points: &[Point3], chunk: usize, out: &mut [tunnelscan_point_deviation]) -> usize {
     if points.len() <= chunk {
-        return deviate_chunk(&deviator, points, out, &mut Vec::new());
+        return deviate_chunk(deviator, points, out, &mut Vec::new());
     }
     points
         .par_chunks(chunk)
         .zip(out.par_chunks_mut(chunk))
-        .map_init(Vec::new, |results, (p, o)| deviate_chunk(&deviator, p, o, results))
+        .map_init(Vec::new, |results, (p, o)| deviate_chunk(deviator, p, o, results))
         .sum()
+}
+
+/// The deviator of a profile handle that may be NULL (located only).
+unsafe fn deviator_of<'a>(
+    a: &'a Alignment,
+    profile: *const tunnelscan_profile,
+    plane: u32,
+    max_distance: f64,
+) -> Result<Deviator<'a>, Failure> {
+    let plane = plane_arg(plane)?;
+    let d = match profile.cast::<ProfileTable>().as_ref() {
+        Some(t) => Deviator::new(a, t, plane),
+        None => Deviator::owned(a.clone(), None, plane),
+    };
+    Ok(d.with_max_distance(max_distance)?)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -159,13 +147,13 @@ unsafe fn deviation_strided<T: Coord>(
     count: usize,
     stride: usize,
     plane: u32,
+    max_distance: f64,
     out: *mut tunnelscan_point_deviation,
     out_flagged: *mut usize,
 ) -> tunnelscan_status {
     boundary(|| {
         let a = try_ref(alignment, "alignment")?;
-        let t = try_ref(profile, "profile")?;
-        let plane = plane_arg(plane)?;
+        let deviator = deviator_of(a, profile, plane, max_distance)?;
         let points = read_points(xyz, count, stride, "xyz")?;
         if out.is_null() && count > 0 {
             return Err(null("out"));
@@ -176,7 +164,7 @@ unsafe fn deviation_strided<T: Coord>(
         // sequential pass.
         const CHUNK: usize = 16384;
         let mut results = vec![tunnelscan_point_deviation::default(); count];
-        let flagged = deviate_all(a, t, plane, &points, CHUNK, &mut results);
+        let flagged = deviate_all(&deviator, &points, CHUNK, &mut results);
         if count > 0 {
             std::ptr::copy_nonoverlapping(results.as_ptr(), out, count);
         }
@@ -190,15 +178,19 @@ unsafe fn deviation_strided<T: Coord>(
 /// The station, section coordinates and deviation from the design intrados of
 /// `count` scan points (`double x, y, z` at the start of each `stride`-byte
 /// record, 0 = packed) into `out[count]`, using the cutting `plane` (a
-/// `tunnelscan_plane`). Points that cannot be located get NaN in all four
-/// fields and are counted in `*out_flagged` (may be NULL). The results do not
-/// depend on the order of the points (to 1e-9 m), but scan order is fastest:
-/// each point's search starts from the previous point's station. Batches of
-/// more than 16384 points are processed in parallel.
+/// `tunnelscan_plane`). `profile` may be NULL: points are then located only
+/// (deviation NaN). Points that cannot be located, and points farther than
+/// `max_distance` metres from `C(station)` (`INFINITY`: no limit; must be
+/// > 0), get NaN in all four fields and are counted in `*out_flagged` (may be
+/// NULL). The results do not depend on the order of the points (to 1e-9 m),
+/// but scan order is fastest: each point's search starts from the previous
+/// point's station. Batches of more than 16384 points are processed in
+/// parallel. For one point at a time, use a `tunnelscan_deviator`.
 ///
 /// # Safety
 /// `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.
 #[no_mangle]
+#[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn tunnelscan_deviation_d(
     alignment: *const tunnelscan_alignment,
     profile: *const tunnelscan_profile,
@@ -206,10 +198,11 @@ pub unsafe extern "C" fn tunnelscan_deviation_d(
     count: usize,
     stride: usize,
     plane: u32,
+    max_distance: f64,
     out: *mut tunnelscan_point_deviation,
     out_flagged: *mut usize,
 ) -> tunnelscan_status {
-    deviation_strided(alignment, profile, xyz, count, stride, plane, out, out_flagged)
+    deviation_strided(alignment, profile, xyz, count, stride, plane, max_distance, out, out_flagged)
 }
 
 /// As `tunnelscan_deviation_d` for `float` coordinates (e.g. PCL `PointXYZ`,
@@ -218,6 +211,7 @@ pub unsafe extern "C" fn tunnelscan_deviation_d(
 /// # Safety
 /// As `tunnelscan_deviation_d`.
 #[no_mangle]
+#[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn tunnelscan_deviation_f(
     alignment: *const tunnelscan_alignment,
     profile: *const tunnelscan_profile,
@@ -225,10 +219,332 @@ pub unsafe extern "C" fn tunnelscan_deviation_f(
     count: usize,
     stride: usize,
     plane: u32,
+    max_distance: f64,
     out: *mut tunnelscan_point_deviation,
     out_flagged: *mut usize,
 ) -> tunnelscan_status {
-    deviation_strided(alignment, profile, xyz, count, stride, plane, out, out_flagged)
+    deviation_strided(alignment, profile, xyz, count, stride, plane, max_distance, out, out_flagged)
+}
+
+/// A per-point locator and deviation cursor that keeps its warm start (the
+/// last located station) between calls, for callers that pass few points at
+/// a time (PDAL's stream mode, a PCL filter). Create with
+/// `tunnelscan_deviator_new`, use with `tunnelscan_deviator_run_d` /
+/// `_f` from one thread at a time, release with `tunnelscan_deviator_free`.
+pub struct tunnelscan_deviator {
+    _private: [u8; 0],
+}
+
+/// The Rust side of [`tunnelscan_deviator`].
+pub(crate) struct Cursor {
+    deviator: Deviator<'static>,
+    hint: Option<f64>,
+}
+
+impl Castable for tunnelscan_deviator {
+    type Rust = Cursor;
+}
+
+/// Creates a deviator over copies of `alignment` and `profile` (NULL: locate
+/// only, deviations NaN), the cutting `plane` and `max_distance` as in
+/// `tunnelscan_deviation_d`. The handles may be freed afterwards.
+///
+/// # Safety
+/// `alignment` and `profile` are NULL or live handles; `out` valid.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_deviator_new(
+    alignment: *const tunnelscan_alignment,
+    profile: *const tunnelscan_profile,
+    plane: u32,
+    max_distance: f64,
+    out: *mut *mut tunnelscan_deviator,
+) -> tunnelscan_status {
+    boundary(|| {
+        let a = try_ref(alignment, "alignment")?;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        let table = profile.cast::<ProfileTable>().as_ref();
+        let deviator = Deviator::owned(a.clone(), table, plane_arg(plane)?).with_max_distance(max_distance)?;
+        write_out(out, to_boxed_ptr::<tunnelscan_deviator>(Cursor { deviator, hint: None }));
+        Ok(())
+    })
+}
+
+unsafe fn cursor_run<T: Coord>(
+    cursor: *mut tunnelscan_deviator,
+    xyz: *const T,
+    count: usize,
+    stride: usize,
+    out: *mut tunnelscan_point_deviation,
+    out_flagged: *mut usize,
+) -> tunnelscan_status {
+    boundary(|| {
+        let c = cursor.cast::<Cursor>().as_mut().ok_or_else(|| null("deviator"))?;
+        let points = read_points(xyz, count, stride, "xyz")?;
+        if out.is_null() && count > 0 {
+            return Err(null("out"));
+        }
+        let mut flagged = 0;
+        for (k, p) in points.iter().enumerate() {
+            let r = c.deviator.next(p, &mut c.hint);
+            flagged += usize::from(!r.is_located());
+            write_out(out.add(k), (&r).into());
+        }
+        if !out_flagged.is_null() {
+            write_out(out_flagged, flagged);
+        }
+        Ok(())
+    })
+}
+
+/// As `tunnelscan_deviation_d`, on the calling thread, each point's search
+/// starting from the previous located point's station, also across calls.
+///
+/// # Safety
+/// `deviator` is a live handle not used by another thread during the call;
+/// `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_deviator_run_d(
+    deviator: *mut tunnelscan_deviator,
+    xyz: *const f64,
+    count: usize,
+    stride: usize,
+    out: *mut tunnelscan_point_deviation,
+    out_flagged: *mut usize,
+) -> tunnelscan_status {
+    cursor_run(deviator, xyz, count, stride, out, out_flagged)
+}
+
+/// As `tunnelscan_deviator_run_d` for `float` coordinates.
+///
+/// # Safety
+/// As `tunnelscan_deviator_run_d`.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_deviator_run_f(
+    deviator: *mut tunnelscan_deviator,
+    xyz: *const f32,
+    count: usize,
+    stride: usize,
+    out: *mut tunnelscan_point_deviation,
+    out_flagged: *mut usize,
+) -> tunnelscan_status {
+    cursor_run(deviator, xyz, count, stride, out, out_flagged)
+}
+
+/// Releases a deviator. NULL is ignored.
+///
+/// # Safety
+/// `deviator` is NULL or a live handle, not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_deviator_free(deviator: *mut tunnelscan_deviator) {
+    free_box(deviator);
+}
+
+/// Which stations to cut: `at_count` explicit stations at `at` (may be NULL
+/// when 0) and, when `every` > 0, a grid `from, from + every, … ≤ to`
+/// (`from`/`to` NaN: the alignment's ends). Stations outside the alignment
+/// (beyond 1e-6 m) are an error naming them; the result is sorted, with
+/// stations closer than 1 mm merged (the crate's `StationList`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct tunnelscan_station_list {
+    /// Explicit stations, metres (NULL when `at_count` is 0).
+    pub at: *const f64,
+    /// Number of explicit stations.
+    pub at_count: usize,
+    /// Grid spacing, metres; 0 for no grid.
+    pub every: f64,
+    /// First grid station, metres; NaN for the alignment's start.
+    pub from: f64,
+    /// Last grid station, metres; NaN for the alignment's end.
+    pub to: f64,
+}
+
+/// The slabs of many sections, for routing points to them in one call per
+/// batch. Create with `tunnelscan_cutter_new`, release with
+/// `tunnelscan_cutter_free`.
+pub struct tunnelscan_cutter {
+    _private: [u8; 0],
+}
+
+/// The Rust side of [`tunnelscan_cutter`].
+pub(crate) struct Cutter {
+    cutter: SectionCutter,
+    stations: Vec<f64>,
+    design: Design,
+}
+
+impl Castable for tunnelscan_cutter {
+    type Rust = Cutter;
+}
+
+/// Creates the slabs at the stations of `list`, `thickness` and `extent`
+/// metres and the cutting `plane` (as in `tunnelscan_slab_params`); `profile`
+/// may be NULL (deviations NaN). Sections are numbered 0, 1, … in increasing
+/// station (`tunnelscan_cutter_station`).
+///
+/// # Safety
+/// Handles NULL or live; `list` valid, its `at` valid for `at_count`
+/// doubles; `out` valid.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_cutter_new(
+    alignment: *const tunnelscan_alignment,
+    profile: *const tunnelscan_profile,
+    list: *const tunnelscan_station_list,
+    thickness: f64,
+    extent: f64,
+    plane: u32,
+    out: *mut *mut tunnelscan_cutter,
+) -> tunnelscan_status {
+    boundary(|| {
+        let a = try_ref(alignment, "alignment")?;
+        let list = list.as_ref().ok_or_else(|| null("list"))?;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        let at = if list.at_count == 0 {
+            Vec::new()
+        } else if list.at.is_null() {
+            return Err(null("list.at"));
+        } else {
+            std::slice::from_raw_parts(list.at, list.at_count).to_vec()
+        };
+        let stations = StationList {
+            at,
+            every: (list.every != 0.0).then_some(list.every),
+            from: (!list.from.is_nan()).then_some(list.from),
+            to: (!list.to.is_nan()).then_some(list.to),
+        }
+        .resolve(a.start(), a.end())?;
+        let opts = SliceOptions { plane: plane_arg(plane)?, thickness, extent };
+        let cutter = SectionCutter::new(a, &stations, &opts)?;
+        let design = profile.cast::<ProfileTable>().as_ref().map_or(Design::Absent, Design::new);
+        write_out(out, to_boxed_ptr::<tunnelscan_cutter>(Cutter { cutter, stations, design }));
+        Ok(())
+    })
+}
+
+/// The number of sections of `cutter` into `*out`.
+///
+/// # Safety
+/// `cutter` a live handle; `out` valid.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_cutter_count(cutter: *const tunnelscan_cutter, out: *mut usize) -> tunnelscan_status {
+    boundary(|| {
+        let c = try_ref(cutter, "cutter")?;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        write_out(out, c.stations.len());
+        Ok(())
+    })
+}
+
+/// The station of section `index` into `*out`.
+///
+/// # Safety
+/// `cutter` a live handle; `out` valid.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_cutter_station(
+    cutter: *const tunnelscan_cutter,
+    index: usize,
+    out: *mut f64,
+) -> tunnelscan_status {
+    boundary(|| {
+        let c = try_ref(cutter, "cutter")?;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        let s = c.stations.get(index).ok_or_else(|| {
+            super::invalid(format!("section index {index} is out of range: the cutter has {} sections", c.stations.len()))
+        })?;
+        write_out(out, *s);
+        Ok(())
+    })
+}
+
+unsafe fn route_strided<T: Coord>(
+    cutter: *const tunnelscan_cutter,
+    xyz: *const T,
+    count: usize,
+    stride: usize,
+    out_section: *mut i64,
+    out_points: *mut tunnelscan_section_point,
+) -> tunnelscan_status {
+    boundary(|| {
+        let c = try_ref(cutter, "cutter")?;
+        let points = read_points(xyz, count, stride, "xyz")?;
+        if count > 0 && (out_section.is_null() || out_points.is_null()) {
+            return Err(null(if out_section.is_null() { "out_section" } else { "out_points" }));
+        }
+        let mut buckets = c.cutter.buckets();
+        c.cutter.route(&points, 0, &mut buckets);
+        let mut section = vec![-1i64; count];
+        let none = tunnelscan_section_point { u: f64::NAN, v: f64::NAN, w: f64::NAN, deviation: f64::NAN };
+        let mut coords = vec![none; count];
+        // Sections are in increasing station; the first that holds a point wins.
+        for (k, pts) in buckets.points.iter().enumerate() {
+            for p in pts {
+                let i = p.index as usize;
+                if section[i] < 0 {
+                    section[i] = k as i64;
+                    let deviation = c.design.deviation(c.stations[k], &Point2::new(p.u, p.v));
+                    coords[i] = tunnelscan_section_point { u: p.u, v: p.v, w: p.w, deviation };
+                }
+            }
+        }
+        if count > 0 {
+            std::ptr::copy_nonoverlapping(section.as_ptr(), out_section, count);
+            std::ptr::copy_nonoverlapping(coords.as_ptr(), out_points, count);
+        }
+        Ok(())
+    })
+}
+
+/// Routes `count` points (`double x, y, z` at the start of each
+/// `stride`-byte record, 0 = packed) to the cutter's slabs: `out_section[i]`
+/// is the index of the lowest-station section whose slab holds point `i`, or
+/// -1, and `out_points[i]` its section coordinates there (NaN for -1).
+///
+/// # Safety
+/// `cutter` a live handle; `xyz` holds `count` records; both outputs hold
+/// `count` entries.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_cutter_route_d(
+    cutter: *const tunnelscan_cutter,
+    xyz: *const f64,
+    count: usize,
+    stride: usize,
+    out_section: *mut i64,
+    out_points: *mut tunnelscan_section_point,
+) -> tunnelscan_status {
+    route_strided(cutter, xyz, count, stride, out_section, out_points)
+}
+
+/// As `tunnelscan_cutter_route_d` for `float` coordinates.
+///
+/// # Safety
+/// As `tunnelscan_cutter_route_d`.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_cutter_route_f(
+    cutter: *const tunnelscan_cutter,
+    xyz: *const f32,
+    count: usize,
+    stride: usize,
+    out_section: *mut i64,
+    out_points: *mut tunnelscan_section_point,
+) -> tunnelscan_status {
+    route_strided(cutter, xyz, count, stride, out_section, out_points)
+}
+
+/// Releases a cutter. NULL is ignored.
+///
+/// # Safety
+/// `cutter` is NULL or a live handle, not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_cutter_free(cutter: *mut tunnelscan_cutter) {
+    free_box(cutter);
 }
 
 /// Cuts the slab described by `params` out of `points` ([`slab_points`]), with
@@ -237,8 +553,8 @@ pub unsafe extern "C" fn tunnelscan_deviation_f(
 fn cut_slab(a: &Alignment, table: Option<&ProfileTable>, params: &tunnelscan_slab_params, points: &[Point3]) -> Result<Slab, Failure> {
     let plane = plane_arg(params.plane)?;
     let kept = slab_points(a, params.station, plane, params.thickness, params.extent, points)?;
-    let design = table.map(|t| Design::from_profile(t.at(params.station)));
-    let deviation = |u, v| design.as_ref().map_or(f64::NAN, |d| d.deviation(params.station, &Point2::new(u, v)));
+    let design = table.map_or(Design::Absent, |t| Design::from_profile(t.at(params.station)));
+    let deviation = |u, v| design.deviation(params.station, &Point2::new(u, v));
     Ok(Slab {
         indices: kept.iter().map(|p| p.index as usize).collect(),
         points: kept.iter().map(|p| tunnelscan_section_point { u: p.u, v: p.v, w: p.w, deviation: deviation(p.u, p.v) }).collect(),
@@ -437,7 +753,7 @@ pub unsafe extern "C" fn tunnelscan_slab_free(slab: *mut tunnelscan_slab) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::alignment::Pile;
+    use crate::alignment::{Pile, Plane};
     use crate::profile::{ArchParams, Profile};
 
     /// Along +x: station = x, u = y, v = z.
@@ -515,7 +831,7 @@ mod tests {
         let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
         let points = [Point3::new(30.0, 4.2, 1.0), Point3::new(-5.0, 0.0, 0.0), Point3::new(f64::NAN, 0.0, 0.0)];
         let mut out = [tunnelscan_point_deviation::default(); 3];
-        assert_eq!(deviate_all(&a, &table, Plane::Normal, &points, 16384, &mut out), 2);
+        assert_eq!(deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 16384, &mut out), 2);
         assert!((out[0].station - 30.0).abs() < 1e-9 && (out[0].deviation - 0.2).abs() < 1e-9);
         assert!(out[1].deviation.is_nan() && out[2].station.is_nan());
     }
@@ -537,14 +853,14 @@ mod tests {
             for (range, chunk) in [(0..n, n), (0..n, 1000), (0..n, 37), (5000..5010, 16384), (5000..5064, 16384), (n - 70..n, 16384)] {
                 let mut out = vec![tunnelscan_point_deviation::default(); range.len()];
                 let expected = &cold[range.clone()];
-                let flagged = deviate_all(&a, &table, plane, &points[range.clone()], chunk, &mut out);
+                let flagged = deviate_all(&Deviator::new(&a, &table, plane), &points[range.clone()], chunk, &mut out);
                 assert_eq!(flagged, expected.iter().filter(|c| c.is_none()).count());
                 for (i, (o, c)) in out.iter().zip(expected).enumerate() {
                     match c {
-                        None => assert!(o.station.is_nan() && o.lateral.is_nan() && o.vertical.is_nan() && o.deviation.is_nan()),
+                        None => assert!(o.station.is_nan() && o.u.is_nan() && o.v.is_nan() && o.deviation.is_nan()),
                         Some((s, u, v)) => {
                             let d = table.at(*s).deviation(&Point2::new(*u, *v));
-                            let err = [o.station - s, o.lateral - u, o.vertical - v, o.deviation - d];
+                            let err = [o.station - s, o.u - u, o.v - v, o.deviation - d];
                             assert!(err.iter().all(|e| e.abs() <= 1e-9), "point {i} of {range:?}, chunk {chunk}: {err:?}");
                         }
                     }
@@ -553,10 +869,10 @@ mod tests {
         }
         // Reversed order: the same answers, point by point.
         let mut forward = vec![tunnelscan_point_deviation::default(); n];
-        deviate_all(&a, &table, Plane::Normal, &points, 500, &mut forward);
+        deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 500, &mut forward);
         points.reverse();
         let mut out = vec![tunnelscan_point_deviation::default(); n];
-        deviate_all(&a, &table, Plane::Normal, &points, 500, &mut out);
+        deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 500, &mut out);
         for (f, r) in forward.iter().zip(out.iter().rev()) {
             assert!(f.station.is_nan() && r.station.is_nan() || (f.station - r.station).abs() <= 1e-9);
         }

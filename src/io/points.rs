@@ -47,6 +47,8 @@ pub struct RawLasReader {
     path: PathBuf,
     record_len: usize,
     remaining: u64,
+    data_start: u64,
+    bytes_read: u64,
     scale: [Real; 3],
     offset: [Real; 3],
 }
@@ -85,6 +87,8 @@ impl RawLasReader {
             path: path.to_path_buf(),
             record_len,
             remaining: n,
+            data_start: start,
+            bytes_read: start,
             scale: [t.x.scale, t.y.scale, t.z.scale],
             offset: [t.x.offset, t.y.offset, t.z.offset],
             header,
@@ -116,7 +120,33 @@ impl RawLasReader {
         buf.resize(n * self.record_len, 0);
         self.file.read_exact(buf).map_err(|e| Error::io(&self.path, e))?;
         self.remaining -= n as u64;
+        self.bytes_read += buf.len() as u64;
         Ok(n)
+    }
+
+    /// Reads the `i`-th record (0-based) into `buf` without moving the chunk
+    /// position: for strided samples of a file.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] past the last record; [`Error::Io`].
+    pub fn read_record_at(&mut self, i: u64, buf: &mut [u8]) -> Result<()> {
+        use std::io::SeekFrom;
+        let n = self.header.number_of_points();
+        if i >= n || buf.len() != self.record_len {
+            return Err(Error::invalid("record index", i, format!("the file has {n} records of {} bytes", self.record_len)));
+        }
+        let resume = self.file.stream_position().map_err(|e| Error::io(&self.path, e))?;
+        self.file.seek(SeekFrom::Start(self.data_start + i * self.record_len as u64)).map_err(|e| Error::io(&self.path, e))?;
+        self.file.read_exact(buf).map_err(|e| Error::io(&self.path, e))?;
+        self.file.seek(SeekFrom::Start(resume)).map_err(|e| Error::io(&self.path, e))?;
+        self.bytes_read += buf.len() as u64;
+        Ok(())
+    }
+
+    /// Bytes read from the file so far: the header and VLRs (counted as the
+    /// offset to the point data) and every record read.
+    pub fn bytes_read(&self) -> u64 {
+        self.bytes_read
     }
 
     /// A decoder of world `x, y, z` from this file's records.
@@ -134,6 +164,16 @@ pub struct XyzDecoder {
 }
 
 impl XyzDecoder {
+    /// The decoder of records in `header`'s (uncompressed) point format.
+    pub fn for_header(header: &las::Header) -> XyzDecoder {
+        let t = header.transforms();
+        XyzDecoder {
+            scale: [t.x.scale, t.y.scale, t.z.scale],
+            offset: [t.x.offset, t.y.offset, t.z.offset],
+            record_len: usize::from(header.point_format().len()),
+        }
+    }
+
     /// Bytes per record.
     pub fn record_len(&self) -> usize {
         self.record_len
@@ -325,6 +365,8 @@ mod tests {
         if p.exists() {
             Some(p)
         } else {
+            // Under CI (.ci/test sets TUNNELSCAN_TEST_DATA=required) nothing skips.
+            assert!(std::env::var("TUNNELSCAN_TEST_DATA").map_or(true, |v| v != "required"), "{} not found", p.display());
             eprintln!("skipping: {} not found", p.display());
             None
         }

@@ -72,8 +72,8 @@ static void test_alignment(const char *dir) {
     CHECK_OK(tunnelscan_alignment_locate_d(from_csv, p, 1, 0, TUNNELSCAN_PLANE_NORMAL, &loc, &located));
     CHECK(located == 1);
     CHECK_NEAR(loc.station, 37.25, 1e-9);
-    CHECK_NEAR(loc.lateral, 2.0, 1e-9);
-    CHECK_NEAR(loc.vertical, 3.0, 1e-9);
+    CHECK_NEAR(loc.u, 2.0, 1e-9);
+    CHECK_NEAR(loc.v, 3.0, 1e-9);
     CHECK_NEAR(loc.distance, sqrt(13.0), 1e-9);
   }
   tunnelscan_alignment_free(from_csv);
@@ -88,13 +88,13 @@ static void test_alignment(const char *dir) {
     CHECK_OK(tunnelscan_alignment_locate_d(a, &recs[0][0], 3, sizeof recs[0], TUNNELSCAN_PLANE_VERTICAL, loc, &located));
     CHECK(located == 2);
     CHECK_NEAR(loc[0].station, 10.0, 1e-9);
-    CHECK_NEAR(loc[0].lateral, -1.0, 1e-9);
-    CHECK(isnan(loc[1].station) && isnan(loc[1].lateral) && isnan(loc[1].distance));
+    CHECK_NEAR(loc[0].u, -1.0, 1e-9);
+    CHECK(isnan(loc[1].station) && isnan(loc[1].u) && isnan(loc[1].distance));
     CHECK_NEAR(loc[2].station, 90.0, 1e-9);
-    CHECK_NEAR(loc[2].vertical, 4.0, 1e-9);
+    CHECK_NEAR(loc[2].v, 4.0, 1e-9);
     CHECK_OK(tunnelscan_alignment_locate_f(a, &frecs[0][0], 2, sizeof frecs[0], TUNNELSCAN_PLANE_NORMAL, loc, NULL));
     CHECK_NEAR(loc[1].station, 90.0, 1e-6);
-    CHECK_NEAR(loc[1].lateral, 0.5, 1e-6);
+    CHECK_NEAR(loc[1].u, 0.5, 1e-6);
     /* An empty batch is fine, with NULL arrays. */
     CHECK_OK(tunnelscan_alignment_locate_d(a, NULL, 0, 0, TUNNELSCAN_PLANE_NORMAL, NULL, &located));
     CHECK(located == 0);
@@ -411,11 +411,11 @@ static void test_deviation_and_slab(void) {
   arch_point(-0.25, 120.0, &u, &v);
   pts[1][0] = 20.5, pts[1][1] = u, pts[1][2] = v;
   pts[2][0] = 130.0, pts[2][1] = 0.0, pts[2][2] = 1.0;
-  CHECK_OK(tunnelscan_deviation_d(a, p, &pts[0][0], 3, 0, TUNNELSCAN_PLANE_NORMAL, dev, &flagged));
+  CHECK_OK(tunnelscan_deviation_d(a, p, &pts[0][0], 3, 0, TUNNELSCAN_PLANE_NORMAL, INFINITY, dev, &flagged));
   CHECK(flagged == 1);
   CHECK_NEAR(dev[0].station, 20.0, 1e-9);
-  CHECK_NEAR(dev[0].lateral, pts[0][1], 1e-9);
-  CHECK_NEAR(dev[0].vertical, pts[0][2], 1e-9);
+  CHECK_NEAR(dev[0].u, pts[0][1], 1e-9);
+  CHECK_NEAR(dev[0].v, pts[0][2], 1e-9);
   CHECK_NEAR(dev[0].deviation, 0.1, 1e-9);
   CHECK_NEAR(dev[1].station, 20.5, 1e-9);
   CHECK_NEAR(dev[1].deviation, -0.25, 1e-9);
@@ -423,8 +423,34 @@ static void test_deviation_and_slab(void) {
   for (i = 0; i < 2; i++) {
     fpts[i][0] = (float)pts[i][0], fpts[i][1] = (float)pts[i][1], fpts[i][2] = (float)pts[i][2], fpts[i][3] = 0.0f;
   }
-  CHECK_OK(tunnelscan_deviation_f(a, p, &fpts[0][0], 2, sizeof fpts[0], TUNNELSCAN_PLANE_VERTICAL, dev, NULL));
+  CHECK_OK(tunnelscan_deviation_f(a, p, &fpts[0][0], 2, sizeof fpts[0], TUNNELSCAN_PLANE_VERTICAL, INFINITY, dev, NULL));
   CHECK_NEAR(dev[0].deviation, 0.1, 1e-5);
+
+  /* Without a profile points are located only; max_distance flags the far ones
+   * (the first point is 5.51 m from C(20), the second 5.16 m from C(20.5)). */
+  CHECK_OK(tunnelscan_deviation_d(a, NULL, &pts[0][0], 3, 0, TUNNELSCAN_PLANE_NORMAL, 5.3, dev, &flagged));
+  CHECK(flagged == 2);
+  CHECK(isnan(dev[0].station) && isnan(dev[2].station));
+  CHECK_NEAR(dev[1].station, 20.5, 1e-9);
+  CHECK(isnan(dev[1].deviation));
+
+  /* The deviator cursor, one point per call (PDAL's stream mode), equals the batch. */
+  {
+    tunnelscan_deviator *cur = NULL;
+    tunnelscan_point_deviation one;
+    CHECK_OK(tunnelscan_deviator_new(a, p, TUNNELSCAN_PLANE_NORMAL, INFINITY, &cur));
+    CHECK_OK(tunnelscan_deviation_d(a, p, &pts[0][0], 3, 0, TUNNELSCAN_PLANE_NORMAL, INFINITY, dev, NULL));
+    for (i = 0; i < 3; i++) {
+      size_t f = 7;
+      CHECK_OK(tunnelscan_deviator_run_d(cur, &pts[i][0], 1, 0, &one, &f));
+      CHECK(f == (i == 2 ? 1u : 0u));
+      CHECK(i == 2 ? isnan(one.station) : fabs(one.deviation - dev[i].deviation) < 1e-12);
+    }
+    CHECK(tunnelscan_deviator_new(a, p, TUNNELSCAN_PLANE_NORMAL, -1.0, &cur) == TUNNELSCAN_STATUS_INVALID_PARAMETER);
+    CHECK(tunnelscan_deviator_run_d(NULL, &pts[0][0], 1, 0, &one, NULL) == TUNNELSCAN_STATUS_NULL_ARGUMENT);
+    tunnelscan_deviator_free(cur);
+    tunnelscan_deviator_free(NULL);
+  }
 
   /* Slab at station 40, 0.25 m thick (|w| <= 0.125), 10 m extent. */
   arch_point(0.1, 60.0, &u, &v);
@@ -498,10 +524,12 @@ static void test_deviation_and_slab(void) {
   CHECK(tunnelscan_slab_extract_d(a, p, &params, &pts[0][0], 6, 0, idx, sp, 8, NULL) == TUNNELSCAN_STATUS_NULL_ARGUMENT);
   CHECK(tunnelscan_slab_get(NULL, &sidx, &spts, &n) == TUNNELSCAN_STATUS_NULL_ARGUMENT);
   CHECK(bad == NULL);
-  CHECK(tunnelscan_deviation_d(a, NULL, &pts[0][0], 1, 0, TUNNELSCAN_PLANE_NORMAL, dev, NULL) == TUNNELSCAN_STATUS_NULL_ARGUMENT);
-  CHECK(tunnelscan_deviation_d(a, p, &pts[0][0], 1, 0, 9u, dev, NULL) == TUNNELSCAN_STATUS_INVALID_PARAMETER);
-  CHECK(tunnelscan_deviation_f(a, p, &fpts[0][0], 1, 4, TUNNELSCAN_PLANE_NORMAL, dev, NULL) == TUNNELSCAN_STATUS_INVALID_PARAMETER);
-  CHECK(tunnelscan_deviation_f(a, p, &fpts[0][0], 1, 0, TUNNELSCAN_PLANE_NORMAL, NULL, NULL) == TUNNELSCAN_STATUS_NULL_ARGUMENT);
+  CHECK(tunnelscan_deviation_d(NULL, p, &pts[0][0], 1, 0, TUNNELSCAN_PLANE_NORMAL, INFINITY, dev, NULL) == TUNNELSCAN_STATUS_NULL_ARGUMENT);
+  CHECK(tunnelscan_deviation_d(a, p, &pts[0][0], 1, 0, 9u, INFINITY, dev, NULL) == TUNNELSCAN_STATUS_INVALID_PARAMETER);
+  CHECK(tunnelscan_deviation_d(a, p, &pts[0][0], 1, 0, TUNNELSCAN_PLANE_NORMAL, 0.0, dev, NULL) == TUNNELSCAN_STATUS_INVALID_PARAMETER);
+  CHECK(tunnelscan_deviation_d(a, p, &pts[0][0], 1, 0, TUNNELSCAN_PLANE_NORMAL, NAN, dev, NULL) == TUNNELSCAN_STATUS_INVALID_PARAMETER);
+  CHECK(tunnelscan_deviation_f(a, p, &fpts[0][0], 1, 4, TUNNELSCAN_PLANE_NORMAL, INFINITY, dev, NULL) == TUNNELSCAN_STATUS_INVALID_PARAMETER);
+  CHECK(tunnelscan_deviation_f(a, p, &fpts[0][0], 1, 0, TUNNELSCAN_PLANE_NORMAL, INFINITY, NULL, NULL) == TUNNELSCAN_STATUS_NULL_ARGUMENT);
   tunnelscan_slab_free(NULL);
   tunnelscan_profile_free(p);
   tunnelscan_alignment_free(a);

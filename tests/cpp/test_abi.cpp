@@ -133,7 +133,7 @@ void test_points() {
   std::vector<tunnelscan_point_deviation> dev(cloud.size());
   std::size_t flagged = 1;
   CHECK_OK(tunnelscan_deviation_f(a.get(), p.get(), &cloud[0].x, cloud.size(), sizeof(PointXYZ), TUNNELSCAN_PLANE_NORMAL,
-                                  dev.data(), &flagged));
+                                  INFINITY, dev.data(), &flagged));
   CHECK(flagged == 0);
   for (const auto &d : dev) CHECK_NEAR(d.deviation, 0.1, 1e-5);
 
@@ -141,8 +141,8 @@ void test_points() {
   for (const auto &q : cloud) dcloud.push_back({double(q.x), double(q.y), double(q.z)});
   CHECK_OK(tunnelscan_alignment_locate_d(a.get(), dcloud[0].data(), dcloud.size(), 0, TUNNELSCAN_PLANE_NORMAL, loc.data(),
                                          nullptr));
-  CHECK_OK(tunnelscan_deviation_d(a.get(), p.get(), dcloud[0].data(), dcloud.size(), 0, TUNNELSCAN_PLANE_NORMAL, dev.data(),
-                                  nullptr));
+  CHECK_OK(tunnelscan_deviation_d(a.get(), p.get(), dcloud[0].data(), dcloud.size(), 0, TUNNELSCAN_PLANE_NORMAL, INFINITY,
+                                  dev.data(), nullptr));
   for (std::size_t i = 0; i < dev.size(); ++i) {
     std::array<double, 2> uv{dcloud[i][1], dcloud[i][2]};
     double d = 0;

@@ -1,6 +1,7 @@
 // Where is a scan point? Station, offsets and deviation from the design.
 #include <tunnelscan.h>
 
+#include <cmath>
 #include <cstdio>
 
 int main() {
@@ -16,8 +17,8 @@ int main() {
   }
   const double point[3] = {25.0, 0.0, 1.56 + 4.1};  // 0.1 m above the crown
   tunnelscan_point_deviation d;
-  tunnelscan_deviation_d(alignment, profile, point, 1, 0, TUNNELSCAN_PLANE_NORMAL, &d, nullptr);
-  std::printf("station %.3f u %.3f v %.3f deviation %+.3f\n", d.station, d.lateral, d.vertical, d.deviation);
+  tunnelscan_deviation_d(alignment, profile, point, 1, 0, TUNNELSCAN_PLANE_NORMAL, INFINITY, &d, nullptr);
+  std::printf("station %.3f u %.3f v %.3f deviation %+.3f\n", d.station, d.u, d.v, d.deviation);
   tunnelscan_profile_free(profile);
   tunnelscan_alignment_free(alignment);
   return d.deviation > 0.0999 && d.deviation < 0.1001 ? 0 : 1;

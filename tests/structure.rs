@@ -1,0 +1,52 @@
+//! The layering rule of the crate (README "Layout", DESIGN.md): the geometry
+//! core — `alignment`, `profile`, `model`, `registration`, `section`,
+//! `terrain` — reads no files. It may not name `crate::io` (or reach it
+//! through `super::`), nor the file-reading scan pass, nor `std::fs`; files
+//! come in and go out through `io`, `scan` and the front ends.
+
+use std::path::{Path, PathBuf};
+
+const CORE: [&str; 6] = ["alignment", "profile", "model", "registration", "section", "terrain"];
+
+/// The module's file and every file of its submodules.
+fn sources(module: &str) -> Vec<PathBuf> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut out = vec![src.join(format!("{module}.rs"))];
+    let dir = src.join(module);
+    if dir.is_dir() {
+        let mut stack = vec![dir];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.extension().is_some_and(|x| x == "rs") {
+                    out.push(p);
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_geometry_core_imports_no_file_io() {
+    let forbidden = ["crate::io", "crate::{io", "crate::scan", "super::io", "super::super::io", "std::fs", "File::open"];
+    let mut found = Vec::new();
+    for module in CORE {
+        let files = sources(module);
+        assert!(files[0].is_file(), "src/{module}.rs is missing: update the list of core modules");
+        for file in files {
+            let text = std::fs::read_to_string(&file).unwrap();
+            for (n, line) in text.lines().enumerate() {
+                let code = line.split("//").next().unwrap_or("");
+                for f in forbidden {
+                    if code.contains(f) {
+                        found.push(format!("{}:{}: {}", file.display(), n + 1, line.trim()));
+                    }
+                }
+            }
+        }
+    }
+    assert!(found.is_empty(), "the geometry core reads files:\n{}", found.join("\n"));
+}
