@@ -75,7 +75,7 @@ impl Seg {
     }
 
     /// Unit tangent (direction of travel) at parameter `t`.
-    fn tangent_at(&self, t: Real) -> Vector2 {
+    pub fn tangent_at(&self, t: Real) -> Vector2 {
         match *self {
             Seg::Line { a, b } => (b - a).try_normalize(0.0).unwrap_or_else(Vector2::zeros),
             Seg::Arc { start, sweep, .. } => {

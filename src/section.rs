@@ -22,12 +22,14 @@
 //! # Submodules
 //! - [`cut`] — plane ∩ triangle mesh → polylines in `(u, v)` (the BIM cut and
 //!   the terrain line);
+//! - [`coverage`] — the share of the design contour with data, by arc length;
 //! - [`stats`] — per-section statistics (mean, RMS, extremes, over/underbreak
 //!   areas, clear width, crown height, sectors);
 //! - [`locate`] — the warm-started point locator of the per-point pass;
 //! - [`multi`] — many sections in one pass over a scan;
 //! - [`pass`] — whole-file passes over LAS/LAZ scans (per-point deviation, sections).
 
+pub mod coverage;
 pub mod cut;
 pub mod locate;
 pub mod multi;

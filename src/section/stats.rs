@@ -23,9 +23,15 @@
 //! computed exactly on the contour's lines and arcs). Positive
 //! contributions sum to the overbreak area, negative ones (as a positive
 //! number) to the underbreak area. Bins without enough points contribute
-//! nothing; `area_coverage` is the fraction of the circle that had data. The
-//! method assumes the design intrados is star-shaped about `c` (true of the
-//! template and of road-tunnel profiles).
+//! nothing; `area_coverage` is the fraction of the circle whose bins were
+//! dense enough — a density criterion, not coverage. The method assumes the
+//! design intrados is star-shaped about `c` (true of the template and of
+//! road-tunnel profiles).
+//!
+//! # Coverage
+//! `coverage` is the share of the design intrados, by arc length, with at
+//! least one counted point in each [`StatsOptions::coverage_cell`] of it, and
+//! `largest_gap` the longest stretch without data ([`super::coverage`]).
 
 use super::Section;
 use crate::math::{Point2, Real, Vector2};
@@ -47,11 +53,13 @@ pub struct StatsOptions {
     /// Half-height of the strip at springing height used for the clear width,
     /// and half-width of the strip at the crown, metres (default 0.1).
     pub strip: Real,
+    /// Arc length of the contour cells of the coverage, metres (default 0.1).
+    pub coverage_cell: Real,
 }
 
 impl Default for StatsOptions {
     fn default() -> Self {
-        StatsOptions { band: 0.5, sector_deg: 10.0, area_bin_deg: 1.0, min_bin_points: 3, strip: 0.1 }
+        StatsOptions { band: 0.5, sector_deg: 10.0, area_bin_deg: 1.0, min_bin_points: 3, strip: 0.1, coverage_cell: 0.1 }
     }
 }
 
@@ -61,7 +69,7 @@ impl StatsOptions {
     /// # Errors
     /// [`crate::Error::InvalidParameter`] naming the option.
     pub fn validate(&self) -> crate::Result<()> {
-        for (name, v) in [("band", self.band), ("sector", self.sector_deg), ("area bin", self.area_bin_deg), ("strip", self.strip)] {
+        for (name, v) in [("band", self.band), ("sector", self.sector_deg), ("area bin", self.area_bin_deg), ("strip", self.strip), ("coverage cell", self.coverage_cell)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(crate::Error::invalid(name, v, "must be > 0"));
             }
@@ -113,8 +121,13 @@ pub struct SectionStats {
     pub overbreak_area: Real,
     /// Area inside the design intrados, m² (positive).
     pub underbreak_area: Real,
-    /// Fraction of the full circle whose bins had data for the areas.
+    /// Fraction of the full circle whose bins were dense enough for the areas
+    /// (density criterion, module doc).
     pub area_coverage: Real,
+    /// Share of the design intrados, by arc length, with data (module doc).
+    pub coverage: Real,
+    /// Longest stretch of the design intrados without data, metres.
+    pub largest_gap: Real,
     /// Measured clear width at springing height (median wall positions), metres.
     pub clear_width: Option<Real>,
     /// Design clear width at springing height, metres.
@@ -219,7 +232,7 @@ impl RadialDesign {
     }
 }
 
-fn median(v: &mut [Real]) -> Option<Real> {
+pub(crate) fn median(v: &mut [Real]) -> Option<Real> {
     if v.is_empty() {
         return None;
     }
@@ -309,6 +322,8 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
         (Some(a), Some(b)) => Some(a + b),
         _ => None,
     };
+    let arc = super::coverage::ContourArc::new(&section.profile.intrados());
+    let cover = super::coverage::coverage(&arc, counted.iter().map(|(p, _)| arc.position(p)), opts.coverage_cell);
     SectionStats {
         station: section.station(),
         slab_points: section.points.len(),
@@ -321,6 +336,8 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
         overbreak_area: over,
         underbreak_area: under,
         area_coverage: covered as Real / n_bins as Real,
+        coverage: cover.fraction,
+        largest_gap: cover.largest_gap,
         clear_width,
         design_clear_width,
         crown_height: median(&mut crown),
