@@ -14,11 +14,26 @@
 //!   falling off laterally as `exp(−(lateral / 150 m)²)` towards a valley at
 //!   road level, and outside the portals sloping to road level within 20 m,
 //!   so the portals sit at the hill's feet.
-//! - **Scan**: [`crate::simulate`] with setups every 20 m, a crown settlement
-//!   of −15 mm over stations 240–280 (10 m tapers), 2 mm range noise, nine
-//!   control pairs with 1 mm picking noise, a random scanner frame
-//!   (`scan.las`, `pairs.csv`, `truth.json`).
-//! - **Project**: `tunnel.toml` ([`crate::project`]).
+//! - **Scan**: [`crate::simulate`] with setups every 10 m (the first at
+//!   5 m) at a 1° step, a crown settlement of −15 mm over stations 240–280
+//!   (10 m tapers), 2 mm range noise, nine control pairs with 1 mm picking
+//!   noise, a random scanner frame (`scan.las`, `pairs.csv`, `truth.json`).
+//! - **Project**: `tunnel.toml` ([`crate::project`]): sections every 20 m from
+//!   10 m and at 250, 260 and 270 m, slabs 0.25 m thick.
+//!
+//! # Scan density
+//! The sections are monitored to the millimetre, so each must be seen all
+//! round from close by. With setups every 10 m offset by half a spacing from
+//! the sections, every section lies 5 m from the two nearest setups — none
+//! sits in a tripod's blind spot on the floor (elevations below −60°), and
+//! none is 10 m away as with setups every 20 m, where station 260 got 61
+//! points and a 7 m gap at a 0.8° step. At 5 m the 1° ray grid meets the
+//! lining about 0.2 m apart along the tunnel and 0.1 m around it, so a
+//! 0.25 m slab holds points in about 99 % of the 0.1 m cells of the contour
+//! (measured: `tunnelscan section --thickness 0.25` on this scan), with about
+//! 2.7 M points in all. A monitoring scan on site is far denser (millimetre
+//! spacing at 10 m); the demo's grid is the coarsest that covers every
+//! section, to keep `tunnelscan demo` to seconds.
 
 use crate::alignment::{Alignment, Pile, Plane};
 use crate::io::write_atomic;
@@ -50,10 +65,12 @@ pub const HEADING_DEG: Real = 30.0;
 /// Options of [`generate`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct DemoOptions {
-    /// Angular step of the scan, degrees (default 0.8: about 2 M points).
+    /// Angular step of the scan, degrees (default 1: about 2.7 M points).
     pub step_deg: Real,
-    /// Setup spacing, metres (default 20).
+    /// Setup spacing, metres (default 10, module doc).
     pub setup_every: Real,
+    /// Slab thickness of the project's sections, metres (default 0.25).
+    pub thickness: Real,
     /// Range noise σ, metres (default 2 mm).
     pub noise: Real,
     /// Picking noise σ, metres (default 1 mm).
@@ -69,8 +86,9 @@ pub struct DemoOptions {
 impl Default for DemoOptions {
     fn default() -> Self {
         DemoOptions {
-            step_deg: 0.8,
-            setup_every: 20.0,
+            step_deg: 1.0,
+            setup_every: 10.0,
+            thickness: 0.25,
             noise: 0.002,
             pick_noise: 0.001,
             deformations: vec![Deformation {
@@ -201,6 +219,9 @@ fn write_text(path: &Path, text: &str) -> Result<()> {
 /// # Errors
 /// Invalid options (named), or an I/O error naming the file.
 pub fn generate(dir: &Path, opts: &DemoOptions) -> Result<DemoFiles> {
+    if !(opts.thickness.is_finite() && opts.thickness > 0.0) {
+        return Err(Error::invalid("thickness", opts.thickness, "must be > 0 metres"));
+    }
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let piles = piles();
     let alignment = Alignment::new(piles.clone())?;
@@ -245,11 +266,12 @@ pub fn generate(dir: &Path, opts: &DemoOptions) -> Result<DemoFiles> {
         ),
     )?;
     crate::io::mesh::write_mesh(&files.terrain, &terrain(&alignment, 10.0)?)?;
+    let thickness = opts.thickness;
     let deformed = opts.deformations.iter().map(Deformation::spec).collect::<Vec<_>>().join(", ");
     write_text(
         &files.project,
         &format!(
-            "# tunnelscan demo: the paper's 515 m tunnel with a simulated scan.\n# Known deformation(s): {deformed}\npiles = \"piles.csv\"\nprofile = \"profile.toml\"\nunit_length = 5.0\nscan = \"{scan_name}\"\npairs = \"pairs.csv\"\nterrain = \"terrain.obj\"\ntruth = \"truth.json\"\n\n[sections]\nevery = 20.0\nfrom = 10.0\nat = [250.0, 260.0, 270.0]\nthickness = 0.1\nplane = \"normal\"\n\n[registration]\nrobust = true\nicp = true\n\n[thresholds]\ndeviation_tolerance = 0.01\n"
+            "# tunnelscan demo: the paper's 515 m tunnel with a simulated scan.\n# Known deformation(s): {deformed}\npiles = \"piles.csv\"\nprofile = \"profile.toml\"\nunit_length = 5.0\nscan = \"{scan_name}\"\npairs = \"pairs.csv\"\nterrain = \"terrain.obj\"\ntruth = \"truth.json\"\n\n[sections]\nevery = 20.0\nfrom = 10.0\nat = [250.0, 260.0, 270.0]\nthickness = {thickness:?}\nplane = \"normal\"\n\n[registration]\nrobust = true\nicp = true\n\n[thresholds]\ndeviation_tolerance = 0.01\n"
         ),
     )?;
     Ok(files)

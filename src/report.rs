@@ -215,6 +215,9 @@ pre{background:#f4f4f4;padding:8px;font-size:13px}.warn{color:#a33}\
 figure{margin:8px 0}figure svg{max-width:100%;height:auto;border:1px solid #ddd}\
 .note{font-size:12px;color:#555}";
 
+/// How to read a section sheet ([`crate::svg::section_sheet`]).
+const SHEET_NOTE: &str = "<p class=\"note\">Each section sheet shows, on the left, the lining zone: scan points coloured by deviation on a scale of twice the tolerance either way (saturating beyond, colour bar in millimetres), and whiskers drawn from the design intrados along its normal with the median deviation of the points in each stretch of contour, exaggerated by the factor stated on the sheet (the thin line through their tips is the measured contour, exaggerated the same way). Orange marks stretches of the contour without scan data. <em>Coverage</em> is the share of the design contour's length that has scan data (0.1 m cells); it is separate from the density the area integration needs. On the right, an overview to scale shows the lining, the terrain line and the cover above the extrados crown in metres.</p>\n";
+
 fn mm(v: Real) -> String {
     if v.is_finite() { format!("{:.1}", v * 1000.0) } else { "–".into() }
 }
@@ -257,6 +260,9 @@ pub fn render(input: &ReportInput) -> String {
         "<p class=\"note\">Deviations are signed distances from the design intrados in the section plane, in millimetres: positive outside (overbreak, outward displacement), negative inside (underbreak, convergence). Tolerance ±{} mm; rows beyond it are highlighted.</p>",
         mm(input.tolerance)
     );
+    if !input.sections.is_empty() {
+        h.push_str(SHEET_NOTE);
+    }
     inputs(&mut h, input);
     registration(&mut h, input);
     alignment(&mut h, input);

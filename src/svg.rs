@@ -758,9 +758,9 @@ fn overview_panel(
             let label = format!("cover {depth:.2} m{}", if vertical { "" } else { " (along v)" });
             c.text(Point2::new(crown.x, crown.y + 0.5 * depth), -6.0, 4.0, 12.0, "end", &label);
         }
-        None => c.text(Point2::new(crown.x, ehi.y), 0.0, -8.0, 11.0, "middle", "no terrain above the crown"),
+        None => c.text(Point2::new(crown.x, ehi.y), 0.0, -10.0, 11.0, "middle", "no terrain line in this section"),
     }
-    c.text(Point2::new(mid + w, hi.y), 4.0, 14.0, 12.0, "start", "Overview to scale");
+    c.text(Point2::new(mid + w, hi.y), 0.0, -12.0, 13.0, "start", "Overview to scale");
     (c.body, c.width, c.height, cover)
 }
 

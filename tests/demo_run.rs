@@ -76,14 +76,58 @@ fn demo_recovers_the_transform_and_the_crown_settlement() {
     }
 }
 
-/// The demo's report renders in headless Chromium with its sections and
-/// tables (skips when Chromium is not installed).
+/// The value of attribute `name` in the tag text `tag`.
+fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+    let key = format!(" {name}=\"");
+    let i = tag.find(&key)? + key.len();
+    tag[i..].split('"').next()
+}
+
+/// The section sheets of a page as the browser serialised them, in page
+/// order: each sheet's root tag and its whisker tags.
+fn sheets(dom: &str) -> Vec<(&str, Vec<&str>)> {
+    dom.split("<svg").filter(|s| s.contains("class=\"section-sheet\"")).map(|s| {
+        let root = &s[..s.find('>').unwrap_or(s.len())];
+        let whiskers = s.split("<line").filter(|t| t.contains("class=\"whisker\"")).map(|t| &t[..t.find('>').unwrap_or(t.len())]).collect();
+        (root, whiskers)
+    }).collect()
+}
+
+/// The median of the whiskers within 0.5 m of contour of the crown
+/// (`h + πa/2` along the intrados of the paper's arch), millimetres, and the
+/// colour of the one nearest the crown.
+fn crown_whiskers(whiskers: &[&str]) -> (f64, String) {
+    let crown = 1.56 + std::f64::consts::FRAC_PI_2 * 4.0;
+    let mut near: Vec<(f64, f64, String)> = whiskers
+        .iter()
+        .filter_map(|w| {
+            let arc: f64 = attr(w, "data-arc")?.parse().ok()?;
+            let d: f64 = attr(w, "data-deviation-mm")?.parse().ok()?;
+            ((arc - crown).abs() < 0.5).then(|| ((arc - crown).abs(), d, attr(w, "stroke").unwrap_or("").to_string()))
+        })
+        .collect();
+    assert!(near.len() >= 5, "only {} whiskers at the crown", near.len());
+    let mut d: Vec<f64> = near.iter().map(|x| x.1).collect();
+    d.sort_by(f64::total_cmp);
+    near.sort_by(|a, b| a.0.total_cmp(&b.0));
+    (d[d.len() / 2], near[0].2.clone())
+}
+
+/// The demo's report, at the demo's own scan density, renders in headless
+/// Chromium (skips when Chromium is not installed), and the page as the
+/// browser holds it shows what a monitoring engineer reads at a glance:
+/// every section covered (≥ 90 % of the design contour, in the sheet and in
+/// the summary), the 15 mm crown settlement at 260 m in the whiskers and
+/// their colour against the unsettled 230 m and 290 m (truth: 0 there), the
+/// overview with the cover dimensioned wherever the terrain was cut (within
+/// 0.5 m of the vertical cover the summary reports: the drawing measures
+/// along `v` in the section plane), and the tables.
 #[test]
 fn demo_report_renders_in_chromium() {
     let Some(chromium) = support::chromium() else { return };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
-    let run = tunnelscan().args(["demo", "--out", out.to_str().unwrap(), "--step-deg", "3", "--quiet"]).output().unwrap();
+    let run = tunnelscan().args(["demo", "--out", out.to_str().unwrap(), "--quiet"]).output().unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let summary: Value = serde_json::from_slice(&run.stdout).unwrap();
     let report = out.join("report.html");
@@ -115,6 +159,37 @@ fn demo_report_renders_in_chromium() {
         assert!(dom.contains(&format!("{:.3}", f(&s["station"]))), "station {} not in the page", s["station"]);
     }
     assert!(dom.contains("<table") && dom.contains("sigma") || dom.contains("σ"));
+
+    let sheets = sheets(&dom);
+    assert_eq!(sheets.len(), sections.len(), "one section sheet per section");
+    let mut crown = std::collections::BTreeMap::new();
+    let mut dimensioned = 0;
+    for ((root, whiskers), s) in sheets.iter().zip(sections) {
+        let station = f(&s["station"]);
+        let coverage: f64 = attr(root, "data-coverage").unwrap().parse().unwrap();
+        assert!(coverage >= 0.9, "station {station}: coverage {coverage} in the sheet");
+        assert!(f(&s["coverage"]) >= 0.9, "station {station}: coverage {} in the summary", s["coverage"]);
+        assert!((coverage - f(&s["coverage"])).abs() < 1e-3, "station {station}: sheet and summary disagree");
+        assert_eq!(attr(root, "data-tolerance-mm"), Some("10"));
+        crown.insert(station as i64, crown_whiskers(whiskers));
+    }
+    for part in dom.split("<line").filter(|t| t.contains("class=\"cover-dimension\"")) {
+        let drawn: f64 = attr(part, "data-cover-m").unwrap().parse().unwrap();
+        let nearest = sections.iter().map(|s| (f(&s["cover"]) - drawn).abs()).fold(f64::INFINITY, f64::min);
+        assert!(nearest < 0.5, "cover dimension {drawn} m matches no section's cover");
+        dimensioned += 1;
+    }
+    let cut = sections.iter().filter(|s| s["terrain_polylines"].as_u64().unwrap_or(0) > 0).count();
+    assert!(cut > 0 && dimensioned == cut, "{dimensioned} cover dimensions for {cut} sections with terrain");
+    let (settled, settled_colour) = &crown[&260];
+    assert!((settled + 15.0).abs() < 3.0, "crown whiskers at 260 m: {settled} mm, truth −15 mm");
+    for neighbour in [230, 290] {
+        let (d, colour) = &crown[&neighbour];
+        assert!(d.abs() < 3.0, "crown whiskers at {neighbour} m: {d} mm, truth 0");
+        assert!(d - settled > 10.0, "260 m vs {neighbour} m: {settled} vs {d} mm");
+        assert_ne!(colour, settled_colour, "the settled crown has the colour of {neighbour} m");
+    }
+
     let shot = dir.path().join("report.png");
     browser(&[&format!("--screenshot={}", shot.display()), "--window-size=1280,2000"]);
     let png = std::fs::read(&shot).unwrap();

@@ -12,6 +12,29 @@ use tunnelscan::profile::{ArchParams, Profile};
 use tunnelscan::report::{
     AlignmentView, RegistrationSummary, ReportInput, ResidualRow, SectionEntry, SectionStats, TruthRow,
 };
+use tunnelscan::section::coverage::ContourArc;
+use tunnelscan::svg::{section_sheet, DeviationScale, SectionLayers, SectionNotes};
+
+/// A section sheet of the paper's arch scanned all round, every point moved
+/// along the design normal by `settlement · max(n_v, 0)²` (the simulator's
+/// crown settlement), under a flat terrain `cover` above the extrados crown.
+fn sheet(station: Real, settlement: Real, cover: Real) -> String {
+    let params = ArchParams::PAPER;
+    let profile = Profile::Arch(params);
+    let arc = ContourArc::new(&profile.intrados());
+    let points: Vec<(Point2, Real)> = (0..4000)
+        .map(|j| {
+            let (q, n) = arc.at(arc.length() * (j as Real + 0.5) / 4000.0);
+            let d = settlement * n.y.max(0.0).powi(2);
+            (q + n * d, d)
+        })
+        .collect();
+    let top = params.wall_height + params.arch_radius + cover;
+    let terrain = vec![vec![Point2::new(-50.0, top), Point2::new(50.0, top)]];
+    let title = format!("Section at station {station:.3} (normal plane)");
+    let layers = SectionLayers { profile: &profile, points: &points, band: 0.5, bim: &[], terrain: &terrain, title: &title, subtitle: &[] };
+    section_sheet(&layers, &SectionNotes { scale: DeviationScale::new(0.01).unwrap(), cover: Some(cover) })
+}
 
 
 fn sample_input() -> ReportInput {
@@ -31,7 +54,7 @@ fn sample_input() -> ReportInput {
         .enumerate()
         .map(|(i, &s)| SectionEntry {
             station: s,
-            svg: tunnelscan::svg::profile_drawing(&Profile::Arch(ArchParams::PAPER)).replacen("<svg ", &format!("<svg id=\"drawing-{i}\" "), 1),
+            svg: sheet(s, if s == 260.0 { -0.015 } else { 0.0 }, 20.0 + s / 10.0).replacen("<svg ", &format!("<svg id=\"drawing-{i}\" "), 1),
             stats: SectionStats {
                 station: s,
                 points: 4000 + i,
@@ -90,6 +113,25 @@ fn report_holds_every_section_drawing_and_table() {
     assert!(html.contains("id=\"registration\"") && html.contains("pair-8"));
     assert!(html.contains("Recovered vs simulated deformation"));
     assert!(html.contains("Plan (centreline") && html.contains("Long section"));
+    // Each sheet: the tolerance scale, full coverage, the cover dimensioned;
+    // the settled section's crown whisker at −15 mm, the others at 0.
+    assert_eq!(html.matches("class=\"section-sheet\" data-tolerance-mm=\"10\" data-exaggeration=\"20\" data-coverage=\"1.0000\"").count(), 3);
+    for s in [100.0, 260.0, 400.0] {
+        assert!(html.contains(&format!("data-cover-m=\"{:.3}\"", 20.0 + s / 10.0)), "cover at {s}");
+    }
+    let crown_bin = |svg: &str| {
+        // The bin (of 180 equal ones) holding the crown, h + πa/2 along a
+        // contour 2h + πa + 2a long; every bin has a whisker here.
+        let (h, a) = (ArchParams::PAPER.wall_height, ArchParams::PAPER.inner_radius());
+        let pi = std::f64::consts::PI;
+        let bin = ((h + pi * a / 2.0) / ((2.0 * h + pi * a + 2.0 * a) / 180.0)) as usize;
+        let w = svg.split("<line class=\"whisker\"").nth(bin + 1).unwrap();
+        w.split("data-deviation-mm=\"").nth(1).unwrap().split('"').next().unwrap().parse::<Real>().unwrap()
+    };
+    let sheets: Vec<&str> = html.split("<svg id=\"drawing-").skip(1).collect();
+    assert!((crown_bin(sheets[1]) + 15.0).abs() < 0.1, "{}", crown_bin(sheets[1]));
+    assert!(crown_bin(sheets[0]).abs() < 1e-9 && crown_bin(sheets[2]).abs() < 1e-9);
+    assert!(html.contains("<em>Coverage</em> is the share of the design contour"));
     // Section 260 (max inward −19 mm) and the rejected pair are highlighted.
     assert_eq!(html.matches("<tr class=\"out\">").count(), 2);
     // No script, and the only URLs are SVG namespace names (never fetched).

@@ -35,6 +35,7 @@ fn demo_writes_a_loadable_project_with_its_truth() {
     let defs = truth.deformations().unwrap();
     assert_eq!(defs.len(), 1);
     assert_eq!((defs[0].from, defs[0].to, defs[0].amplitude), (240.0, 280.0, -0.015));
-    assert_eq!(truth.setups.len(), 26);
+    // Setups every 10 m from 5 m: 5, 15, …, 515.
+    assert_eq!(truth.setups.len(), 52);
     assert_eq!(tunnelscan::io::pairs::read_pairs(&p.pairs).unwrap().len(), 9);
 }
