@@ -9,7 +9,6 @@
 mod support;
 
 use serde_json::Value;
-use std::path::Path;
 use std::process::Command;
 
 fn tunnelscan() -> Command {
