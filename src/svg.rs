@@ -485,7 +485,10 @@ const OVERVIEW_PX: Real = 300.0;
 /// Tallest overview, pixels: a deeper cover widens it instead.
 const OVERVIEW_MAX_PX: Real = 640.0;
 
-/// [`section_sheet`] on the default scale ([`SectionNotes::default`]).
+/// [`section_sheet`] with [`SectionNotes::default`]: colours on the scale of
+/// the default 10 mm tolerance, and the overview's cover measured up to the
+/// drawn terrain line along `v`. Callers that know the project's tolerance
+/// and the vertical cover give them to [`section_sheet`].
 pub fn section_drawing(l: &SectionLayers<'_>) -> String {
     section_sheet(l, &SectionNotes::default())
 }
