@@ -22,11 +22,13 @@
 //! # Submodules
 //! - [`cut`] — plane ∩ triangle mesh → polylines in `(u, v)` (the BIM cut and
 //!   the terrain line);
+//! - [`coverage`] — the share of the design contour with data, by arc length;
 //! - [`stats`] — per-section statistics (mean, RMS, extremes, over/underbreak
 //!   areas, clear width, crown height, sectors);
 //! - [`multi`] — many sections in one pass over a scan;
 //! - [`stations`] — which stations to cut (one rule for every front end).
 
+pub mod coverage;
 pub mod cut;
 pub mod multi;
 pub mod stations;
