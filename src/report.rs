@@ -155,6 +155,10 @@ pub struct SectionStats {
     pub underbreak_area: Real,
     /// Terrain cover above the crown, metres, when a terrain is given.
     pub cover: Option<Real>,
+    /// Share of the design contour's length with scan data (0 to 1).
+    pub coverage: Real,
+    /// Longest stretch of the contour without scan data, metres.
+    pub largest_gap: Real,
 }
 
 impl SectionStats {
@@ -334,12 +338,12 @@ fn sections(h: &mut String, input: &ReportInput) {
     let tol = input.tolerance;
     let out = input.sections.iter().filter(|s| s.stats.out_of_tolerance(tol)).count();
     let _ = writeln!(h, "<h2 id=\"sections\">Sections</h2>\n<p>{} sections, {out} beyond ±{} mm.</p>", input.sections.len(), mm(tol));
-    h.push_str("<table>\n<tr><th>station (m)</th><th>points</th><th>mean (mm)</th><th>RMS (mm)</th><th>max out (mm)</th><th>max in (mm)</th><th>overbreak (m²)</th><th>underbreak (m²)</th><th>cover (m)</th></tr>\n");
+    h.push_str("<table>\n<tr><th>station (m)</th><th>points</th><th>mean (mm)</th><th>RMS (mm)</th><th>max out (mm)</th><th>max in (mm)</th><th>overbreak (m²)</th><th>underbreak (m²)</th><th>cover (m)</th><th>coverage</th><th>largest gap (m)</th></tr>\n");
     for (i, s) in input.sections.iter().enumerate() {
         let st = &s.stats;
         let _ = writeln!(
             h,
-            "<tr{}><td><a href=\"#section-{i}\">{:.3}</a></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr{}><td><a href=\"#section-{i}\">{:.3}</a></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.0} %</td><td>{:.2}</td></tr>",
             row_class(st.out_of_tolerance(tol)),
             s.station,
             st.points,
@@ -349,7 +353,9 @@ fn sections(h: &mut String, input: &ReportInput) {
             mm(st.max_inward),
             m3(st.overbreak_area),
             m3(st.underbreak_area),
-            st.cover.map_or("–".into(), |c| format!("{c:.2}"))
+            st.cover.map_or("–".into(), |c| format!("{c:.2}")),
+            100.0 * st.coverage,
+            st.largest_gap
         );
     }
     h.push_str("</table>\n");
@@ -413,6 +419,8 @@ mod tests {
             overbreak_area: 0.01,
             underbreak_area: 0.02,
             cover: Some(30.0),
+            coverage: 1.0,
+            largest_gap: 0.0,
         }
     }
 

@@ -65,6 +65,8 @@ fn sample_input() -> ReportInput {
                 overbreak_area: 0.001,
                 underbreak_area: 0.03,
                 cover: Some(20.0 + s / 10.0),
+                coverage: 1.0,
+                largest_gap: 0.0,
             },
         })
         .collect();

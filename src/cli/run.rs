@@ -66,7 +66,7 @@ pub struct RunArgs {
 /// The demo is the paper's 515 m road tunnel (straight-wall arch h = 1.56 m,
 /// r = 4.2 m, d = 0.2 m, units of S = 5 m) on a curved (R = 800 m), graded
 /// (1.5 %) alignment under a synthetic hill, scanned by a simulated
-/// terrestrial laser scanner every 20 m (2 mm range noise) in its own
+/// terrestrial laser scanner every 10 m (1° steps, 2 mm range noise) in its own
 /// coordinate frame, with a 15 mm crown settlement between stations 240 and
 /// 280, and nine control pairs picked with 1 mm noise. DIR/input holds the
 /// generated project (tunnel.toml and its files, and truth.json); DIR holds
@@ -244,6 +244,7 @@ fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> 
         unit_length: p.unit_length,
         plane_name,
         stats: &stats_opts,
+        scale: tunnelscan::svg::DeviationScale::new(p.deviation_tolerance)?,
         out: &out.join("sections"),
     };
     let rendered = sections.par_iter().map(|s| render_section(s, &render)).collect::<anyhow::Result<Vec<_>>>()?;
@@ -334,13 +335,13 @@ fn write_sections_csv(path: &Path, rendered: &[super::section::SectionOutput]) -
     let opt = |v: Option<Real>| v.map_or(String::new(), |x| x.to_string());
     io::write_atomic(path, |w| {
         let err = |e| tunnelscan::Error::io(path, e);
-        writeln!(w, "station,points,left_out,mean,rms,max_outward,max_inward,overbreak_area,underbreak_area,clear_width,crown_height,cover")
+        writeln!(w, "station,points,left_out,mean,rms,max_outward,max_inward,overbreak_area,underbreak_area,clear_width,crown_height,cover,coverage,largest_gap")
             .map_err(err)?;
         for r in rendered {
             let s = &r.stats;
             writeln!(
                 w,
-                "{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 s.station,
                 s.points,
                 s.left_out,
@@ -352,7 +353,9 @@ fn write_sections_csv(path: &Path, rendered: &[super::section::SectionOutput]) -
                 s.underbreak_area,
                 opt(s.clear_width),
                 opt(s.crown_height),
-                opt(r.cover)
+                opt(r.cover),
+                s.coverage,
+                s.largest_gap
             )
             .map_err(err)?;
         }
@@ -434,6 +437,8 @@ fn report_input(
                 overbreak_area: r.stats.overbreak_area,
                 underbreak_area: r.stats.underbreak_area,
                 cover: r.cover,
+                coverage: r.stats.coverage,
+                largest_gap: r.stats.largest_gap,
             },
         })
         .collect();

@@ -12,7 +12,7 @@ use tunnelscan::math::Point2;
 use tunnelscan::model::{sweep, SweepOptions};
 use tunnelscan::scan::{self, Stages};
 use tunnelscan::section::{self, Deviator, Polyline2, SectionCutter, SliceOptions, StationList, StatsOptions};
-use tunnelscan::svg::{section_drawing, SectionLayers};
+use tunnelscan::svg::{section_sheet, DeviationScale, SectionLayers, SectionNotes};
 use tunnelscan::terrain::Terrain;
 
 /// Cut cross-sections at stations: scan, BIM and terrain in one frame.
@@ -75,6 +75,10 @@ pub struct SectionArgs {
     /// Width of the reported angular sectors, degrees.
     #[arg(long, value_name = "DEG", default_value_t = 10.0)]
     sector: f64,
+    /// Deviation tolerance, metres: the drawings colour deviations on ±2× it
+    /// (saturating) and scale the whiskers to it.
+    #[arg(long, value_name = "M", default_value_t = tunnelscan::project::DEFAULT_TOLERANCE)]
+    tolerance: f64,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -164,8 +168,13 @@ pub(super) struct SectionRender<'a> {
     pub(super) unit_length: f64,
     pub(super) plane_name: &'a str,
     pub(super) stats: &'a StatsOptions,
+    pub(super) scale: DeviationScale,
     pub(super) out: &'a Path,
 }
+
+/// How far from `C(s)` the terrain is cut, metres: far enough to reach the
+/// surface above a deep tunnel (the scan slab keeps its own extent).
+const TERRAIN_EXTENT: f64 = 1000.0;
 
 /// One section's results: statistics, cover, drawing, and its JSON summary.
 pub(super) struct SectionOutput {
@@ -184,7 +193,7 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
         Bim::Mesh(m) => section::cut_mesh_within(m, &sec.frame, r.extent),
     };
     let (terrain_cut, cover) = match r.terrain {
-        Some(t) => (t.cut(&sec.frame, r.extent), t.cover(&sec.frame, &sec.profile).depth()),
+        Some(t) => (t.cut(&sec.frame, r.extent.max(TERRAIN_EXTENT)), t.cover(&sec.frame, &sec.profile).depth()),
         None => (Vec::new(), None),
     };
     let name = station_name(sec.station());
@@ -203,7 +212,9 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
             fmt(stats.max_inward)
         ),
         format!(
-            "overbreak {:.3} m², underbreak {:.3} m² (coverage {:.0}%), clear width {} m, crown {} m, cover {} m",
+            "coverage {:.0} % of the contour (largest gap {:.2} m); overbreak {:.3} m², underbreak {:.3} m² ({:.0} % of the area bins dense enough), clear width {} m, crown {} m, cover {} m",
+            100.0 * stats.coverage,
+            stats.largest_gap,
             stats.overbreak_area,
             stats.underbreak_area,
             100.0 * stats.area_coverage,
@@ -214,7 +225,7 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
     ];
     let bim_pts: Vec<Vec<Point2>> = bim_cut.iter().map(|p| p.points.clone()).collect();
     let terrain_pts: Vec<Vec<Point2>> = terrain_cut.iter().map(|p| p.points.clone()).collect();
-    let svg = section_drawing(&SectionLayers {
+    let svg = section_sheet(&SectionLayers {
         profile: &sec.profile,
         points: &pts,
         band: r.stats.band,
@@ -222,7 +233,7 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
         terrain: &terrain_pts,
         title: &title,
         subtitle: &subtitle,
-    });
+    }, &SectionNotes { scale: r.scale, cover });
     let svg_path = r.out.join(format!("section_{name}.svg"));
     io::write_atomic(&svg_path, |w| w.write_all(svg.as_bytes()).map_err(|e| tunnelscan::Error::io(&svg_path, e)))?;
     let csv_path = r.out.join(format!("section_{name}.csv"));
@@ -275,6 +286,7 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
         unit_length: a.unit_length,
         plane_name: &a.plane,
         stats: &stats_opts,
+        scale: DeviationScale::new(a.tolerance).context("--tolerance")?,
         out: &a.out,
     };
     let summaries = sections
