@@ -197,6 +197,28 @@ impl Alignment {
     /// assert!((p.x - 5.0).abs() < 1e-12 && (p.z - 0.5).abs() < 1e-12);
     /// ```
     pub fn new(piles: Vec<Pile>) -> Result<Self> {
+        Self::build(piles, None)
+    }
+
+    /// Builds the centreline through `piles` with the given tangents
+    /// `m_i = dC/ds` at each pile (e.g. the exact tangents of a design layout,
+    /// [`crate::layout::Layout::to_alignment`]) instead of the default ones.
+    ///
+    /// # Errors
+    /// As [`Alignment::new`], and a tangent count other than the pile count or
+    /// a non-finite tangent (named by 1-based pile index).
+    pub fn with_tangents(piles: Vec<Pile>, tangents: Vec<Vector3>) -> Result<Self> {
+        if tangents.len() != piles.len() {
+            return Err(Error::invalid("tangents", tangents.len(), format!("one per pile ({}) is needed", piles.len())));
+        }
+        if let Some(i) = tangents.iter().position(|t| !t.iter().all(|c| c.is_finite())) {
+            let t = tangents[i];
+            return Err(Error::invalid(format!("pile {} tangent", i + 1), format!("({}, {}, {})", t.x, t.y, t.z), "must be finite"));
+        }
+        Self::build(piles, Some(tangents))
+    }
+
+    fn build(piles: Vec<Pile>, tangents: Option<Vec<Vector3>>) -> Result<Self> {
         if piles.len() < 2 {
             return Err(Error::invalid("piles", piles.len(), "at least 2 piles are needed"));
         }
@@ -222,7 +244,7 @@ impl Alignment {
         let origin = piles[0].point.coords;
         let local: Vec<Vector3> = piles.iter().map(|p| p.point.coords - origin).collect();
         let s: Vec<Real> = piles.iter().map(|p| p.station).collect();
-        let tangents = default_tangents(&s, &local);
+        let tangents = tangents.unwrap_or_else(|| default_tangents(&s, &local));
         let segments: Vec<Segment> = (0..piles.len() - 1)
             .map(|i| Segment::hermite(s[i], s[i + 1], local[i], local[i + 1], tangents[i], tangents[i + 1]))
             .collect();

@@ -5,6 +5,8 @@
 //!
 //! - [`alignment`] — the road centreline, a piecewise cubic Hermite curve through
 //!   surveyed piles (paper §2.3), its section frames and point location;
+//! - [`layout`] — design alignments (lines, arcs, clothoids; grades and vertical
+//!   curves) as LandXML and IFC 4.3 deliver them, evaluated exactly;
 //! - [`profile`] — design cross-sections: the straight-wall arch template
 //!   (paper Fig. 8) and user-drawn profiles, possibly varying along the tunnel;
 //! - [`model`] — the BIM sweep of the profile along the centreline in units of
@@ -31,6 +33,7 @@ pub mod demo;
 pub mod error;
 pub mod ffi;
 pub mod io;
+pub mod layout;
 pub mod math;
 pub mod mesh;
 pub mod model;
