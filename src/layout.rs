@@ -727,6 +727,37 @@ impl Layout {
     }
 }
 
+/// Vertices `(station, point)` of a polyline through `alignment` that stays
+/// within `tolerance` metres of it (e.g. for a WKT export): at every pile (knot)
+/// and, between two, `n ≥ √(h Δθ / 8 tol)` equal steps, since a chord of length
+/// `h/n` over an arc turning `Δθ/n` is at most `(h/n)(Δθ/n)/8` from it (`Δθ`
+/// the piece's turning, bounded through its midpoint tangent).
+///
+/// # Errors
+/// A tolerance that is not positive and finite.
+pub fn polyline(alignment: &Alignment, tolerance: Real) -> Result<Vec<(Real, Point3)>> {
+    if !(tolerance.is_finite() && tolerance > 0.0) {
+        return Err(Error::invalid("polyline tolerance", tolerance, "must be positive"));
+    }
+    let piles = alignment.piles();
+    let angle = |a: Vector3, b: Vector3| a.angle(&b);
+    let mut out = Vec::new();
+    for w in piles.windows(2) {
+        let (s0, s1) = (w[0].station, w[1].station);
+        let h = s1 - s0;
+        let (t0, tm, t1) = (alignment.derivative(s0)?, alignment.derivative(0.5 * (s0 + s1))?, alignment.derivative(s1)?);
+        let turn = angle(t0, tm) + angle(tm, t1);
+        let n = (h * turn / (8.0 * tolerance)).sqrt().ceil().max(1.0) as usize;
+        for k in 0..n {
+            let s = s0 + h * k as Real / n as Real;
+            out.push((s, alignment.position(s)?));
+        }
+    }
+    let end = alignment.end();
+    out.push((end, alignment.position(end)?));
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

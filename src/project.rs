@@ -2,7 +2,9 @@
 //! settings in one place, for `tunnelscan run`.
 //!
 //! ```toml
-//! piles = "piles.csv"          # centreline, `station,x,y,z`
+//! piles = "piles.csv"          # centreline, `station,x,y,z`; or
+//!                              # alignment = "design.xml" (LandXML / IFC 4.3)
+//! alignment_name = "Main"      # which alignment of a design file (optional)
 //! profile = "profile.toml"     # design profile (optional: the paper's arch)
 //! unit_length = 5.0            # BIM unit length S, metres (default 5)
 //! scan = "scan.laz"            # the scan, LAS/LAZ, in the scanner's frame
@@ -38,7 +40,9 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ProjectFile {
+    #[serde(alias = "alignment")]
     piles: PathBuf,
+    alignment_name: Option<String>,
     profile: Option<PathBuf>,
     unit_length: Option<Real>,
     scan: PathBuf,
@@ -127,8 +131,10 @@ pub struct RegistrationSettings {
 pub struct Project {
     /// The TOML file itself.
     pub path: PathBuf,
-    /// Piles CSV.
+    /// Centreline file (`piles` or `alignment`): piles CSV, LandXML or IFC 4.3.
     pub piles: PathBuf,
+    /// The alignment to use in a design file holding several (`alignment_name`).
+    pub alignment_name: Option<String>,
     /// Profile TOML (`None`: the paper's straight-wall arch).
     pub profile: Option<PathBuf>,
     /// BIM unit length, metres.
@@ -228,6 +234,7 @@ impl Project {
         Ok(Project {
             path: path.to_path_buf(),
             piles: input("piles", &file.piles)?,
+            alignment_name: file.alignment_name.clone(),
             profile: file.profile.as_deref().map(|p| input("profile", p)).transpose()?,
             unit_length: positive("unit_length", file.unit_length.unwrap_or(5.0))?,
             scan: input("scan", &file.scan)?,

@@ -24,6 +24,8 @@ CREATE_SHARED_STAGE(TunnelSectionFilter, s_info)
 struct TunnelSectionArgs
 {
     std::string piles;
+    std::string alignmentFile;
+    std::string alignmentName;
     std::vector<double> stations;
     double every = 0.0;
     double from = std::nan("");
@@ -64,7 +66,12 @@ std::string TunnelSectionFilter::getName() const
 void TunnelSectionFilter::addArgs(ProgramArgs& args)
 {
     args.add("piles", "Centreline piles CSV (header station,x,y,z), in the "
-        "point cloud's coordinate system", m_args->piles).setPositional();
+        "point cloud's coordinate system", m_args->piles);
+    args.add("alignment", "Centreline file instead of 'piles': piles CSV, "
+        "LandXML 1.2 or IFC 4.3 (recognised by content), in metres",
+        m_args->alignmentFile);
+    args.add("alignment_name", "The alignment to use when the 'alignment' "
+        "file holds several", m_args->alignmentName);
     args.add("stations", "Stations (metres of chainage) to cut, e.g. "
         "[120.5, 250]", m_args->stations);
     args.add("every", "Cut every this many metres (instead of 'stations'), "
@@ -86,8 +93,9 @@ void TunnelSectionFilter::addArgs(ProgramArgs& args)
 void TunnelSectionFilter::initialize()
 {
     TunnelSectionArgs& a = *m_args;
-    if (a.piles.empty())
-        throwError("Option 'piles' is required: a CSV of station,x,y,z.");
+    if (a.piles.empty() == a.alignmentFile.empty())
+        throwError("Give exactly one of option 'piles' (a CSV of "
+            "station,x,y,z) or option 'alignment' (piles, LandXML or IFC).");
     if (!tunnelscan_abi::parsePlane(a.planeName, a.plane))
         throwError("Option 'plane' must be 'normal' or 'vertical', not '" +
             a.planeName + "'.");
@@ -105,9 +113,12 @@ void TunnelSectionFilter::initialize()
         throwError("Option 'every' must be a finite number > 0.");
 
     tunnelscan_alignment* al = nullptr;
-    if (tunnelscan_alignment_from_piles_csv(a.piles.c_str(), &al) !=
-            TUNNELSCAN_STATUS_OK)
-        throwError("Option 'piles': " + tunnelscan_abi::lastError());
+    const bool piles = !a.piles.empty();
+    const std::string& file = piles ? a.piles : a.alignmentFile;
+    if (tunnelscan_alignment_from_file(file.c_str(), a.alignmentName.empty() ?
+            nullptr : a.alignmentName.c_str(), &al) != TUNNELSCAN_STATUS_OK)
+        throwError(std::string("Option '") + (piles ? "piles" : "alignment") +
+            "': " + tunnelscan_abi::lastError());
     a.alignment.reset(al);
     double start = 0.0, end = 0.0;
     if (tunnelscan_alignment_range(al, &start, &end) != TUNNELSCAN_STATUS_OK)

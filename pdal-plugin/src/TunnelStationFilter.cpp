@@ -29,6 +29,8 @@ const double kNaN = std::numeric_limits<double>::quiet_NaN();
 struct TunnelStationArgs
 {
     std::string piles;
+    std::string alignmentFile;
+    std::string alignmentName;
     std::string profilePath;
     std::string planeName;
     double maxDistance = 50.0;
@@ -64,7 +66,12 @@ std::string TunnelStationFilter::getName() const
 void TunnelStationFilter::addArgs(ProgramArgs& args)
 {
     args.add("piles", "Centreline piles CSV (header station,x,y,z), in the "
-        "point cloud's coordinate system", m_args->piles).setPositional();
+        "point cloud's coordinate system", m_args->piles);
+    args.add("alignment", "Centreline file instead of 'piles': piles CSV, "
+        "LandXML 1.2 or IFC 4.3 (recognised by content), in metres",
+        m_args->alignmentFile);
+    args.add("alignment_name", "The alignment to use when the 'alignment' "
+        "file holds several", m_args->alignmentName);
     args.add("profile", "Design profile TOML (tunnelscan PROFILE.toml); "
         "without it no Deviation is computed", m_args->profilePath);
     args.add("plane", "Section plane: 'normal' (normal to the centreline "
@@ -78,8 +85,9 @@ void TunnelStationFilter::addArgs(ProgramArgs& args)
 
 void TunnelStationFilter::initialize()
 {
-    if (m_args->piles.empty())
-        throwError("Option 'piles' is required: a CSV of station,x,y,z.");
+    if (m_args->piles.empty() == m_args->alignmentFile.empty())
+        throwError("Give exactly one of option 'piles' (a CSV of "
+            "station,x,y,z) or option 'alignment' (piles, LandXML or IFC).");
     if (!tunnelscan_abi::parsePlane(m_args->planeName, m_args->plane))
         throwError("Option 'plane' must be 'normal' or 'vertical', not '" +
             m_args->planeName + "'.");
@@ -88,9 +96,13 @@ void TunnelStationFilter::initialize()
             std::to_string(m_args->maxDistance) + ".");
 
     tunnelscan_alignment* a = nullptr;
-    if (tunnelscan_alignment_from_piles_csv(m_args->piles.c_str(), &a) !=
-            TUNNELSCAN_STATUS_OK)
-        throwError("Option 'piles': " + tunnelscan_abi::lastError());
+    const bool piles = !m_args->piles.empty();
+    const std::string& file = piles ? m_args->piles : m_args->alignmentFile;
+    const std::string& name = m_args->alignmentName;
+    if (tunnelscan_alignment_from_file(file.c_str(),
+            name.empty() ? nullptr : name.c_str(), &a) != TUNNELSCAN_STATUS_OK)
+        throwError(std::string("Option '") + (piles ? "piles" : "alignment") +
+            "': " + tunnelscan_abi::lastError());
     m_args->alignment.reset(a);
 
     if (!m_args->profilePath.empty())

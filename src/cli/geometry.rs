@@ -3,7 +3,7 @@
 use anyhow::Context;
 use serde_json::json;
 use std::path::PathBuf;
-use tunnelscan::alignment::{Alignment, Plane};
+use tunnelscan::alignment::Plane;
 use tunnelscan::io;
 use tunnelscan::math::Point3;
 use tunnelscan::model::{sweep, SweepOptions};
@@ -19,9 +19,8 @@ use tunnelscan::profile::Profile;
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Example:\n  tunnelscan model --piles piles.csv --unit-length 5 --out tunnel.ply")]
 pub struct ModelArgs {
-    /// Piles CSV: header `station,x,y,z` (metres), strictly increasing stations.
-    #[arg(long, value_name = "P.csv")]
-    piles: PathBuf,
+    #[command(flatten)]
+    centreline: super::CentrelineArgs,
     /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
     #[arg(long, value_name = "PROFILE.toml")]
     profile: Option<PathBuf>,
@@ -45,9 +44,8 @@ pub struct ModelArgs {
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Example:\n  tunnelscan locate --piles piles.csv --point 1034.2,2088.9,312.5")]
 pub struct LocateArgs {
-    /// Piles CSV: header `station,x,y,z`.
-    #[arg(long, value_name = "P.csv")]
-    piles: PathBuf,
+    #[command(flatten)]
+    centreline: super::CentrelineArgs,
     /// The point, `X,Y,Z` in the piles' coordinate system.
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     point: String,
@@ -61,9 +59,8 @@ pub struct LocateArgs {
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Example:\n  tunnelscan frame --piles piles.csv --at 250")]
 pub struct FrameArgs {
-    /// Piles CSV: header `station,x,y,z`.
-    #[arg(long, value_name = "P.csv")]
-    piles: PathBuf,
+    #[command(flatten)]
+    centreline: super::CentrelineArgs,
     /// Station, metres.
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     at: f64,
@@ -88,16 +85,12 @@ pub struct ProfileArgs {
     svg: PathBuf,
 }
 
-fn load_alignment(path: &std::path::Path) -> anyhow::Result<Alignment> {
-    Ok(io::piles::read_alignment(path)?)
-}
-
 fn parse_plane(s: &str) -> anyhow::Result<Plane> {
     Ok(s.parse::<Plane>()?)
 }
 
 pub fn model(a: ModelArgs) -> anyhow::Result<()> {
-    let alignment = load_alignment(&a.piles)?;
+    let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let opts = SweepOptions { unit_length: a.unit_length, chord_tolerance: a.chord_tolerance };
     let m = sweep(&alignment, &profiles, &opts)?;
@@ -121,7 +114,7 @@ pub fn locate(a: LocateArgs) -> anyhow::Result<()> {
         .ok()
         .filter(|c: &Vec<f64>| c.len() == 3 && c.iter().all(|x| x.is_finite()))
         .with_context(|| format!("--point `{}`: expected three finite numbers X,Y,Z", a.point))?;
-    let alignment = load_alignment(&a.piles)?;
+    let alignment = a.centreline.alignment()?;
     let loc = alignment.locate(&Point3::new(c[0], c[1], c[2]), parse_plane(&a.plane)?)?;
     super::print_json(&json!({
         "station": loc.station,
@@ -132,7 +125,7 @@ pub fn locate(a: LocateArgs) -> anyhow::Result<()> {
 }
 
 pub fn frame(a: FrameArgs) -> anyhow::Result<()> {
-    let alignment = load_alignment(&a.piles)?;
+    let alignment = a.centreline.alignment()?;
     let f = alignment.frame(a.at, parse_plane(&a.plane)?)?;
     let v = |v: &nalgebra::Vector3<f64>| json!([v.x, v.y, v.z]);
     super::print_json(&json!({

@@ -5,6 +5,7 @@
 //! stderr prefixed `tunnelscan:`, and the exit code is 0 on success, 1 when the
 //! command failed (bad input, I/O), 2 for a usage error (from clap).
 
+mod alignment;
 mod geometry;
 mod register;
 mod run;
@@ -31,6 +32,7 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    Alignment(alignment::AlignmentArgs),
     Model(geometry::ModelArgs),
     Locate(geometry::LocateArgs),
     Frame(geometry::FrameArgs),
@@ -60,6 +62,7 @@ pub fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Alignment(a) => alignment::run(a),
         Command::Model(a) => geometry::model(a),
         Command::Locate(a) => geometry::locate(a),
         Command::Frame(a) => geometry::frame(a),
@@ -77,6 +80,38 @@ fn is_broken_pipe(err: &anyhow::Error) -> bool {
     err.chain().any(|e| {
         e.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
     })
+}
+
+/// The centreline argument group every command shares (`#[command(flatten)]`).
+#[derive(Debug, clap::Args)]
+pub struct CentrelineArgs {
+    /// Centreline file, recognised by its content: a piles CSV (header
+    /// `station,x,y,z`, metres, strictly increasing stations), a LandXML 1.2 file
+    /// (Alignments/Alignment: lines, arcs, clothoids, profile) or an IFC 4.3 file
+    /// (IfcAlignment). Design files are converted to metres; their stations are
+    /// the file's chainage. `--piles` is the same option.
+    #[arg(long = "alignment", visible_alias = "piles", value_name = "FILE")]
+    alignment: std::path::PathBuf,
+    /// The alignment to use when the design file holds several (without it,
+    /// such a file is an error listing their names).
+    #[arg(long, value_name = "NAME")]
+    alignment_name: Option<String>,
+    /// Height, metres, of a design alignment without a vertical profile
+    /// (default 0); not used when the file has one, nor for piles.
+    #[arg(long, value_name = "Z", allow_hyphen_values = true)]
+    elevation: Option<f64>,
+}
+
+impl CentrelineArgs {
+    /// Reads the centreline file (`tunnelscan::io::alignment::read_alignment`).
+    fn load(&self) -> anyhow::Result<tunnelscan::io::alignment::ImportedAlignment> {
+        Ok(tunnelscan::io::alignment::read_alignment(&self.alignment, self.alignment_name.as_deref(), self.elevation)?)
+    }
+
+    /// The centreline every command works on.
+    fn alignment(&self) -> anyhow::Result<tunnelscan::alignment::Alignment> {
+        Ok(self.load()?.alignment)
+    }
 }
 
 /// The profile table of `--profile PROFILE.toml`, or the paper's

@@ -123,7 +123,7 @@ struct Inputs {
 
 fn load(path: &Path) -> anyhow::Result<Inputs> {
     let project = Project::load(path)?;
-    let alignment = io::piles::read_alignment(&project.piles)?;
+    let alignment = io::alignment::read_alignment(&project.piles, project.alignment_name.as_deref(), None)?.alignment;
     let profiles = load_profiles(project.profile.as_deref())?;
     let pairs = io::pairs::read_pairs(&project.pairs)?;
     let terrain = match &project.terrain {

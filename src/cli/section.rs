@@ -28,9 +28,8 @@ use tunnelscan::terrain::Terrain;
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  tunnelscan section --piles piles.csv --scan scan.las --at 12.5,250 --out sections/\n  tunnelscan section --piles piles.csv --scan scan.las --every 10 --from 100 --to 600 --terrain dem.obj --out sections/")]
 pub struct SectionArgs {
-    /// Piles CSV: header `station,x,y,z` (metres), strictly increasing stations.
-    #[arg(long, value_name = "P.csv")]
-    piles: PathBuf,
+    #[command(flatten)]
+    centreline: super::CentrelineArgs,
     /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
     #[arg(long, value_name = "PR.toml")]
     profile: Option<PathBuf>,
@@ -93,9 +92,8 @@ pub struct SectionArgs {
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Example:\n  tunnelscan deviation --piles piles.csv --scan scan.las --out scan_dev.las")]
 pub struct DeviationArgs {
-    /// Piles CSV: header `station,x,y,z`.
-    #[arg(long, value_name = "P.csv")]
-    piles: PathBuf,
+    #[command(flatten)]
+    centreline: super::CentrelineArgs,
     /// Profile TOML (default: the paper's straight-wall arch).
     #[arg(long, value_name = "PR.toml")]
     profile: Option<PathBuf>,
@@ -254,7 +252,7 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
 }
 
 pub fn section(a: SectionArgs) -> anyhow::Result<()> {
-    let alignment = io::piles::read_alignment(&a.piles)?;
+    let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let plane: Plane = a.plane.parse()?;
     let stations = parse_stations(&a, alignment.start(), alignment.end())?;
@@ -294,7 +292,7 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
 }
 
 pub fn deviation(a: DeviationArgs) -> anyhow::Result<()> {
-    let alignment = io::piles::read_alignment(&a.piles)?;
+    let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let opts = DeviationOptions { plane: a.plane.parse()?, max_distance: a.max_distance, band: a.band };
     let bar = progress_bar(&a.scan, a.quiet)?;

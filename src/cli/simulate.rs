@@ -40,9 +40,8 @@ Examples:
   tunnelscan simulate --piles piles.csv --out scan.las --pairs pairs.csv --truth truth.json \\
       --deform crown:240:280:-0.015 --deform wall:100:140:-0.005:5 --seed 7")]
 pub struct SimulateArgs {
-    /// Piles CSV: header `station,x,y,z` (metres), strictly increasing stations.
-    #[arg(long, value_name = "P.csv")]
-    piles: PathBuf,
+    #[command(flatten)]
+    centreline: super::CentrelineArgs,
     /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
     #[arg(long, value_name = "PROFILE.toml")]
     profile: Option<PathBuf>,
@@ -101,7 +100,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         .iter()
         .map(|s| s.parse::<Deformation>().with_context(|| format!("--deform {s}")))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let alignment = io::piles::read_alignment(&a.piles)?;
+    let alignment = a.centreline.alignment()?;
     let profiles = match &a.profile {
         Some(p) => io::profile::read_profile(p)?,
         None => ProfileTable::constant(Profile::Arch(ArchParams::PAPER)),

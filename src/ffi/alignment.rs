@@ -11,7 +11,8 @@ use crate::profile::{ArchParams, Profile, ProfileTable};
 use std::ffi::c_char;
 
 /// A tunnel centreline (piecewise cubic Hermite through piles). Create with
-/// `tunnelscan_alignment_from_piles_csv` or `tunnelscan_alignment_from_arrays`,
+/// `tunnelscan_alignment_from_piles_csv`, `tunnelscan_alignment_from_file` or
+/// `tunnelscan_alignment_from_arrays`,
 /// release with `tunnelscan_alignment_free`. Immutable and safe to share
 /// between threads once built.
 pub struct tunnelscan_alignment {
@@ -89,6 +90,32 @@ pub unsafe extern "C" fn tunnelscan_alignment_from_piles_csv(
             return Err(null("out"));
         }
         let a = crate::io::piles::read_alignment(&path)?;
+        write_out(out, to_boxed_ptr::<tunnelscan_alignment>(a));
+        Ok(())
+    })
+}
+
+/// Reads a centreline file — piles CSV, LandXML 1.2 or IFC 4.3, recognised by
+/// content — into `*out`. `name` picks the alignment of a design file holding
+/// several (NULL: the file must hold one). A design alignment without a
+/// vertical profile is level at z = 0.
+///
+/// # Safety
+/// `path` is a NUL-terminated UTF-8 path; `name` is NULL or one; `out` is
+/// valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_alignment_from_file(
+    path: *const c_char,
+    name: *const c_char,
+    out: *mut *mut tunnelscan_alignment,
+) -> tunnelscan_status {
+    boundary(|| {
+        let path = path_arg(path, "path")?;
+        let name = if name.is_null() { None } else { Some(path_arg(name, "name")?.to_string_lossy().into_owned()) };
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        let a = crate::io::alignment::read_alignment(&path, name.as_deref(), None)?.alignment;
         write_out(out, to_boxed_ptr::<tunnelscan_alignment>(a));
         Ok(())
     })

@@ -5,12 +5,16 @@
 //! file beside the target and renamed into place only when complete, so a
 //! failed run never leaves a half-written file.
 
+pub mod alignment;
+pub mod ifc;
+pub mod landxml;
 pub mod las;
 pub mod mesh;
 pub mod pairs;
 pub mod piles;
 pub mod points;
 pub mod profile;
+pub mod step;
 
 use crate::{Error, Result};
 use std::io::{BufWriter, Write};
