@@ -712,9 +712,11 @@ impl Layout {
             } else {
                 0.0
             };
-            let short = if jump > 1e-12 { (27.0 * FIT_POSITION / (4.0 * jump)).min(0.5 * (b - a)) } else { 0.0 };
+            let h = self.piece_length(a, b);
+            let allowed = 27.0 * FIT_POSITION / (4.0 * jump);
+            let short = if allowed < h.min(b - a) { allowed.min(0.5 * (b - a)) } else { 0.0 };
             let body_end = b - short;
-            let n = ((body_end - a) / self.piece_length(a, b)).ceil().max(1.0) as usize;
+            let n = ((body_end - a) / h).ceil().max(1.0) as usize;
             for k in 0..n {
                 push(a + (body_end - a) * k as Real / n as Real, Side::After);
             }
