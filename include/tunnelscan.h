@@ -110,9 +110,9 @@ typedef uint32_t tunnelscan_plane;
 #endif // __cplusplus
 
 // A tunnel centreline (piecewise cubic Hermite through piles). Create with
-// `tunnelscan_alignment_from_piles_csv` or `tunnelscan_alignment_from_arrays`,
-// release with `tunnelscan_alignment_free`. Immutable and safe to share
-// between threads once built.
+// `tunnelscan_alignment_from_piles_csv`, `tunnelscan_alignment_from_file` or
+// `tunnelscan_alignment_from_arrays`, release with `tunnelscan_alignment_free`.
+// Immutable and safe to share between threads once built.
 typedef struct tunnelscan_alignment tunnelscan_alignment;
 
 // The swept BIM lining model. Create with `tunnelscan_model_sweep`, release
@@ -298,6 +298,18 @@ tunnelscan_status tunnelscan_debug_force_panic(void);
 // `path` is a NUL-terminated UTF-8 path; `out` is valid for writes.
 tunnelscan_status tunnelscan_alignment_from_piles_csv(const char *path,
                                                       struct tunnelscan_alignment **out);
+
+// Reads a centreline file — piles CSV, LandXML 1.2 or IFC 4.3, recognised by
+// content — into `*out`. `name` picks the alignment of a design file holding
+// several (NULL: the file must hold one). A design alignment without a
+// vertical profile is level at z = 0.
+//
+// # Safety
+// `path` is a NUL-terminated UTF-8 path; `name` is NULL or one; `out` is
+// valid for writes.
+tunnelscan_status tunnelscan_alignment_from_file(const char *path,
+                                                 const char *name,
+                                                 struct tunnelscan_alignment **out);
 
 // Builds the centreline from `count` piles: `stations[i]` (strictly
 // increasing) and `xyz[3i..3i+3]`.

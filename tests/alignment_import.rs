@@ -411,3 +411,32 @@ fn bad_input_is_named_and_writes_nothing() {
     rejected(d.path(), "units.ifc", &two_units, &["inconsistent units", "LENGTHUNIT"]);
 }
 
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/alignment").join(name)
+}
+
+#[test]
+fn real_landxml_files_read_or_are_rejected_precisely() {
+    // Written by another tool's clothoid code (mac999/landxml_parser): every
+    // element starts where tunnelscan's evaluation of the previous one ends
+    // (else Layout::new fails), and the last End is reached within 1 mm.
+    let p = data("landxml_road_cl_sample.xml");
+    let a = read_alignment(&p, None, None).unwrap();
+    assert_eq!(a.info.z_source, ZSource::Zero);
+    assert_eq!(a.info.unit, "meter");
+    let kinds: Vec<&str> = a.layout.as_ref().unwrap().horizontal().iter().map(|s| s.kind.name()).collect();
+    assert_eq!(kinds, ["line", "clothoid", "circular_arc", "clothoid", "line"]);
+    assert!((a.alignment.end() - 960.0).abs() < 1e-6);
+    let end = a.alignment.position(a.alignment.end()).unwrap();
+    // `<End>5399.792997353741 5157.791250255709</End>`: northing, then easting.
+    assert!((end.x - 5157.791250255709).abs() < 1e-3 && (end.y - 5399.792997353741).abs() < 1e-3, "{end}");
+    assert_eq!(end.z, 0.0);
+    // A real Civil 3D export (feet, five parabolic curves) whose first curve is
+    // not tangent to the line before it (its own dir/dirStart differ by 6.4°).
+    let p = data("landxml_road_sample.xml");
+    let out = tunnelscan(&["alignment", p.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("segment 2 (<Curve>, line 15) start direction") && err.contains("1.110e-1 rad"), "{err}");
+}

@@ -12,9 +12,8 @@ use std::ffi::c_char;
 
 /// A tunnel centreline (piecewise cubic Hermite through piles). Create with
 /// `tunnelscan_alignment_from_piles_csv`, `tunnelscan_alignment_from_file` or
-/// `tunnelscan_alignment_from_arrays`,
-/// release with `tunnelscan_alignment_free`. Immutable and safe to share
-/// between threads once built.
+/// `tunnelscan_alignment_from_arrays`, release with `tunnelscan_alignment_free`.
+/// Immutable and safe to share between threads once built.
 pub struct tunnelscan_alignment {
     _private: [u8; 0],
 }

@@ -78,6 +78,25 @@ static void test_alignment(const char *dir) {
   }
   tunnelscan_alignment_free(from_csv);
 
+  /* A LandXML design file (northing before easting), recognised by content. */
+  {
+    tunnelscan_alignment *from_xml = NULL;
+    snprintf(path, sizeof path, "%s/design.xml", dir);
+    write_file(path, "<?xml version=\"1.0\"?>\n<LandXML xmlns=\"http://www.landxml.org/schema/LandXML-1.2\">"
+                     "<Alignments><Alignment name=\"A\" staStart=\"500\"><CoordGeom><Line><Start>3400000 500000</Start>"
+                     "<End>3400000 500100</End></Line></CoordGeom></Alignment></Alignments></LandXML>\n");
+    CHECK_OK(tunnelscan_alignment_from_file(path, NULL, &from_xml));
+    CHECK_OK(tunnelscan_alignment_range(from_xml, &s0, &s1));
+    CHECK_NEAR(s0, 500.0, 1e-12);
+    CHECK_NEAR(s1, 600.0, 1e-9);
+    CHECK_OK(tunnelscan_alignment_frame(from_xml, 530.0, TUNNELSCAN_PLANE_NORMAL, &f));
+    CHECK_NEAR(f.origin[0], 500030.0, 1e-9);
+    CHECK_NEAR(f.origin[1], 3400000.0, 1e-9);
+    CHECK(tunnelscan_alignment_from_file(path, "B", &bad) == TUNNELSCAN_STATUS_PARSE_ERROR);
+    CHECK(bad == NULL);
+    tunnelscan_alignment_free(from_xml);
+  }
+
   /* Strided locate: records of 4 doubles (x, y, z, intensity); the second
    * point lies before the first station and cannot be located. */
   {
