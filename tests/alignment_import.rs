@@ -440,3 +440,67 @@ fn real_landxml_files_read_or_are_rejected_precisely() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("segment 2 (<Curve>, line 15) start direction") && err.contains("1.110e-1 rad"), "{err}");
 }
+
+/// A LAS file of points on the design intrados around the closed-form
+/// centreline, displaced outward by 5 cm around d = 200 and by −10 … +10 cm
+/// elsewhere.
+fn scan_on_closed_form(dir: &Path) -> PathBuf {
+    let arch = tunnelscan::profile::ArchParams::PAPER;
+    let (ai, h) = (arch.inner_radius(), arch.wall_height);
+    let s = starts();
+    let mut b = las::Builder::from((1, 2));
+    b.point_format = las::point::Format::new(0).unwrap();
+    b.transforms = las::Vector {
+        x: las::Transform { scale: 1e-4, offset: X0 },
+        y: las::Transform { scale: 1e-4, offset: Y0 },
+        z: las::Transform { scale: 1e-4, offset: 50.0 },
+    };
+    let path = dir.join("scan.las");
+    let mut w = las::Writer::from_path(&path, b.into_header().unwrap()).unwrap();
+    for k in 0..7600 {
+        let d = 20.0 + k as f64 * 0.05;
+        let (p, t) = truth(d, &s);
+        let lat = {
+            let n = t[0].hypot(t[1]);
+            [-t[1] / n, t[0] / n, 0.0]
+        };
+        let up = [t[1] * lat[2] - t[2] * lat[1], t[2] * lat[0] - t[0] * lat[2], t[0] * lat[1] - t[1] * lat[0]];
+        let delta = if (d - 200.0).abs() < 10.0 { 0.05 } else { ((k % 5) as f64 - 2.0) * 0.05 };
+        let phi = 0.1 + (k % 29) as f64 / 29.0 * 2.9;
+        let (u, v) = ((ai + delta) * phi.cos(), h + (ai + delta) * phi.sin());
+        let q: Vec<f64> = (0..3).map(|i| p[i] + u * lat[i] + v * up[i]).collect();
+        w.write_point(las::Point { x: q[0], y: q[1], z: q[2], ..Default::default() }).unwrap();
+    }
+    w.close().unwrap();
+    path
+}
+
+#[test]
+fn deviation_and_section_work_on_an_imported_alignment() {
+    let d = tempfile::tempdir().unwrap();
+    let a = write(d.path(), "a.xml", &landxml(METRIC, true, false));
+    let scan = scan_on_closed_form(d.path());
+    let out = d.path().join("dev.las");
+    let j = json(&tunnelscan(&["deviation", "--alignment", a.to_str().unwrap(), "--scan", scan.to_str().unwrap(), "--out", out.to_str().unwrap()]));
+    assert_eq!(j["points"], 7600);
+    assert_eq!(j["flagged"], 0, "{j}");
+    // LAS coordinates are stored at 0.1 mm.
+    assert!((j["max_outward"].as_f64().unwrap() - 0.1).abs() < 2e-4, "{j}");
+    assert!((j["max_inward"].as_f64().unwrap() + 0.1).abs() < 2e-4, "{j}");
+    let sections = d.path().join("sections");
+    let v = json(&tunnelscan(&[
+        "section",
+        "--alignment",
+        a.to_str().unwrap(),
+        "--scan",
+        scan.to_str().unwrap(),
+        "--at",
+        "1200",
+        "--out",
+        sections.to_str().unwrap(),
+        "--quiet",
+    ]));
+    let s = &v[0];
+    assert!(s["points"].as_u64().unwrap() > 0, "{s}");
+    assert!((s["mean"].as_f64().unwrap() - 0.05).abs() < 5e-4, "{s}");
+}
