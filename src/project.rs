@@ -270,6 +270,19 @@ mod tests {
     }
 
     #[test]
+    fn alignment_is_the_centreline_key_for_design_files() {
+        let dir = tempfile::tempdir().unwrap();
+        for f in ["design.xml", "scan.laz", "pairs.csv"] {
+            std::fs::write(dir.path().join(f), "").unwrap();
+        }
+        let toml = dir.path().join("tunnel.toml");
+        std::fs::write(&toml, "alignment = \"design.xml\"\nalignment_name = \"Main\"\nscan = \"scan.laz\"\npairs = \"pairs.csv\"\n").unwrap();
+        let p = Project::load(&toml).unwrap();
+        assert_eq!(p.piles, dir.path().join("design.xml"));
+        assert_eq!(p.alignment_name.as_deref(), Some("Main"));
+    }
+
+    #[test]
     fn full_project_resolves_paths_and_settings() {
         let (dir, p) = setup(
             "terrain = \"terrain.obj\"\nunit_length = 2.5\n[sections]\nevery = 20\nfrom = 10\nat = [255.5]\nthickness = 0.2\nplane = \"vertical\"\n[registration]\nicp = true\n[thresholds]\ndeviation_tolerance = 0.02\n",

@@ -8,7 +8,8 @@
 //! - Only the semantic layout ("business logic") is read, not the geometric
 //!   representation (`IfcCompositeCurve` / `IfcGradientCurve`), which is derived
 //!   from it; the alignment's object placement is taken as the identity (as
-//!   IFC 4.3 alignments are placed), so coordinates are the file's.
+//!   IFC 4.3 alignments are placed), so coordinates are the file's; an
+//!   `IfcMapConversion` to the projected CRS is not applied (`crs` names it).
 //! - Units from the project's `IfcUnitAssignment`: `LENGTHUNIT` as an
 //!   `IfcSIUnit` with its prefix or an `IfcConversionBasedUnit` (e.g. foot =
 //!   0.3048 m), `PLANEANGLEUNIT` likewise (default radian). Radii of 0 mean

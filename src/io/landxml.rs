@@ -27,6 +27,9 @@
 //!   `T = R tan(|α₁ − α₀|/2)`, `αᵢ = atan gᵢ`.
 //! - CRS: `CoordinateSystem/@epsgCode` as `EPSG:n`, else its `name` (or
 //!   `horizontalCoordinateSystemName`).
+//! - Stations run continuously from `staStart`; station equations
+//!   (`StaEquation`) are not applied, profile surfaces (`ProfSurf`) are
+//!   skipped, and of several `ProfAlign`s the first is the design profile.
 
 use super::alignment::FileAlignments;
 use crate::layout::{HorizontalKind, HorizontalSegment, Layout, VerticalKind, VerticalSegment};
