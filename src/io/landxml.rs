@@ -439,6 +439,27 @@ mod tests {
     }
 
     #[test]
+    fn circular_vertical_curve_is_tangent_to_both_grades() {
+        let text = format!(
+            r#"{HEAD}<Alignments><Alignment name="A"><CoordGeom><Line><Start>0 0</Start><End>0 300</End></Line></CoordGeom>
+            <Profile><ProfAlign><PVI>0 10</PVI><CircCurve radius="2000">150 13</CircCurve><PVI>300 11.5</PVI></ProfAlign></Profile>
+            </Alignment></Alignments></LandXML>"#
+        );
+        let a = parse_landxml(&text, Path::new("a.xml")).unwrap();
+        let l = a.alignments[0].1.as_ref().unwrap();
+        let c = &l.vertical()[1];
+        assert_eq!(c.kind, VerticalKind::CircularArc);
+        assert_eq!(c.radius, -2000.0);
+        let (g0, g1) = (0.02, -0.01);
+        let end = c.start_station + c.length;
+        let p = l.profile(end).unwrap().unwrap();
+        assert!((p.gradient - g1).abs() < 1e-12, "{}", p.gradient);
+        assert!((p.height - (13.0 + g1 * (end - 150.0))).abs() < 1e-9, "{}", p.height);
+        let b = l.profile(c.start_station).unwrap().unwrap();
+        assert!((b.gradient - g0).abs() < 1e-12 && (b.height - (10.0 + g0 * c.start_station)).abs() < 1e-12);
+    }
+
+    #[test]
     fn bad_elements_are_named_with_their_line() {
         let text = format!(
             "{HEAD}<Alignments><Alignment name=\"A\"><CoordGeom>\n<Spiral spiType=\"bloss\" length=\"10\" rot=\"cw\" radiusStart=\"INF\" radiusEnd=\"100\"/></CoordGeom></Alignment></Alignments></LandXML>"
