@@ -19,9 +19,10 @@ use std::process::ExitCode;
 /// cross-sections.
 ///
 /// Stations (chainage) are metres along the centreline, as given by the piles
-/// file (`station,x,y,z`). Section coordinates are `u` (lateral, positive to the
-/// left looking towards increasing station) and `v` (up), metres from the road
-/// centreline. Deviations are positive outside the design intrados (overbreak,
+/// file (`station,x,y,z`) or by a design alignment's chainage (LandXML 1.2,
+/// IFC 4.3; see `tunnelscan alignment`). Section coordinates are `u` (lateral,
+/// positive to the left looking towards increasing station) and `v` (up),
+/// metres from the road centreline. Deviations are positive outside the design intrados (overbreak,
 /// outward displacement) and negative inside (underbreak, convergence).
 #[derive(Debug, Parser)]
 #[command(name = "tunnelscan", version, about, long_about, propagate_version = true)]
