@@ -15,10 +15,33 @@
 //! `u = ±r` for `−d ≤ v ≤ h`, arch of radius `r`. The extrados is exactly the
 //! intrados offset outward by `d`, which gives the two rings a vertex-by-vertex
 //! correspondence for lofting.
+//!
+//! # Angles around the profile, the centre, crown and springline
+//! One convention for every angle around a profile (DESIGN.md "Monitoring
+//! conventions"), owned here: measured at the profile's **centre**
+//! ([`Profile::centre`]) from the **crown direction** (`+v`, straight up), in
+//! degrees, **positive to the left** (`+u`), within `(−180°, 180°]`: 0° is the
+//! crown, +90° the left springline, −90° the right one, ±180° the floor.
+//! Direction `φ` is the unit vector `(sin φ, cos φ)`.
+//!
+//! The centre is the template's arch centre `(0, h)` (so the springline is the
+//! springing line `v = h` and the arch's polar angle is the angle around the
+//! profile) and, for a drawn profile, the area **centroid** of its intrados:
+//! unlike the bounding-box centre it depends on the whole contour rather than
+//! on its two extreme vertices in each axis (a sump or niche drawn in the
+//! floor moves the box centre by half its depth, the centroid by its share of
+//! the area), and it lies inside every convex profile.
+//!
+//! [`Radial`] answers the queries about the design along rays from the centre
+//! (the ray–contour intersection [`Contour::ray_exit`]): the design radius at
+//! an angle, the design crown (the ray at 0°) and the design clear width (the
+//! springline chord, the rays at ±90°), and the same two figures measured on
+//! points. [`Developed`] unrolls the intrados from the left wall foot over the
+//! crown to the right wall foot (arc length, [`Contour::arc_position`]).
 
 use crate::math::{Point2, Real, Vector2};
 use crate::{Error, Result};
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
 
 /// One piece of a contour.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -156,14 +179,9 @@ impl Contour {
         self.segments.iter().map(Seg::length).sum()
     }
 
-    /// Signed distance from `p`: positive outside, negative inside.
-    ///
-    /// The sign comes from the outward normal at the closest point; where that
-    /// point is a vertex shared by two pieces, from the sum of both pieces'
-    /// outward normals there (the 2D angle-weighted pseudo-normal), which is
-    /// exact for any simple closed contour.
-    pub fn signed_distance(&self, p: &Point2) -> Real {
-        let n = self.segments.len();
+    /// The piece nearest `p`: its index, the parameter `t ∈ [0, 1]` of the
+    /// closest point on it, and that point.
+    pub fn closest(&self, p: &Point2) -> (usize, Real, Point2) {
         let mut best = (Real::INFINITY, 0usize, 0.0, Point2::origin());
         for (i, s) in self.segments.iter().enumerate() {
             let (q, t) = s.closest(p);
@@ -172,7 +190,18 @@ impl Contour {
                 best = (d2, i, t, q);
             }
         }
-        let (d2, i, t, q) = best;
+        (best.1, best.2, best.3)
+    }
+
+    /// Signed distance from `p`: positive outside, negative inside.
+    ///
+    /// The sign comes from the outward normal at the closest point; where that
+    /// point is a vertex shared by two pieces, from the sum of both pieces'
+    /// outward normals there (the 2D angle-weighted pseudo-normal), which is
+    /// exact for any simple closed contour.
+    pub fn signed_distance(&self, p: &Point2) -> Real {
+        let n = self.segments.len();
+        let (i, t, q) = self.closest(p);
         let outward = |seg: &Seg, t: Real| {
             let tg = seg.tangent_at(t);
             Vector2::new(tg.y, -tg.x)
@@ -185,8 +214,83 @@ impl Contour {
         } else {
             outward(seg, t)
         };
-        let d = d2.sqrt();
+        let d = (p - q).norm();
         if (p - q).dot(&normal) >= 0.0 { d } else { -d }
+    }
+
+    /// Arc length along the contour from its first point to the foot of `p`
+    /// (the closest contour point), metres, in `[0, length)`.
+    pub fn arc_position(&self, p: &Point2) -> Real {
+        let (i, t, _) = self.closest(p);
+        let before: Real = self.segments[..i].iter().map(Seg::length).sum();
+        // Lines and arcs are both parameterised proportionally to arc length.
+        (before + t * self.segments[i].length()).rem_euclid(self.length())
+    }
+
+    /// The first point where the ray `origin + λ dir` (`λ > 0`) crosses the
+    /// contour: the exit of a ray cast from inside. Exact on lines (Cramer's
+    /// rule) and arcs (the quadratic `|origin + λ dir − c|² = r²`).
+    pub fn ray_exit(&self, origin: &Point2, dir: &Vector2) -> Option<Point2> {
+        let mut best: Option<Real> = None;
+        let mut keep = |l: Real| {
+            if l > 1e-12 && best.is_none_or(|b| l < b) {
+                best = Some(l);
+            }
+        };
+        for seg in &self.segments {
+            match *seg {
+                Seg::Line { a, b } => {
+                    // origin + λ dir = a + μ (b − a): Cramer's rule on the 2×2 system.
+                    let e = b - a;
+                    let den = dir.perp(&e);
+                    if den.abs() < 1e-15 {
+                        continue;
+                    }
+                    let w = a - origin;
+                    let lambda = w.perp(&e) / den;
+                    let mu = w.perp(dir) / den;
+                    if (-1e-12..=1.0 + 1e-12).contains(&mu) {
+                        keep(lambda);
+                    }
+                }
+                Seg::Arc { center, radius, start, sweep } => {
+                    // |origin + λ dir − c|² = r²: λ² |dir|² + 2λ (w·dir) + |w|² − r² = 0.
+                    let w = origin - center;
+                    let (a2, b, c) = (dir.norm_squared(), w.dot(dir), w.norm_squared() - radius * radius);
+                    let disc = b * b - a2 * c;
+                    if disc < 0.0 || a2 == 0.0 {
+                        continue;
+                    }
+                    for lambda in [(-b - disc.sqrt()) / a2, (-b + disc.sqrt()) / a2] {
+                        let q = w + dir * lambda;
+                        let rel = ((q.y.atan2(q.x) - start) * sweep.signum()).rem_euclid(TAU);
+                        if rel <= sweep.abs() + 1e-12 || rel >= TAU - 1e-12 {
+                            keep(lambda);
+                        }
+                    }
+                }
+            }
+        }
+        best.map(|l| origin + dir * l)
+    }
+
+    /// Area centroid of the polygon through [`Contour::points`] at 1 mm chord
+    /// error (the vertices themselves for a polygon).
+    pub fn centroid(&self) -> Point2 {
+        let pts = self.points(1e-3);
+        let n = pts.len();
+        let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            let (p, q) = (pts[i], pts[(i + 1) % n]);
+            let cross = p.x * q.y - q.x * p.y;
+            a += cross;
+            cx += (p.x + q.x) * cross;
+            cy += (p.y + q.y) * cross;
+        }
+        if a.abs() < 1e-300 {
+            return pts.first().copied().unwrap_or_else(Point2::origin);
+        }
+        Point2::new(cx / (3.0 * a), cy / (3.0 * a))
     }
 
     /// Points along the contour with chord error at most `tolerance` on arcs
@@ -539,6 +643,216 @@ impl Profile {
     }
 }
 
+impl Profile {
+    /// The centre angles around the profile are measured at (module doc): the
+    /// template's arch centre `(0, h)`, a drawn intrados' area centroid.
+    pub fn centre(&self) -> Point2 {
+        match self {
+            Profile::Arch(a) => Point2::new(0.0, a.wall_height),
+            Profile::Polyline(_) => self.intrados().centroid(),
+        }
+    }
+
+    /// The design intrados prepared for queries along rays from the centre.
+    pub fn radial(&self) -> Radial {
+        Radial { centre: self.centre(), intrados: self.intrados() }
+    }
+}
+
+/// The angle of direction `d` around the profile (module doc): degrees from
+/// the crown direction `+v`, positive towards `+u`, in `(−180, 180]`.
+pub fn direction_angle_deg(d: &Vector2) -> Real {
+    d.x.atan2(d.y).to_degrees()
+}
+
+/// The unit vector of the angle `deg` around the profile (module doc):
+/// `(sin φ, cos φ)`.
+pub fn angle_direction(deg: Real) -> Vector2 {
+    // Exact on the axes: the rays to the crown, the springings and the floor.
+    const AXES: [(Real, Real); 4] = [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0)];
+    let turn = deg.rem_euclid(360.0);
+    if turn % 90.0 == 0.0 {
+        let (s, c) = AXES[(turn / 90.0) as usize % 4];
+        return Vector2::new(s, c);
+    }
+    let (s, c) = deg.to_radians().sin_cos();
+    Vector2::new(s, c)
+}
+
+/// A profile's intrados seen from its centre (module doc): angles of points,
+/// the design radius along a ray, the design crown and clear width, and the
+/// measured crown height and springline chord of lining points.
+#[derive(Debug, Clone)]
+pub struct Radial {
+    centre: Point2,
+    intrados: Contour,
+}
+
+impl Radial {
+    /// The centre, `(u, v)`.
+    pub fn centre(&self) -> Point2 {
+        self.centre
+    }
+
+    /// The angle of `p` around the profile, degrees in `(−180, 180]` (module doc).
+    ///
+    /// # Examples
+    /// ```
+    /// use tunnelscan::math::Point2;
+    /// use tunnelscan::profile::{ArchParams, Profile};
+    /// let r = Profile::Arch(ArchParams::PAPER).radial();
+    /// assert_eq!(r.angle_deg(&Point2::new(0.0, 5.56)), 0.0);
+    /// assert_eq!(r.angle_deg(&Point2::new(4.0, 1.56)), 90.0);
+    /// assert_eq!(r.angle_deg(&Point2::new(-4.0, 1.56)), -90.0);
+    /// ```
+    pub fn angle_deg(&self, p: &Point2) -> Real {
+        direction_angle_deg(&(p - self.centre))
+    }
+
+    /// The design intrados point on the ray at `deg` from the centre (its
+    /// first crossing), or `None` if the ray misses.
+    pub fn design_point(&self, deg: Real) -> Option<Point2> {
+        self.intrados.ray_exit(&self.centre, &angle_direction(deg))
+    }
+
+    /// Distance from the centre to the design intrados along the ray at `deg`.
+    pub fn radius(&self, deg: Real) -> Option<Real> {
+        self.design_point(deg).map(|q| (q - self.centre).norm())
+    }
+
+    /// The design crown: the intrados point straight above the centre.
+    pub fn crown(&self) -> Option<Point2> {
+        self.design_point(0.0)
+    }
+
+    /// The design clear width at springline height: the chord between the
+    /// intrados points level with the centre, left (+90°) and right (−90°).
+    pub fn clear_width(&self) -> Option<Real> {
+        Some(self.radius(90.0)? + self.radius(-90.0)?)
+    }
+
+    /// The measured springline chord of lining points `pts`: the median `u` of
+    /// the points within `strip` of the springline height (`|v − c_v| ≤
+    /// strip`) left of the centre minus that of those right of it; `None` if a
+    /// side has none.
+    pub fn measured_chord(&self, pts: impl Iterator<Item = Point2>, strip: Real) -> Option<Real> {
+        let (mut left, mut right) = self.springline_walls(pts, strip);
+        Some(median(&mut left)? - median(&mut right)?)
+    }
+
+    /// The `u` of the points of `pts` within `strip` of the springline height,
+    /// left of the centre and right of it ([`Radial::measured_chord`]).
+    pub fn springline_walls(&self, pts: impl Iterator<Item = Point2>, strip: Real) -> (Vec<Real>, Vec<Real>) {
+        let c = self.centre;
+        let (mut left, mut right) = (Vec::new(), Vec::new());
+        for p in pts.filter(|p| (p.y - c.y).abs() <= strip) {
+            if p.x > c.x {
+                left.push(p.x);
+            } else if p.x < c.x {
+                right.push(p.x);
+            }
+        }
+        (left, right)
+    }
+
+    /// The measured crown height of lining points `pts`: the median `v` of the
+    /// points above the centre within `strip` of the crown's `u`; `None`
+    /// without any.
+    pub fn measured_crown(&self, pts: impl Iterator<Item = Point2>, strip: Real) -> Option<Real> {
+        median(&mut self.crown_strip(pts, strip))
+    }
+
+    /// The `v` of the points of `pts` above the centre within `strip` of the
+    /// crown's `u` ([`Radial::measured_crown`]).
+    pub fn crown_strip(&self, pts: impl Iterator<Item = Point2>, strip: Real) -> Vec<Real> {
+        let c = self.centre;
+        pts.filter(|p| (p.x - c.x).abs() <= strip && p.y > c.y).map(|p| p.y).collect()
+    }
+}
+
+/// The median of `v` (sorted in place; the mean of the middle two for an even
+/// count), `None` when empty.
+pub fn median(v: &mut [Real]) -> Option<Real> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(Real::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
+}
+
+/// The intrados unrolled (developed) from the left wall foot over the crown to
+/// the right wall foot (DESIGN.md "Unrolled map"): a point's position is the
+/// arc length of its foot on the intrados from the left wall foot, metres.
+///
+/// The wall feet are where the intrados meets the road level `v = 0`
+/// (the section frame's origin height) left and right of the centre: the
+/// template's `(±a, 0)`. Points whose foot lies on the floor between the
+/// right and the left foot have no position.
+#[derive(Debug, Clone)]
+pub struct Developed {
+    intrados: Contour,
+    start: Real,
+    length: Real,
+}
+
+impl Developed {
+    /// The development of `profile`'s intrados.
+    ///
+    /// # Errors
+    /// [`Error::Degenerate`] if the intrados does not meet the road level on
+    /// both sides of the centre.
+    pub fn new(profile: &Profile) -> Result<Developed> {
+        let intrados = profile.intrados();
+        let c = profile.centre();
+        let foot = |side: Real| {
+            intrados.ray_exit(&Point2::new(c.x, 0.0), &Vector2::new(side, 0.0)).ok_or_else(|| {
+                Error::Degenerate(format!(
+                    "the intrados does not meet the road level v = 0 {} of its centre u = {}",
+                    if side > 0.0 { "left" } else { "right" },
+                    c.x
+                ))
+            })
+        };
+        let (left, right) = (foot(1.0)?, foot(-1.0)?);
+        let total = intrados.length();
+        let start = intrados.arc_position(&left);
+        let length = (intrados.arc_position(&right) - start).rem_euclid(total);
+        Ok(Developed { intrados, start, length })
+    }
+
+    /// Arc length from the left wall foot over the crown to the right wall
+    /// foot, metres.
+    pub fn length(&self) -> Real {
+        self.length
+    }
+
+    /// The arc position of `p`'s foot from the left wall foot, metres in
+    /// `[0, length]`, or `None` if the foot is on the floor.
+    ///
+    /// # Examples
+    /// ```
+    /// use tunnelscan::math::Point2;
+    /// use tunnelscan::profile::{ArchParams, Developed, Profile};
+    /// let d = Developed::new(&Profile::Arch(ArchParams::PAPER)).unwrap();
+    /// let half = 1.56 + std::f64::consts::PI * 4.0 / 2.0; // wall + quarter arch
+    /// assert!((d.position(&Point2::new(0.0, 5.6)).unwrap() - half).abs() < 1e-12);
+    /// assert!((d.length() - 2.0 * half).abs() < 1e-12);
+    /// assert!(d.position(&Point2::new(1.0, 0.1)).is_none());
+    /// ```
+    pub fn position(&self, p: &Point2) -> Option<Real> {
+        let total = self.intrados.length();
+        let x = (self.intrados.arc_position(p) - self.start).rem_euclid(total);
+        if x <= self.length + 1e-9 {
+            Some(x.min(self.length))
+        } else if total - x <= 1e-9 {
+            Some(0.0)
+        } else {
+            None
+        }
+    }
+}
+
 /// Exact signed distance from the template's intrados, in closed form. The
 /// clear section is the rectangle `|u| ≤ a, 0 ≤ v ≤ h` united with the half-disc
 /// of radius `a` about `(0, h)`; with `ρ = |(u, v − h)|`:
@@ -732,5 +1046,48 @@ mod tests {
         assert_eq!(t.at(0.0), Profile::Arch(a));
         assert_eq!(t.at(500.0), Profile::Arch(b));
         assert!(ProfileTable::keyed(vec![(1.0, Profile::Arch(a)), (1.0, Profile::Arch(b))]).is_err());
+    }
+
+    #[test]
+    fn angles_count_from_the_crown_positive_left() {
+        let r = Profile::Arch(ArchParams::PAPER).radial();
+        let (h, a) = (1.56, 4.0);
+        for deg in [-179.0, -135.0, -90.0, -30.0, 0.0, 30.0, 90.0, 135.0, 180.0] {
+            let d = angle_direction(deg);
+            let q = Point2::new(0.0, h) + d * 2.0;
+            assert!((r.angle_deg(&q) - deg).abs() < 1e-12, "{deg}");
+            assert!((direction_angle_deg(&d) - deg).abs() < 1e-12, "{deg}");
+        }
+        assert_eq!(angle_direction(90.0), Vector2::new(1.0, 0.0));
+        assert_eq!(angle_direction(-180.0), Vector2::new(0.0, -1.0));
+        // On the arch the design radius is a; on the wall 10° below the
+        // springing (angle 100°) a / sin 100°; on the floor straight down h.
+        assert!((r.radius(37.0).unwrap() - a).abs() < 1e-12);
+        assert!((r.radius(100.0).unwrap() - a / 100f64.to_radians().sin()).abs() < 1e-12);
+        assert!((r.radius(180.0).unwrap() - h).abs() < 1e-12);
+        assert_eq!(r.crown().unwrap(), Point2::new(0.0, h + a));
+        assert!((r.clear_width().unwrap() - 2.0 * a).abs() < 1e-12);
+    }
+
+    #[test]
+    fn arc_positions_run_from_the_left_wall_foot_over_the_crown() {
+        let p = Profile::Arch(ArchParams::PAPER);
+        let (h, a) = (1.56, 4.0);
+        let d = Developed::new(&p).unwrap();
+        assert!((d.length() - (2.0 * h + PI * a)).abs() < 1e-12);
+        // Left wall 1 m up (a point 5 cm outside it), the arch at 30° from
+        // the crown on the left (arc h + a(π/2 − π/6)), the right wall foot.
+        assert!((d.position(&Point2::new(a + 0.05, 1.0)).unwrap() - 1.0).abs() < 1e-12);
+        let q = Point2::new(a * (PI / 6.0).sin(), h + a * (PI / 6.0).cos());
+        assert!((d.position(&q).unwrap() - (h + a * (PI / 2.0 - PI / 6.0))).abs() < 1e-12);
+        assert!((d.position(&Point2::new(-a, 0.0)).unwrap() - d.length()).abs() < 1e-12);
+        assert!(d.position(&Point2::new(0.0, -0.1)).is_none());
+        // The contour's own arc position is its length fraction, on any piece.
+        let c = p.intrados();
+        assert!((c.arc_position(&Point2::new(0.0, -0.1)) - (2.0 * h + PI * a + a)).abs() < 1e-12);
+        // A drawn profile standing above the road has no wall feet.
+        let high = vec![Point2::new(-2.0, 1.0), Point2::new(2.0, 1.0), Point2::new(2.0, 4.0), Point2::new(-2.0, 4.0)];
+        let e = Developed::new(&Profile::Polyline(PolylineProfile::new(high, 0.3).unwrap())).unwrap_err();
+        assert!(e.to_string().contains("road level"), "{e}");
     }
 }

@@ -110,7 +110,7 @@ pub fn extrados_crown(profile: &Profile) -> Point2 {
     if let Profile::Arch(a) = profile {
         return Point2::new(0.0, a.wall_height + a.arch_radius);
     }
-    let c = crate::section::stats::profile_centre(profile);
+    let c = profile.centre();
     let ring = profile.extrados().points(1e-3);
     let n = ring.len();
     let mut best = Point2::new(c.x, Real::NEG_INFINITY);

@@ -79,10 +79,17 @@ fn bulge_and_dent_areas_match_closed_form() {
     assert_eq!(st.points, pts.len() - 50);
     assert!((st.max_outward.unwrap() - d_over).abs() < 1e-6);
     assert!((st.max_inward.unwrap() + d_under).abs() < 1e-6);
-    // Sector 60–70° is all bulge; 150–160° all design.
+    // Sectors count from the crown, positive left: the scan's polar angle φ
+    // (from +u) is 90° − that. The bulge over φ ∈ [60°, 90°) fills the sector
+    // [0°, 10°) from the crown ... [20°, 30°); φ ∈ [150°, 160°) is the design
+    // sector [−70°, −60°); the sectors cover −180° .. 180° in 10° steps.
     let sec = |deg: Real| st.sectors.iter().find(|x| x.from_deg <= deg && deg < x.to_deg).unwrap();
-    assert!((sec(65.0).mean.unwrap() - d_over).abs() < 1e-6);
-    assert!(sec(155.0).mean.unwrap().abs() < 1e-6);
+    assert_eq!((sec(25.0).from_deg, sec(25.0).to_deg), (20.0, 30.0));
+    assert!((sec(25.0).mean.unwrap() - d_over).abs() < 1e-6);
+    assert!((sec(5.0).mean.unwrap() - d_over).abs() < 1e-6);
+    assert!(sec(-65.0).mean.unwrap().abs() < 1e-6);
+    assert!(sec(35.0).mean.unwrap().abs() < 1e-6);
+    assert_eq!((st.sectors[0].from_deg, st.sectors.last().unwrap().to_deg, st.sectors.len()), (-180.0, 180.0, 36));
     // The strip at springing height also holds arch points just above it (u < a).
     assert!((st.clear_width.unwrap() - 2.0 * a).abs() < 1e-4, "{:?}", st.clear_width);
     assert!((st.design_clear_width.unwrap() - 2.0 * a).abs() < 1e-6);

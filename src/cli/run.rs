@@ -21,7 +21,6 @@ use tunnelscan::registration::{self, IcpOptions, Registration, RegistrationOptio
 use tunnelscan::report::{self, AlignmentView, RegistrationSummary, ReportInput, SectionEntry, TruthRow};
 use tunnelscan::section::{self, DeviationOptions, SliceOptions, StatsOptions};
 use tunnelscan::simulate::Truth;
-use tunnelscan::section::stats::{profile_centre, RadialDesign};
 use tunnelscan::terrain::Terrain;
 
 /// Run the whole workflow on a project file: model, registration, per-point
@@ -328,9 +327,7 @@ fn write_sections_csv(path: &Path, rendered: &[super::section::SectionOutput]) -
 /// the profile's centre leaves it, as the section statistics measure the
 /// crown height.
 fn crown(profile: &Profile) -> Point2 {
-    let c = profile_centre(profile);
-    let r = RadialDesign::new(profile, c).radius(std::f64::consts::FRAC_PI_2).unwrap_or(0.0);
-    Point2::new(c.x, c.y + r)
+    profile.radial().crown().unwrap_or_else(|| profile.centre())
 }
 
 /// True deformation at the crown against the measured one: the mean deviation
@@ -351,7 +348,7 @@ fn truth_comparison(
                 .stats
                 .sectors
                 .iter()
-                .filter(|x| x.from_deg >= 80.0 - 1e-9 && x.to_deg <= 100.0 + 1e-9)
+                .filter(|x| x.from_deg >= -10.0 - 1e-9 && x.to_deg <= 10.0 + 1e-9)
                 .filter_map(|x| x.mean.map(|m| (m, x.count)))
                 .fold((0.0, 0usize), |(s, n), (m, c)| (s + m * c as Real, n + c));
             let recovered = if recovered.1 > 0 { recovered.0 / recovered.1 as Real } else { f64::NAN };

@@ -6,10 +6,12 @@
 //! out is reported.
 //!
 //! # Angles and the centre
-//! Angles are measured about the profile's **centre** `c` — the template's arch
-//! centre `(0, h)`, or a drawn profile's intrados centroid — counter-clockwise
-//! from `+u` (degrees, `[0, 360)`): 0° is the left springing, 90° the crown,
-//! 180° the right springing, 270° the floor.
+//! Angles follow the one convention around the profile
+//! ([`crate::profile`]): about the profile's centre `c` (the template's arch
+//! centre `(0, h)`, a drawn profile's intrados centroid), degrees from the
+//! crown, positive to the left: 0° the crown, +90° the left springing, −90°
+//! the right one, ±180° the floor. Sectors are `[from_deg, to_deg)` bins
+//! starting at −180°.
 //!
 //! # Over/underbreak areas
 //! The area between the measured and the design contours, by polar
@@ -17,10 +19,10 @@
 //! [`StatsOptions::area_bin_deg`]. In each bin holding at least
 //! [`StatsOptions::min_bin_points`] counted points, the measured offset `δ` is
 //! the **median** of the points' radial offsets `ρ_p − r_d(θ_p)` (`r_d(θ)` the
-//! design intrados' distance from `c` along the ray at `θ`), and the bin
+//! design intrados' distance from `c` along the ray at `θ`,
+//! [`Radial::radius`]), and the bin
 //! contributes `½((r_d + δ)² − r_d²) Δθ` with `r_d` at the bin's middle angle —
-//! the exact area between two arcs of radii `r_d` and `r_d + δ` (`r_d` is
-//! computed exactly on the contour's lines and arcs). Positive
+//! the exact area between two arcs of radii `r_d` and `r_d + δ`. Positive
 //! contributions sum to the overbreak area, negative ones (as a positive
 //! number) to the underbreak area. Bins without enough points contribute
 //! nothing; `area_coverage` is the fraction of the circle that had data. The
@@ -28,10 +30,9 @@
 //! template and of road-tunnel profiles).
 
 use super::Section;
-use crate::math::{Point2, Real, Vector2};
-use crate::profile::{Profile, Seg};
+use crate::math::{Point2, Real};
+use crate::profile::{median, Radial};
 use serde::Serialize;
-use std::f64::consts::PI;
 
 /// Options of the statistics.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,9 +77,9 @@ impl StatsOptions {
 /// Deviation statistics of one angular sector.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SectorStats {
-    /// Start angle, degrees.
+    /// Start angle, degrees from the crown, positive left (module doc).
     pub from_deg: Real,
-    /// End angle, degrees.
+    /// End angle (excluded), degrees.
     pub to_deg: Real,
     /// Counted points in the sector.
     pub count: usize,
@@ -129,109 +130,10 @@ pub struct SectionStats {
     pub sectors: Vec<SectorStats>,
 }
 
-/// The centre of the angular statistics (module doc).
-pub fn profile_centre(p: &Profile) -> Point2 {
-    match p {
-        Profile::Arch(a) => Point2::new(0.0, a.wall_height),
-        Profile::Polyline(_) => {
-            let pts = p.intrados().points(1e-3);
-            polygon_centroid(&pts)
-        }
-    }
-}
-
-fn polygon_centroid(pts: &[Point2]) -> Point2 {
-    let n = pts.len();
-    let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
-    for i in 0..n {
-        let (p, q) = (pts[i], pts[(i + 1) % n]);
-        let cross = p.x * q.y - q.x * p.y;
-        a += cross;
-        cx += (p.x + q.x) * cross;
-        cy += (p.y + q.y) * cross;
-    }
-    if a.abs() < 1e-300 {
-        return pts.first().copied().unwrap_or_else(Point2::origin);
-    }
-    Point2::new(cx / (3.0 * a), cy / (3.0 * a))
-}
-
-/// Distances of the design intrados from a centre along rays, exact on the
-/// contour's lines and arcs.
-#[derive(Debug, Clone)]
-pub struct RadialDesign {
-    centre: Point2,
-    segments: Vec<Seg>,
-}
-
-impl RadialDesign {
-    /// The intrados of `p` about `centre`.
-    pub fn new(p: &Profile, centre: Point2) -> RadialDesign {
-        RadialDesign { centre, segments: p.intrados().segments }
-    }
-
-    /// The farthest crossing of the ray at angle `theta` (radians) with the
-    /// contour, or `None` if it misses.
-    pub fn radius(&self, theta: Real) -> Option<Real> {
-        let d = Vector2::new(theta.cos(), theta.sin());
-        let o = self.centre;
-        let mut best: Option<Real> = None;
-        let mut keep = |t: Real| {
-            if t >= 0.0 {
-                best = Some(best.map_or(t, |b: Real| b.max(t)));
-            }
-        };
-        for seg in &self.segments {
-            match *seg {
-                Seg::Line { a, b } => {
-                    // o + t·d = a + σ·(b − a), σ ∈ [0, 1] (Cramer's rule).
-                    let e = b - a;
-                    let den = e.x * d.y - e.y * d.x;
-                    if den.abs() < 1e-300 {
-                        continue;
-                    }
-                    let m = a - o;
-                    let t = (e.x * m.y - e.y * m.x) / den;
-                    let sigma = (d.x * m.y - d.y * m.x) / den;
-                    if (-1e-12..=1.0 + 1e-12).contains(&sigma) {
-                        keep(t);
-                    }
-                }
-                Seg::Arc { center, radius, start, sweep } => {
-                    // |o + t·d − centre|² = r²: t = −β ± √(β² − |m|² + r²), β = m·d.
-                    let m = o - center;
-                    let beta = m.dot(&d);
-                    let disc = beta * beta - m.norm_squared() + radius * radius;
-                    if disc < 0.0 {
-                        continue;
-                    }
-                    for t in [-beta - disc.sqrt(), -beta + disc.sqrt()] {
-                        let q = m + d * t;
-                        let rel = ((q.y.atan2(q.x) - start) * sweep.signum()).rem_euclid(2.0 * PI);
-                        if rel <= sweep.abs() + 1e-12 || rel >= 2.0 * PI - 1e-12 {
-                            keep(t);
-                        }
-                    }
-                }
-            }
-        }
-        best
-    }
-}
-
-fn median(v: &mut [Real]) -> Option<Real> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(Real::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
-}
-
 /// Statistics of `section` (module doc).
 pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
-    let c = profile_centre(&section.profile);
-    let radial = RadialDesign::new(&section.profile, c);
+    let radial: Radial = section.profile.radial();
+    let c = radial.centre();
     let counted: Vec<(Point2, Real)> = section
         .points
         .iter()
@@ -249,21 +151,22 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
         let lo = counted.iter().map(|(_, d)| *d).fold(Real::INFINITY, Real::min);
         (Some(sum / n as Real), Some((sq / n as Real).sqrt()), Some(hi.max(0.0)), Some(lo.min(0.0)))
     };
-    let angle = |p: &Point2| (p.y - c.y).atan2(p.x - c.x).rem_euclid(2.0 * PI);
+    // Degrees past −180°, in [0, 360).
+    let turn = |p: &Point2| (radial.angle_deg(p) + 180.0).rem_euclid(360.0);
 
     // Sectors.
     let n_sec = (360.0 / opts.sector_deg).ceil().max(1.0) as usize;
     let mut sec: Vec<Vec<Real>> = vec![Vec::new(); n_sec];
     for (p, d) in &counted {
-        let k = ((angle(p).to_degrees() / opts.sector_deg) as usize).min(n_sec - 1);
+        let k = ((turn(p) / opts.sector_deg) as usize).min(n_sec - 1);
         sec[k].push(*d);
     }
     let sectors = sec
         .iter()
         .enumerate()
         .map(|(k, ds)| SectorStats {
-            from_deg: k as Real * opts.sector_deg,
-            to_deg: ((k + 1) as Real * opts.sector_deg).min(360.0),
+            from_deg: -180.0 + k as Real * opts.sector_deg,
+            to_deg: (-180.0 + (k + 1) as Real * opts.sector_deg).min(180.0),
             count: ds.len(),
             mean: (!ds.is_empty()).then(|| ds.iter().sum::<Real>() / ds.len() as Real),
             max: ds.iter().copied().reduce(Real::max),
@@ -273,12 +176,12 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
 
     // Areas by polar integration.
     let n_bins = (360.0 / opts.area_bin_deg).ceil().max(1.0) as usize;
-    let dtheta = 2.0 * PI / n_bins as Real;
+    let dtheta = 360.0 / n_bins as Real;
     let mut bins: Vec<Vec<Real>> = vec![Vec::new(); n_bins];
     for (p, _) in &counted {
-        let th = angle(p);
-        if let Some(rd) = radial.radius(th) {
-            let k = ((th / dtheta) as usize).min(n_bins - 1);
+        let t = turn(p);
+        if let Some(rd) = radial.radius(t - 180.0) {
+            let k = ((t / dtheta) as usize).min(n_bins - 1);
             bins[k].push((p - c).norm() - rd);
         }
     }
@@ -287,9 +190,9 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
         if offsets.len() < opts.min_bin_points.max(1) {
             continue;
         }
-        let (Some(delta), Some(rd)) = (median(offsets), radial.radius((k as Real + 0.5) * dtheta)) else { continue };
+        let (Some(delta), Some(rd)) = (median(offsets), radial.radius((k as Real + 0.5) * dtheta - 180.0)) else { continue };
         covered += 1;
-        let a = 0.5 * ((rd + delta).powi(2) - rd * rd) * dtheta;
+        let a = 0.5 * ((rd + delta).powi(2) - rd * rd) * dtheta.to_radians();
         if a >= 0.0 {
             over += a;
         } else {
@@ -298,17 +201,7 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
     }
 
     // Clear width at springing height and crown height.
-    let mut left: Vec<Real> = counted.iter().filter(|(p, _)| (p.y - c.y).abs() <= opts.strip && p.x > c.x).map(|(p, _)| p.x).collect();
-    let mut right: Vec<Real> = counted.iter().filter(|(p, _)| (p.y - c.y).abs() <= opts.strip && p.x < c.x).map(|(p, _)| p.x).collect();
-    let mut crown: Vec<Real> = counted.iter().filter(|(p, _)| (p.x - c.x).abs() <= opts.strip && p.y > c.y).map(|(p, _)| p.y).collect();
-    let clear_width = match (median(&mut left), median(&mut right)) {
-        (Some(l), Some(r)) => Some(l - r),
-        _ => None,
-    };
-    let design_clear_width = match (radial.radius(0.0), radial.radius(PI)) {
-        (Some(a), Some(b)) => Some(a + b),
-        _ => None,
-    };
+    let lining = || counted.iter().map(|(p, _)| *p);
     SectionStats {
         station: section.station(),
         slab_points: section.points.len(),
@@ -321,10 +214,10 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
         overbreak_area: over,
         underbreak_area: under,
         area_coverage: covered as Real / n_bins as Real,
-        clear_width,
-        design_clear_width,
-        crown_height: median(&mut crown),
-        design_crown_height: radial.radius(PI / 2.0).map(|r| c.y + r),
+        clear_width: radial.measured_chord(lining(), opts.strip),
+        design_clear_width: radial.clear_width(),
+        crown_height: radial.measured_crown(lining(), opts.strip),
+        design_crown_height: radial.crown().map(|q| q.y),
         centre: [c.x, c.y],
         sectors,
     }
@@ -333,24 +226,48 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::profile::ArchParams;
+    use crate::alignment::Frame;
+    use crate::math::{Point3, Vector3};
+    use crate::profile::{ArchParams, Profile};
+    use crate::section::SectionPoint;
 
-    #[test]
-    fn radial_design_of_the_template_is_closed_form() {
-        let p = Profile::Arch(ArchParams::PAPER);
-        let r = RadialDesign::new(&p, profile_centre(&p));
-        let a = ArchParams::PAPER.inner_radius();
-        assert!((r.radius(PI / 3.0).unwrap() - a).abs() < 1e-12);
-        // Below the springing line the ray meets the wall u = a at a / cos θ.
-        let th = -0.2;
-        assert!((r.radius(th).unwrap() - a / th.cos()).abs() < 1e-9);
-        // Straight down it meets the floor at h.
-        assert!((r.radius(1.5 * PI).unwrap() - 1.56).abs() < 1e-9);
+    /// A section of the paper's template at station 0 whose points lie on the
+    /// design arch every 0.5° (at −89.75°, −89.25°, …, 89.75° from the crown)
+    /// plus one point `dev` outside the arch's circle at `at_deg`.
+    fn arch_section(at_deg: Real, dev: Real) -> Section {
+        let (h, a) = (1.56, 4.0);
+        let mut pts = Vec::new();
+        for k in 0..360 {
+            let phi = (-89.75 + k as Real * 0.5).to_radians();
+            pts.push((a * phi.sin(), h + a * phi.cos()));
+        }
+        let phi = at_deg.to_radians();
+        pts.push(((a + dev) * phi.sin(), h + (a + dev) * phi.cos()));
+        let frame = Frame {
+            station: 0.0,
+            origin: Point3::origin(),
+            tangent: Vector3::x(),
+            lateral: Vector3::y(),
+            up: Vector3::z(),
+            normal: Vector3::x(),
+        };
+        let points = pts.iter().enumerate().map(|(i, &(u, v))| SectionPoint { index: i as u64, u, v, w: 0.0 }).collect();
+        Section::new(frame, Profile::Arch(ArchParams::PAPER), points)
     }
 
     #[test]
-    fn centroid_of_a_square() {
-        let c = polygon_centroid(&[Point2::new(0., 0.), Point2::new(2., 0.), Point2::new(2., 2.), Point2::new(0., 2.)]);
-        assert!((c - Point2::new(1.0, 1.0)).norm() < 1e-12);
+    fn sectors_count_from_the_crown_positive_left() {
+        // A point 0.1 m outside at 35° (left of the crown on the arch) falls in
+        // the sector [30°, 40°); its mirror image at −35° in [−40°, −30°).
+        // 20 design points every 0.5° in an arch sector, none below the springing.
+        for (deg, from, count) in [(35.0, 30.0, 21), (-35.0, -40.0, 21), (95.0, 90.0, 1)] {
+            let st = arch_section(deg, 0.1).stats(&StatsOptions::default());
+            assert_eq!(st.sectors.len(), 36);
+            assert_eq!((st.sectors[0].from_deg, st.sectors[35].to_deg), (-180.0, 180.0));
+            let hit: Vec<&SectorStats> = st.sectors.iter().filter(|x| x.max.is_some_and(|m| m > 0.05)).collect();
+            assert_eq!(hit.len(), 1, "{deg}");
+            assert_eq!((hit[0].from_deg, hit[0].to_deg), (from, from + 10.0), "{deg}");
+            assert_eq!(hit[0].count, count, "{deg}");
+        }
     }
 }

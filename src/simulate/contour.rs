@@ -1,14 +1,13 @@
 //! Section-plane geometry of a design contour that the simulator needs beyond
 //! [`Contour::signed_distance`]: the closest point together with the outward
-//! unit normal there, and the first crossing of a ray from inside.
+//! unit normal there.
 //!
 //! Frame: section coordinates `(u, v)`, metres, `u` positive left, `v` up;
 //! contours are counter-clockwise, so the outward normal of a piece whose
 //! direction of travel is `e` is `(e_v, −e_u)` (away from the tunnel axis).
 
 use crate::math::{Point2, Real, Vector2};
-use crate::profile::{Contour, Profile, Seg};
-use std::f64::consts::TAU;
+use crate::profile::{Contour, Seg};
 
 /// The closest point of a contour and the outward unit normal there.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,15 +40,7 @@ fn outward(seg: &Seg, t: Real) -> Vector2 {
 pub(crate) fn foot(contour: &Contour, p: &Point2) -> Foot {
     let segs = &contour.segments;
     let n = segs.len();
-    let mut best = (Real::INFINITY, 0usize, 0.0, *p);
-    for (i, s) in segs.iter().enumerate() {
-        let (q, t) = s.closest(p);
-        let d2 = (p - q).norm_squared();
-        if d2 < best.0 {
-            best = (d2, i, t, q);
-        }
-    }
-    let (d2, i, t, q) = best;
+    let (i, t, q) = contour.closest(p);
     let normal = if t <= 0.0 {
         (outward(&segs[i], 0.0) + outward(&segs[(i + n - 1) % n], 1.0)).try_normalize(0.0)
     } else if t >= 1.0 {
@@ -58,74 +49,15 @@ pub(crate) fn foot(contour: &Contour, p: &Point2) -> Foot {
         Some(outward(&segs[i], t))
     }
     .unwrap_or_else(|| outward(&segs[i], t));
-    let d = d2.sqrt();
+    let d = (p - q).norm();
     let deviation = if (p - q).dot(&normal) >= 0.0 { d } else { -d };
     Foot { point: q, normal, deviation }
-}
-
-/// The first point where the ray `origin + λ dir` (`λ > 0`) crosses `contour`.
-pub(crate) fn ray_exit(contour: &Contour, origin: &Point2, dir: &Vector2) -> Option<Point2> {
-    let mut best: Option<Real> = None;
-    let mut keep = |l: Real| {
-        if l > 1e-12 && best.map_or(true, |b| l < b) {
-            best = Some(l);
-        }
-    };
-    for seg in &contour.segments {
-        match *seg {
-            Seg::Line { a, b } => {
-                // origin + λ dir = a + μ (b − a): Cramer's rule on the 2×2 system.
-                let e = b - a;
-                let den = dir.perp(&e);
-                if den.abs() < 1e-15 {
-                    continue;
-                }
-                let w = a - origin;
-                let lambda = w.perp(&e) / den;
-                let mu = w.perp(dir) / den;
-                if (-1e-12..=1.0 + 1e-12).contains(&mu) {
-                    keep(lambda);
-                }
-            }
-            Seg::Arc { center, radius, start, sweep } => {
-                // |origin + λ dir − c|² = r²: λ² |dir|² + 2λ (w·dir) + |w|² − r² = 0.
-                let w = origin - center;
-                let (a2, b, c) = (dir.norm_squared(), w.dot(dir), w.norm_squared() - radius * radius);
-                let disc = b * b - a2 * c;
-                if disc < 0.0 || a2 == 0.0 {
-                    continue;
-                }
-                for lambda in [(-b - disc.sqrt()) / a2, (-b + disc.sqrt()) / a2] {
-                    let q = w + dir * lambda;
-                    let rel = ((q.y.atan2(q.x) - start) * sweep.signum()).rem_euclid(TAU);
-                    if rel <= sweep.abs() + 1e-12 || rel >= TAU - 1e-12 {
-                        keep(lambda);
-                    }
-                }
-            }
-        }
-    }
-    best.map(|l| origin + dir * l)
-}
-
-/// The profile's centre for placing features by direction: the arch centre
-/// `(0, h)` of the template, the centre of the bounding box of a drawn
-/// intrados.
-pub(crate) fn centre(profile: &Profile) -> Point2 {
-    match profile {
-        Profile::Arch(a) => Point2::new(0.0, a.wall_height),
-        Profile::Polyline(p) => {
-            let v = p.intrados_vertices();
-            let (lo, hi) = v.iter().fold((v[0], v[0]), |(lo, hi), q| (lo.inf(q), hi.sup(q)));
-            Point2::from((lo.coords + hi.coords) / 2.0)
-        }
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::profile::{ArchParams, PolylineProfile};
+    use crate::profile::{ArchParams, PolylineProfile, Profile};
 
     #[test]
     fn foot_matches_signed_distance_and_normals_point_outward() {
@@ -151,25 +83,38 @@ mod tests {
     #[test]
     fn rays_from_the_arch_centre_find_crown_springings_and_road_centre() {
         let prof = Profile::Arch(ArchParams::PAPER);
-        let (c, o) = (prof.intrados(), centre(&prof));
-        let hit = |d: Vector2| ray_exit(&c, &o, &d).unwrap();
-        assert!((hit(Vector2::new(0.0, 1.0)) - Point2::new(0.0, 5.56)).norm() < 1e-12);
-        assert!((hit(Vector2::new(1.0, 0.0)) - Point2::new(4.0, 1.56)).norm() < 1e-12);
-        assert!((hit(Vector2::new(-1.0, 0.0)) - Point2::new(-4.0, 1.56)).norm() < 1e-12);
-        assert!((hit(Vector2::new(0.0, -1.0)) - Point2::new(0.0, 0.0)).norm() < 1e-12);
-        let diag = hit(Vector2::new(1.0, 1.0));
-        assert!(prof.deviation(&diag).abs() < 1e-12);
+        let r = prof.radial();
+        let hit = |deg: Real| r.design_point(deg).unwrap();
+        assert!((hit(0.0) - Point2::new(0.0, 5.56)).norm() < 1e-12);
+        assert!((hit(90.0) - Point2::new(4.0, 1.56)).norm() < 1e-12);
+        assert!((hit(-90.0) - Point2::new(-4.0, 1.56)).norm() < 1e-12);
+        assert!((hit(180.0) - Point2::new(0.0, 0.0)).norm() < 1e-12);
+        assert!(prof.deviation(&hit(45.0)).abs() < 1e-12);
+        assert!((r.clear_width().unwrap() - 8.0).abs() < 1e-12);
     }
 
     #[test]
-    fn polyline_centre_and_ray() {
-        let square = vec![Point2::new(-2.0, 0.0), Point2::new(2.0, 0.0), Point2::new(2.0, 4.0), Point2::new(-2.0, 4.0)];
-        let prof = Profile::Polyline(PolylineProfile::new(square, 0.3).unwrap());
-        let o = centre(&prof);
-        assert_eq!(o, Point2::new(0.0, 2.0));
-        let top = ray_exit(&prof.intrados(), &o, &Vector2::new(0.0, 1.0)).unwrap();
-        assert!((top - Point2::new(0.0, 4.0)).norm() < 1e-12);
+    fn polyline_centre_is_the_centroid_and_rays_leave_from_it() {
+        // A square 4 m wide, 4 m high with a 1 m × 1 m sump under its right half:
+        // area 17, centroid v = (16·2 − 1·0.5)/17; the box centre would be 1.5.
+        let ring = vec![
+            Point2::new(-2.0, 0.0),
+            Point2::new(-1.0, 0.0),
+            Point2::new(-1.0, -1.0),
+            Point2::new(0.0, -1.0),
+            Point2::new(0.0, 0.0),
+            Point2::new(2.0, 0.0),
+            Point2::new(2.0, 4.0),
+            Point2::new(-2.0, 4.0),
+        ];
+        let prof = Profile::Polyline(PolylineProfile::new(ring, 0.3).unwrap());
+        let c = prof.centre();
+        let (cu, cv) = ((16.0 * 0.0 + 1.0 * -0.5) / 17.0, (16.0 * 2.0 - 0.5) / 17.0);
+        assert!((c - Point2::new(cu, cv)).norm() < 1e-12, "{c:?}");
+        let r = prof.radial();
+        assert!((r.crown().unwrap() - Point2::new(cu, 4.0)).norm() < 1e-12);
+        assert!((r.clear_width().unwrap() - 4.0).abs() < 1e-12);
         let outside = Point2::new(10.0, 2.0);
-        assert!(ray_exit(&prof.intrados(), &outside, &Vector2::new(1.0, 0.0)).is_none());
+        assert!(prof.intrados().ray_exit(&outside, &Vector2::new(1.0, 0.0)).is_none());
     }
 }

@@ -31,14 +31,17 @@
 //!   `w_n = n_u²` (1 on both walls, `sin²θ` on the arch, 0 at the crown and on
 //!   the floor). On the arch the two weights sum to 1.
 //!   [`DeformationKind::Bulge`] is local around the section: with `φ` the
-//!   direction of `n̂` measured from straight up (`atan2(n_u, n_v)`: 0 at the
-//!   crown, +90° on the left wall, −90° on the right), `w_n = cos²(π/2 · Δ/w)`
+//!   direction of `n̂` in the profile's angle convention
+//!   ([`direction_angle_deg`]: degrees from straight up, positive left; 0 at
+//!   the crown, +90° on the left wall, −90° on the right), which on the
+//!   template's arch is the angle of the point around the profile centre
+//!   `(0, h)`, `w_n = cos²(π/2 · Δ/w)`
 //!   for `|Δ| < w`, 0 beyond, where `Δ = φ − centre` and `w` is the half-width.
 //!   The road surface (`n̂ = (0, −1)`) never moves under `crown` and `wall`.
 
 use super::contour;
 use crate::math::{Point2, Real, Vector2};
-use crate::profile::Profile;
+use crate::profile::{direction_angle_deg, Profile};
 use crate::{Error, Result};
 use std::f64::consts::PI;
 
@@ -74,7 +77,7 @@ impl DeformationKind {
             DeformationKind::CrownSettlement => n.y.max(0.0).powi(2),
             DeformationKind::WallConvergence => n.x * n.x,
             DeformationKind::Bulge { centre_deg, half_width_deg } => {
-                let phi = n.x.atan2(n.y).to_degrees();
+                let phi = direction_angle_deg(n);
                 let delta = (phi - centre_deg + 180.0).rem_euclid(360.0) - 180.0;
                 if delta.abs() < half_width_deg {
                     (0.5 * PI * delta / half_width_deg).cos().powi(2)

@@ -4,16 +4,17 @@
 //! entrance, exit, tunnel centreline, etc." (§4.4).
 //!
 //! Features are placed on the design contour by direction from the profile's
-//! centre (the arch centre `(0, h)` of the template, the bounding-box centre
-//! of a drawn profile): the crown straight up, the springings level left and
-//! right, the road centre straight down. Targets are taken as stable: a
+//! centre ([`Profile::centre`](crate::profile::Profile::centre): the arch
+//! centre `(0, h)` of the template, the intrados centroid of a drawn profile):
+//! the crown straight up (0°), the springings level left and right (±90°),
+//! the road centre straight down (180°). Targets are taken as stable: a
 //! feature inside a deformed range is **not** displaced, so the pairs carry
 //! only the transform and the picking noise.
 
 use super::rng::Rng;
-use super::{contour, xyz, STREAM_PICK};
+use super::{xyz, STREAM_PICK};
 use crate::alignment::{Alignment, Plane};
-use crate::math::{Point3, Real, Vector2, Vector3};
+use crate::math::{Point3, Real, Vector3};
 use crate::profile::ProfileTable;
 use crate::registration::{ControlPair, Transform};
 use crate::{Error, Result};
@@ -70,7 +71,7 @@ impl SimulatedPair {
 ///
 /// # Errors
 /// A profile on which a feature direction does not meet the intrados (a drawn
-/// profile whose bounding-box centre lies outside it).
+/// profile whose centroid lies outside it).
 pub fn default_features(alignment: &Alignment, profiles: &ProfileTable) -> Result<Vec<Feature>> {
     let (start, end) = (alignment.start(), alignment.end());
     let l = end - start;
@@ -79,7 +80,7 @@ pub fn default_features(alignment: &Alignment, profiles: &ProfileTable) -> Resul
     // rounding error before it).
     let inset = PORTAL_INSET.min(l / 10.0);
     let (s0, s1) = (start + inset, end - inset);
-    let (up, left, right, down) = (Vector2::new(0.0, 1.0), Vector2::new(1.0, 0.0), Vector2::new(-1.0, 0.0), Vector2::new(0.0, -1.0));
+    let (up, left, right, down) = (0.0, 90.0, -90.0, 180.0);
     let plan = [
         ("portal-start-crown", s0, up),
         ("portal-start-springing-left", s0, left),
@@ -94,7 +95,7 @@ pub fn default_features(alignment: &Alignment, profiles: &ProfileTable) -> Resul
     plan.iter()
         .map(|&(id, station, dir)| {
             let profile = profiles.at(station);
-            let q = contour::ray_exit(&profile.intrados(), &contour::centre(&profile), &dir).ok_or_else(|| {
+            let q = profile.radial().design_point(dir).ok_or_else(|| {
                 Error::Degenerate(format!(
                     "cannot place feature `{id}` at station {station}: the ray from the profile's centre does not meet its intrados"
                 ))
