@@ -14,6 +14,8 @@
 //! - [`section`] — the cut at any station: scan, BIM and terrain in one frame,
 //!   scan-vs-design deviations (paper §3.2, Fig. 11);
 //! - [`terrain`] — the mountain TIN and its cut by a section plane;
+//! - [`monitor`] — monitoring over time: epoch comparison, clearance gauge,
+//!   the unrolled deviation map;
 //! - [`simulate`] — synthetic laser scans with known truth, for tests and the demo;
 //! - [`demo`] — the paper's tunnel with a simulated scan, as a ready project;
 //! - [`project`] — the project file `tunnel.toml`;
@@ -34,6 +36,7 @@ pub mod io;
 pub mod math;
 pub mod mesh;
 pub mod model;
+pub mod monitor;
 pub mod profile;
 pub mod project;
 pub mod registration;

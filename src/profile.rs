@@ -108,6 +108,22 @@ impl Seg {
         }
     }
 
+    /// Outward unit normal at parameter `t` of a piece of a counter-clockwise
+    /// contour: the direction of travel `e` turned clockwise, `(e_v, −e_u)`.
+    fn outward(&self, t: Real) -> Vector2 {
+        match *self {
+            Seg::Line { a, b } => {
+                let e = (b - a).try_normalize(0.0).unwrap_or_else(Vector2::zeros);
+                Vector2::new(e.y, -e.x)
+            }
+            Seg::Arc { start, sweep, .. } => {
+                // Travel direction (−sin θ, cos θ)·sgn(sweep) → outward (cos θ, sin θ)·sgn(sweep).
+                let th = start + sweep * t;
+                Vector2::new(th.cos(), th.sin()) * sweep.signum()
+            }
+        }
+    }
+
     /// Closest point to `p` and its parameter `t ∈ [0, 1]`.
     pub fn closest(&self, p: &Point2) -> (Point2, Real) {
         match *self {
@@ -152,6 +168,17 @@ impl Seg {
             }
         }
     }
+}
+
+/// The closest point of a contour to a query point ([`Contour::foot`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Foot {
+    /// The closest contour point.
+    pub point: Point2,
+    /// Outward unit normal there.
+    pub normal: Vector2,
+    /// Signed distance of the query point, positive outside.
+    pub deviation: Real,
 }
 
 /// A closed contour of [`Seg`]ments, counter-clockwise, each starting where the
@@ -218,6 +245,26 @@ impl Contour {
         if (p - q).dot(&normal) >= 0.0 { d } else { -d }
     }
 
+    /// The closest point of the contour to `p`, the outward unit normal there
+    /// (at a vertex, the normalised sum of both pieces' normals) and the
+    /// signed distance of `p` (positive outside).
+    pub fn foot(&self, p: &Point2) -> Foot {
+        let segs = &self.segments;
+        let n = segs.len();
+        let (i, t, q) = self.closest(p);
+        let normal = if t <= 0.0 {
+            (segs[i].outward(0.0) + segs[(i + n - 1) % n].outward(1.0)).try_normalize(0.0)
+        } else if t >= 1.0 {
+            (segs[i].outward(1.0) + segs[(i + 1) % n].outward(0.0)).try_normalize(0.0)
+        } else {
+            Some(segs[i].outward(t))
+        }
+        .unwrap_or_else(|| segs[i].outward(t));
+        let d = (p - q).norm();
+        let deviation = if (p - q).dot(&normal) >= 0.0 { d } else { -d };
+        Foot { point: q, normal, deviation }
+    }
+
     /// Arc length along the contour from its first point to the foot of `p`
     /// (the closest contour point), metres, in `[0, length)`.
     pub fn arc_position(&self, p: &Point2) -> Real {
@@ -233,7 +280,7 @@ impl Contour {
     pub fn ray_exit(&self, origin: &Point2, dir: &Vector2) -> Option<Point2> {
         let mut best: Option<Real> = None;
         let mut keep = |l: Real| {
-            if l > 1e-12 && best.is_none_or(|b| l < b) {
+            if l > 1e-12 && best.map_or(true, |b| l < b) {
                 best = Some(l);
             }
         };
@@ -1089,5 +1136,64 @@ mod tests {
         let high = vec![Point2::new(-2.0, 1.0), Point2::new(2.0, 1.0), Point2::new(2.0, 4.0), Point2::new(-2.0, 4.0)];
         let e = Developed::new(&Profile::Polyline(PolylineProfile::new(high, 0.3).unwrap())).unwrap_err();
         assert!(e.to_string().contains("road level"), "{e}");
+    }
+
+    #[test]
+    fn foot_matches_signed_distance_and_normals_point_outward() {
+        let prof = Profile::Arch(ArchParams::PAPER);
+        let c = prof.intrados();
+        for i in -50..=50 {
+            for j in -10..=70 {
+                let p = Point2::new(i as Real * 0.1 + 0.013, j as Real * 0.1 + 0.007);
+                let f = c.foot(&p);
+                assert!((f.deviation - prof.deviation(&p)).abs() < 1e-12, "{p:?}");
+                assert!((f.normal.norm() - 1.0).abs() < 1e-12);
+            }
+        }
+        let (h, a) = (1.56, 4.0);
+        let crown = c.foot(&Point2::new(0.0, h + a - 0.1));
+        assert!((crown.normal - Vector2::new(0.0, 1.0)).norm() < 1e-12);
+        let wall = c.foot(&Point2::new(-a + 0.2, 0.8));
+        assert!((wall.normal - Vector2::new(-1.0, 0.0)).norm() < 1e-12);
+        let floor = c.foot(&Point2::new(1.0, 0.3));
+        assert!((floor.normal - Vector2::new(0.0, -1.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn rays_from_the_arch_centre_find_crown_springings_and_road_centre() {
+        let prof = Profile::Arch(ArchParams::PAPER);
+        let r = prof.radial();
+        let hit = |deg: Real| r.design_point(deg).unwrap();
+        assert!((hit(0.0) - Point2::new(0.0, 5.56)).norm() < 1e-12);
+        assert!((hit(90.0) - Point2::new(4.0, 1.56)).norm() < 1e-12);
+        assert!((hit(-90.0) - Point2::new(-4.0, 1.56)).norm() < 1e-12);
+        assert!((hit(180.0) - Point2::new(0.0, 0.0)).norm() < 1e-12);
+        assert!(prof.deviation(&hit(45.0)).abs() < 1e-12);
+        assert!((r.clear_width().unwrap() - 8.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn polyline_centre_is_the_centroid_and_rays_leave_from_it() {
+        // A square 4 m wide, 4 m high with a 1 m × 1 m sump under its right half:
+        // area 17, centroid v = (16·2 − 1·0.5)/17; the box centre would be 1.5.
+        let ring = vec![
+            Point2::new(-2.0, 0.0),
+            Point2::new(-1.0, 0.0),
+            Point2::new(-1.0, -1.0),
+            Point2::new(0.0, -1.0),
+            Point2::new(0.0, 0.0),
+            Point2::new(2.0, 0.0),
+            Point2::new(2.0, 4.0),
+            Point2::new(-2.0, 4.0),
+        ];
+        let prof = Profile::Polyline(PolylineProfile::new(ring, 0.3).unwrap());
+        let c = prof.centre();
+        let (cu, cv) = ((16.0 * 0.0 + 1.0 * -0.5) / 17.0, (16.0 * 2.0 - 0.5) / 17.0);
+        assert!((c - Point2::new(cu, cv)).norm() < 1e-12, "{c:?}");
+        let r = prof.radial();
+        assert!((r.crown().unwrap() - Point2::new(cu, 4.0)).norm() < 1e-12);
+        assert!((r.clear_width().unwrap() - 4.0).abs() < 1e-12);
+        let outside = Point2::new(10.0, 2.0);
+        assert!(prof.intrados().ray_exit(&outside, &Vector2::new(1.0, 0.0)).is_none());
     }
 }

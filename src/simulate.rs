@@ -39,7 +39,6 @@
 //! output is the same, byte for byte, for the same options and seed, however
 //! many threads run.
 
-mod contour;
 mod deformation;
 mod output;
 mod pairs;
@@ -692,7 +691,7 @@ fn build_rings(alignment: &Alignment, profiles: &ProfileTable, o: &ScanOptions, 
                 let (a, b) = (base[j], base[(j + 1) % base.len()]);
                 for m in 0..k {
                     let q: Point2 = a + (b - a) * (m as Real / k as Real);
-                    let n: Vector2 = contour::foot(&intrados, &q).normal;
+                    let n: Vector2 = intrados.foot(&q).normal;
                     let delta: Real = deformations.iter().map(|d| d.deviation(s, &n)).sum();
                     let moved = q + n * delta;
                     points.push(frame.to_world(moved.x, moved.y));

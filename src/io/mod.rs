@@ -5,10 +5,12 @@
 //! file beside the target and renamed into place only when complete, so a
 //! failed run never leaves a half-written file.
 
+pub mod gauge;
 pub mod las;
 pub mod mesh;
 pub mod pairs;
 pub mod piles;
+pub mod png;
 pub mod points;
 pub mod profile;
 

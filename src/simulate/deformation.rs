@@ -39,7 +39,6 @@
 //!   for `|Δ| < w`, 0 beyond, where `Δ = φ − centre` and `w` is the half-width.
 //!   The road surface (`n̂ = (0, −1)`) never moves under `crown` and `wall`.
 
-use super::contour;
 use crate::math::{Point2, Real, Vector2};
 use crate::profile::{direction_angle_deg, Profile};
 use crate::{Error, Result};
@@ -186,7 +185,7 @@ impl Deformation {
     /// of the section, taking the normal at `p`'s closest point on the design
     /// intrados of `profile` (the profile at `s`).
     pub fn deviation_at(&self, profile: &Profile, s: Real, p: &Point2) -> Real {
-        let n = contour::foot(&profile.intrados(), p).normal;
+        let n = profile.intrados().foot(p).normal;
         self.deviation(s, &n)
     }
 
@@ -201,7 +200,7 @@ pub fn expected_deviation(deformations: &[Deformation], profile: &Profile, s: Re
     if deformations.is_empty() {
         return 0.0;
     }
-    let n = contour::foot(&profile.intrados(), p).normal;
+    let n = profile.intrados().foot(p).normal;
     deformations.iter().map(|d| d.deviation(s, &n)).sum()
 }
 

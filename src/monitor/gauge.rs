@@ -1,0 +1,320 @@
+//! The clearance gauge (DESIGN.md "Monitoring conventions"): a structure or
+//! vehicle gauge polygon in section coordinates `(u, v)`, checked at every
+//! monitored station against the measured lining.
+//!
+//! # Clearance
+//! The clearance of a lining point `p` is the signed distance from the gauge
+//! polygon to `p` ([`Contour::signed_distance`]): positive outside the gauge
+//! (room to spare), **negative inside it (an intrusion)**. Only points whose
+//! foot on the design intrados lies on the walls or the arch are checked
+//! ([`Developed::position`]): the road the gauge stands on is not an
+//! intrusion.
+//!
+//! A single return can be off by the scanner's noise (the minimum over raw
+//! points is biased low by two to three noise σ), so clearances are taken on
+//! the measured lining smoothed by a **centred running median**: each checked
+//! point `p` at angle `φ` around the profile is replaced by `f + m n̂`, where
+//! `f` and `n̂` are the foot of `p` on the design intrados and the outward
+//! normal there ([`Contour::foot`]) and `m(φ)` the median deviation of the
+//! points with angles in `[φ − w, φ + w]` ([`GaugeOptions::window_deg`],
+//! default 0.5°). Being centred, the median follows a lining whose deviation
+//! varies linearly across the window without bias, and the smoothed
+//! curve is evaluated finely, so the sharp minimum of the clearance near a
+//! gauge corner is not averaged away as a fixed angular bin would. The
+//! station's **minimum clearance** is the least clearance of the smoothed
+//! lining `d(φ) + m(φ) n̂(φ)` (`d(φ)` the design intrados point at angle `φ`,
+//! [`Radial::design_point`](crate::profile::Radial::design_point)) sampled
+//! every [`GaugeOptions::step_deg`] (default 0.01°) over the angles that
+//! were scanned; the **intruding points** are the points whose smoothed
+//! position `f + m n̂` is inside the gauge, reported with their measured
+//! `(u, v)` and that clearance. A window holding fewer than
+//! [`GaugeOptions::min_points`] points gives nothing. The windows do not wrap
+//! past ±180° (the floor, never checked).
+
+use super::samples::StationSamples;
+use crate::math::{Point2, Real};
+use crate::profile::{is_simple_polygon, median, Contour, Developed, ProfileTable};
+use crate::{Error, Result};
+use serde::Serialize;
+
+/// A closed gauge polygon, counter-clockwise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gauge {
+    vertices: Vec<Point2>,
+    contour: Contour,
+}
+
+impl Gauge {
+    /// A gauge through `vertices` (`(u, v)` metres, either orientation, the
+    /// last joining the first).
+    ///
+    /// # Errors
+    /// Fewer than 3 distinct vertices, a non-finite coordinate, zero area, or
+    /// edges that cross.
+    pub fn new(vertices: Vec<Point2>) -> Result<Gauge> {
+        let mut ring: Vec<Point2> = Vec::with_capacity(vertices.len());
+        for (i, p) in vertices.into_iter().enumerate() {
+            if !(p.x.is_finite() && p.y.is_finite()) {
+                return Err(Error::invalid(format!("gauge vertex {}", i + 1), format!("({}, {})", p.x, p.y), "must be finite"));
+            }
+            if ring.last().map_or(true, |q| (p - q).norm() > 1e-9) {
+                ring.push(p);
+            }
+        }
+        while ring.len() > 1 && (ring[0] - ring[ring.len() - 1]).norm() <= 1e-9 {
+            ring.pop();
+        }
+        if ring.len() < 3 {
+            return Err(Error::invalid("gauge", format!("{} distinct vertices", ring.len()), "needs at least 3"));
+        }
+        let area = Contour::polygon(&ring).area();
+        if area.abs() < 1e-9 {
+            return Err(Error::invalid("gauge", "zero area", "the vertices must enclose the gauge"));
+        }
+        if !is_simple_polygon(&ring) {
+            return Err(Error::invalid("gauge", "crossing edges", "the polygon must not cross itself"));
+        }
+        if area < 0.0 {
+            ring.reverse();
+        }
+        let contour = Contour::polygon(&ring);
+        Ok(Gauge { vertices: ring, contour })
+    }
+
+    /// The parametric gauge: a rectangle `width` wide centred on `u = 0`, from
+    /// `v = base` up to `base + height`, its two top corners cut by 45°
+    /// chamfers of leg `chamfer` (0 for a plain rectangle).
+    ///
+    /// # Errors
+    /// A non-positive width or height, a negative chamfer or one over half
+    /// the width or over the height, a non-finite value.
+    ///
+    /// # Examples
+    /// ```
+    /// use tunnelscan::math::Point2;
+    /// use tunnelscan::monitor::Gauge;
+    /// let g = Gauge::rectangle(6.0, 4.5, 1.0, 0.0).unwrap();
+    /// assert_eq!(g.vertices().len(), 6);
+    /// assert!((g.clearance(&Point2::new(0.0, 5.0)) - 0.5).abs() < 1e-12);
+    /// assert!((g.clearance(&Point2::new(2.9, 1.0)) + 0.1).abs() < 1e-12);
+    /// ```
+    pub fn rectangle(width: Real, height: Real, chamfer: Real, base: Real) -> Result<Gauge> {
+        for (name, v) in [("gauge width", width), ("gauge height", height)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid(name, v, "must be > 0 metres"));
+            }
+        }
+        if !base.is_finite() {
+            return Err(Error::invalid("gauge base", base, "must be finite"));
+        }
+        if !(chamfer.is_finite() && chamfer >= 0.0 && chamfer < width / 2.0 && chamfer < height) {
+            return Err(Error::invalid("gauge chamfer", chamfer, format!("must satisfy 0 ≤ chamfer < min(width/2, height) = {}", (width / 2.0).min(height))));
+        }
+        let (w, top) = (width / 2.0, base + height);
+        let p = Point2::new;
+        let mut v = vec![p(-w, base), p(w, base)];
+        if chamfer > 0.0 {
+            v.extend([p(w, top - chamfer), p(w - chamfer, top), p(-w + chamfer, top), p(-w, top - chamfer)]);
+        } else {
+            v.extend([p(w, top), p(-w, top)]);
+        }
+        Gauge::new(v)
+    }
+
+    /// The vertices, counter-clockwise.
+    pub fn vertices(&self) -> &[Point2] {
+        &self.vertices
+    }
+
+    /// The clearance of `p`: signed distance from the gauge, positive outside,
+    /// negative inside (an intrusion).
+    pub fn clearance(&self, p: &Point2) -> Real {
+        self.contour.signed_distance(p)
+    }
+}
+
+/// Options of the gauge check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaugeOptions {
+    /// Half-width of the running median's window, degrees (default 0.5).
+    pub window_deg: Real,
+    /// Angular step of the smoothed lining's samples, degrees (default 0.01).
+    pub step_deg: Real,
+    /// Fewest points a window needs (default 5).
+    pub min_points: usize,
+}
+
+impl Default for GaugeOptions {
+    fn default() -> Self {
+        GaugeOptions { window_deg: 0.5, step_deg: 0.01, min_points: 5 }
+    }
+}
+
+/// The median deviation of the points `pts` (sorted by angle) with angles in
+/// `[phi − w, phi + w]`, if at least `min` of them; `lo..hi` is the window of
+/// the previous, smaller `phi` and moves on.
+fn window_median(pts: &[(Real, Point2, Real)], phi: Real, w: Real, min: usize, lo: &mut usize, hi: &mut usize, buf: &mut Vec<Real>) -> Option<Real> {
+    while *lo < pts.len() && pts[*lo].0 < phi - w {
+        *lo += 1;
+    }
+    while *hi < pts.len() && pts[*hi].0 <= phi + w {
+        *hi += 1;
+    }
+    if *hi <= *lo || *hi - *lo < min.max(1) {
+        return None;
+    }
+    buf.clear();
+    buf.extend(pts[*lo..*hi].iter().map(|x| x.2));
+    median(buf)
+}
+
+/// A lining point inside the gauge.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Intrusion {
+    /// Measured lateral coordinate, metres.
+    pub u: Real,
+    /// Measured vertical coordinate, metres.
+    pub v: Real,
+    /// Its smoothed clearance, metres (negative; module doc).
+    pub clearance: Real,
+}
+
+/// The gauge check at one station (module doc).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GaugeCheck {
+    /// Station, metres.
+    pub station: Real,
+    /// Lining points checked (walls and arch).
+    pub points: usize,
+    /// Minimum clearance, metres (negative = intrusion); `None` without a
+    /// window holding enough points.
+    pub min_clearance: Option<Real>,
+    /// Angle around the profile of the point of the minimum clearance, degrees.
+    pub at_deg: Option<Real>,
+    /// The intruding points.
+    pub intrusions: Vec<Intrusion>,
+}
+
+/// Checks `gauge` at every station of `samples` (module doc).
+///
+/// # Errors
+/// Invalid options; a profile whose intrados does not meet the road level
+/// ([`Developed::new`]).
+pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamples, opts: &GaugeOptions) -> Result<Vec<GaugeCheck>> {
+    if !(opts.window_deg.is_finite() && opts.window_deg > 0.0 && opts.window_deg <= 180.0) {
+        return Err(Error::invalid("gauge window", opts.window_deg, "must be within (0, 180] degrees"));
+    }
+    if !(opts.step_deg.is_finite() && opts.step_deg >= 1e-4 && opts.step_deg <= 10.0) {
+        return Err(Error::invalid("gauge step", opts.step_deg, "must be within [0.0001, 10] degrees"));
+    }
+    samples
+        .stations()
+        .iter()
+        .enumerate()
+        .map(|(k, &station)| {
+            let profile = profiles.at(station);
+            let (developed, radial, intrados) = (Developed::new(&profile)?, profile.radial(), profile.intrados());
+            // (angle, measured point, deviation) of the wall and arch points, by angle.
+            let mut pts: Vec<(Real, Point2, Real)> = samples
+                .points(k)
+                .iter()
+                .filter(|p| developed.position(&p.uv).is_some())
+                .map(|p| (radial.angle_deg(&p.uv), p.uv, p.deviation))
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (w, min) = (opts.window_deg, opts.min_points);
+            let mut buf = Vec::new();
+            // The smoothed lining on the fine grid of angles.
+            let (mut min_clearance, mut at_deg) = (None::<Real>, None);
+            if let (Some(first), Some(last)) = (pts.first(), pts.last()) {
+                let (mut lo, mut hi) = (0usize, 0usize);
+                let n = ((last.0 - first.0) / opts.step_deg).floor() as usize;
+                for g in 0..=n {
+                    let phi = first.0 + g as Real * opts.step_deg;
+                    let Some(m) = window_median(&pts, phi, w, min, &mut lo, &mut hi, &mut buf) else { continue };
+                    let Some(d) = radial.design_point(phi) else { continue };
+                    let c = gauge.clearance(&(d + intrados.foot(&d).normal * m));
+                    if min_clearance.map_or(true, |x| c < x) {
+                        min_clearance = Some(c);
+                        at_deg = Some(phi);
+                    }
+                }
+            }
+            // The points whose smoothed position is inside the gauge.
+            let (mut lo, mut hi) = (0usize, 0usize);
+            let mut intrusions = Vec::new();
+            for &(phi, uv, _) in &pts {
+                let Some(m) = window_median(&pts, phi, w, min, &mut lo, &mut hi, &mut buf) else { continue };
+                let foot = intrados.foot(&uv);
+                let c = gauge.clearance(&(foot.point + foot.normal * m));
+                if c < 0.0 {
+                    intrusions.push(Intrusion { u: uv.x, v: uv.y, clearance: c });
+                }
+            }
+            Ok(GaugeCheck { station, points: pts.len(), min_clearance, at_deg, intrusions })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::monitor::Sample;
+    use crate::profile::{ArchParams, Profile};
+
+    #[test]
+    fn gauge_validation_names_the_problem() {
+        assert!(Gauge::rectangle(6.0, 4.0, 3.0, 0.0).unwrap_err().to_string().contains("chamfer"));
+        assert!(Gauge::rectangle(-1.0, 4.0, 0.0, 0.0).unwrap_err().to_string().contains("width"));
+        let bow = vec![Point2::new(0.0, 0.0), Point2::new(2.0, 2.0), Point2::new(2.0, 0.0), Point2::new(0.0, 1.0)];
+        assert!(Gauge::new(bow).unwrap_err().to_string().contains("cross"));
+        // Clockwise input is turned counter-clockwise: inside is still negative.
+        let cw = Gauge::new(vec![Point2::new(0.0, 0.0), Point2::new(0.0, 1.0), Point2::new(1.0, 1.0), Point2::new(1.0, 0.0)]).unwrap();
+        assert!((cw.clearance(&Point2::new(0.5, 0.5)) + 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn an_inward_dent_at_the_haunch_intrudes_and_the_road_does_not() {
+        // Arch points every 0.1° (radius 4 about (0, 1.56)), 0.3 m inward over
+        // 40°–50°; road points on v = 0 inside the gauge's footprint.
+        let mut acc = StationSamples::new(vec![0.0], 0.5, 0.5).unwrap();
+        for k in 0..1800 {
+            let phi: Real = -89.95 + k as Real * 0.1;
+            let d = if (40.0..50.0).contains(&phi) { -0.3 } else { 0.0 };
+            let t = phi.to_radians();
+            acc.push(&Sample { station: 0.0, u: (4.0 + d) * t.sin(), v: 1.56 + (4.0 + d) * t.cos(), deviation: d });
+        }
+        for k in 0..60 {
+            acc.push(&Sample { station: 0.0, u: -3.0 + k as Real * 0.1, v: 0.0, deviation: 0.0 });
+        }
+        let g = Gauge::rectangle(6.4, 4.9, 1.2, 0.0).unwrap();
+        let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
+        // A window of ±0.52° holds 11 samples, its edges between sample angles.
+        let opts = GaugeOptions { window_deg: 0.52, ..GaugeOptions::default() };
+        let c = &check_gauge(&g, &table, &acc, &opts).unwrap()[0];
+        assert_eq!(c.points, 1800);
+        // Closed form: the chamfer edge from (3.2, 3.7) to (2, 4.9) is the line
+        // u + v = 6.9 with outward normal (1, 1)/√2; a dented point at radius
+        // 3.7 and angle φ is (u + v − 6.9)/√2 from it, least at the dent's
+        // edges (u + v is largest at 45°). The running median is −0.3 m
+        // where the window holds more dented than design points: on the
+        // smoothed curve from 40.04° (window 39.52°–40.56°: 6 of 11 dented)
+        // to 49.96°; at the points, from 40.05° to 49.95°.
+        let r: Real = 3.7;
+        let at = |phi: Real| (r * phi.to_radians().sin() + 1.56 + r * phi.to_radians().cos() - 6.9) / 2f64.sqrt();
+        let expect = at(40.04);
+        assert!(expect < -0.08);
+        assert!((c.min_clearance.unwrap() - expect).abs() < 2e-5, "{:?} vs {expect}", c.min_clearance);
+        assert!([40.04, 49.96].iter().any(|d| (c.at_deg.unwrap() - d).abs() < 0.011), "{:?}", c.at_deg);
+        assert_eq!(c.intrusions.len(), 100);
+        assert!(c.intrusions.iter().all(|i| i.clearance < 0.0 && i.u > 0.0 && i.v > 3.0));
+        // The design lining clears the gauge everywhere.
+        let mut design = StationSamples::new(vec![0.0], 0.5, 0.5).unwrap();
+        for k in 0..1800 {
+            let t = (-89.95 + k as Real * 0.1).to_radians();
+            design.push(&Sample { station: 0.0, u: 4.0 * t.sin(), v: 1.56 + 4.0 * t.cos(), deviation: 0.0 });
+        }
+        let d = &check_gauge(&g, &table, &design, &GaugeOptions::default()).unwrap()[0];
+        assert!(d.min_clearance.unwrap() > 0.1 && d.intrusions.is_empty());
+    }
+}
