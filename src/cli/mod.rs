@@ -6,6 +6,7 @@
 //! command failed (bad input, I/O), 2 for a usage error (from clap).
 
 mod geometry;
+mod monitor;
 mod register;
 mod run;
 mod section;
@@ -41,6 +42,9 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     Run(run::RunArgs),
     Demo(run::DemoArgs),
+    Compare(monitor::CompareArgs),
+    Gauge(monitor::GaugeArgs),
+    Unroll(monitor::UnrollArgs),
 }
 
 /// Parses the command line, runs the command and maps the outcome to an exit code.
@@ -70,6 +74,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(a) => simulate::run(a),
         Command::Run(a) => run::run(a),
         Command::Demo(a) => run::demo(a),
+        Command::Compare(a) => monitor::compare(a),
+        Command::Gauge(a) => monitor::gauge(a),
+        Command::Unroll(a) => monitor::unroll(a),
     }
 }
 

@@ -1,0 +1,433 @@
+//! `tunnelscan compare | gauge | unroll`: monitoring over time — epoch
+//! displacements, the clearance gauge and the unrolled deviation map. Glue
+//! over [`tunnelscan::monitor`]; the scans are read by [`read_sections`] only.
+
+use anyhow::Context;
+use serde_json::json;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use tunnelscan::alignment::{Alignment, Plane};
+use tunnelscan::io;
+use tunnelscan::math::Real;
+use tunnelscan::monitor::{
+    check_gauge, compare_epochs, ColourScale, CompareOptions, Gauge, GaugeOptions, StationSamples, UnrolledMap, DEFAULT_BAND,
+};
+use tunnelscan::profile::ProfileTable;
+use tunnelscan::section::{cut_las, Section, SliceOptions};
+
+/// The one way these commands read a scan: the slabs at `stations` (one pass
+/// over the file), with every point's deviation.
+fn read_sections(
+    alignment: &Alignment,
+    profiles: &ProfileTable,
+    stations: &[Real],
+    slice: &SliceOptions,
+    scan: &Path,
+    quiet: bool,
+) -> anyhow::Result<Vec<Section>> {
+    let bar = super::section::progress_bar(scan, quiet)?;
+    let sections = cut_las(alignment, profiles, stations, slice, scan, &|n| bar.set_position(n)).with_context(|| format!("reading {}", scan.display()))?;
+    bar.finish_and_clear();
+    Ok(sections)
+}
+
+/// Where the sections are and how thick their slabs are.
+#[derive(Debug, clap::Args)]
+struct Stations {
+    /// Stations, comma-separated metres.
+    #[arg(long, value_name = "S1,S2,..", allow_hyphen_values = true, conflicts_with = "every", required_unless_present = "every")]
+    at: Option<String>,
+    /// A station every this many metres (from --from to --to).
+    #[arg(long, value_name = "M")]
+    every: Option<f64>,
+    /// First station with --every (default: the alignment's start).
+    #[arg(long, value_name = "A", requires = "every", allow_hyphen_values = true)]
+    from: Option<f64>,
+    /// Last station with --every (default: the alignment's end).
+    #[arg(long, value_name = "B", requires = "every", allow_hyphen_values = true)]
+    to: Option<f64>,
+    /// Slab thickness across the section plane, metres: the points of a
+    /// station are those within half of it.
+    #[arg(long, value_name = "T", default_value_t = 0.5)]
+    thickness: f64,
+    /// Keep points within this distance of the centreline point, metres.
+    #[arg(long, value_name = "M", default_value_t = 50.0)]
+    extent: f64,
+    /// Cutting plane: `normal` (to the tangent) or `vertical`.
+    #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
+    plane: String,
+    /// Only points within this distance of the design intrados count, metres.
+    #[arg(long, value_name = "M", default_value_t = DEFAULT_BAND)]
+    band: f64,
+}
+
+impl Stations {
+    /// The stations, increasing and without repeats, all on the alignment.
+    fn list(&self, alignment: &Alignment) -> anyhow::Result<Vec<Real>> {
+        let mut list: Vec<Real> = match &self.at {
+            Some(at) => at
+                .split(',')
+                .map(|s| s.trim().parse::<f64>().ok().filter(|v| v.is_finite()).with_context(|| format!("--at `{at}`: `{s}` is not a finite station")))
+                .collect::<anyhow::Result<_>>()?,
+            None => {
+                let every = self.every.context("give --at or --every")?;
+                anyhow::ensure!(every.is_finite() && every > 0.0, "--every {every}: must be > 0 metres");
+                let (from, to) = (self.from.unwrap_or(alignment.start()), self.to.unwrap_or(alignment.end()));
+                anyhow::ensure!(from.is_finite() && to.is_finite() && from <= to, "--from {from} --to {to}: need from ≤ to");
+                let n = ((to - from) / every + 1e-9).floor() as usize + 1;
+                anyhow::ensure!(n <= 1_000_000, "--every {every} gives {n} stations; at most 1 000 000");
+                (0..n).map(|k| from + k as f64 * every).collect()
+            }
+        };
+        list.sort_by(Real::total_cmp);
+        list.dedup();
+        for &s in &list {
+            alignment.frame(s, self.plane.parse()?).with_context(|| format!("station {s}"))?;
+        }
+        Ok(list)
+    }
+
+    fn slice(&self) -> anyhow::Result<SliceOptions> {
+        let slice = SliceOptions { plane: self.plane.parse()?, thickness: self.thickness, extent: self.extent };
+        slice.validate()?;
+        Ok(slice)
+    }
+
+    /// The lining samples of `scan` at `stations`.
+    fn samples(&self, alignment: &Alignment, profiles: &ProfileTable, stations: &[Real], scan: &Path, quiet: bool) -> anyhow::Result<StationSamples> {
+        let sections = read_sections(alignment, profiles, stations, &self.slice()?, scan, quiet)?;
+        Ok(StationSamples::from_sections(&sections, self.band)?)
+    }
+}
+
+/// Compare epochs of the same tunnel: what moved since the first scan.
+///
+/// Every epoch must already be registered into the BIM frame (the piles'
+/// coordinates). The same stations are cut from every epoch (slabs --thickness
+/// thick). Per station and angular sector of the design contour (--sector
+/// degrees; angles at the profile centre from the crown, positive to the left:
+/// +90° left springline, −90° right, ±180° floor), the displacement of each
+/// later epoch relative to the first is median(deviation of the later epoch
+/// in the sector) − median(deviation of the first), metres along the design
+/// normal, positive outward. A sector where an epoch has fewer than
+/// --min-points points gives null and the reason. Also per later epoch: the
+/// springline chord change (wall-to-wall at springline height, negative =
+/// closing) and the crown height change (negative = settlement); with three or
+/// more epochs, the linear trend per epoch (or per --time unit).
+///
+/// Prints JSON {"labels", "stations": [{"station", "sectors": [{"from_deg",
+/// "to_deg", "points" (per epoch), "displacement" (per later epoch: {"value"}
+/// or {"value": null, "reason"})}], "springline_chord_change",
+/// "crown_change", "trend"}]}; writes DIR/compare_sectors.csv and
+/// DIR/compare_stations.csv.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Example:\n  tunnelscan compare --piles piles.csv --epoch 2024.las --epoch 2025.las --label 2024-03 --label 2025-03 --every 10 --out monitoring/")]
+pub struct CompareArgs {
+    /// Piles CSV: header `station,x,y,z` (metres), strictly increasing stations.
+    #[arg(long, value_name = "P.csv")]
+    piles: PathBuf,
+    /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
+    #[arg(long, value_name = "PR.toml")]
+    profile: Option<PathBuf>,
+    /// An epoch's scan, LAS or LAZ, in the BIM frame; repeat, the first is the reference.
+    #[arg(long = "epoch", value_name = "E.las", required = true)]
+    epochs: Vec<PathBuf>,
+    /// A label per epoch, in order (default: the file names).
+    #[arg(long = "label", value_name = "L")]
+    labels: Vec<String>,
+    /// A time per epoch for the trends (any unit, e.g. decimal years), in order.
+    #[arg(long = "time", value_name = "T", allow_hyphen_values = true)]
+    times: Vec<f64>,
+    #[command(flatten)]
+    stations: Stations,
+    /// Width of the angular sectors, degrees.
+    #[arg(long, value_name = "DEG", default_value_t = 10.0)]
+    sector: f64,
+    /// Fewest points a sector needs in every epoch for a number.
+    #[arg(long, value_name = "N", default_value_t = 20)]
+    min_points: usize,
+    /// Half-height of the springline strip and half-width of the crown strip, metres.
+    #[arg(long, value_name = "M", default_value_t = 0.1)]
+    strip: f64,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn labels(given: &[String], files: &[PathBuf]) -> anyhow::Result<Vec<String>> {
+    if given.is_empty() {
+        return Ok(files.iter().map(|f| f.file_stem().map_or_else(|| f.display().to_string(), |s| s.to_string_lossy().into_owned())).collect());
+    }
+    anyhow::ensure!(given.len() == files.len(), "{} --label for {} --epoch: give one label per epoch", given.len(), files.len());
+    Ok(given.to_vec())
+}
+
+fn csv_opt(v: Option<Real>) -> String {
+    v.map_or(String::new(), |x| x.to_string())
+}
+
+pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(a.epochs.len() >= 2, "give at least two --epoch scans to compare ({} given)", a.epochs.len());
+    let labels = labels(&a.labels, &a.epochs)?;
+    anyhow::ensure!(a.times.is_empty() || a.times.len() == a.epochs.len(), "{} --time for {} --epoch: give one time per epoch", a.times.len(), a.epochs.len());
+    let alignment = io::piles::read_alignment(&a.piles)?;
+    let profiles = super::load_profiles(a.profile.as_deref())?;
+    let stations = a.stations.list(&alignment)?;
+    let opts = CompareOptions { sector_deg: a.sector, min_points: a.min_points, strip: a.strip, times: (!a.times.is_empty()).then(|| a.times.clone()) };
+    let epochs = a
+        .epochs
+        .iter()
+        .map(|e| a.stations.samples(&alignment, &profiles, &stations, e, a.quiet))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let cmp = compare_epochs(&profiles, &epochs, &labels, &opts)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let sectors_csv = a.out.join("compare_sectors.csv");
+    io::write_atomic(&sectors_csv, |w| {
+        let err = |e| tunnelscan::Error::io(&sectors_csv, e);
+        writeln!(w, "station,from_deg,to_deg,epoch,points_first,points,displacement,reason").map_err(err)?;
+        for st in &cmp.stations {
+            for s in &st.sectors {
+                for (e, d) in s.displacement.iter().enumerate() {
+                    let reason = d.reason.as_deref().unwrap_or("").replace(',', ";");
+                    writeln!(w, "{},{},{},{},{},{},{},{}", st.station, s.from_deg, s.to_deg, labels[e + 1], s.points[0], s.points[e + 1], csv_opt(d.value), reason)
+                        .map_err(err)?;
+                }
+            }
+        }
+        Ok(())
+    })?;
+    let stations_csv = a.out.join("compare_stations.csv");
+    io::write_atomic(&stations_csv, |w| {
+        let err = |e| tunnelscan::Error::io(&stations_csv, e);
+        writeln!(w, "station,epoch,springline_chord,springline_chord_change,crown_height,crown_change").map_err(err)?;
+        for st in &cmp.stations {
+            for (e, label) in labels.iter().enumerate() {
+                let (dc, dh) = if e == 0 { (Some(0.0), Some(0.0)) } else { (st.springline_chord_change[e - 1].value, st.crown_change[e - 1].value) };
+                writeln!(w, "{},{},{},{},{},{}", st.station, label, csv_opt(st.springline_chord[e]), csv_opt(dc), csv_opt(st.crown_height[e]), csv_opt(dh))
+                    .map_err(err)?;
+            }
+        }
+        Ok(())
+    })?;
+    let mut v = serde_json::to_value(&cmp)?;
+    v["sectors_csv"] = json!(sectors_csv);
+    v["stations_csv"] = json!(stations_csv);
+    super::print_json(&v)
+}
+
+/// Check a clearance gauge against the measured lining at every station.
+///
+/// The gauge is a closed polygon in section coordinates (u left, v up, metres
+/// from the road centreline): a CSV with header `u,v` (--gauge), or the
+/// parametric rectangle --gauge-width × --gauge-height standing on
+/// --gauge-base with its top corners cut by 45° chamfers of leg
+/// --gauge-chamfer. The clearance of a lining point is its signed distance
+/// from the gauge: positive outside (room to spare), negative inside (an
+/// intrusion). Road points (feet on the floor) are not checked. The minimum
+/// clearance of a station is the least median clearance of its 1° angular
+/// bins (so one noisy return does not make an intrusion); the intruding
+/// points are the points inside the gauge in bins whose median is inside.
+///
+/// Prints JSON {"stations": [{"station", "points", "min_clearance", "at_deg",
+/// "intrusions": [{"u", "v", "clearance"}]}], "intruding_stations"}; writes
+/// DIR/gauge.csv (one row per station) and DIR/intrusions.csv (one per point).
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  tunnelscan gauge --piles piles.csv --scan scan.las --every 5 --gauge gauge.csv --out clearance/\n  tunnelscan gauge --piles piles.csv --scan scan.las --every 5 --gauge-width 6.4 --gauge-height 4.9 --gauge-chamfer 1.2 --out clearance/")]
+pub struct GaugeArgs {
+    /// Piles CSV: header `station,x,y,z`.
+    #[arg(long, value_name = "P.csv")]
+    piles: PathBuf,
+    /// Profile TOML (default: the paper's straight-wall arch).
+    #[arg(long, value_name = "PR.toml")]
+    profile: Option<PathBuf>,
+    /// The scan, LAS or LAZ, in the BIM frame.
+    #[arg(long, value_name = "S.las")]
+    scan: PathBuf,
+    #[command(flatten)]
+    stations: Stations,
+    /// Gauge polygon CSV `u,v` (metres).
+    #[arg(long, value_name = "G.csv", conflicts_with = "gauge_width", required_unless_present = "gauge_width")]
+    gauge: Option<PathBuf>,
+    /// Width of the rectangular gauge, metres (centred on u = 0).
+    #[arg(long, value_name = "M", requires = "gauge_height")]
+    gauge_width: Option<f64>,
+    /// Height of the rectangular gauge above its base, metres.
+    #[arg(long, value_name = "M", requires = "gauge_width")]
+    gauge_height: Option<f64>,
+    /// Leg of the 45° chamfers cutting its top corners, metres.
+    #[arg(long, value_name = "M", default_value_t = 0.0)]
+    gauge_chamfer: f64,
+    /// Height v of the gauge's base, metres (0 = the road surface).
+    #[arg(long, value_name = "M", default_value_t = 0.0, allow_hyphen_values = true)]
+    gauge_base: f64,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn gauge(a: GaugeArgs) -> anyhow::Result<()> {
+    let gauge = match (&a.gauge, a.gauge_width, a.gauge_height) {
+        (Some(p), _, _) => io::gauge::read_gauge(p)?,
+        (None, Some(w), Some(h)) => Gauge::rectangle(w, h, a.gauge_chamfer, a.gauge_base)?,
+        _ => anyhow::bail!("give --gauge G.csv or --gauge-width and --gauge-height"),
+    };
+    let alignment = io::piles::read_alignment(&a.piles)?;
+    let profiles = super::load_profiles(a.profile.as_deref())?;
+    let stations = a.stations.list(&alignment)?;
+    let samples = a.stations.samples(&alignment, &profiles, &stations, &a.scan, a.quiet)?;
+    let checks = check_gauge(&gauge, &profiles, &samples, &GaugeOptions::default())?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let gauge_csv = a.out.join("gauge.csv");
+    io::write_atomic(&gauge_csv, |w| {
+        let err = |e| tunnelscan::Error::io(&gauge_csv, e);
+        writeln!(w, "station,points,min_clearance,at_deg,intrusions").map_err(err)?;
+        for c in &checks {
+            writeln!(w, "{},{},{},{},{}", c.station, c.points, csv_opt(c.min_clearance), csv_opt(c.at_deg), c.intrusions.len()).map_err(err)?;
+        }
+        Ok(())
+    })?;
+    let intrusions_csv = a.out.join("intrusions.csv");
+    io::write_atomic(&intrusions_csv, |w| {
+        let err = |e| tunnelscan::Error::io(&intrusions_csv, e);
+        writeln!(w, "station,u,v,clearance").map_err(err)?;
+        for c in &checks {
+            for i in &c.intrusions {
+                writeln!(w, "{},{},{},{}", c.station, i.u, i.v, i.clearance).map_err(err)?;
+            }
+        }
+        Ok(())
+    })?;
+    let intruding: Vec<Real> = checks.iter().filter(|c| !c.intrusions.is_empty()).map(|c| c.station).collect();
+    super::print_json(&json!({
+        "gauge": gauge.vertices().iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(),
+        "stations": checks,
+        "intruding_stations": intruding,
+        "gauge_csv": gauge_csv,
+        "intrusions_csv": intrusions_csv,
+    }))
+}
+
+/// Unroll the intrados into a map: deviation (or displacement) by station and
+/// position around the lining.
+///
+/// x = station in cells of --cell-station metres from --from to --to; y = arc
+/// length along the design intrados from the left wall foot over the crown to
+/// the right wall foot (metres; the feet are where the intrados meets the road
+/// level v = 0) in cells of --cell-arc. A cell's value is the MEAN deviation of
+/// its points within --band of the intrados (positive outside), or with --base
+/// the mean of --scan minus the mean of --base (the displacement since the base
+/// epoch, positive outward). Cells without points are blank: empty in the CSV,
+/// transparent in the PNG. The PNG has --pixels square pixels per cell, the
+/// left wall on top, station increasing to the right, blue = inward, red =
+/// outward, saturating at ±--scale-mm (default: the largest |value|), and a
+/// colour bar labelled in mm below the map. Road points are not mapped.
+///
+/// Prints JSON {"columns", "rows", "cells_with_data", "scale_mm",
+/// "pixels_per_cell", "png", "csv"}; writes the CSV `station,arc,value,count`
+/// (cell middles, metres) and the PNG.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  tunnelscan unroll --piles piles.csv --scan scan.las --cell-station 1 --cell-arc 0.25 --png map.png --csv cells.csv\n  tunnelscan unroll --piles piles.csv --scan 2025.las --base 2024.las --from 100 --to 400 --cell-station 2 --cell-arc 0.5 --png moved.png --csv moved.csv")]
+pub struct UnrollArgs {
+    /// Piles CSV: header `station,x,y,z`.
+    #[arg(long, value_name = "P.csv")]
+    piles: PathBuf,
+    /// Profile TOML (default: the paper's straight-wall arch).
+    #[arg(long, value_name = "PR.toml")]
+    profile: Option<PathBuf>,
+    /// The scan, LAS or LAZ, in the BIM frame.
+    #[arg(long, value_name = "S.las")]
+    scan: PathBuf,
+    /// An earlier epoch of the same tunnel: map the displacement since it.
+    #[arg(long, value_name = "B.las")]
+    base: Option<PathBuf>,
+    /// First station of the map (default: the alignment's start).
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    from: Option<f64>,
+    /// Last station of the map (default: the alignment's end).
+    #[arg(long, value_name = "B", allow_hyphen_values = true)]
+    to: Option<f64>,
+    /// Cell size along the tunnel, metres.
+    #[arg(long, value_name = "M")]
+    cell_station: f64,
+    /// Cell size around the intrados, metres of arc.
+    #[arg(long, value_name = "M")]
+    cell_arc: f64,
+    /// Keep points within this distance of the centreline point, metres.
+    #[arg(long, value_name = "M", default_value_t = 50.0)]
+    extent: f64,
+    /// Cutting plane: `normal` or `vertical`.
+    #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
+    plane: String,
+    /// Only points within this distance of the design intrados count, metres.
+    #[arg(long, value_name = "M", default_value_t = DEFAULT_BAND)]
+    band: f64,
+    /// Colour scale limit, millimetres (default: the largest |value|, rounded up).
+    #[arg(long, value_name = "MM")]
+    scale_mm: Option<f64>,
+    /// Pixels per cell side in the PNG.
+    #[arg(long, value_name = "N", default_value_t = 4)]
+    pixels: usize,
+    /// Output PNG.
+    #[arg(long, value_name = "MAP.png")]
+    png: PathBuf,
+    /// Output cell CSV.
+    #[arg(long, value_name = "CELLS.csv")]
+    csv: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
+    let alignment = io::piles::read_alignment(&a.piles)?;
+    let profiles = super::load_profiles(a.profile.as_deref())?;
+    let (from, to) = (a.from.unwrap_or(alignment.start()), a.to.unwrap_or(alignment.end()));
+    let map_of = |scan: &Path| -> anyhow::Result<UnrolledMap> {
+        let mut map = UnrolledMap::new(&profiles, from, to, a.cell_station, a.cell_arc, a.band)?;
+        // One section per station column, its slab as thick as the column.
+        let stations: Vec<Real> = (0..map.columns()).map(|i| from + (i as Real + 0.5) * a.cell_station).collect();
+        let slice = SliceOptions { plane: a.plane.parse::<Plane>()?, thickness: a.cell_station, extent: a.extent };
+        for s in read_sections(&alignment, &profiles, &stations, &slice, scan, a.quiet)? {
+            map.push_section(&s);
+        }
+        Ok(map)
+    };
+    let map = map_of(&a.scan)?;
+    let cells = match &a.base {
+        Some(b) => map.displacement(&map_of(b)?)?,
+        None => map.cells(),
+    };
+    let scale = match a.scale_mm {
+        Some(mm) => {
+            anyhow::ensure!(mm.is_finite() && mm > 0.0, "--scale-mm {mm}: must be > 0");
+            ColourScale { limit: mm / 1000.0 }
+        }
+        None => ColourScale::fit(&cells),
+    };
+    let raster = map.render(&cells, a.pixels, &scale)?;
+    io::png::write_png(&a.png, &raster)?;
+    io::write_atomic(&a.csv, |w| {
+        let err = |e| tunnelscan::Error::io(&a.csv, e);
+        writeln!(w, "station,arc,value,count").map_err(err)?;
+        for c in &cells {
+            writeln!(w, "{},{},{},{}", c.station, c.arc, csv_opt(c.value), c.count).map_err(err)?;
+        }
+        Ok(())
+    })?;
+    super::print_json(&json!({
+        "columns": map.columns(),
+        "rows": map.rows(),
+        "cells_with_data": cells.iter().filter(|c| c.value.is_some()).count(),
+        "value": if a.base.is_some() { "displacement" } else { "deviation" },
+        "scale_mm": scale.limit * 1000.0,
+        "pixels_per_cell": a.pixels,
+        "png": a.png,
+        "csv": a.csv,
+    }))
+}
