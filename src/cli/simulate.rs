@@ -38,7 +38,13 @@ use tunnelscan::simulate::{write_outputs, Deformation, OutputPaths, ScanOptions,
 Examples:
   tunnelscan simulate --piles piles.csv --out scan.laz --pairs pairs.csv --truth truth.json
   tunnelscan simulate --piles piles.csv --out scan.las --pairs pairs.csv --truth truth.json \\
-      --deform crown:240:280:-0.015 --deform wall:100:140:-0.005:5 --seed 7")]
+      --deform crown:240:280:-0.015 --deform wall:100:140:-0.005:5 --seed 7
+
+Two epochs for `tunnelscan compare` (in the BIM frame; other seed and setups, epoch 2
+with 8 mm of wall convergence over 200-260 and 12 mm of crown settlement over 380-420):
+  tunnelscan simulate --piles piles.csv --out e1.las --pairs p1.csv --truth t1.json --transform identity --seed 1
+  tunnelscan simulate --piles piles.csv --out e2.las --pairs p2.csv --truth t2.json --transform identity --seed 2 \\
+      --setup-every 15 --deform wall:200:260:-0.008 --deform crown:380:420:-0.012")]
 pub struct SimulateArgs {
     /// Piles CSV: header `station,x,y,z` (metres), strictly increasing stations.
     #[arg(long, value_name = "P.csv")]
