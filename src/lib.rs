@@ -18,6 +18,8 @@
 //! - [`terrain`] — the mountain TIN and its cut by a section plane;
 //! - [`scan`] — the one pass over a scan file (LAS/LAZ) that every per-point
 //!   command runs with its own stages;
+//! - [`monitor`] — monitoring over time: epoch comparison, clearance gauge,
+//!   the unrolled deviation map;
 //! - [`simulate`] — synthetic laser scans with known truth, for tests and the demo;
 //! - [`demo`] — the paper's tunnel with a simulated scan, as a ready project;
 //! - [`project`] — the project file `tunnel.toml`;
@@ -40,6 +42,7 @@ pub mod layout;
 pub mod math;
 pub mod mesh;
 pub mod model;
+pub mod monitor;
 pub mod profile;
 pub mod project;
 pub mod registration;

@@ -14,7 +14,7 @@ use crate::math::{Point2, Real, Vector2};
 use crate::profile::{Profile, Seg};
 use crate::project::DEFAULT_TOLERANCE;
 use crate::section::coverage::{coverage, ContourArc, Coverage};
-use crate::section::stats::median;
+use crate::profile::median;
 use crate::section::StatsOptions;
 use crate::terrain::extrados_crown;
 use crate::{Error, Result};

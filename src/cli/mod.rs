@@ -7,6 +7,7 @@
 
 mod alignment;
 mod geometry;
+mod monitor;
 mod register;
 mod run;
 mod section;
@@ -44,6 +45,9 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     Run(run::RunArgs),
     Demo(run::DemoArgs),
+    Compare(monitor::CompareArgs),
+    Gauge(monitor::GaugeArgs),
+    Unroll(monitor::UnrollArgs),
 }
 
 /// Parses the command line, runs the command and maps the outcome to an exit code.
@@ -74,6 +78,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(a) => simulate::run(a),
         Command::Run(a) => run::run(a),
         Command::Demo(a) => run::demo(a),
+        Command::Compare(a) => monitor::compare(a),
+        Command::Gauge(a) => monitor::gauge(a),
+        Command::Unroll(a) => monitor::unroll(a),
     }
 }
 
@@ -123,6 +130,23 @@ fn load_profiles(path: Option<&std::path::Path>) -> anyhow::Result<tunnelscan::p
         Some(p) => tunnelscan::io::profile::read_profile(p)?,
         None => ProfileTable::constant(Profile::Arch(ArchParams::PAPER)),
     })
+}
+
+/// The stations of `--at S1,S2,..` and `--every M [--from A] [--to B]`, for
+/// every command that cuts sections (resolved against the alignment by
+/// [`tunnelscan::section::StationList::resolve`]).
+fn station_list(
+    at: Option<&str>,
+    every: Option<f64>,
+    from: Option<f64>,
+    to: Option<f64>,
+) -> anyhow::Result<tunnelscan::section::StationList> {
+    use anyhow::Context;
+    let at = match at {
+        Some(text) => tunnelscan::section::StationList::parse_at(text).context("--at")?,
+        None => Vec::new(),
+    };
+    Ok(tunnelscan::section::StationList { at, every, from, to })
 }
 
 /// Prints one JSON value on stdout, followed by a newline.

@@ -11,7 +11,7 @@ use tunnelscan::io;
 use tunnelscan::math::Point2;
 use tunnelscan::model::{sweep, SweepOptions};
 use tunnelscan::scan::{self, Stages};
-use tunnelscan::section::{self, Deviator, Polyline2, SectionCutter, SliceOptions, StationList, StatsOptions};
+use tunnelscan::section::{self, Deviator, Polyline2, SectionCutter, SliceOptions, StatsOptions};
 use tunnelscan::svg::{section_sheet, DeviationScale, SectionLayers, SectionNotes};
 use tunnelscan::terrain::Terrain;
 
@@ -138,14 +138,6 @@ pub(super) fn progress_bar(scan: &Path, quiet: bool) -> anyhow::Result<indicatif
     Ok(bar)
 }
 
-fn station_list(a: &SectionArgs) -> anyhow::Result<StationList> {
-    let at = match &a.at {
-        Some(text) => StationList::parse_at(text).context("--at")?,
-        None => Vec::new(),
-    };
-    Ok(StationList { at, every: a.every, from: a.from, to: a.to })
-}
-
 fn station_name(s: f64) -> String {
     format!("{s:.3}")
 }
@@ -258,7 +250,9 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let plane: Plane = a.plane.parse()?;
-    let stations = station_list(&a)?.resolve(alignment.start(), alignment.end()).context("the section stations")?;
+    let stations = super::station_list(a.at.as_deref(), a.every, a.from, a.to)?
+        .resolve(alignment.start(), alignment.end())
+        .context("the section stations")?;
     let slice = SliceOptions { plane, thickness: a.thickness, extent: a.extent };
     let cutter = SectionCutter::new(&alignment, &stations, &slice)?;
     let stats_opts = StatsOptions { band: a.band, sector_deg: a.sector, ..StatsOptions::default() };

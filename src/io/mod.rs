@@ -8,10 +8,12 @@
 pub mod alignment;
 pub mod ifc;
 pub mod landxml;
+pub mod gauge;
 pub mod las;
 pub mod mesh;
 pub mod pairs;
 pub mod piles;
+pub mod png;
 pub mod points;
 pub mod profile;
 pub mod step;

@@ -8,7 +8,6 @@ use crate::alignment::{Alignment, Plane};
 use crate::math::{Matrix3, Point2, Point3, Real};
 use crate::profile::{Profile, ProfileTable};
 use crate::registration::{ControlPair, Transform};
-use crate::section::stats::{profile_centre, RadialDesign};
 use crate::section::SectionStats;
 use crate::{Error, Result};
 
@@ -74,9 +73,7 @@ pub fn registration_error(
 /// the profile's centre leaves it, as the section statistics measure the
 /// crown height.
 pub fn crown(profile: &Profile) -> Point2 {
-    let c = profile_centre(profile);
-    let r = RadialDesign::new(profile, c).radius(std::f64::consts::FRAC_PI_2).unwrap_or(0.0);
-    Point2::new(c.x, c.y + r)
+    profile.radial().crown().unwrap_or_else(|| profile.centre())
 }
 
 /// The planted and the recovered deformation at the crown of a section.
@@ -87,7 +84,8 @@ pub struct CrownDeformation {
     /// The truth's deformation at the design crown, metres (+ outward).
     pub planted: Real,
     /// The mean deviation of the section's points in the sectors over the
-    /// crown (±10°), metres; NaN without points there.
+    /// crown (−10° to 10°, the angle convention of [`crate::profile`]),
+    /// metres; NaN without points there.
     pub recovered: Real,
 }
 
@@ -102,7 +100,7 @@ pub fn crown_deformation(truth: &Truth, stats: &SectionStats, profiles: &Profile
     let (sum, n) = stats
         .sectors
         .iter()
-        .filter(|x| x.from_deg >= 80.0 - 1e-9 && x.to_deg <= 100.0 + 1e-9)
+        .filter(|x| x.from_deg >= -10.0 - 1e-9 && x.to_deg <= 10.0 + 1e-9)
         .filter_map(|x| x.mean.map(|m| (m, x.count)))
         .fold((0.0, 0usize), |(s, n), (m, c)| (s + m * c as Real, n + c));
     let recovered = if n > 0 { sum / n as Real } else { Real::NAN };
