@@ -109,9 +109,8 @@ impl Stations {
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Example:\n  tunnelscan compare --piles piles.csv --epoch 2024.las --epoch 2025.las --label 2024-03 --label 2025-03 --every 10 --out monitoring/")]
 pub struct CompareArgs {
-    /// Piles CSV: header `station,x,y,z` (metres), strictly increasing stations.
-    #[arg(long, value_name = "P.csv")]
-    piles: PathBuf,
+    #[command(flatten)]
+    centreline: super::CentrelineArgs,
     /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
     #[arg(long, value_name = "PR.toml")]
     profile: Option<PathBuf>,
@@ -159,7 +158,7 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.epochs.len() >= 2, "give at least two --epoch scans to compare ({} given)", a.epochs.len());
     let labels = labels(&a.labels, &a.epochs)?;
     anyhow::ensure!(a.times.is_empty() || a.times.len() == a.epochs.len(), "{} --time for {} --epoch: give one time per epoch", a.times.len(), a.epochs.len());
-    let alignment = io::piles::read_alignment(&a.piles)?;
+    let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let stations = a.stations.list(&alignment)?;
     let opts = CompareOptions { sector_deg: a.sector, min_points: a.min_points, strip: a.strip, times: (!a.times.is_empty()).then(|| a.times.clone()) };
@@ -223,9 +222,8 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  tunnelscan gauge --piles piles.csv --scan scan.las --every 5 --gauge gauge.csv --out clearance/\n  tunnelscan gauge --piles piles.csv --scan scan.las --every 5 --gauge-width 6.4 --gauge-height 4.9 --gauge-chamfer 1.2 --out clearance/")]
 pub struct GaugeArgs {
-    /// Piles CSV: header `station,x,y,z`.
-    #[arg(long, value_name = "P.csv")]
-    piles: PathBuf,
+    #[command(flatten)]
+    centreline: super::CentrelineArgs,
     /// Profile TOML (default: the paper's straight-wall arch).
     #[arg(long, value_name = "PR.toml")]
     profile: Option<PathBuf>,
@@ -263,7 +261,7 @@ pub fn gauge(a: GaugeArgs) -> anyhow::Result<()> {
         (None, Some(w), Some(h)) => Gauge::rectangle(w, h, a.gauge_chamfer, a.gauge_base)?,
         _ => anyhow::bail!("give --gauge G.csv or --gauge-width and --gauge-height"),
     };
-    let alignment = io::piles::read_alignment(&a.piles)?;
+    let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let stations = a.stations.list(&alignment)?;
     let samples = a.stations.samples(&alignment, &profiles, &stations, &a.scan, a.quiet)?;
@@ -320,9 +318,8 @@ pub fn gauge(a: GaugeArgs) -> anyhow::Result<()> {
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  tunnelscan unroll --piles piles.csv --scan scan.las --cell-station 1 --cell-arc 0.25 --png map.png --csv cells.csv\n  tunnelscan unroll --piles piles.csv --scan 2025.las --base 2024.las --from 100 --to 400 --cell-station 2 --cell-arc 0.5 --png moved.png --csv moved.csv")]
 pub struct UnrollArgs {
-    /// Piles CSV: header `station,x,y,z`.
-    #[arg(long, value_name = "P.csv")]
-    piles: PathBuf,
+    #[command(flatten)]
+    centreline: super::CentrelineArgs,
     /// Profile TOML (default: the paper's straight-wall arch).
     #[arg(long, value_name = "PR.toml")]
     profile: Option<PathBuf>,
@@ -371,7 +368,7 @@ pub struct UnrollArgs {
 }
 
 pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
-    let alignment = io::piles::read_alignment(&a.piles)?;
+    let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let (from, to) = (a.from.unwrap_or(alignment.start()), a.to.unwrap_or(alignment.end()));
     let map_of = |scan: &Path| -> anyhow::Result<UnrolledMap> {
