@@ -19,7 +19,7 @@
 //! - [`project`] — the project file `tunnel.toml`;
 //! - [`report`] — the self-contained HTML report;
 //! - [`mesh`] — triangle meshes and their closed-form checks;
-//! - [`io`] — files in and out (CSV, TOML, OBJ, PLY, LAS/LAZ);
+//! - [`io`] — files in and out (CSV, TOML, OBJ, PLY, LAS/LAZ; IFC 4.3 and DXF out);
 //! - [`svg`] — drawings of profiles and sections.
 //!
 //! [`ffi`] is the C ABI over all of these (header `include/tunnelscan.h`).

@@ -14,10 +14,14 @@ use tunnelscan::profile::Profile;
 /// Splits the centreline into units of length S along the stations (the last
 /// unit shorter), places the front and rear sections of each unit normal to the
 /// tangent, lofts each into a closed lining solid (intrados, extrados, end
-/// caps) and writes the whole model. Prints
-/// {"units","length","vertices","triangles","volume","watertight"}.
+/// caps) and writes the whole model: a mesh (OBJ, PLY) or an IFC 4.3 file
+/// (IFC4X3_ADD2) with one IfcBuiltElement per unit (closed triangulated face
+/// set, property set Tunnelscan_LiningUnit with unit index, stations and
+/// profile parameters) and the centreline as an IfcAlignment, all relative to
+/// a site placed at the first pile so georeferenced coordinates keep their
+/// precision. Prints {"units","length","vertices","triangles","volume","watertight"}.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Example:\n  tunnelscan model --piles piles.csv --unit-length 5 --out tunnel.ply")]
+#[command(after_help = "Examples:\n  tunnelscan model --piles piles.csv --unit-length 5 --out tunnel.ply\n  tunnelscan model --piles piles.csv --unit-length 5 --out tunnel.ifc")]
 pub struct ModelArgs {
     /// Piles CSV: header `station,x,y,z` (metres), strictly increasing stations.
     #[arg(long, value_name = "P.csv")]
@@ -31,8 +35,10 @@ pub struct ModelArgs {
     /// Maximum chord error of tessellated arcs, metres.
     #[arg(long, value_name = "M", default_value_t = 0.001)]
     chord_tolerance: f64,
-    /// Output mesh: `.obj` (one group per unit) or `.ply` (binary, face property `unit`).
-    #[arg(long, value_name = "M.obj|M.ply")]
+    /// Output by extension: `.obj` (one group per unit), `.ply` (binary, face
+    /// property `unit`) or `.ifc` (IFC 4.3, one element per unit; project name
+    /// = the file stem).
+    #[arg(long, value_name = "M.obj|M.ply|M.ifc")]
     out: PathBuf,
 }
 
@@ -97,11 +103,23 @@ fn parse_plane(s: &str) -> anyhow::Result<Plane> {
 }
 
 pub fn model(a: ModelArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        io::ifc_export::is_ifc_path(&a.out) || io::mesh::MeshFormat::from_path(&a.out).is_ok(),
+        "--out {}: the extension must be .obj, .ply or .ifc",
+        a.out.display()
+    );
     let alignment = load_alignment(&a.piles)?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let opts = SweepOptions { unit_length: a.unit_length, chord_tolerance: a.chord_tolerance };
     let m = sweep(&alignment, &profiles, &opts)?;
-    io::mesh::write_model(&a.out, &m).with_context(|| format!("writing {}", a.out.display()))?;
+    if io::ifc_export::is_ifc_path(&a.out) {
+        let name = a.out.file_stem().map_or_else(|| "Tunnel".into(), |n| n.to_string_lossy().into_owned());
+        let opts = io::ifc_export::IfcOptions { project_name: name, ..Default::default() };
+        io::ifc_export::write_ifc(&a.out, &m, &alignment, &profiles, &opts)
+    } else {
+        io::mesh::write_model(&a.out, &m)
+    }
+    .with_context(|| format!("writing {}", a.out.display()))?;
     super::print_json(&json!({
         "units": m.units.len(),
         "length": m.length(),

@@ -223,6 +223,7 @@ fn run_project(path: &Path, out: &Path, quiet: bool) -> anyhow::Result<Value> {
         plane_name,
         stats: &stats_opts,
         out: &out.join("sections"),
+        dxf: false,
     };
     let rendered = sections.par_iter().map(|s| render_section(s, &render)).collect::<anyhow::Result<Vec<_>>>()?;
     write_sections_csv(&out.join("sections.csv"), &rendered)?;

@@ -23,10 +23,11 @@ use tunnelscan::terrain::Terrain;
 /// within --band of the intrados (mountain points are drawn, not counted).
 /// Writes DIR/section_<station>.svg (points coloured by deviation, design
 /// contours, BIM cut, terrain) and DIR/section_<station>.csv (u,v,w,deviation),
+/// and with --dxf the same drawing as DIR/section_<station>.dxf for CAD,
 /// and prints a JSON array, one object per section: station, points, mean, rms,
 /// max_outward, max_inward, overbreak_area, underbreak_area, cover, and more.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Examples:\n  tunnelscan section --piles piles.csv --scan scan.las --at 12.5,250 --out sections/\n  tunnelscan section --piles piles.csv --scan scan.las --every 10 --from 100 --to 600 --terrain dem.obj --out sections/")]
+#[command(after_help = "Examples:\n  tunnelscan section --piles piles.csv --scan scan.las --at 12.5,250 --out sections/ --dxf\n  tunnelscan section --piles piles.csv --scan scan.las --every 10 --from 100 --to 600 --terrain dem.obj --out sections/")]
 pub struct SectionArgs {
     /// Piles CSV: header `station,x,y,z` (metres), strictly increasing stations.
     #[arg(long, value_name = "P.csv")]
@@ -76,6 +77,11 @@ pub struct SectionArgs {
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    /// Also write DIR/section_<station>.dxf (AutoCAD R2000, metres, x = u,
+    /// y = v): layers SCAN (points), DESIGN_INTRADOS, DESIGN_EXTRADOS (closed,
+    /// arcs exact), BIM_CUT, TERRAIN (polylines) and TEXT (title).
+    #[arg(long)]
+    dxf: bool,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -173,6 +179,8 @@ pub(super) struct SectionRender<'a> {
     pub(super) plane_name: &'a str,
     pub(super) stats: &'a StatsOptions,
     pub(super) out: &'a Path,
+    /// Also write `section_<station>.dxf`.
+    pub(super) dxf: bool,
 }
 
 /// One section's results: statistics, cover, drawing, and its JSON summary.
@@ -222,7 +230,7 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
     ];
     let bim_pts: Vec<Vec<Point2>> = bim_cut.iter().map(|p| p.points.clone()).collect();
     let terrain_pts: Vec<Vec<Point2>> = terrain_cut.iter().map(|p| p.points.clone()).collect();
-    let svg = section_drawing(&SectionLayers {
+    let layers = SectionLayers {
         profile: &sec.profile,
         points: &pts,
         band: r.stats.band,
@@ -230,7 +238,12 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
         terrain: &terrain_pts,
         title: &title,
         subtitle: &subtitle,
-    });
+    };
+    let svg = section_drawing(&layers);
+    let dxf_path = r.out.join(format!("section_{name}.dxf"));
+    if r.dxf {
+        io::dxf::write_section_dxf(&dxf_path, &layers)?;
+    }
     let svg_path = r.out.join(format!("section_{name}.svg"));
     io::write_atomic(&svg_path, |w| w.write_all(svg.as_bytes()).map_err(|e| tunnelscan::Error::io(&svg_path, e)))?;
     let csv_path = r.out.join(format!("section_{name}.csv"));
@@ -249,6 +262,9 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
         o.insert("terrain_polylines".into(), json!(terrain_cut.len()));
         o.insert("svg".into(), json!(svg_path));
         o.insert("csv".into(), json!(csv_path));
+        if r.dxf {
+            o.insert("dxf".into(), json!(dxf_path));
+        }
     }
     Ok(SectionOutput { stats, cover, svg, json })
 }
@@ -285,6 +301,7 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
         plane_name: &a.plane,
         stats: &stats_opts,
         out: &a.out,
+        dxf: a.dxf,
     };
     let summaries = sections
         .par_iter()

@@ -5,6 +5,8 @@
 //! file beside the target and renamed into place only when complete, so a
 //! failed run never leaves a half-written file.
 
+pub mod dxf;
+pub mod ifc_export;
 pub mod las;
 pub mod mesh;
 pub mod pairs;

@@ -1,0 +1,473 @@
+//! The swept BIM lining out as an IFC 4.3 file (`IFC4X3_ADD2`, STEP Part 21):
+//! one element per lining unit with closed triangulated geometry and its
+//! station range and profile parameters, the centreline as an `IfcAlignment`,
+//! inside a project, site and facility.
+//!
+//! # Why a writer of our own
+//! No crate fits (checked with `cargo info`, December 2026): `ifc_rs`
+//! 0.1.0-alpha.9 is an alpha of building entities (walls, doors, storeys)
+//! without `IfcAlignment`, `IfcFacility` or `IfcTriangulatedFaceSet`;
+//! `openbim-ifc` 0.39 and its `ifc-*` crates are AGPL-3.0 (this crate is
+//! MIT/Apache-2.0) and need Rust 1.99 (ours: 1.80); `iso-10303` 0.5 generates
+//! STEP *reader* code. A Part 21 writer for the few entities below is small:
+//! the private `part21` module holds it, with its encoding rules and tests.
+//!
+//! # What is written
+//! Every instance is numbered in dependency order, so the same model gives
+//! the same `#n` and (hashed from the model) the same GlobalIds every time.
+//! - Units (metre, square and cubic metre, radian), one 3D `Model`
+//!   `IfcGeometricRepresentationContext` with `Body` and `Axis`
+//!   sub-contexts, and the `IfcProject`. No `IfcOwnerHistory`: it is optional
+//!   in IFC 4.3 and would only carry made-up person and organisation data.
+//! - **Spatial structure** `IfcProject → IfcSite → IfcFacility` (ObjectType
+//!   `TUNNEL`). IFC4X3_ADD2 has no `IfcTunnel` (tunnels are IFC 4.4 work);
+//!   `IfcFacility` is the instantiable supertype of `IfcBridge`, `IfcRoad`,
+//!   `IfcRailway`…, meant for facilities none of them describes, and the
+//!   tunnel *is* the facility (not a part of one, which `IfcFacilityPart`
+//!   would say).
+//! - **Georeferencing**: all geometry is stored relative to the alignment's
+//!   local origin (its first pile), and that origin is the location of the
+//!   site's placement (LoGeoRef 30), so coordinates of x ≈ 500 000 m keep
+//!   every digit and IfcOpenShell's world coordinates are the piles' own.
+//!   The piles carry no CRS, so no `IfcMapConversion` is invented.
+//! - **Centreline**: an `IfcAlignment` aggregated by the project and
+//!   referenced in the facility, represented (`Axis`, `Curve3D`) by an
+//!   `IfcIndexedPolyCurve` through the Hermite curve sampled adaptively: each
+//!   pile is a vertex, and a chord is halved until the curve at 7 interior
+//!   points (including its middle) is within [`IfcOptions::axis_tolerance`]
+//!   (default 0.1 mm) of it. Over a chord that short the deviation is the
+//!   parabola `κ ℓ² τ(1−τ)/2` to many digits, whose maximum is at the middle,
+//!   so the polyline stays within the tolerance of the curve (tested). The
+//!   alignment's start and end stations are in a `Tunnelscan_Alignment`
+//!   property set.
+//! - **Lining units** as `IfcBuiltElement`, ObjectType `TunnelLiningUnit`,
+//!   Tag the unit index. IFC4X3_ADD2 has no lining class: `IfcCovering`'s
+//!   types are finishes (cladding, ceiling…), `IfcCourse` is a pavement,
+//!   ballast or armour layer, `IfcPlate` a thin planar part and `IfcWall` a
+//!   vertical one, while a cast lining unit is a structural ring of walls,
+//!   arch and invert; `IfcBuiltElement` is the instantiable generic built
+//!   element IFC 4.3 provides for exactly that case, typed by ObjectType.
+//!   Each unit's placement (relative to the facility) is its front section's
+//!   frame: origin `C(start)`, local z the tangent, local x the lateral axis
+//!   `u` (left), so local y is the section's `v` (up) and the front ring's
+//!   vertices are the profile's `(u, v, 0)`. Its body is one closed
+//!   `IfcTriangulatedFaceSet` (the unit's own mesh, outward-facing).
+//!   Property set `Tunnelscan_LiningUnit`: `UnitIndex`, `StationStart`,
+//!   `StationEnd`, `ProfileKind`, the profile parameters at the front
+//!   section (`WallHeight`, `ArchRadius`, `RoadWidth`, `LiningThickness` for
+//!   the template; `VertexCount`, `LiningThickness` for a drawn profile) and
+//!   `LiningArea`. The units are contained in the facility and positioned by
+//!   the alignment (`IfcRelPositions`).
+
+mod part21;
+
+use crate::alignment::{Alignment, Plane};
+use crate::math::{Point3, Real, Vector3};
+use crate::model::{Model, Unit};
+use crate::profile::{Profile, ProfileTable};
+use crate::{Error, Result};
+use part21::{global_id, stable_id, Header, Ref, Value, Writer};
+use std::io::Write;
+use std::path::Path;
+
+/// Options of [`write_ifc`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct IfcOptions {
+    /// Project name (also the facility's long name).
+    pub project_name: String,
+    /// Largest distance of the alignment polyline from the Hermite curve,
+    /// metres (default 0.1 mm).
+    pub axis_tolerance: Real,
+}
+
+impl Default for IfcOptions {
+    fn default() -> Self {
+        IfcOptions { project_name: "Tunnel".into(), axis_tolerance: 1e-4 }
+    }
+}
+
+/// True if `path` names an IFC file (extension `.ifc`, any case).
+pub fn is_ifc_path(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("ifc"))
+}
+
+/// Writes `model` (swept along `alignment` with `profiles`) as IFC 4.3 to
+/// `path`, atomically (module doc for the content).
+///
+/// # Errors
+/// An empty model, an invalid tolerance, a station outside the alignment,
+/// a non-finite coordinate, or an I/O failure; nothing is left behind.
+pub fn write_ifc(path: &Path, model: &Model, alignment: &Alignment, profiles: &ProfileTable, opts: &IfcOptions) -> Result<()> {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let text = ifc_text(&name, model, alignment, profiles, opts)?;
+    super::write_atomic(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(path, e)))
+}
+
+/// The IFC exchange structure of the model (file name `file_name` in the
+/// header).
+///
+/// # Errors
+/// As [`write_ifc`], without the I/O.
+pub fn ifc_text(file_name: &str, model: &Model, alignment: &Alignment, profiles: &ProfileTable, opts: &IfcOptions) -> Result<String> {
+    if model.units.is_empty() {
+        return Err(Error::invalid("model", "0 units", "an IFC export needs at least one lining unit"));
+    }
+    if !(opts.axis_tolerance.is_finite() && opts.axis_tolerance > 0.0) {
+        return Err(Error::invalid("axis_tolerance", opts.axis_tolerance, "must be > 0 metres"));
+    }
+    let origin = alignment.origin();
+    let seed = model_seed(model, &origin);
+    let mut ifc = Ifc { w: Writer::new(), seed };
+    let w = &mut ifc;
+
+    // Units, contexts, project.
+    let zero = w.add("IFCCARTESIANPOINT", vec![Value::reals(&[0.0, 0.0, 0.0])])?;
+    let identity = w.add("IFCAXIS2PLACEMENT3D", vec![zero.into(), Value::Unset, Value::Unset])?;
+    let context = w.add(
+        "IFCGEOMETRICREPRESENTATIONCONTEXT",
+        vec![Value::Unset, Value::str("Model"), Value::Int(3), Value::Real(1e-5), identity.into(), Value::Unset],
+    )?;
+    let sub = |w: &mut Ifc, id: &str| {
+        w.add(
+            "IFCGEOMETRICREPRESENTATIONSUBCONTEXT",
+            vec![Value::str(id), Value::str("Model"), Value::Derived, Value::Derived, Value::Derived, Value::Derived, context.into(), Value::Unset, Value::Enum("MODEL_VIEW"), Value::Unset],
+        )
+    };
+    let body_ctx = sub(w, "Body")?;
+    let axis_ctx = sub(w, "Axis")?;
+    let mut units = Vec::new();
+    for (ty, unit) in [("LENGTHUNIT", "METRE"), ("AREAUNIT", "SQUARE_METRE"), ("VOLUMEUNIT", "CUBIC_METRE"), ("PLANEANGLEUNIT", "RADIAN")] {
+        units.push(w.add("IFCSIUNIT", vec![Value::Derived, Value::Enum(ty), Value::Unset, Value::Enum(unit)])?);
+    }
+    let unit_assignment = w.add("IFCUNITASSIGNMENT", vec![Value::refs(&units)])?;
+    let project = w.rooted(
+        "IFCPROJECT",
+        "project",
+        &opts.project_name,
+        None,
+        vec![Value::Unset, Value::Unset, Value::Unset, Value::refs(&[context]), unit_assignment.into()],
+    )?;
+
+    // Site at the local origin, facility and alignment relative to it.
+    let site_point = w.add("IFCCARTESIANPOINT", vec![Value::reals(&[origin.x, origin.y, origin.z])])?;
+    let site_axes = w.add("IFCAXIS2PLACEMENT3D", vec![site_point.into(), Value::Unset, Value::Unset])?;
+    let site_placement = w.add("IFCLOCALPLACEMENT", vec![Value::Unset, site_axes.into()])?;
+    let site = w.rooted(
+        "IFCSITE",
+        "site",
+        "Site",
+        Some("local origin of the model: the centreline's first point"),
+        vec![Value::Unset, site_placement.into(), Value::Unset, Value::Unset, Value::Enum("ELEMENT"), Value::Unset, Value::Unset, Value::Unset, Value::Unset, Value::Unset],
+    )?;
+    let facility_placement = w.add("IFCLOCALPLACEMENT", vec![site_placement.into(), identity.into()])?;
+    let facility = w.rooted(
+        "IFCFACILITY",
+        "facility",
+        "Tunnel",
+        None,
+        vec![Value::str("TUNNEL"), facility_placement.into(), Value::Unset, Value::str(&opts.project_name), Value::Enum("ELEMENT")],
+    )?;
+    let alignment_ref = write_alignment(w, alignment, &origin, site_placement, identity, axis_ctx, opts.axis_tolerance)?;
+
+    // Lining units.
+    let mut elements = Vec::with_capacity(model.units.len());
+    for unit in &model.units {
+        elements.push(write_unit(w, model, unit, alignment, profiles, &origin, facility_placement, body_ctx)?);
+    }
+
+    // Relationships.
+    w.rel("IFCRELAGGREGATES", "aggregates/project", vec![project.into(), Value::refs(&[site, alignment_ref])])?;
+    w.rel("IFCRELAGGREGATES", "aggregates/site", vec![site.into(), Value::refs(&[facility])])?;
+    w.rel("IFCRELREFERENCEDINSPATIALSTRUCTURE", "references/facility", vec![Value::refs(&[alignment_ref]), facility.into()])?;
+    w.rel("IFCRELCONTAINEDINSPATIALSTRUCTURE", "contains/facility", vec![Value::refs(&elements), facility.into()])?;
+    w.rel("IFCRELPOSITIONS", "positions/alignment", vec![alignment_ref.into(), Value::refs(&elements)])?;
+
+    let Ifc { w: writer, .. } = ifc;
+    let stamp = time_stamp();
+    Ok(writer.finish(&Header {
+        description: "ViewDefinition [ReferenceView]",
+        name: file_name,
+        time_stamp: &stamp,
+        author: "",
+        organization: "",
+        preprocessor: concat!("tunnelscan ", env!("CARGO_PKG_VERSION")),
+        originating_system: concat!("tunnelscan ", env!("CARGO_PKG_VERSION")),
+        schema: "IFC4X3_ADD2",
+    }))
+}
+
+/// The DATA section and the seed of its GlobalIds.
+struct Ifc {
+    w: Writer,
+    seed: u64,
+}
+
+impl Ifc {
+    fn add(&mut self, name: &str, attrs: Vec<Value>) -> Result<Ref> {
+        self.w.add(name, &attrs)
+    }
+
+    /// The GlobalId of the rooted instance called `key` in this model.
+    fn guid(&self, key: &str) -> Value {
+        Value::Str(global_id(stable_id(self.seed, key)))
+    }
+
+    /// An `IfcRoot` subtype: GlobalId, no owner history, Name, Description,
+    /// then `rest`.
+    fn rooted(&mut self, entity: &str, key: &str, name: &str, description: Option<&str>, rest: Vec<Value>) -> Result<Ref> {
+        let mut attrs = vec![self.guid(key), Value::Unset, Value::str(name), description.map_or(Value::Unset, Value::str)];
+        attrs.extend(rest);
+        self.add(entity, attrs)
+    }
+
+    /// An unnamed relationship: GlobalId, no owner history, no name or
+    /// description, then `rest`.
+    fn rel(&mut self, entity: &str, key: &str, rest: Vec<Value>) -> Result<Ref> {
+        let mut attrs = vec![self.guid(key), Value::Unset, Value::Unset, Value::Unset];
+        attrs.extend(rest);
+        self.add(entity, attrs)
+    }
+
+    /// A property set on `objects` with `(name, typed value)` properties.
+    fn pset(&mut self, key: &str, name: &str, objects: &[Ref], props: Vec<(&str, Value)>) -> Result<()> {
+        let mut refs = Vec::with_capacity(props.len());
+        for (n, v) in props {
+            refs.push(self.add("IFCPROPERTYSINGLEVALUE", vec![Value::str(n), Value::Unset, v, Value::Unset])?);
+        }
+        let set = self.rooted("IFCPROPERTYSET", &format!("{key}/pset"), name, None, vec![Value::refs(&refs)])?;
+        self.rel("IFCRELDEFINESBYPROPERTIES", &format!("{key}/defines"), vec![Value::refs(objects), set.into()])?;
+        Ok(())
+    }
+}
+
+/// GlobalId seed: a hash of the model's size, local origin and first and last
+/// vertices, so different models get different ids and one model the same.
+fn model_seed(model: &Model, origin: &Point3) -> u64 {
+    let mut h = part21::splitmix(model.units.len() as u64 ^ ((model.mesh.vertices.len() as u64) << 32));
+    let first = model.mesh.vertices.first().copied().unwrap_or(*origin);
+    let last = model.mesh.vertices.last().copied().unwrap_or(*origin);
+    for c in origin.iter().chain(first.iter()).chain(last.iter()) {
+        h = part21::splitmix(h ^ c.to_bits());
+    }
+    h
+}
+
+fn length(v: Real) -> Value {
+    Value::typed("IFCLENGTHMEASURE", Value::Real(v))
+}
+
+fn positive_length(v: Real) -> Value {
+    Value::typed("IFCPOSITIVELENGTHMEASURE", Value::Real(v))
+}
+
+/// The centreline as an `IfcAlignment` with its polyline axis (module doc).
+/// `identity` is the shared axis placement at the origin.
+fn write_alignment(w: &mut Ifc, alignment: &Alignment, origin: &Point3, site_placement: Ref, identity: Ref, axis_ctx: Ref, tolerance: Real) -> Result<Ref> {
+    let points = centreline_polyline(alignment, tolerance)?;
+    let coords = Value::List(points.iter().map(|(_, p)| Value::reals(&[p.x - origin.x, p.y - origin.y, p.z - origin.z])).collect());
+    let list = w.add("IFCCARTESIANPOINTLIST3D", vec![coords, Value::Unset])?;
+    let curve = w.add("IFCINDEXEDPOLYCURVE", vec![list.into(), Value::Unset, Value::Bool(false)])?;
+    let rep = w.add("IFCSHAPEREPRESENTATION", vec![axis_ctx.into(), Value::str("Axis"), Value::str("Curve3D"), Value::refs(&[curve])])?;
+    let shape = w.add("IFCPRODUCTDEFINITIONSHAPE", vec![Value::Unset, Value::Unset, Value::refs(&[rep])])?;
+    let placement = w.add("IFCLOCALPLACEMENT", vec![site_placement.into(), identity.into()])?;
+    let a = w.rooted(
+        "IFCALIGNMENT",
+        "alignment",
+        "Centreline",
+        Some("tunnel road centreline: cubic Hermite curve through the piles, as a polyline"),
+        vec![Value::Unset, placement.into(), shape.into(), Value::Enum("NOTDEFINED")],
+    )?;
+    w.pset(
+        "alignment",
+        "Tunnelscan_Alignment",
+        &[a],
+        vec![
+            ("StationStart", length(alignment.start())),
+            ("StationEnd", length(alignment.end())),
+            ("PileCount", Value::typed("IFCINTEGER", Value::Int(alignment.piles().len() as i64))),
+            ("AxisTolerance", positive_length(tolerance)),
+        ],
+    )?;
+    Ok(a)
+}
+
+/// One lining unit: placement in its front frame, closed face set, property set.
+#[allow(clippy::too_many_arguments)]
+fn write_unit(
+    w: &mut Ifc,
+    model: &Model,
+    unit: &Unit,
+    alignment: &Alignment,
+    profiles: &ProfileTable,
+    origin: &Point3,
+    facility_placement: Ref,
+    body_ctx: Ref,
+) -> Result<Ref> {
+    let frame = alignment.frame(unit.start, Plane::Normal)?;
+    let (x, y, z) = (frame.lateral, frame.up, frame.tangent);
+    let o = frame.origin;
+    let loc = w.add("IFCCARTESIANPOINT", vec![Value::reals(&[o.x - origin.x, o.y - origin.y, o.z - origin.z])])?;
+    let axis = w.add("IFCDIRECTION", vec![Value::reals(&[z.x, z.y, z.z])])?;
+    let ref_dir = w.add("IFCDIRECTION", vec![Value::reals(&[x.x, x.y, x.z])])?;
+    let axes = w.add("IFCAXIS2PLACEMENT3D", vec![loc.into(), axis.into(), ref_dir.into()])?;
+    let placement = w.add("IFCLOCALPLACEMENT", vec![facility_placement.into(), axes.into()])?;
+    let mesh = model.unit_mesh(unit);
+    let local = |p: &Point3| -> [Real; 3] {
+        let d: Vector3 = p - o;
+        [d.dot(&x), d.dot(&y), d.dot(&z)]
+    };
+    let coords = Value::List(mesh.vertices.iter().map(|p| Value::reals(&local(p))).collect());
+    let list = w.add("IFCCARTESIANPOINTLIST3D", vec![coords, Value::Unset])?;
+    let index = Value::List(
+        mesh.triangles.iter().map(|t| Value::List(t.iter().map(|&k| Value::Int(i64::from(k) + 1)).collect())).collect(),
+    );
+    let faces = w.add("IFCTRIANGULATEDFACESET", vec![list.into(), Value::Unset, Value::Bool(true), index, Value::Unset])?;
+    let rep = w.add("IFCSHAPEREPRESENTATION", vec![body_ctx.into(), Value::str("Body"), Value::str("Tessellation"), Value::refs(&[faces])])?;
+    let shape = w.add("IFCPRODUCTDEFINITIONSHAPE", vec![Value::Unset, Value::Unset, Value::refs(&[rep])])?;
+    let key = format!("unit/{}", unit.index);
+    let element = w.rooted(
+        "IFCBUILTELEMENT",
+        &key,
+        &format!("Lining unit {}", unit.index),
+        Some(&format!("stations {} .. {}", unit.start, unit.end)),
+        vec![Value::str("TunnelLiningUnit"), placement.into(), shape.into(), Value::str(unit.index.to_string())],
+    )?;
+    let profile = profiles.at(unit.start);
+    let mut props = vec![
+        ("UnitIndex", Value::typed("IFCINTEGER", Value::Int(unit.index as i64))),
+        ("StationStart", length(unit.start)),
+        ("StationEnd", length(unit.end)),
+    ];
+    match &profile {
+        Profile::Arch(p) => props.extend([
+            ("ProfileKind", Value::typed("IFCLABEL", Value::str("StraightWallArch"))),
+            ("WallHeight", length(p.wall_height)),
+            ("ArchRadius", positive_length(p.arch_radius)),
+            ("RoadWidth", positive_length(p.road_width)),
+            ("LiningThickness", positive_length(p.lining_thickness)),
+        ]),
+        Profile::Polyline(p) => props.extend([
+            ("ProfileKind", Value::typed("IFCLABEL", Value::str("Polyline"))),
+            ("VertexCount", Value::typed("IFCINTEGER", Value::Int(p.intrados_vertices().len() as i64))),
+            ("LiningThickness", positive_length(p.thickness())),
+        ]),
+    }
+    props.push(("LiningArea", Value::typed("IFCAREAMEASURE", Value::Real(profile.lining_area()))));
+    w.pset(&key, "Tunnelscan_LiningUnit", &[element], props)?;
+    Ok(element)
+}
+
+/// `(station, C(station))` along the whole alignment: every pile, and between
+/// piles chords halved until the curve is within `tolerance` of them (module
+/// doc).
+fn centreline_polyline(alignment: &Alignment, tolerance: Real) -> Result<Vec<(Real, Point3)>> {
+    const MAX_DEPTH: u32 = 24;
+    let mut out = vec![(alignment.start(), alignment.position(alignment.start())?)];
+    for pair in alignment.piles().windows(2) {
+        let mut stack = vec![(pair[0].station, pair[1].station, 0u32)];
+        // Depth-first with the right half pushed first, so chords come out in
+        // station order.
+        while let Some((a, b, depth)) = stack.pop() {
+            let (pa, pb) = (alignment.position(a)?, alignment.position(b)?);
+            let mut worst: Real = 0.0;
+            for k in 1..8 {
+                let s = a + (b - a) * k as Real / 8.0;
+                worst = worst.max(distance_to_segment(&alignment.position(s)?, &pa, &pb));
+            }
+            if worst > tolerance && depth < MAX_DEPTH {
+                let m = 0.5 * (a + b);
+                stack.push((m, b, depth + 1));
+                stack.push((a, m, depth + 1));
+            } else {
+                out.push((b, pb));
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn distance_to_segment(p: &Point3, a: &Point3, b: &Point3) -> Real {
+    let ab = b - a;
+    let l2 = ab.norm_squared();
+    let t = if l2 > 0.0 { ((p - a).dot(&ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    (p - (a + ab * t)).norm()
+}
+
+/// The current UTC time as ISO 8601 `YYYY-MM-DDThh:mm:ss` (days to civil date
+/// by H. Hinnant's `civil_from_days`).
+fn time_stamp() -> String {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::alignment::Pile;
+    use crate::model::{sweep, SweepOptions};
+    use crate::profile::ArchParams;
+
+    fn curved() -> Alignment {
+        let piles = (0..=6)
+            .map(|k| {
+                let s = 20.0 * k as Real;
+                let th = s / 150.0;
+                Pile { station: s, point: Point3::new(500_000.0 + 150.0 * th.sin(), 4_000_000.0 + 150.0 * (1.0 - th.cos()), 300.0 + 0.02 * s) }
+            })
+            .collect();
+        Alignment::new(piles).unwrap()
+    }
+
+    #[test]
+    fn polyline_stays_within_tolerance_of_the_curve() {
+        let a = curved();
+        for tol in [1e-3, 1e-4] {
+            let pts = centreline_polyline(&a, tol).unwrap();
+            assert!(pts.windows(2).all(|w| w[1].0 > w[0].0));
+            for p in a.piles() {
+                assert!(pts.iter().any(|(s, q)| *s == p.station && (q - p.point).norm() < 1e-9));
+            }
+            let mut worst: Real = 0.0;
+            for w in pts.windows(2) {
+                for k in 1..50 {
+                    let s = w[0].0 + (w[1].0 - w[0].0) * k as Real / 50.0;
+                    worst = worst.max(distance_to_segment(&a.position(s).unwrap(), &w[0].1, &w[1].1));
+                }
+            }
+            assert!(worst <= tol, "tolerance {tol}: {worst}");
+        }
+    }
+
+    #[test]
+    fn export_names_every_unit_and_refuses_empty_models() {
+        let a = curved();
+        let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
+        let m = sweep(&a, &table, &SweepOptions::default()).unwrap();
+        let text = ifc_text("t.ifc", &m, &a, &table, &IfcOptions::default()).unwrap();
+        assert_eq!(text.matches("=IFCBUILTELEMENT(").count(), m.units.len());
+        assert_eq!(text.matches("=IFCALIGNMENT(").count(), 1);
+        assert!(text.contains("FILE_SCHEMA(('IFC4X3_ADD2'));"));
+        let again = ifc_text("t.ifc", &m, &a, &table, &IfcOptions::default()).unwrap();
+        let data = |t: &str| t.split_once("DATA;").unwrap().1.to_string();
+        assert_eq!(data(&text), data(&again), "ids and GlobalIds are stable");
+        let empty = Model { units: Vec::new(), ..m };
+        assert!(ifc_text("t.ifc", &empty, &a, &table, &IfcOptions::default()).unwrap_err().to_string().contains("model"));
+    }
+
+    #[test]
+    fn time_stamp_is_iso_8601() {
+        let t = time_stamp();
+        assert_eq!(t.len(), 19);
+        assert!(t.starts_with("20") && &t[10..11] == "T", "{t}");
+    }
+}

@@ -1,0 +1,202 @@
+//! `tunnelscan model --out M.ifc` read back by IfcOpenShell (an independent
+//! IFC implementation): schema, spatial structure, one alignment, one
+//! element per unit, closed face sets, volume computed in Python from the
+//! face sets against the model's, property values, georeferenced precision,
+//! and IfcOpenShell's schema validation.
+
+mod support;
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn tunnelscan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tunnelscan")).args(args).output().expect("run tunnelscan")
+}
+
+fn json(out: &Output) -> Value {
+    assert!(out.status.success(), "failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+}
+
+/// Piles on a 150 m radius curve with a 2 % grade, at georeferenced
+/// coordinates (x ≈ 500 000, y ≈ 4 000 000), written with all digits.
+fn curved_piles(dir: &Path) -> (PathBuf, Vec<[f64; 4]>) {
+    let piles: Vec<[f64; 4]> = (0..=6)
+        .map(|k| {
+            let s = 20.0 * k as f64;
+            let th = s / 150.0;
+            [s, 500_000.123 + 150.0 * th.sin(), 4_000_000.456 + 150.0 * (1.0 - th.cos()), 300.0 + 0.02 * s]
+        })
+        .collect();
+    let mut text = String::from("station,x,y,z\n");
+    for p in &piles {
+        text.push_str(&format!("{:?},{:?},{:?},{:?}\n", p[0], p[1], p[2], p[3]));
+    }
+    let path = dir.join("piles.csv");
+    std::fs::write(&path, text).unwrap();
+    (path, piles)
+}
+
+/// Reads the IFC with IfcOpenShell and prints what it finds as JSON. Volumes
+/// are computed here from the face sets' own coordinates and indices
+/// (divergence theorem), closure from their edges; world coordinates from
+/// IfcOpenShell's placement utility.
+const CHECK: &str = r#"
+import json, sys
+import numpy as np
+import ifcopenshell, ifcopenshell.geom, ifcopenshell.util.placement, ifcopenshell.util.element, ifcopenshell.validate
+import ifcopenshell.ifcopenshell_wrapper as W
+
+f = ifcopenshell.open(sys.argv[1])
+out = {"schema": f.schema_identifier}
+out["alignments"] = len(f.by_type("IfcAlignment"))
+out["projects"] = len(f.by_type("IfcProject"))
+out["sites"] = len(f.by_type("IfcSite"))
+out["facilities"] = [x.ObjectType for x in f.by_type("IfcFacility")]
+units = sorted(f.by_type("IfcBuiltElement"), key=lambda e: int(e.Tag))
+out["elements"] = len(units)
+out["contained"] = all(
+    e.ContainedInStructure and e.ContainedInStructure[0].RelatingStructure.is_a("IfcFacility") for e in units)
+volume, closed, props, first_world = 0.0, True, [], None
+for e in units:
+    reps = [r for r in e.Representation.Representations if r.RepresentationIdentifier == "Body"]
+    (fs,) = reps[0].Items
+    assert fs.is_a("IfcTriangulatedFaceSet")
+    pts = np.array(fs.Coordinates.CoordList, dtype=float)
+    tri = np.array(fs.CoordIndex, dtype=int) - 1
+    edges = {}
+    for t in tri:
+        for a, b in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0])):
+            k = (min(a, b), max(a, b))
+            edges[k] = edges.get(k, 0) + 1
+    closed = closed and bool(fs.Closed) and all(n == 2 for n in edges.values())
+    a, b, c = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
+    volume += float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+    m = ifcopenshell.util.placement.get_local_placement(e.ObjectPlacement)
+    world = (m[:3, :3] @ pts.T).T + m[:3, 3]
+    if first_world is None:
+        first_world = world.tolist()
+    props.append(ifcopenshell.util.element.get_psets(e).get("Tunnelscan_LiningUnit", {}))
+out["volume"] = volume
+out["closed"] = closed
+out["props"] = [{k: v for k, v in p.items() if k != "id"} for p in props]
+out["first_unit_world"] = first_world
+al = f.by_type("IfcAlignment")[0]
+(rep,) = al.Representation.Representations
+(curve,) = rep.Items
+m = ifcopenshell.util.placement.get_local_placement(al.ObjectPlacement)
+axis = np.array(curve.Points.CoordList, dtype=float)
+out["axis_type"] = [curve.is_a(), rep.RepresentationIdentifier, rep.RepresentationType]
+out["axis_world"] = ((m[:3, :3] @ axis.T).T + m[:3, 3]).tolist()
+settings = ifcopenshell.geom.settings()
+settings.set("use-world-coords", True)
+settings.set("dimensionality", W.CURVES_SURFACES_AND_SOLIDS)
+shape = ifcopenshell.geom.create_shape(settings, al)
+out["axis_kernel"] = np.array(shape.geometry.verts, dtype=float).reshape(-1, 3).tolist()
+out["aggregated_by_project"] = any(r.RelatingObject.is_a("IfcProject") for r in al.Decomposes)
+out["positions"] = sum(len(r.RelatedProducts) for r in al.Positions)
+log = ifcopenshell.validate.json_logger()
+ifcopenshell.validate.validate(f, log)
+out["validation"] = [str(s.get("message", s))[:300] for s in log.statements]
+print(json.dumps(out))
+"#;
+
+fn check(ifc: &Path) -> Value {
+    let out = Command::new("python3").arg("-c").arg(CHECK).arg(ifc).output().expect("run python3");
+    assert!(out.status.success(), "IfcOpenShell check failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("checker prints JSON")
+}
+
+#[test]
+fn ifc_export_opens_in_ifcopenshell_with_one_closed_element_per_unit() {
+    if !support::python("numpy, ifcopenshell, ifcopenshell.validate") {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let (piles, pile_xyz) = curved_piles(d.path());
+    let ifc = d.path().join("tunnel.ifc");
+    let ply = d.path().join("tunnel.ply");
+    let p = piles.to_str().unwrap();
+    let v = json(&tunnelscan(&["model", "--piles", p, "--unit-length", "5", "--out", ifc.to_str().unwrap()]));
+    json(&tunnelscan(&["model", "--piles", p, "--unit-length", "5", "--out", ply.to_str().unwrap()]));
+    let r = check(&ifc);
+
+    assert_eq!(r["schema"], "IFC4X3_ADD2");
+    assert_eq!((r["projects"].as_u64(), r["sites"].as_u64()), (Some(1), Some(1)));
+    assert_eq!(r["facilities"], serde_json::json!(["TUNNEL"]));
+    assert_eq!(r["alignments"], 1);
+    assert_eq!(r["aggregated_by_project"], true);
+    assert_eq!(r["axis_type"], serde_json::json!(["IfcIndexedPolyCurve", "Axis", "Curve3D"]));
+    // 120 m in 5 m units.
+    assert_eq!(v["units"], 24);
+    assert_eq!(r["elements"], 24);
+    assert_eq!(r["positions"], 24);
+    assert_eq!(r["contained"], true);
+    assert_eq!(r["closed"], true, "every edge of every face set is shared by exactly two triangles");
+
+    let (ifc_volume, model_volume) = (r["volume"].as_f64().unwrap(), v["volume"].as_f64().unwrap());
+    assert!((ifc_volume - model_volume).abs() / model_volume < 1e-3, "IFC {ifc_volume} vs model {model_volume}");
+    // And both near the closed form: lining area × length (the curve is gentle).
+    let exact = 4.880_105_975_943_628 * 120.0;
+    assert!((ifc_volume - exact).abs() / exact < 5e-3, "{ifc_volume} vs {exact}");
+
+    for (k, p) in r["props"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(p["UnitIndex"], k as u64, "{p}");
+        assert_eq!(p["StationStart"].as_f64(), Some(5.0 * k as f64), "{p}");
+        assert_eq!(p["StationEnd"].as_f64(), Some(5.0 * (k + 1) as f64), "{p}");
+        assert_eq!(p["ProfileKind"], "StraightWallArch");
+        assert_eq!(p["WallHeight"].as_f64(), Some(1.56));
+        assert_eq!(p["ArchRadius"].as_f64(), Some(4.2));
+        assert_eq!(p["RoadWidth"].as_f64(), Some(7.0));
+        assert_eq!(p["LiningThickness"].as_f64(), Some(0.2));
+        assert!((p["LiningArea"].as_f64().unwrap() - 4.880_105_975_943_628).abs() < 1e-12);
+    }
+
+    // Georeferenced precision: every pile is a vertex of the alignment axis
+    // in IfcOpenShell's world coordinates, and the first unit's vertices are
+    // the swept mesh's, both far below a millimetre.
+    let axis: Vec<Vec<f64>> = serde_json::from_value(r["axis_world"].clone()).unwrap();
+    for p in &pile_xyz {
+        let best = axis.iter().map(|q| ((q[0] - p[1]).powi(2) + (q[1] - p[2]).powi(2) + (q[2] - p[3]).powi(2)).sqrt()).fold(f64::MAX, f64::min);
+        assert!(best < 1e-6, "pile {p:?} is {best} m from the axis vertices");
+    }
+    // IfcOpenShell's geometry kernel evaluates the axis to the same points.
+    let kernel: Vec<Vec<f64>> = serde_json::from_value(r["axis_kernel"].clone()).unwrap();
+    assert_eq!(kernel.len(), axis.len());
+    for (k, a) in kernel.iter().zip(&axis) {
+        let d = ((k[0] - a[0]).powi(2) + (k[1] - a[1]).powi(2) + (k[2] - a[2]).powi(2)).sqrt();
+        assert!(d < 1e-6, "kernel axis vertex {k:?} vs {a:?}");
+    }
+    let mesh = tunnelscan::io::mesh::read_mesh(&ply).unwrap();
+    let first: Vec<Vec<f64>> = serde_json::from_value(r["first_unit_world"].clone()).unwrap();
+    let worst = first
+        .iter()
+        .zip(&mesh.vertices)
+        .map(|(q, p)| ((q[0] - p.x).powi(2) + (q[1] - p.y).powi(2) + (q[2] - p.z).powi(2)).sqrt())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "first unit's vertices are {worst} m from the mesh");
+
+    assert_eq!(r["validation"], serde_json::json!([]), "ifcopenshell.validate");
+}
+
+#[test]
+fn failed_ifc_export_leaves_no_file() {
+    let d = tempfile::tempdir().unwrap();
+    let (piles, _) = curved_piles(d.path());
+    let wide = d.path().join("wide.toml");
+    std::fs::write(&wide, "road_width = 8.5\n").unwrap();
+    let ifc = d.path().join("m.ifc");
+    let r = tunnelscan(&["model", "--piles", piles.to_str().unwrap(), "--profile", wide.to_str().unwrap(), "--out", ifc.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("road_width"));
+    let bad_ext = d.path().join("m.stl");
+    let r = tunnelscan(&["model", "--piles", piles.to_str().unwrap(), "--out", bad_ext.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains(".obj, .ply or .ifc"));
+    let missing_dir = d.path().join("no/such/dir/m.ifc");
+    let r = tunnelscan(&["model", "--piles", piles.to_str().unwrap(), "--out", missing_dir.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(1));
+    let names: Vec<String> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(!names.iter().any(|n| n.ends_with(".ifc") || n.contains(".tmp-")), "{names:?}");
+}
