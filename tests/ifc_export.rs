@@ -200,3 +200,91 @@ fn failed_ifc_export_leaves_no_file() {
     let names: Vec<String> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert!(!names.iter().any(|n| n.ends_with(".ifc") || n.contains(".tmp-")), "{names:?}");
 }
+
+/// Rebuilds the geometry of the exported layout with IfcOpenShell's own
+/// alignment API (`create_representation`: an `IfcGradientCurve` from the
+/// business logic alone), evaluates it with its geometry kernel, and measures
+/// how far the axis we wrote lies from it.
+const LAYOUT_CHECK: &str = r#"
+import json, sys
+import numpy as np
+import ifcopenshell, ifcopenshell.api.alignment as A, ifcopenshell.geom, ifcopenshell.validate
+import ifcopenshell.ifcopenshell_wrapper as W
+f = ifcopenshell.open(sys.argv[1])
+log = ifcopenshell.validate.json_logger()
+ifcopenshell.validate.validate(f, log)
+al = f.by_type("IfcAlignment")[0]
+(rep,) = al.Representation.Representations
+ours = np.array(rep.Items[0].Points.CoordList, dtype=float)
+segments = [len(A.get_layout_segments(l)) for l in A.get_alignment_layouts(al)]
+al.Representation = None
+A.create_representation(f, al)
+s = ifcopenshell.geom.settings()
+s.set("dimensionality", W.CURVES_SURFACES_AND_SOLIDS)
+curve = next(r.Items[0] for r in al.Representation.Representations if r.RepresentationIdentifier == "Axis")
+theirs = np.array(ifcopenshell.geom.create_shape(s, curve).verts, dtype=float).reshape(-1, 3)
+a, ab = theirs[:-1], theirs[1:] - theirs[:-1]
+l2 = np.maximum((ab * ab).sum(1), 1e-300)
+worst = 0.0
+for p in ours:
+    t = np.clip(((p - a) * ab).sum(1) / l2, 0.0, 1.0)
+    worst = max(worst, float(np.sqrt((((a + ab * t[:, None]) - p) ** 2).sum(1)).min()))
+print(json.dumps({"curve": curve.is_a(), "segments": segments, "worst": worst, "start_station": A.get_alignment_start_station(f, al),
+                  "validation": [str(x.get("message", x))[:300] for x in log.statements]}))
+"#;
+
+/// The layout JSON of `tunnelscan alignment FILE`.
+fn layout_json(file: &Path) -> Value {
+    json(&tunnelscan(&["alignment", file.to_str().unwrap()]))
+}
+
+#[test]
+fn design_layout_is_exported_segment_by_segment_and_ifcopenshell_rebuilds_the_axis_from_it() {
+    if !support::python("numpy, ifcopenshell, ifcopenshell.api.alignment, ifcopenshell.validate") {
+        return;
+    }
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/alignment");
+    let d = tempfile::tempdir().unwrap();
+    for name in ["pass-als010-business_logic_only.ifc", "pass-alb012-correct_radius_parabolic_curve_type.ifc"] {
+        let source = data.join(name);
+        let out = d.path().join(name);
+        json(&tunnelscan(&["model", "--alignment", source.to_str().unwrap(), "--unit-length", "50", "--out", out.to_str().unwrap()]));
+        // Round trip through the IFC alignment reader: the same segments.
+        let (a, b) = (layout_json(&source), layout_json(&out));
+        for key in ["start", "end", "length"] {
+            assert!((a[key].as_f64().unwrap() - b[key].as_f64().unwrap()).abs() < 1e-9, "{name} {key}: {} vs {}", a[key], b[key]);
+        }
+        for layout in ["horizontal", "vertical"] {
+            let (sa, sb) = (a[layout].as_array().unwrap(), b[layout].as_array().unwrap());
+            assert_eq!(sa.len(), sb.len(), "{name} {layout}");
+            for (x, y) in sa.iter().zip(sb) {
+                for (k, v) in x.as_object().unwrap() {
+                    let w = &y[k];
+                    match (v, w) {
+                        (Value::Number(p), Value::Number(q)) => {
+                            let (p, q) = (p.as_f64().unwrap(), q.as_f64().unwrap());
+                            assert!((p - q).abs() <= 1e-9 * p.abs().max(1.0), "{name} {layout} {k}: {p} vs {q}");
+                        }
+                        (Value::Array(p), Value::Array(q)) => {
+                            for (p, q) in p.iter().zip(q) {
+                                assert!((p.as_f64().unwrap() - q.as_f64().unwrap()).abs() < 1e-9, "{name} {layout} {k}");
+                            }
+                        }
+                        _ if k == "element" => {}
+                        _ => assert_eq!(v, w, "{name} {layout} {k}"),
+                    }
+                }
+            }
+        }
+        let out_py = Command::new("python3").arg("-c").arg(LAYOUT_CHECK).arg(&out).output().unwrap();
+        assert!(out_py.status.success(), "{name}: {}", String::from_utf8_lossy(&out_py.stderr));
+        let r: Value = serde_json::from_slice(&out_py.stdout).unwrap();
+        assert_eq!(r["validation"], serde_json::json!([]), "{name}");
+        assert_eq!(r["curve"], "IfcGradientCurve", "{name}");
+        let counts = [a["horizontal"].as_array().unwrap().len() + 1, a["vertical"].as_array().unwrap().len() + 1];
+        assert_eq!(r["segments"], serde_json::json!(counts), "{name}: each layout closed by a zero-length segment");
+        assert!((r["start_station"].as_f64().unwrap() - a["start"].as_f64().unwrap()).abs() < 1e-9, "{name}: {}", r["start_station"]);
+        let worst = r["worst"].as_f64().unwrap();
+        assert!(worst < 1e-3, "{name}: our axis is {worst} m from IfcOpenShell's evaluation of the exported layout");
+    }
+}

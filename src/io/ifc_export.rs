@@ -25,21 +25,34 @@
 //!   `IfcRailway`…, meant for facilities none of them describes, and the
 //!   tunnel *is* the facility (not a part of one, which `IfcFacilityPart`
 //!   would say).
-//! - **Georeferencing**: all geometry is stored relative to the alignment's
-//!   local origin (its first pile), and that origin is the location of the
-//!   site's placement (LoGeoRef 30), so coordinates of x ≈ 500 000 m keep
-//!   every digit and IfcOpenShell's world coordinates are the piles' own.
-//!   The piles carry no CRS, so no `IfcMapConversion` is invented.
+//! - **Georeferencing**: the elements' geometry is stored relative to the
+//!   alignment's local origin (its first point), and that origin is the
+//!   location of the site's placement (LoGeoRef 30), so coordinates of
+//!   x ≈ 500 000 m keep every digit and IfcOpenShell's world coordinates are
+//!   the input's own. No `IfcMapConversion` is invented for piles, which carry
+//!   no CRS.
 //! - **Centreline**: an `IfcAlignment` aggregated by the project and
-//!   referenced in the facility, represented (`Axis`, `Curve3D`) by an
-//!   `IfcIndexedPolyCurve` through the Hermite curve sampled adaptively: each
-//!   pile is a vertex, and a chord is halved until the curve at 7 interior
-//!   points (including its middle) is within [`IfcOptions::axis_tolerance`]
-//!   (default 0.1 mm) of it. Over a chord that short the deviation is the
-//!   parabola `κ ℓ² τ(1−τ)/2` to many digits, whose maximum is at the middle,
-//!   so the polyline stays within the tolerance of the curve (tested). The
-//!   alignment's start and end stations are in a `Tunnelscan_Alignment`
+//!   referenced in the facility, placed at the project origin as IFC 4.3
+//!   alignments are (readers such as `io::ifc` take its coordinates as world
+//!   coordinates, which they are), represented (`Axis`, `Curve3D`) by an
+//!   `IfcIndexedPolyCurve` through the centreline within
+//!   [`IfcOptions::axis_tolerance`] (default 0.1 mm; vertices from
+//!   [`layout::polyline`], which bounds the chord error through each piece's
+//!   turning). Its start and end stations are in a `Tunnelscan_Alignment`
 //!   property set.
+//!   When the centreline came from a design file ([`Layout`]), the alignment
+//!   also carries its **layout**: an `IfcAlignmentHorizontal` and (when there
+//!   is a vertical layout) an `IfcAlignmentVertical` nested in it, each nesting
+//!   one `IfcAlignmentSegment` per design segment with its
+//!   `IfcAlignmentHorizontalSegment` (LINE, CIRCULARARC, CLOTHOID; start point,
+//!   direction, signed radii + left with 0 for straight, length) or
+//!   `IfcAlignmentVerticalSegment` (CONSTANTGRADIENT, PARABOLICARC,
+//!   CIRCULARARC; distance along from the start station, horizontal length,
+//!   height, grades, signed radius + sag), each layout closed by the
+//!   zero-length segment IFC 4.3 requires, and an `IfcReferent` (STATION)
+//!   with `Pset_Stationing.Station` = the start station. The geometric
+//!   `IfcGradientCurve` of the layout is not written; the polyline axis
+//!   stands for it.
 //! - **Lining units** as `IfcBuiltElement`, ObjectType `TunnelLiningUnit`,
 //!   Tag the unit index. IFC4X3_ADD2 has no lining class: `IfcCovering`'s
 //!   types are finishes (cladding, ceiling…), `IfcCourse` is a pavement,
@@ -62,6 +75,7 @@
 mod part21;
 
 use crate::alignment::{Alignment, Plane};
+use crate::layout::{self, HorizontalKind, Layout, VerticalKind};
 use crate::math::{Point3, Real, Vector3};
 use crate::model::{Model, Unit};
 use crate::profile::{Profile, ProfileTable};
@@ -92,14 +106,22 @@ pub fn is_ifc_path(path: &Path) -> bool {
 }
 
 /// Writes `model` (swept along `alignment` with `profiles`) as IFC 4.3 to
-/// `path`, atomically (module doc for the content).
+/// `path`, atomically (module doc for the content). `layout` is the design
+/// layout `alignment` was built from, if any.
 ///
 /// # Errors
 /// An empty model, an invalid tolerance, a station outside the alignment,
 /// a non-finite coordinate, or an I/O failure; nothing is left behind.
-pub fn write_ifc(path: &Path, model: &Model, alignment: &Alignment, profiles: &ProfileTable, opts: &IfcOptions) -> Result<()> {
+pub fn write_ifc(
+    path: &Path,
+    model: &Model,
+    alignment: &Alignment,
+    layout: Option<&Layout>,
+    profiles: &ProfileTable,
+    opts: &IfcOptions,
+) -> Result<()> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let text = ifc_text(&name, model, alignment, profiles, opts)?;
+    let text = ifc_text(&name, model, alignment, layout, profiles, opts)?;
     super::write_atomic(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(path, e)))
 }
 
@@ -108,7 +130,14 @@ pub fn write_ifc(path: &Path, model: &Model, alignment: &Alignment, profiles: &P
 ///
 /// # Errors
 /// As [`write_ifc`], without the I/O.
-pub fn ifc_text(file_name: &str, model: &Model, alignment: &Alignment, profiles: &ProfileTable, opts: &IfcOptions) -> Result<String> {
+pub fn ifc_text(
+    file_name: &str,
+    model: &Model,
+    alignment: &Alignment,
+    layout: Option<&Layout>,
+    profiles: &ProfileTable,
+    opts: &IfcOptions,
+) -> Result<String> {
     if model.units.is_empty() {
         return Err(Error::invalid("model", "0 units", "an IFC export needs at least one lining unit"));
     }
@@ -148,7 +177,8 @@ pub fn ifc_text(file_name: &str, model: &Model, alignment: &Alignment, profiles:
         vec![Value::Unset, Value::Unset, Value::Unset, Value::refs(&[context]), unit_assignment.into()],
     )?;
 
-    // Site at the local origin, facility and alignment relative to it.
+    // Site at the local origin, the facility relative to it, the alignment at
+    // the project origin.
     let site_point = w.add("IFCCARTESIANPOINT", vec![Value::reals(&[origin.x, origin.y, origin.z])])?;
     let site_axes = w.add("IFCAXIS2PLACEMENT3D", vec![site_point.into(), Value::Unset, Value::Unset])?;
     let site_placement = w.add("IFCLOCALPLACEMENT", vec![Value::Unset, site_axes.into()])?;
@@ -167,7 +197,10 @@ pub fn ifc_text(file_name: &str, model: &Model, alignment: &Alignment, profiles:
         None,
         vec![Value::str("TUNNEL"), facility_placement.into(), Value::Unset, Value::str(&opts.project_name), Value::Enum("ELEMENT")],
     )?;
-    let alignment_ref = write_alignment(w, alignment, &origin, site_placement, identity, axis_ctx, opts.axis_tolerance)?;
+    let alignment_ref = write_alignment(w, alignment, identity, axis_ctx, opts.axis_tolerance)?;
+    if let Some(layout) = layout {
+        write_layout(w, layout, alignment_ref)?;
+    }
 
     // Lining units.
     let mut elements = Vec::with_capacity(model.units.len());
@@ -228,6 +261,14 @@ impl Ifc {
         self.add(entity, attrs)
     }
 
+    /// An `IfcAlignmentSegment` named `label` (may be empty) with its design
+    /// parameters.
+    fn segment(&mut self, key: &str, label: &str, params: Ref) -> Result<Ref> {
+        let name = if label.is_empty() { Value::Unset } else { Value::str(label) };
+        let attrs = vec![self.guid(key), Value::Unset, name, Value::Unset, Value::Unset, Value::Unset, Value::Unset, params.into()];
+        self.add("IFCALIGNMENTSEGMENT", attrs)
+    }
+
     /// A property set on `objects` with `(name, typed value)` properties.
     fn pset(&mut self, key: &str, name: &str, objects: &[Ref], props: Vec<(&str, Value)>) -> Result<()> {
         let mut refs = Vec::with_capacity(props.len());
@@ -260,21 +301,22 @@ fn positive_length(v: Real) -> Value {
     Value::typed("IFCPOSITIVELENGTHMEASURE", Value::Real(v))
 }
 
-/// The centreline as an `IfcAlignment` with its polyline axis (module doc).
-/// `identity` is the shared axis placement at the origin.
-fn write_alignment(w: &mut Ifc, alignment: &Alignment, origin: &Point3, site_placement: Ref, identity: Ref, axis_ctx: Ref, tolerance: Real) -> Result<Ref> {
-    let points = centreline_polyline(alignment, tolerance)?;
-    let coords = Value::List(points.iter().map(|(_, p)| Value::reals(&[p.x - origin.x, p.y - origin.y, p.z - origin.z])).collect());
+/// The centreline as an `IfcAlignment` at the project origin with its
+/// polyline axis (module doc). `identity` is the shared axis placement at the
+/// origin.
+fn write_alignment(w: &mut Ifc, alignment: &Alignment, identity: Ref, axis_ctx: Ref, tolerance: Real) -> Result<Ref> {
+    let points = layout::polyline(alignment, tolerance)?;
+    let coords = Value::List(points.iter().map(|(_, p)| Value::reals(&[p.x, p.y, p.z])).collect());
     let list = w.add("IFCCARTESIANPOINTLIST3D", vec![coords, Value::Unset])?;
     let curve = w.add("IFCINDEXEDPOLYCURVE", vec![list.into(), Value::Unset, Value::Bool(false)])?;
     let rep = w.add("IFCSHAPEREPRESENTATION", vec![axis_ctx.into(), Value::str("Axis"), Value::str("Curve3D"), Value::refs(&[curve])])?;
     let shape = w.add("IFCPRODUCTDEFINITIONSHAPE", vec![Value::Unset, Value::Unset, Value::refs(&[rep])])?;
-    let placement = w.add("IFCLOCALPLACEMENT", vec![site_placement.into(), identity.into()])?;
+    let placement = w.add("IFCLOCALPLACEMENT", vec![Value::Unset, identity.into()])?;
     let a = w.rooted(
         "IFCALIGNMENT",
         "alignment",
         "Centreline",
-        Some("tunnel road centreline: cubic Hermite curve through the piles, as a polyline"),
+        Some("tunnel road centreline, its axis as a polyline"),
         vec![Value::Unset, placement.into(), shape.into(), Value::Enum("NOTDEFINED")],
     )?;
     w.pset(
@@ -284,11 +326,91 @@ fn write_alignment(w: &mut Ifc, alignment: &Alignment, origin: &Point3, site_pla
         vec![
             ("StationStart", length(alignment.start())),
             ("StationEnd", length(alignment.end())),
-            ("PileCount", Value::typed("IFCINTEGER", Value::Int(alignment.piles().len() as i64))),
             ("AxisTolerance", positive_length(tolerance)),
         ],
     )?;
     Ok(a)
+}
+
+/// An IFC radius of curvature: signed, 0 for straight.
+fn ifc_radius(r: Real) -> Value {
+    Value::Real(if r.is_finite() { r } else { 0.0 })
+}
+
+/// The design layout nested in the alignment (module doc): horizontal and
+/// vertical layouts with their segments, and the start station's referent.
+fn write_layout(w: &mut Ifc, layout: &Layout, alignment: Ref) -> Result<()> {
+    let mut segments = Vec::with_capacity(layout.horizontal().len() + 1);
+    let horizontal_params = |w: &mut Ifc, start: [Real; 2], dir: Real, r0: Real, r1: Real, len: Real, kind: &'static str| -> Result<Ref> {
+        let p = w.add("IFCCARTESIANPOINT", vec![Value::reals(&start)])?;
+        w.add(
+            "IFCALIGNMENTHORIZONTALSEGMENT",
+            vec![Value::Unset, Value::Unset, p.into(), Value::Real(dir), ifc_radius(r0), ifc_radius(r1), Value::Real(len), Value::Unset, Value::Enum(kind)],
+        )
+    };
+    for (i, h) in layout.horizontal().iter().enumerate() {
+        let kind = match h.kind {
+            HorizontalKind::Line => "LINE",
+            HorizontalKind::CircularArc => "CIRCULARARC",
+            HorizontalKind::Clothoid => "CLOTHOID",
+        };
+        let params = horizontal_params(w, h.start, h.direction, h.start_radius, h.end_radius, h.length, kind)?;
+        segments.push(w.segment(&format!("horizontal/{i}"), &h.label, params)?);
+    }
+    let end = layout.plan(layout.end_station())?;
+    let params = horizontal_params(w, [end.x, end.y], end.direction, Real::INFINITY, Real::INFINITY, 0.0, "LINE")?;
+    segments.push(w.segment("horizontal/end", "", params)?);
+    let horizontal = w.rooted("IFCALIGNMENTHORIZONTAL", "horizontal", "Horizontal", None, vec![Value::Unset, Value::Unset, Value::Unset])?;
+    w.rel("IFCRELNESTS", "nests/horizontal", vec![horizontal.into(), Value::refs(&segments)])?;
+    let mut layouts = vec![horizontal];
+
+    if let Some(last) = layout.vertical().last() {
+        let s0 = layout.start_station();
+        let mut segments = Vec::with_capacity(layout.vertical().len() + 1);
+        let vertical_params = |w: &mut Ifc, along: Real, len: Real, z: Real, g0: Real, g1: Real, r: Option<Real>, kind: &'static str| {
+            w.add(
+                "IFCALIGNMENTVERTICALSEGMENT",
+                vec![
+                    Value::Unset,
+                    Value::Unset,
+                    Value::Real(along),
+                    Value::Real(len),
+                    Value::Real(z),
+                    Value::Real(g0),
+                    Value::Real(g1),
+                    r.map_or(Value::Unset, Value::Real),
+                    Value::Enum(kind),
+                ],
+            )
+        };
+        for (i, v) in layout.vertical().iter().enumerate() {
+            let (kind, radius) = match v.kind {
+                VerticalKind::ConstantGradient => ("CONSTANTGRADIENT", None),
+                VerticalKind::ParabolicArc => ("PARABOLICARC", Some(v.radius)),
+                VerticalKind::CircularArc => ("CIRCULARARC", Some(v.radius)),
+            };
+            let params =
+                vertical_params(w, v.start_station - s0, v.length, v.start_height, v.start_gradient, v.end_gradient(), radius, kind)?;
+            segments.push(w.segment(&format!("vertical/{i}"), &v.label, params)?);
+        }
+        let end = last.eval(last.length);
+        let params = vertical_params(w, last.end_station() - s0, 0.0, end.height, end.gradient, end.gradient, None, "CONSTANTGRADIENT")?;
+        segments.push(w.segment("vertical/end", "", params)?);
+        let vertical = w.rooted("IFCALIGNMENTVERTICAL", "vertical", "Vertical", None, vec![Value::Unset, Value::Unset, Value::Unset])?;
+        w.rel("IFCRELNESTS", "nests/vertical", vec![vertical.into(), Value::refs(&segments)])?;
+        layouts.push(vertical);
+    }
+    w.rel("IFCRELNESTS", "nests/layouts", vec![alignment.into(), Value::refs(&layouts)])?;
+    let referent = w.rooted(
+        "IFCREFERENT",
+        "referent/start",
+        "Start station",
+        None,
+        vec![Value::Unset, Value::Unset, Value::Unset, Value::Enum("STATION")],
+    )?;
+    w.pset("referent/start", "Pset_Stationing", &[referent], vec![("Station", length(layout.start_station()))])?;
+    w.rel("IFCRELNESTS", "nests/referents", vec![alignment.into(), Value::refs(&[referent])])?;
+    Ok(())
 }
 
 /// One lining unit: placement in its front frame, closed face set, property set.
@@ -357,42 +479,6 @@ fn write_unit(
     Ok(element)
 }
 
-/// `(station, C(station))` along the whole alignment: every pile, and between
-/// piles chords halved until the curve is within `tolerance` of them (module
-/// doc).
-fn centreline_polyline(alignment: &Alignment, tolerance: Real) -> Result<Vec<(Real, Point3)>> {
-    const MAX_DEPTH: u32 = 24;
-    let mut out = vec![(alignment.start(), alignment.position(alignment.start())?)];
-    for pair in alignment.piles().windows(2) {
-        let mut stack = vec![(pair[0].station, pair[1].station, 0u32)];
-        // Depth-first with the right half pushed first, so chords come out in
-        // station order.
-        while let Some((a, b, depth)) = stack.pop() {
-            let (pa, pb) = (alignment.position(a)?, alignment.position(b)?);
-            let mut worst: Real = 0.0;
-            for k in 1..8 {
-                let s = a + (b - a) * k as Real / 8.0;
-                worst = worst.max(distance_to_segment(&alignment.position(s)?, &pa, &pb));
-            }
-            if worst > tolerance && depth < MAX_DEPTH {
-                let m = 0.5 * (a + b);
-                stack.push((m, b, depth + 1));
-                stack.push((a, m, depth + 1));
-            } else {
-                out.push((b, pb));
-            }
-        }
-    }
-    Ok(out)
-}
-
-fn distance_to_segment(p: &Point3, a: &Point3, b: &Point3) -> Real {
-    let ab = b - a;
-    let l2 = ab.norm_squared();
-    let t = if l2 > 0.0 { ((p - a).dot(&ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
-    (p - (a + ab * t)).norm()
-}
-
 /// The current UTC time as ISO 8601 `YYYY-MM-DDThh:mm:ss` (days to civil date
 /// by H. Hinnant's `civil_from_days`).
 fn time_stamp() -> String {
@@ -429,39 +515,19 @@ mod tests {
     }
 
     #[test]
-    fn polyline_stays_within_tolerance_of_the_curve() {
-        let a = curved();
-        for tol in [1e-3, 1e-4] {
-            let pts = centreline_polyline(&a, tol).unwrap();
-            assert!(pts.windows(2).all(|w| w[1].0 > w[0].0));
-            for p in a.piles() {
-                assert!(pts.iter().any(|(s, q)| *s == p.station && (q - p.point).norm() < 1e-9));
-            }
-            let mut worst: Real = 0.0;
-            for w in pts.windows(2) {
-                for k in 1..50 {
-                    let s = w[0].0 + (w[1].0 - w[0].0) * k as Real / 50.0;
-                    worst = worst.max(distance_to_segment(&a.position(s).unwrap(), &w[0].1, &w[1].1));
-                }
-            }
-            assert!(worst <= tol, "tolerance {tol}: {worst}");
-        }
-    }
-
-    #[test]
     fn export_names_every_unit_and_refuses_empty_models() {
         let a = curved();
         let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
         let m = sweep(&a, &table, &SweepOptions::default()).unwrap();
-        let text = ifc_text("t.ifc", &m, &a, &table, &IfcOptions::default()).unwrap();
+        let text = ifc_text("t.ifc", &m, &a, None, &table, &IfcOptions::default()).unwrap();
         assert_eq!(text.matches("=IFCBUILTELEMENT(").count(), m.units.len());
         assert_eq!(text.matches("=IFCALIGNMENT(").count(), 1);
         assert!(text.contains("FILE_SCHEMA(('IFC4X3_ADD2'));"));
-        let again = ifc_text("t.ifc", &m, &a, &table, &IfcOptions::default()).unwrap();
+        let again = ifc_text("t.ifc", &m, &a, None, &table, &IfcOptions::default()).unwrap();
         let data = |t: &str| t.split_once("DATA;").unwrap().1.to_string();
         assert_eq!(data(&text), data(&again), "ids and GlobalIds are stable");
         let empty = Model { units: Vec::new(), ..m };
-        assert!(ifc_text("t.ifc", &empty, &a, &table, &IfcOptions::default()).unwrap_err().to_string().contains("model"));
+        assert!(ifc_text("t.ifc", &empty, &a, None, &table, &IfcOptions::default()).unwrap_err().to_string().contains("model"));
     }
 
     #[test]
