@@ -23,7 +23,7 @@ use tunnelscan::profile::Profile;
 /// site placed at the centreline's first point so georeferenced coordinates
 /// keep their precision. Prints {"units","length","vertices","triangles","volume","watertight"}.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Examples:\n  tunnelscan model --piles piles.csv --unit-length 5 --out tunnel.ply\n  tunnelscan model --piles piles.csv --unit-length 5 --out tunnel.ifc")]
+#[command(after_help = "Examples:\n  tunnelscan model --piles piles.csv --unit-length 5 --out tunnel.ply\n  tunnelscan model --alignment design.xml --unit-length 5 --out tunnel.ifc")]
 pub struct ModelArgs {
     #[command(flatten)]
     centreline: super::CentrelineArgs,
