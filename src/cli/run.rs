@@ -246,6 +246,7 @@ fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> 
         stats: &stats_opts,
         scale: tunnelscan::svg::DeviationScale::new(p.deviation_tolerance)?,
         out: &out.join("sections"),
+        dxf: false,
     };
     let rendered = sections.par_iter().map(|s| render_section(s, &render)).collect::<anyhow::Result<Vec<_>>>()?;
     write_sections_csv(&out.join("sections.csv"), &rendered)?;

@@ -24,10 +24,11 @@ use tunnelscan::terrain::Terrain;
 /// within --band of the intrados (mountain points are drawn, not counted).
 /// Writes DIR/section_<station>.svg (points coloured by deviation, design
 /// contours, BIM cut, terrain) and DIR/section_<station>.csv (u,v,w,deviation),
+/// and with --dxf the same drawing as DIR/section_<station>.dxf for CAD,
 /// and prints a JSON array, one object per section: station, points, mean, rms,
 /// max_outward, max_inward, overbreak_area, underbreak_area, cover, and more.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Examples:\n  tunnelscan section --piles piles.csv --scan scan.las --at 12.5,250 --out sections/\n  tunnelscan section --piles piles.csv --scan scan.las --every 10 --from 100 --to 600 --terrain dem.obj --out sections/")]
+#[command(after_help = "Examples:\n  tunnelscan section --piles piles.csv --scan scan.las --at 12.5,250 --out sections/ --dxf\n  tunnelscan section --piles piles.csv --scan scan.las --every 10 --from 100 --to 600 --terrain dem.obj --out sections/")]
 pub struct SectionArgs {
     #[command(flatten)]
     centreline: super::CentrelineArgs,
@@ -81,6 +82,11 @@ pub struct SectionArgs {
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    /// Also write DIR/section_<station>.dxf (AutoCAD R2000, metres, x = u,
+    /// y = v): layers SCAN (points), DESIGN_INTRADOS, DESIGN_EXTRADOS (closed,
+    /// arcs exact), BIM_CUT, TERRAIN (polylines) and TEXT (title).
+    #[arg(long)]
+    dxf: bool,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -160,6 +166,8 @@ pub(super) struct SectionRender<'a> {
     pub(super) stats: &'a StatsOptions,
     pub(super) scale: DeviationScale,
     pub(super) out: &'a Path,
+    /// Also write `section_<station>.dxf`.
+    pub(super) dxf: bool,
 }
 
 /// How far from `C(s)` the terrain is cut, metres: far enough to reach the
@@ -215,7 +223,7 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
     ];
     let bim_pts: Vec<Vec<Point2>> = bim_cut.iter().map(|p| p.points.clone()).collect();
     let terrain_pts: Vec<Vec<Point2>> = terrain_cut.iter().map(|p| p.points.clone()).collect();
-    let svg = section_sheet(&SectionLayers {
+    let layers = SectionLayers {
         profile: &sec.profile,
         points: &pts,
         band: r.stats.band,
@@ -223,7 +231,12 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
         terrain: &terrain_pts,
         title: &title,
         subtitle: &subtitle,
-    }, &SectionNotes { scale: r.scale, cover });
+    };
+    let svg = section_sheet(&layers, &SectionNotes { scale: r.scale, cover });
+    let dxf_path = r.out.join(format!("section_{name}.dxf"));
+    if r.dxf {
+        io::dxf::write_section_dxf(&dxf_path, &layers)?;
+    }
     let svg_path = r.out.join(format!("section_{name}.svg"));
     io::write_atomic(&svg_path, |w| w.write_all(svg.as_bytes()).map_err(|e| tunnelscan::Error::io(&svg_path, e)))?;
     let csv_path = r.out.join(format!("section_{name}.csv"));
@@ -242,6 +255,9 @@ pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyho
         o.insert("terrain_polylines".into(), json!(terrain_cut.len()));
         o.insert("svg".into(), json!(svg_path));
         o.insert("csv".into(), json!(csv_path));
+        if r.dxf {
+            o.insert("dxf".into(), json!(dxf_path));
+        }
     }
     Ok(SectionOutput { stats, cover, svg, json })
 }
@@ -280,6 +296,7 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
         stats: &stats_opts,
         scale: DeviationScale::new(a.tolerance).context("--tolerance")?,
         out: &a.out,
+        dxf: a.dxf,
     };
     let summaries = sections
         .par_iter()

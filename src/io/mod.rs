@@ -6,7 +6,9 @@
 //! failed run never leaves a half-written file.
 
 pub mod alignment;
+pub mod dxf;
 pub mod ifc;
+pub mod ifc_export;
 pub mod landxml;
 pub mod gauge;
 pub mod las;
