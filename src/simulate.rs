@@ -40,7 +40,6 @@
 //! many threads run.
 
 pub mod check;
-mod contour;
 mod deformation;
 mod output;
 mod pairs;

@@ -37,7 +37,7 @@ use tunnelscan::terrain::Terrain;
 /// checked before anything is written. The scan is read once (plus a strided
 /// sample of it for ICP): DIR receives `model.ply`, `deviation.las` (the scan
 /// in the BIM frame, every attribute kept, plus `Station`, `Lateral`,
-/// `Vertical`, `Deviation`), `sections/` (`section_<station>.svg|csv`),
+/// `Vertical`, `Deviation`), `sections/` (`section_<station>.svg|csv|dxf`),
 /// `sections.csv`, `summary.json` and `report.html` (one self-contained
 /// page), and with --registered also `registered.las` (the scan in the BIM
 /// frame without the extra dimensions, a second pass). Prints the summary as
@@ -246,7 +246,7 @@ fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> 
         stats: &stats_opts,
         scale: tunnelscan::svg::DeviationScale::new(p.deviation_tolerance)?,
         out: &out.join("sections"),
-        dxf: false,
+        dxf: true,
     };
     let rendered = sections.par_iter().map(|s| render_section(s, &render)).collect::<anyhow::Result<Vec<_>>>()?;
     write_sections_csv(&out.join("sections.csv"), &rendered)?;
