@@ -51,6 +51,15 @@
 //!
 //! All arithmetic is `f64`; centroids are accumulated relative to the first
 //! pair so georeferenced coordinates (x ≈ 500 000 m) lose no precision.
+//!
+//! **Cost.** Three passes over the pairs and no allocation but the residuals
+//! ([`register_points`]): centroids; `H` with the 3×3 scatter matrices of both
+//! point sets (their eigenvalues decide the refusals, their eigenvectors are
+//! the principal axes); then residuals, RMS, σ0 and the singular values as
+//! the spread of the points along those axes, `σ_k² = Σ ŵ_i (ΔJ_i · a_k)²`
+//! (exact for the point matrix, which the scatter's own eigenvalues, squared
+//! quantities, are not below ~1e-8 σ1). [`register`] adds ids, residual
+//! vectors and the median-based blunder warnings.
 
 mod icp;
 mod robust;
@@ -62,7 +71,7 @@ pub use surface::{MeshSurface, SurfacePoint};
 
 use crate::math::{Iso3, Matrix3, Matrix4, Point3, Real, Vector3};
 use crate::{Error, Result};
-use nalgebra::{DMatrix, Rotation3, Translation3, UnitQuaternion, SVD};
+use nalgebra::{Rotation3, Translation3, UnitQuaternion, SVD};
 use std::collections::HashMap;
 
 /// Median of the norm of a 3D standard normal vector: `sqrt(χ²₃ median)`
@@ -419,16 +428,196 @@ pub struct Registration {
     pub warnings: Vec<String>,
 }
 
-/// The bare closed-form solution on a set of points.
+/// The bare closed-form solution on a set of points, with what the residual
+/// pass needs.
 #[derive(Debug, Clone, Copy)]
 struct Solution {
     transform: Transform,
     det: Real,
     reflection_corrected: bool,
-    source_centroid: Point3,
+    /// The first scan point: centroids are accumulated about it.
+    source_origin: Point3,
+    /// Weighted scan centroid minus `source_origin`.
+    source_offset: Vector3,
     target_centroid: Point3,
-    singular_values: [Real; 3],
-    principal_axis: Vector3,
+    /// `n / Σw`: a pair's normalised weight is `ŵ_i = w_i · this`.
+    weight_scale: Real,
+    /// Principal axes of the centred scan points (columns, by descending
+    /// eigenvalue of their scatter matrix).
+    axes: Matrix3,
+}
+
+impl Solution {
+    fn source_centroid(&self) -> Point3 {
+        self.source_origin + self.source_offset
+    }
+}
+
+/// The closed-form fit of pairs given as arrays, with its quality report:
+/// what [`register`] computes, for callers whose pairs have no names (the C
+/// ABI: pair `i` is index `i`). It leaves out what needs the median residual:
+/// [`register`] adds a warning for each residual above
+/// [`RegistrationOptions::outlier`]'s threshold; here every field is as in
+/// [`Registration`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fit {
+    /// Scan→BIM transform.
+    pub transform: Transform,
+    /// `det R` of the final rotation (+1 up to rounding).
+    pub det: Real,
+    /// True if `V Uᵀ` was a reflection and the correction `D` changed it.
+    pub reflection_corrected: bool,
+    /// `|s R J_i + t − K_i|` of every pair, in input order, metres.
+    pub residual_norms: Vec<Real>,
+    /// RMS of the residual norms, metres.
+    pub rms: Real,
+    /// Largest residual norm, metres.
+    pub max_residual: Real,
+    /// A-posteriori σ of unit weight, metres per axis: `sqrt(Σ ŵ|r|² / dof)`.
+    pub sigma0: Real,
+    /// Degrees of freedom: `3n − 6`, or `3n − 7` with scale.
+    pub dof: usize,
+    /// Weighted centroid of the scan points (`J_s`).
+    pub source_centroid: Point3,
+    /// Weighted centroid of the BIM points (`K_s`).
+    pub target_centroid: Point3,
+    /// `σ1 ≥ σ2 ≥ σ3` of the centred, weighted scan points, metres.
+    pub singular_values: [Real; 3],
+    /// Geometry verdict.
+    pub conditioning: Conditioning,
+    /// Warnings about the geometry (weak roll, reflection, only 3 pairs).
+    pub warnings: Vec<String>,
+}
+
+/// Computes the scan→BIM transform of pairs `scan[i]` ↔ `bim[i]` (weights
+/// `weights[i]`, all 1 when `None`) and its quality report, in three passes
+/// over the arrays and one allocation (the residual norms): the closed form of
+/// the module docs, with centroids and second moments accumulated in two
+/// passes, the spread of the points from the 3×3 scatter matrices instead of
+/// an SVD of the `n × 3` point matrix, and residuals, RMS, σ0 and the spread
+/// along the principal axes in the third pass.
+///
+/// ```
+/// use tunnelscan::registration::{register_points, RegistrationOptions};
+/// use tunnelscan::math::Point3;
+/// let scan = [Point3::new(0.0, 0.0, 0.0), Point3::new(100.0, 0.0, 0.0), Point3::new(50.0, 4.0, 6.0)];
+/// let bim: Vec<Point3> = scan.iter().map(|p| Point3::new(p.x + 10.0, p.y - 5.0, p.z + 1.0)).collect();
+/// let fit = register_points(&scan, &bim, None, &RegistrationOptions::default()).unwrap();
+/// assert!((fit.transform.translation.x - 10.0).abs() < 1e-9);
+/// assert!(fit.rms < 1e-9 && fit.residual_norms.len() == 3);
+/// ```
+///
+/// # Errors
+/// As [`register`], with pairs named by their 0-based index (`pair '2'`),
+/// and [`Error::InvalidParameter`] when the arrays differ in length.
+pub fn register_points(scan: &[Point3], bim: &[Point3], weights: Option<&[Real]>, options: &RegistrationOptions) -> Result<Fit> {
+    options.validate()?;
+    if scan.len() < 3 {
+        return Err(Error::invalid(
+            "number of pairs",
+            scan.len(),
+            "at least 3 non-collinear control pairs are needed to fix a rotation and a translation",
+        ));
+    }
+    if bim.len() != scan.len() || weights.is_some_and(|w| w.len() != scan.len()) {
+        return Err(Error::invalid(
+            "pair arrays",
+            format!("{} scan, {} bim, {} weights", scan.len(), bim.len(), weights.map_or(scan.len(), <[Real]>::len)),
+            "must have the same length",
+        ));
+    }
+    match weights {
+        None => fit(scan, bim, |_| 1.0, options),
+        Some(w) => {
+            if let Some(i) = w.iter().position(|w| !(w.is_finite() && *w > 0.0)) {
+                return Err(Error::invalid(format!("weight of pair '{i}'"), w[i], "must be finite and > 0"));
+            }
+            fit(scan, bim, |i| w[i], options)
+        }
+    }
+}
+
+/// [`register_points`] on checked arrays: the solution, then one pass for the
+/// residuals and the spread along the principal axes.
+fn fit(src: &[Point3], dst: &[Point3], weight: impl Fn(usize) -> Real, options: &RegistrationOptions) -> Result<Fit> {
+    let sol = solve(src, dst, &weight, options, options.collinear_tolerance)?;
+    let n = src.len();
+    let t = sol.transform;
+    let axes_t = sol.axes.transpose();
+    let centroid_offset = sol.source_origin.coords + sol.source_offset;
+    let mut residual_norms = Vec::with_capacity(n);
+    let (mut sum_sq, mut weighted_sq, mut max_residual) = (0.0, 0.0, 0.0);
+    let mut spread = Vector3::zeros();
+    for i in 0..n {
+        let w = weight(i) * sol.weight_scale;
+        let sq = (t.apply(&src[i]) - dst[i]).norm_squared();
+        let norm = sq.sqrt();
+        residual_norms.push(norm);
+        sum_sq += sq;
+        weighted_sq += w * sq;
+        max_residual = Real::max(max_residual, norm);
+        // σ_k² = Σ ŵ (ΔJ · a_k)², with a_k the scatter matrix's eigenvectors:
+        // exact singular values of the point matrix, free of the squaring
+        // that limits eigenvalues of the scatter matrix to ~1e-8 σ1.
+        let along = axes_t * (src[i].coords - centroid_offset);
+        spread += along.component_mul(&along) * w;
+    }
+    let mut order = [(spread[0].sqrt(), 0), (spread[1].sqrt(), 1), (spread[2].sqrt(), 2)];
+    order.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let singular_values = order.map(|(s, _)| s);
+    let axis: Vector3 = sol.axes.column(order[0].1).into_owned();
+    // A deterministic sign: the largest component positive.
+    let principal_axis = if axis[axis.iamax()] < 0.0 { -axis } else { axis };
+    let dof = 3 * n - if options.estimate_scale { 7 } else { 6 };
+    let sigma0 = (weighted_sq / dof as Real).sqrt();
+    let [s1, s2, s3] = singular_values;
+    let ratio = s2 / s1;
+    let perpendicular_spread = ((s2 * s2 + s3 * s3) / n as Real).sqrt();
+    let roll_info = (s2 * s2 + s3 * s3).sqrt();
+    let roll_std_dev = if roll_info > 0.0 { sigma0 / roll_info } else { Real::INFINITY };
+    let mut warnings = Vec::new();
+    let weak = ratio < options.weak_roll_ratio
+        || (ratio < options.elongation_ratio && perpendicular_spread < options.weak_roll_spread);
+    if weak {
+        let a = principal_axis;
+        warnings.push(format!(
+            "roll about the principal axis ({:.3}, {:.3}, {:.3}) is weakly determined: σ2/σ1 = {:.2e} \
+             (warn below {:.0e}), RMS spread off the axis {:.3} m (warn below {:.2} m), roll σ ≈ {:.2e} rad; \
+             add pairs on the walls or vault, away from the axis",
+            a.x, a.y, a.z, ratio, options.weak_roll_ratio, perpendicular_spread, options.weak_roll_spread, roll_std_dev
+        ));
+    }
+    if sol.reflection_corrected {
+        warnings.push(
+            "the unconstrained SVD solution V·Uᵀ was a reflection (det −1); the best proper rotation was used \
+             instead (pairs nearly coplanar or inconsistent)"
+                .to_string(),
+        );
+    }
+    if n == 3 {
+        warnings.push("only 3 pairs: σ0 rests on 3 degrees of freedom and no blunder can be detected".to_string());
+    }
+    Ok(Fit {
+        transform: t,
+        det: sol.det,
+        reflection_corrected: sol.reflection_corrected,
+        residual_norms,
+        rms: (sum_sq / n as Real).sqrt(),
+        max_residual,
+        sigma0,
+        dof,
+        source_centroid: sol.source_centroid(),
+        target_centroid: sol.target_centroid,
+        singular_values,
+        conditioning: Conditioning {
+            verdict: if weak { Verdict::WeakRoll } else { Verdict::Good },
+            principal_axis,
+            ratio,
+            perpendicular_spread,
+            roll_std_dev,
+        },
+        warnings,
+    })
 }
 
 /// Computes the scan→BIM transform from control pairs by weighted SVD (paper
@@ -506,71 +695,30 @@ fn report(pairs: &[ControlPair], used: &[bool], options: &RegistrationOptions) -
         dst.push(p.bim);
         w.push(p.weight);
     }
-    let sol = solve(&src, &dst, &w, options, options.collinear_tolerance)?;
-    let n = src.len();
-    let mean_w = w.iter().sum::<Real>() / n as Real;
-    let residuals: Vec<PairResidual> = pairs
+    let fit = fit(&src, &dst, |i| w[i], options)?;
+    let residuals = pairs
         .iter()
         .zip(used)
         .map(|(p, &inlier)| {
-            let r = sol.transform.apply(&p.scan) - p.bim;
+            let r = fit.transform.apply(&p.scan) - p.bim;
             PairResidual { id: p.id.clone(), residual: r, norm: r.norm(), inlier }
         })
         .collect();
-    let used_res = || residuals.iter().zip(pairs).filter(|(r, _)| r.inlier);
-    let sum_sq: Real = used_res().map(|(r, _)| r.norm * r.norm).sum();
-    let weighted_sq: Real = used_res().map(|(r, p)| p.weight / mean_w * r.norm * r.norm).sum();
-    let max_residual = used_res().map(|(r, _)| r.norm).fold(0.0, Real::max);
-    let dof = 3 * n - if options.estimate_scale { 7 } else { 6 };
-    let sigma0 = (weighted_sq / dof as Real).sqrt();
-    let [s1, s2, s3] = sol.singular_values;
-    let ratio = s2 / s1;
-    let perpendicular_spread = ((s2 * s2 + s3 * s3) / n as Real).sqrt();
-    let roll_info = (s2 * s2 + s3 * s3).sqrt();
-    let roll_std_dev = if roll_info > 0.0 { sigma0 / roll_info } else { Real::INFINITY };
-    let mut warnings = Vec::new();
-    let weak = ratio < options.weak_roll_ratio
-        || (ratio < options.elongation_ratio && perpendicular_spread < options.weak_roll_spread);
-    if weak {
-        let a = sol.principal_axis;
-        warnings.push(format!(
-            "roll about the principal axis ({:.3}, {:.3}, {:.3}) is weakly determined: σ2/σ1 = {:.2e} \
-             (warn below {:.0e}), RMS spread off the axis {:.3} m (warn below {:.2} m), roll σ ≈ {:.2e} rad; \
-             add pairs on the walls or vault, away from the axis",
-            a.x, a.y, a.z, ratio, options.weak_roll_ratio, perpendicular_spread, options.weak_roll_spread, roll_std_dev
-        ));
-    }
-    if sol.reflection_corrected {
-        warnings.push(
-            "the unconstrained SVD solution V·Uᵀ was a reflection (det −1); the best proper rotation was used \
-             instead (pairs nearly coplanar or inconsistent)"
-                .to_string(),
-        );
-    }
-    if n == 3 {
-        warnings.push("only 3 pairs: σ0 rests on 3 degrees of freedom and no blunder can be detected".to_string());
-    }
     Ok(Registration {
-        transform: sol.transform,
-        det: sol.det,
-        reflection_corrected: sol.reflection_corrected,
+        transform: fit.transform,
+        det: fit.det,
+        reflection_corrected: fit.reflection_corrected,
         residuals,
-        rms: (sum_sq / n as Real).sqrt(),
-        max_residual,
-        sigma0,
-        dof,
-        source_centroid: sol.source_centroid,
-        target_centroid: sol.target_centroid,
-        singular_values: sol.singular_values,
-        conditioning: Conditioning {
-            verdict: if weak { Verdict::WeakRoll } else { Verdict::Good },
-            principal_axis: sol.principal_axis,
-            ratio,
-            perpendicular_spread,
-            roll_std_dev,
-        },
+        rms: fit.rms,
+        max_residual: fit.max_residual,
+        sigma0: fit.sigma0,
+        dof: fit.dof,
+        source_centroid: fit.source_centroid,
+        target_centroid: fit.target_centroid,
+        singular_values: fit.singular_values,
+        conditioning: fit.conditioning,
         rejected: Vec::new(),
-        warnings,
+        warnings: fit.warnings,
     })
 }
 
@@ -604,9 +752,6 @@ fn order_statistic(values: &[Real], k: usize) -> Real {
     *x
 }
 
-/// The weighted closed-form solution (paper eqs. 1–8 with the reflection fix and
-/// optional scale). `collinear_tolerance` is the `σ2/σ1` below which the
-/// points are refused. Inputs are validated by the caller.
 /// Newton steps on SO(3) that maximise `F(R) = tr(R H)` from the SVD's
 /// rotation. nalgebra's 3×3 SVD can lose digits when `H` is nearly rank one
 /// (pairs close to a line, as in long tunnels: 1e-3 rad on pairs 3 cm off a
@@ -632,47 +777,64 @@ fn polish_rotation(mut rotation: Matrix3, h: &Matrix3) -> Matrix3 {
     rotation
 }
 
+/// The weighted closed-form solution (paper eqs. 1–8 with the reflection fix and
+/// optional scale) of pairs `src[i]` ↔ `dst[i]` with weights `weight(i)`.
+/// `collinear_tolerance` is the `σ2/σ1` below which the points are refused.
+/// Counts and weights are checked by the caller; coordinates here.
 fn solve(
     src: &[Point3],
     dst: &[Point3],
-    w: &[Real],
+    weight: impl Fn(usize) -> Real,
     options: &RegistrationOptions,
     collinear_tolerance: Real,
 ) -> Result<Solution> {
     let n = src.len();
-    let mean_w = w.iter().sum::<Real>() / n as Real;
     // Eqs. 1–2 (weighted), accumulated about the first pair for precision.
     let (o_s, o_d) = (src[0], dst[0]);
-    let mut js = Vector3::zeros();
-    let mut ks = Vector3::zeros();
+    let (mut sum_w, mut js, mut ks) = (0.0, Vector3::zeros(), Vector3::zeros());
+    let (mut magnitude_s, mut magnitude_d) = (0.0, 0.0);
     for i in 0..n {
-        let wi = w[i] / mean_w;
-        js += (src[i] - o_s) * wi;
-        ks += (dst[i] - o_d) * wi;
+        let w = weight(i);
+        sum_w += w;
+        js += (src[i] - o_s) * w;
+        ks += (dst[i] - o_d) * w;
+        magnitude_s = Real::max(magnitude_s, src[i].coords.amax());
+        magnitude_d = Real::max(magnitude_d, dst[i].coords.amax());
     }
-    js /= n as Real;
-    ks /= n as Real;
-    // Eqs. 3–5: demeaned points, cross-covariance H = Σ ŵ ΔJ ΔKᵀ, and the
-    // rows sqrt(ŵ) ΔJᵀ / sqrt(ŵ) ΔKᵀ for the conditioning SVDs.
-    let mut h = Matrix3::zeros();
-    let mut sum_sq_src = 0.0;
-    let mut xs = DMatrix::<Real>::zeros(n, 3);
-    let mut xd = DMatrix::<Real>::zeros(n, 3);
+    // A non-finite coordinate makes its sum non-finite.
+    if !(crate::math::all_finite(js.as_slice()) && crate::math::all_finite(ks.as_slice())) {
+        return Err(non_finite_pair(src, dst));
+    }
+    js /= sum_w;
+    ks /= sum_w;
+    let weight_scale = n as Real / sum_w;
+    // Eqs. 3–5: demeaned points and H = Σ ŵ ΔJ ΔKᵀ, with the scatter
+    // matrices Σ ŵ ΔJ ΔJᵀ and Σ ŵ ΔK ΔKᵀ, whose eigenvalues are the squared
+    // singular values of the rows sqrt(ŵ) ΔJᵀ (resp. ΔKᵀ).
+    let (mut h, mut scatter_s, mut scatter_d) = (Matrix3::zeros(), Matrix3::zeros(), Matrix3::zeros());
     for i in 0..n {
-        let wi = w[i] / mean_w;
+        let w = weight(i) * weight_scale;
         let dj = src[i] - o_s - js;
         let dk = dst[i] - o_d - ks;
-        h += dj * dk.transpose() * wi;
-        sum_sq_src += wi * dj.norm_squared();
-        let sw = wi.sqrt();
-        for c in 0..3 {
-            xs[(i, c)] = sw * dj[c];
-            xd[(i, c)] = sw * dk[c];
-        }
+        let wj = dj * w;
+        h.ger(1.0, &wj, &dk, 1.0);
+        scatter_s.ger(1.0, &wj, &dj, 1.0);
+        scatter_d.ger(w, &dk, &dk, 1.0);
     }
-    let magnitude = |pts: &[Point3]| pts.iter().map(|p| p.coords.amax()).fold(0.0, Real::max);
-    let (singular_values, principal_axis) = spread(xs, magnitude(src), options, "scan", collinear_tolerance)?;
-    spread(xd, magnitude(dst), options, "BIM", collinear_tolerance)?;
+    let noise = |magnitude: Real| 1e-14 * (1.0 + magnitude) * (n as Real).sqrt();
+    let eigen = nalgebra::SymmetricEigen::try_new(scatter_s, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
+        Error::NoConvergence { what: "eigenvalues of the centred scan points' scatter".to_string(), iterations: options.svd_max_iterations }
+    })?;
+    let mut order = [0, 1, 2];
+    order.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]));
+    check_spread(order.map(|k| eigen.eigenvalues[k]), noise(magnitude_s), "scan", collinear_tolerance)?;
+    let axes = Matrix3::from_columns(&order.map(|k| eigen.eigenvectors.column(k).into_owned()));
+    let bim = scatter_d.try_symmetric_eigen(Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
+        Error::NoConvergence { what: "eigenvalues of the centred BIM points' scatter".to_string(), iterations: options.svd_max_iterations }
+    })?;
+    let mut bim_values: [Real; 3] = bim.eigenvalues.into();
+    bim_values.sort_by(|a, b| b.total_cmp(a));
+    check_spread(bim_values, noise(magnitude_d), "BIM", collinear_tolerance)?;
     // Eq. 6.
     let svd = SVD::try_new(h, true, true, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
         Error::NoConvergence {
@@ -691,7 +853,7 @@ fn solve(
     let rotation = polish_rotation(v * dm * u.transpose(), &h);
     let scale = if options.estimate_scale {
         // tr(R H) = σ1 + σ2 + d σ3 at the optimum (Umeyama 1991, eq. 42).
-        let s = (rotation * h).trace() / sum_sq_src;
+        let s = (rotation * h).trace() / scatter_s.trace();
         if !(s.is_finite() && s > 0.0) {
             return Err(Error::Degenerate(format!("estimated scale {s} is not positive")));
         }
@@ -700,37 +862,42 @@ fn solve(
         1.0
     };
     // Eq. 8, t = K_s − s R J_s, with both centroids relative to their origins.
-    let source_centroid = o_s + js;
     let target_centroid = o_d + ks;
-    let translation = target_centroid.coords - rotation * source_centroid.coords * scale;
+    let translation = target_centroid.coords - rotation * (o_s + js).coords * scale;
     Ok(Solution {
         transform: Transform { rotation, translation, scale },
         det: rotation.determinant(),
         reflection_corrected: d < 0.0,
-        source_centroid,
+        source_origin: o_s,
+        source_offset: js,
         target_centroid,
-        singular_values,
-        principal_axis,
+        weight_scale,
+        axes,
     })
 }
 
-/// Singular values (descending) and principal direction of centred, weighted
-/// points (one point per row); refuses coincident or collinear points.
-/// `magnitude` is the largest absolute input coordinate: spreads below the
-/// rounding noise of such coordinates count as coincident points.
-fn spread(
-    x: DMatrix<Real>,
-    magnitude: Real,
-    options: &RegistrationOptions,
-    which: &str,
-    tol: Real,
-) -> Result<([Real; 3], Vector3)> {
-    let noise = 1e-14 * (1.0 + magnitude) * (x.nrows() as Real).sqrt();
-    let svd = SVD::try_new(x, false, true, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
-        Error::NoConvergence { what: format!("SVD of the centred {which} points"), iterations: options.svd_max_iterations }
-    })?;
-    let s = &svd.singular_values;
-    let sv = [s[0], s[1], s[2]];
+/// The error naming the first pair with a non-finite coordinate (pairs named
+/// by index: callers with ids check them first).
+fn non_finite_pair(src: &[Point3], dst: &[Point3]) -> Error {
+    let finite = |p: &Point3| crate::math::all_finite(p.coords.as_slice());
+    let bad = (0..src.len())
+        .find_map(|i| [("scan", &src[i]), ("bim", &dst[i])].into_iter().find(|(_, p)| !finite(p)).map(|(w, p)| (i, w, *p)));
+    match bad {
+        Some((i, what, q)) => Error::invalid(
+            format!("{what} coordinates of pair '{i}'"),
+            format!("({}, {}, {})", q.x, q.y, q.z),
+            "must be finite numbers",
+        ),
+        None => Error::invalid("pair coordinates", "finite", "are too large to sum (beyond 1e300)"),
+    }
+}
+
+/// Refuses coincident or collinear points from the eigenvalues (descending)
+/// of their scatter matrix, the squared singular values of the centred,
+/// weighted points. `noise` is the rounding level of the input coordinates:
+/// spreads below it count as coincident points.
+fn check_spread(eigenvalues: [Real; 3], noise: Real, which: &str, tol: Real) -> Result<()> {
+    let sv = eigenvalues.map(|l| l.max(0.0).sqrt());
     if sv[0] <= noise {
         return Err(Error::Degenerate(format!("all {which} points of the pairs coincide: no rotation can be fixed")));
     }
@@ -741,13 +908,7 @@ fn spread(
              the rotation about their line is undetermined; add pairs off that line (walls, vault)"
         )));
     }
-    let axis = svd
-        .v_t
-        .map(|vt| Vector3::new(vt[(0, 0)], vt[(0, 1)], vt[(0, 2)]))
-        .unwrap_or_else(Vector3::x);
-    // A deterministic sign: the largest component positive.
-    let axis = if axis[axis.iamax()] < 0.0 { -axis } else { axis };
-    Ok((sv, axis))
+    Ok(())
 }
 
 #[cfg(test)]

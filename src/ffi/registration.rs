@@ -9,7 +9,10 @@ use super::{
     Castable, Coord, FfiResult, tunnelscan_status,
 };
 use crate::io::pairs::{parse_pairs, read_pairs};
-use crate::registration::{register, register_robust, ControlPair, Registration, RegistrationOptions, RobustOptions, Verdict};
+use crate::math::Real;
+use crate::registration::{
+    register, register_points, register_robust, ControlPair, Fit, Registration, RegistrationOptions, RobustOptions, Transform, Verdict,
+};
 
 /// A registration result: the scan→BIM transform and its report. Create with
 /// `tunnelscan_register_d` / `tunnelscan_register_f`, release with
@@ -19,7 +22,33 @@ pub struct tunnelscan_registration {
 }
 
 impl Castable for tunnelscan_registration {
-    type Rust = Registration;
+    type Rust = Held;
+}
+
+/// What a registration handle holds: the fit of pairs given as arrays (plain
+/// mode: no pair ids to store, they are the indices, and no per-pair
+/// allocation), or the registration of named pairs (CSV input, robust mode).
+pub(crate) enum Held {
+    /// From `tunnelscan_register_d`/`_f` without `TUNNELSCAN_REGISTER_ROBUST`.
+    Arrays(Fit),
+    /// From the CSV entry points or robust mode.
+    Pairs(Registration),
+}
+
+impl Held {
+    fn transform(&self) -> &Transform {
+        match self {
+            Held::Arrays(f) => &f.transform,
+            Held::Pairs(r) => &r.transform,
+        }
+    }
+
+    fn pair_count(&self) -> usize {
+        match self {
+            Held::Arrays(f) => f.residual_norms.len(),
+            Held::Pairs(r) => r.residuals.len(),
+        }
+    }
 }
 
 /// Flag of `tunnelscan_register_*`: estimate a uniform scale as well
@@ -74,11 +103,17 @@ unsafe fn register_strided<T: Coord>(
         check_flags(flags)?;
         let scan = read_points(scan, count, scan_stride, "scan")?;
         let bim = read_points(bim, count, bim_stride, "bim")?;
+        let weights: Option<&[Real]> = (!weights.is_null()).then(|| std::slice::from_raw_parts(weights, count));
+        if flags & TUNNELSCAN_REGISTER_ROBUST == 0 {
+            let fit = register_points(&scan, &bim, weights, &options(flags))?;
+            write_out(out, to_boxed_ptr::<tunnelscan_registration>(Held::Arrays(fit)));
+            return Ok(());
+        }
         // Pair ids are the 0-based indices, so messages and rejections name them.
         let mut pairs: Vec<ControlPair> =
             scan.into_iter().zip(bim).enumerate().map(|(i, (s, b))| ControlPair::new(i.to_string(), s, b)).collect();
-        if !weights.is_null() {
-            for (p, &w) in pairs.iter_mut().zip(std::slice::from_raw_parts(weights, count)) {
+        if let Some(weights) = weights {
+            for (p, &w) in pairs.iter_mut().zip(weights) {
                 p.weight = w;
             }
         }
@@ -88,14 +123,18 @@ unsafe fn register_strided<T: Coord>(
 
 /// Checks `flags`, fits `pairs` and writes the handle to `out` (not NULL).
 unsafe fn fit(pairs: &[ControlPair], flags: u32, out: *mut *mut tunnelscan_registration) -> FfiResult {
-    let options = RegistrationOptions { estimate_scale: flags & TUNNELSCAN_REGISTER_SCALE != 0, ..Default::default() };
+    let options = options(flags);
     let reg = if flags & TUNNELSCAN_REGISTER_ROBUST != 0 {
         register_robust(pairs, &options, &RobustOptions::default())?
     } else {
         register(pairs, &options)?
     };
-    write_out(out, to_boxed_ptr::<tunnelscan_registration>(reg));
+    write_out(out, to_boxed_ptr::<tunnelscan_registration>(Held::Pairs(reg)));
     Ok(())
+}
+
+fn options(flags: u32) -> RegistrationOptions {
+    RegistrationOptions { estimate_scale: flags & TUNNELSCAN_REGISTER_SCALE != 0, ..Default::default() }
 }
 
 fn check_flags(flags: u32) -> FfiResult {
@@ -163,11 +202,13 @@ pub unsafe extern "C" fn tunnelscan_registration_pair_id(
     let mut id = String::new();
     let status = boundary(|| {
         let r = try_ref(registration, "registration")?;
-        let pair = r
-            .residuals
-            .get(index)
-            .ok_or_else(|| invalid(format!("pair index {index} is out of range: there are {} pairs", r.residuals.len())))?;
-        id = pair.id.clone();
+        if index >= r.pair_count() {
+            return Err(invalid(format!("pair index {index} is out of range: there are {} pairs", r.pair_count())));
+        }
+        id = match r {
+            Held::Arrays(_) => index.to_string(),
+            Held::Pairs(reg) => reg.residuals[index].id.clone(),
+        };
         Ok(())
     });
     if status != tunnelscan_status::TUNNELSCAN_STATUS_OK {
@@ -247,7 +288,7 @@ pub unsafe extern "C" fn tunnelscan_registration_matrix(registration: *const tun
         if out.is_null() {
             return Err(null("out"));
         }
-        std::ptr::copy_nonoverlapping(r.transform.to_pdal_matrix().as_ptr(), out, 16);
+        std::ptr::copy_nonoverlapping(r.transform().to_pdal_matrix().as_ptr(), out, 16);
         Ok(())
     })
 }
@@ -266,9 +307,20 @@ pub unsafe extern "C" fn tunnelscan_registration_info_get(
         if out.is_null() {
             return Err(null("out"));
         }
-        write_out(
-            out,
-            tunnelscan_registration_info {
+        let info = match r {
+            Held::Arrays(f) => tunnelscan_registration_info {
+                pairs: f.residual_norms.len(),
+                rejected: 0,
+                dof: f.dof,
+                rms: f.rms,
+                max_residual: f.max_residual,
+                sigma0: f.sigma0,
+                det: f.det,
+                scale: f.transform.scale,
+                reflection_corrected: f.reflection_corrected as u32,
+                weak_roll: (f.conditioning.verdict == Verdict::WeakRoll) as u32,
+            },
+            Held::Pairs(r) => tunnelscan_registration_info {
                 pairs: r.residuals.len(),
                 rejected: r.rejected.len(),
                 dof: r.dof,
@@ -280,7 +332,8 @@ pub unsafe extern "C" fn tunnelscan_registration_info_get(
                 reflection_corrected: r.reflection_corrected as u32,
                 weak_roll: (r.conditioning.verdict == Verdict::WeakRoll) as u32,
             },
-        );
+        };
+        write_out(out, info);
         Ok(())
     })
 }
@@ -305,8 +358,13 @@ pub unsafe extern "C" fn tunnelscan_registration_residuals(
         if out_count.is_null() {
             return Err(null("out_count"));
         }
-        let norms: Vec<f64> = r.residuals.iter().map(|p| p.norm).collect();
-        copy_to_buffer(&norms, out, capacity, out_count, "out")
+        match r {
+            Held::Arrays(f) => copy_to_buffer(&f.residual_norms, out, capacity, out_count, "out"),
+            Held::Pairs(reg) => {
+                let norms: Vec<f64> = reg.residuals.iter().map(|p| p.norm).collect();
+                copy_to_buffer(&norms, out, capacity, out_count, "out")
+            }
+        }
     })
 }
 
@@ -329,14 +387,18 @@ pub unsafe extern "C" fn tunnelscan_registration_rejected(
         if out_count.is_null() {
             return Err(null("out_count"));
         }
-        let ids: Vec<usize> = r.residuals.iter().enumerate().filter(|(_, p)| !p.inlier).map(|(i, _)| i).collect();
+        let ids: Vec<usize> = match r {
+            Held::Arrays(_) => Vec::new(),
+            Held::Pairs(reg) => reg.residuals.iter().enumerate().filter(|(_, p)| !p.inlier).map(|(i, _)| i).collect(),
+        };
         copy_to_buffer(&ids, out, capacity, out_count, "out")
     })
 }
 
 unsafe fn apply_strided<T: Coord>(registration: *const tunnelscan_registration, xyz: *mut T, count: usize, stride: usize) -> FfiResult {
     let r = try_ref(registration, "registration")?;
-    map_points_in_place(xyz, count, stride, "xyz", |p| r.transform.apply(p))
+    let t = r.transform();
+    map_points_in_place(xyz, count, stride, "xyz", |p| t.apply(p))
 }
 
 /// Applies the scan→BIM transform in place to `count` points (`double x, y, z`

@@ -120,7 +120,7 @@ fn consensus(pairs: &[ControlPair], options: &RegistrationOptions, robust: &Robu
         let src: [Point3; 3] = t.map(|i| pairs[i].scan);
         let dst: [Point3; 3] = t.map(|i| pairs[i].bim);
         let w: [Real; 3] = t.map(|i| pairs[i].weight);
-        let sol = match solve(&src, &dst, &w, options, robust.min_sample_ratio) {
+        let sol = match solve(&src, &dst, |k| w[k], options, robust.min_sample_ratio) {
             Ok(s) => s,
             Err(Error::Degenerate(_)) => return Ok(()),
             Err(e) => return Err(e),

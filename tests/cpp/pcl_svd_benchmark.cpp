@@ -1,7 +1,8 @@
 // Timing comparison (a benchmark, not a test): PCL's
 // TransformationEstimationSVD<PointXYZ, PointXYZ, double> against
 // tunnelscan_register_d (which also computes residuals, σ0 and the
-// conditioning report) on 9, 1000 and 100000 pairs.
+// conditioning report, read back here with tunnelscan_registration_info_get)
+// on 9, 1000, 100000 and 1000000 pairs.
 //
 // usage: pcl_svd_benchmark        (build with optimisation: CMAKE_BUILD_TYPE=Release)
 #include "tunnelscan.h"
@@ -44,7 +45,7 @@ int main() {
   T.linear() = Eigen::Quaterniond(0.9, 0.1, -0.25, 0.15).normalized().toRotationMatrix();
   T.translation() = Eigen::Vector3d(0.5, -2.0, 1.0);
   std::printf("%8s %16s %22s %8s\n", "pairs", "PCL SVD (µs)", "tunnelscan_register (µs)", "ratio");
-  for (std::size_t n : {9u, 1000u, 100000u}) {
+  for (std::size_t n : {9u, 1000u, 100000u, 1000000u}) {
     pcl::PointCloud<pcl::PointXYZ> src, tgt;
     std::vector<double> s, t;
     for (std::size_t i = 0; i < n; ++i) {
@@ -55,17 +56,22 @@ int main() {
       s.insert(s.end(), {double(src.back().x), double(src.back().y), double(src.back().z)});
       t.insert(t.end(), {double(tgt.back().x), double(tgt.back().y), double(tgt.back().z)});
     }
-    const int reps = n <= 1000 ? 2001 : 21;
+    const int reps = n <= 1000 ? 2001 : n <= 100000 ? 21 : 7;
     pcl::registration::TransformationEstimationSVD<pcl::PointXYZ, pcl::PointXYZ, double> svd;
     Eigen::Matrix4d M;
+    double sink = 0.0;
     const double pcl_us = median_microseconds(reps, [&] { svd.estimateRigidTransformation(src, tgt, M); });
     const double ts_us = median_microseconds(reps, [&] {
       tunnelscan_registration *r = nullptr;
       if (tunnelscan_register_d(s.data(), 0, t.data(), 0, nullptr, n, 0, &r) == TUNNELSCAN_STATUS_OK) {
+        tunnelscan_registration_info info;
+        tunnelscan_registration_info_get(r, &info);
+        sink += info.sigma0;
         tunnelscan_registration_free(r);
       }
     });
     std::printf("%8zu %16.2f %22.2f %8.2f\n", n, pcl_us, ts_us, ts_us / pcl_us);
+    if (!(sink >= 0.0)) std::printf("(σ0 was not finite)\n");
   }
   return 0;
 }
