@@ -1,5 +1,6 @@
 //! Speed of the registration: the closed-form fit on 9 and 1000 pairs (plain
-//! and robust), point-to-plane ICP of a tunnel scan, and applying a transform
+//! and robust), on arrays of 9 to 1 M pairs (`register_points`, the C ABI's
+//! path; `tests/cpp/pcl_svd_benchmark.cpp` times it against PCL), point-to-plane ICP of a tunnel scan, and applying a transform
 //! to a real LAS/LAZ file (points per second).
 //!
 //! Run: `cargo bench --bench registration`.
@@ -11,7 +12,7 @@ use tunnelscan::io::las::transform_las;
 use tunnelscan::math::{Point3, Real, Vector3};
 use tunnelscan::mesh::TriMesh;
 use tunnelscan::registration::{
-    refine_icp_on, register, register_robust, ControlPair, IcpOptions, MeshSurface, RegistrationOptions, RobustOptions,
+    refine_icp_on, register, register_points, register_robust, ControlPair, IcpOptions, MeshSurface, RegistrationOptions, RobustOptions,
     Transform,
 };
 
@@ -45,6 +46,15 @@ fn bench_register(c: &mut Criterion) {
         g.bench_function(format!("robust_{n}_pairs"), |b| {
             b.iter(|| register_robust(black_box(&p), &opts, &RobustOptions::default()).unwrap())
         });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("register_points");
+    g.sample_size(10);
+    for n in [9usize, 1000, 100_000, 1_000_000] {
+        let p = pairs(n);
+        let (scan, bim): (Vec<Point3>, Vec<Point3>) = p.iter().map(|p| (p.scan, p.bim)).unzip();
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(format!("{n}_pairs"), |b| b.iter(|| register_points(black_box(&scan), &bim, None, &opts).unwrap()));
     }
     g.finish();
 }

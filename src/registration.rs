@@ -543,14 +543,15 @@ fn fit(src: &[Point3], dst: &[Point3], weight: impl Fn(usize) -> Real, options: 
     let sol = solve(src, dst, &weight, options, options.collinear_tolerance)?;
     let n = src.len();
     let t = sol.transform;
-    let axes_t = sol.axes.transpose();
+    let (s_r, axes_t) = (t.rotation * t.scale, sol.axes.transpose());
     let centroid_offset = sol.source_origin.coords + sol.source_offset;
     let mut residual_norms = Vec::with_capacity(n);
     let (mut sum_sq, mut weighted_sq, mut max_residual) = (0.0, 0.0, 0.0);
     let mut spread = Vector3::zeros();
+    // Sums of w_i terms, scaled to ŵ_i at the end.
     for i in 0..n {
-        let w = weight(i) * sol.weight_scale;
-        let sq = (t.apply(&src[i]) - dst[i]).norm_squared();
+        let w = weight(i);
+        let sq = (s_r * src[i].coords + t.translation - dst[i].coords).norm_squared();
         let norm = sq.sqrt();
         residual_norms.push(norm);
         sum_sq += sq;
@@ -562,6 +563,8 @@ fn fit(src: &[Point3], dst: &[Point3], weight: impl Fn(usize) -> Real, options: 
         let along = axes_t * (src[i].coords - centroid_offset);
         spread += along.component_mul(&along) * w;
     }
+    weighted_sq *= sol.weight_scale;
+    spread *= sol.weight_scale;
     let mut order = [(spread[0].sqrt(), 0), (spread[1].sqrt(), 1), (spread[2].sqrt(), 2)];
     order.sort_by(|a, b| b.0.total_cmp(&a.0));
     let singular_values = order.map(|(s, _)| s);
@@ -758,11 +761,15 @@ fn order_statistic(values: &[Real], k: usize) -> Real {
 /// 100 m line); two steps restore full precision. With `R ← R exp([φ]×)` and
 /// `M = H R`: the gradient is `g = (M₁₂ − M₂₁, M₂₀ − M₀₂, M₀₁ − M₁₀)` and the
 /// Hessian `sym(M) − tr(M) I`, so `φ = (tr(M) I − sym(M))⁻¹ g`. A step that
-/// does not raise `F` is not taken.
+/// does not raise `F` is not taken, nor one from a gradient at rounding level.
 fn polish_rotation(mut rotation: Matrix3, h: &Matrix3) -> Matrix3 {
     for _ in 0..2 {
         let m = h * rotation;
         let g = Vector3::new(m[(1, 2)] - m[(2, 1)], m[(2, 0)] - m[(0, 2)], m[(0, 1)] - m[(1, 0)]);
+        // At the optimum to rounding already (the polar factor usually is).
+        if g.norm() <= Real::EPSILON * m.norm() {
+            break;
+        }
         let hessian = Matrix3::identity() * m.trace() - (m + m.transpose()) * 0.5;
         let Some(phi) = hessian.lu().solve(&g) else { break };
         if !crate::math::all_finite(phi.as_slice()) {
@@ -792,14 +799,11 @@ fn solve(
     // Eqs. 1–2 (weighted), accumulated about the first pair for precision.
     let (o_s, o_d) = (src[0], dst[0]);
     let (mut sum_w, mut js, mut ks) = (0.0, Vector3::zeros(), Vector3::zeros());
-    let (mut magnitude_s, mut magnitude_d) = (0.0, 0.0);
     for i in 0..n {
         let w = weight(i);
         sum_w += w;
         js += (src[i] - o_s) * w;
         ks += (dst[i] - o_d) * w;
-        magnitude_s = Real::max(magnitude_s, src[i].coords.amax());
-        magnitude_d = Real::max(magnitude_d, dst[i].coords.amax());
     }
     // A non-finite coordinate makes its sum non-finite.
     if !(crate::math::all_finite(js.as_slice()) && crate::math::all_finite(ks.as_slice())) {
@@ -809,48 +813,78 @@ fn solve(
     ks /= sum_w;
     let weight_scale = n as Real / sum_w;
     // Eqs. 3–5: demeaned points and H = Σ ŵ ΔJ ΔKᵀ, with the scatter
-    // matrices Σ ŵ ΔJ ΔJᵀ and Σ ŵ ΔK ΔKᵀ, whose eigenvalues are the squared
-    // singular values of the rows sqrt(ŵ) ΔJᵀ (resp. ΔKᵀ).
-    let (mut h, mut scatter_s, mut scatter_d) = (Matrix3::zeros(), Matrix3::zeros(), Matrix3::zeros());
+    // matrices Σ ŵ ΔJ ΔJᵀ and Σ ŵ ΔK ΔKᵀ (upper triangles), whose eigenvalues
+    // are the squared singular values of the rows sqrt(ŵ) ΔJᵀ (resp. ΔKᵀ).
+    // Sums of w_i terms, scaled to ŵ_i once at the end.
+    let (mut hs, mut ss, mut sd) = ([0.0; 9], [0.0; 6], [0.0; 6]);
     for i in 0..n {
-        let w = weight(i) * weight_scale;
-        let dj = src[i] - o_s - js;
-        let dk = dst[i] - o_d - ks;
-        let wj = dj * w;
-        h.ger(1.0, &wj, &dk, 1.0);
-        scatter_s.ger(1.0, &wj, &dj, 1.0);
-        scatter_d.ger(w, &dk, &dk, 1.0);
+        let w = weight(i);
+        let a = src[i] - o_s - js;
+        let b = dst[i] - o_d - ks;
+        let (a0, a1, a2) = (a.x * w, a.y * w, a.z * w);
+        let (b0, b1, b2) = (b.x * w, b.y * w, b.z * w);
+        hs[0] += a0 * b.x;
+        hs[1] += a0 * b.y;
+        hs[2] += a0 * b.z;
+        hs[3] += a1 * b.x;
+        hs[4] += a1 * b.y;
+        hs[5] += a1 * b.z;
+        hs[6] += a2 * b.x;
+        hs[7] += a2 * b.y;
+        hs[8] += a2 * b.z;
+        ss[0] += a0 * a.x;
+        ss[1] += a0 * a.y;
+        ss[2] += a0 * a.z;
+        ss[3] += a1 * a.y;
+        ss[4] += a1 * a.z;
+        ss[5] += a2 * a.z;
+        sd[0] += b0 * b.x;
+        sd[1] += b0 * b.y;
+        sd[2] += b0 * b.z;
+        sd[3] += b1 * b.y;
+        sd[4] += b1 * b.z;
+        sd[5] += b2 * b.z;
     }
-    let noise = |magnitude: Real| 1e-14 * (1.0 + magnitude) * (n as Real).sqrt();
+    let h = Matrix3::from_row_slice(&hs) * weight_scale;
+    let symmetric = |m: [Real; 6]| Matrix3::new(m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]) * weight_scale;
+    let (scatter_s, scatter_d) = (symmetric(ss), symmetric(sd));
+    // Rounding noise of coordinates of the size of the centroid plus the RMS
+    // spread about it: spreads below it count as coincident points.
+    let noise = |centroid: Point3, scatter: &Matrix3| {
+        let magnitude = centroid.coords.amax() + (scatter.trace() / n as Real).sqrt();
+        1e-14 * (1.0 + magnitude) * (n as Real).sqrt()
+    };
     let eigen = nalgebra::SymmetricEigen::try_new(scatter_s, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
         Error::NoConvergence { what: "eigenvalues of the centred scan points' scatter".to_string(), iterations: options.svd_max_iterations }
     })?;
     let mut order = [0, 1, 2];
     order.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]));
-    check_spread(order.map(|k| eigen.eigenvalues[k]), noise(magnitude_s), "scan", collinear_tolerance)?;
+    let (source_centroid, target_centroid) = (o_s + js, o_d + ks);
+    check_spread(order.map(|k| eigen.eigenvalues[k]), noise(source_centroid, &scatter_s), "scan", collinear_tolerance)?;
     let axes = Matrix3::from_columns(&order.map(|k| eigen.eigenvectors.column(k).into_owned()));
-    let bim = scatter_d.try_symmetric_eigen(Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
-        Error::NoConvergence { what: "eigenvalues of the centred BIM points' scatter".to_string(), iterations: options.svd_max_iterations }
-    })?;
-    let mut bim_values: [Real; 3] = bim.eigenvalues.into();
-    bim_values.sort_by(|a, b| b.total_cmp(a));
-    check_spread(bim_values, noise(magnitude_d), "BIM", collinear_tolerance)?;
-    // Eq. 6.
-    let svd = SVD::try_new(h, true, true, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
-        Error::NoConvergence {
-            what: "SVD of the 3×3 cross-covariance H".to_string(),
-            iterations: options.svd_max_iterations,
+    check_spread(symmetric_eigenvalues(&scatter_d), noise(target_centroid, &scatter_d), "BIM", collinear_tolerance)?;
+    // Eqs. 6–7: R = V Uᵀ, the polar factor of Hᵀ when det H is clearly
+    // positive, else from the SVD with D = diag(1, 1, sign det(V Uᵀ)) (the
+    // singular values are in descending order, so D flips the least
+    // significant direction).
+    let (rotation, d) = match polar_rotation(&h) {
+        Some(r) => (r, 1.0),
+        None => {
+            let svd = SVD::try_new(h, true, true, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
+                Error::NoConvergence {
+                    what: "SVD of the 3×3 cross-covariance H".to_string(),
+                    iterations: options.svd_max_iterations,
+                }
+            })?;
+            let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+                return Err(Error::Degenerate("SVD returned no singular vectors".to_string()));
+            };
+            let v = v_t.transpose();
+            let d = if (v * u.transpose()).determinant() < 0.0 { -1.0 } else { 1.0 };
+            (v * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * u.transpose(), d)
         }
-    })?;
-    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
-        return Err(Error::Degenerate("SVD returned no singular vectors".to_string()));
     };
-    let v = v_t.transpose();
-    // Eq. 7 with D = diag(1, 1, sign det(V Uᵀ)); the singular values are in
-    // descending order, so D flips the least significant direction.
-    let d = if (v * u.transpose()).determinant() < 0.0 { -1.0 } else { 1.0 };
-    let dm = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d));
-    let rotation = polish_rotation(v * dm * u.transpose(), &h);
+    let rotation = polish_rotation(rotation, &h);
     let scale = if options.estimate_scale {
         // tr(R H) = σ1 + σ2 + d σ3 at the optimum (Umeyama 1991, eq. 42).
         let s = (rotation * h).trace() / scatter_s.trace();
@@ -862,8 +896,7 @@ fn solve(
         1.0
     };
     // Eq. 8, t = K_s − s R J_s, with both centroids relative to their origins.
-    let target_centroid = o_d + ks;
-    let translation = target_centroid.coords - rotation * (o_s + js).coords * scale;
+    let translation = target_centroid.coords - rotation * source_centroid.coords * scale;
     Ok(Solution {
         transform: Transform { rotation, translation, scale },
         det: rotation.determinant(),
@@ -890,6 +923,53 @@ fn non_finite_pair(src: &[Point3], dst: &[Point3]) -> Error {
         ),
         None => Error::invalid("pair coordinates", "finite", "are too large to sum (beyond 1e300)"),
     }
+}
+
+/// The rotation `R = V Uᵀ` maximising `tr(R H)` as the orthogonal factor of
+/// `Hᵀ`'s polar decomposition (`Hᵀ = V Σ Uᵀ = (V Uᵀ)(U Σ Uᵀ)`), by Higham's
+/// scaled Newton iteration `X ← (γ X + X⁻ᵀ / γ) / 2`, `γ = sqrt(‖X⁻¹‖/‖X‖)`
+/// (Frobenius norms; Higham 1986, "Computing the polar decomposition — with
+/// applications", SIAM J. Sci. Stat. Comput. 7(4):1160–1174): a few 3×3
+/// inverses instead of an SVD. `None` when `det H ≤ 1e-6 (‖H‖/√3)³` — a
+/// reflection (`det H < 0`), coplanar pairs, or `H` too ill-conditioned for
+/// the iteration — or when it does not settle: the SVD decides those.
+fn polar_rotation(h: &Matrix3) -> Option<Matrix3> {
+    let size = h.norm() / 3f64.sqrt();
+    if !(h.determinant() > 1e-6 * size.powi(3)) {
+        return None;
+    }
+    let mut x = h.transpose() / size;
+    for _ in 0..32 {
+        let inv = x.try_inverse()?;
+        let gamma = (inv.norm() / x.norm()).sqrt();
+        let next = (x * gamma + inv.transpose() / gamma) * 0.5;
+        let change = (next - x).norm();
+        x = next;
+        // Quadratic convergence: after a step of 1e-9 the error is ~1e-18.
+        if change <= 1e-9 {
+            return Some(x);
+        }
+    }
+    None
+}
+
+/// Eigenvalues, descending, of a symmetric 3×3 matrix in closed form: the
+/// trigonometric solution of its characteristic cubic (Smith 1961,
+/// "Eigenvalues of a symmetric 3 × 3 matrix", Comm. ACM 4(4):168), with
+/// absolute error ~ε‖A‖ (enough to compare σ2/σ1 with 1e-3).
+fn symmetric_eigenvalues(a: &Matrix3) -> [Real; 3] {
+    let p1 = a[(0, 1)].powi(2) + a[(0, 2)].powi(2) + a[(1, 2)].powi(2);
+    let q = a.trace() / 3.0;
+    let p2 = (a[(0, 0)] - q).powi(2) + (a[(1, 1)] - q).powi(2) + (a[(2, 2)] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    if p == 0.0 {
+        return [q; 3];
+    }
+    let b = (a - Matrix3::identity() * q) / p;
+    let phi = (b.determinant() / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+    let l1 = q + 2.0 * p * phi.cos();
+    let l3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    [l1, 3.0 * q - l1 - l3, l3]
 }
 
 /// Refuses coincident or collinear points from the eigenvalues (descending)
