@@ -289,3 +289,21 @@ fn records_copied_with_new_extra_dimensions_keep_every_input_byte() {
     let out = Command::new("python3").arg("-c").arg(LASPY_CHECK_EXTRA).arg(&input).arg(&output).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// LAZ is decompressed in batches of many LASzip chunks and handed out in
+/// the chunks asked for: small and odd chunk sizes give the points of one
+/// whole read.
+#[test]
+fn laz_read_in_small_chunks_gives_the_points_of_one_read() {
+    let Some(input) = shared_data("pdal/laz_autzen_trim.laz") else { return };
+    let mut whole = Vec::new();
+    LasReader::open(&input).unwrap().read_chunk(usize::MAX, &mut whole).unwrap();
+    assert_eq!(whole.len(), 110_000);
+    let mut reader = LasReader::open(&input).unwrap();
+    let (mut chunk, mut all) = (Vec::new(), Vec::new());
+    while reader.read_chunk(7_777, &mut chunk).unwrap() > 0 {
+        assert!(chunk.len() <= 7_777);
+        all.append(&mut chunk);
+    }
+    assert_eq!(all, whole);
+}

@@ -20,6 +20,13 @@
 //! The LASzip record is rebuilt, and the output is compressed when its name ends
 //! in `.laz`.
 //!
+//! # LAZ
+//! Through the `las` crate's `laz-parallel` feature (the `laz` crate's
+//! `ParLasZipDecompressor`/`ParLasZipCompressor`): LASzip chunks are
+//! independent, so [`LasReader`] decompresses [`LAZ_BATCH_POINTS`] (about ten
+//! chunks) at a time on all cores and hands them out in the chunks asked for,
+//! and [`LasWriter`] hands the compressor as many at a time.
+//!
 //! # Scale and offset (DESIGN.md)
 //! Output keeps the input's scale per axis unless it is coarser than
 //! [`LasWriterOptions::finest_scale`] (0.1 mm), which is then used instead, so a
@@ -49,6 +56,11 @@ use std::sync::Arc;
 
 /// Points per chunk read by [`transform_las`] and [`read_xyz`].
 pub const CHUNK_POINTS: usize = 65_536;
+/// Points decompressed (LAZ in) or compressed (LAZ out) per batch: about ten
+/// LASzip chunks of the usual 50 000 points, which the `laz` crate's parallel
+/// (de)compressor spreads over the cores. Batches of fewer points than a
+/// chunk, like [`CHUNK_POINTS`], leave it one chunk at a time on one core.
+pub const LAZ_BATCH_POINTS: usize = 1 << 19;
 
 const EXTRA_BYTES_USER_ID: &str = "LASF_Spec";
 const EXTRA_BYTES_RECORD_ID: u16 = 4;
@@ -62,9 +74,18 @@ fn las_error(path: &Path, e: las::Error) -> Error {
 }
 
 /// A streaming LAS/LAZ reader: points come in chunks through a reused buffer.
+/// LAZ is decompressed [`LAZ_BATCH_POINTS`] at a time, in parallel, and
+/// handed out in the chunks asked for.
 pub struct LasReader {
     reader: las::Reader,
+    /// The records of the last read from the file.
     buffer: las::PointData,
+    /// How many of them were handed out.
+    served: usize,
+    /// Records handed out from `buffer` when it holds more than asked for.
+    window: las::PointData,
+    /// Points per read from the file at least ([`LAZ_BATCH_POINTS`] for LAZ, else 0).
+    batch: usize,
     path: PathBuf,
 }
 
@@ -84,7 +105,28 @@ impl LasReader {
         let file = File::open(path).map_err(|e| Error::io(path, e))?;
         let reader = las::Reader::new(std::io::BufReader::with_capacity(1 << 20, file)).map_err(|e| las_error(path, e))?;
         let buffer = las::PointDataBuilder::new().for_header(reader.header()).build();
-        Ok(LasReader { reader, buffer, path: path.to_path_buf() })
+        let window = las::PointDataBuilder::new().for_header(reader.header()).build();
+        let batch = if reader.header().point_format().is_compressed { LAZ_BATCH_POINTS } else { 0 };
+        Ok(LasReader { reader, buffer, served: 0, window, batch, path: path.to_path_buf() })
+    }
+
+    /// The next (up to) `max` records: straight from the file when it is read
+    /// `max` at a time, else a window of the last batch.
+    fn next_records(&mut self, max: usize) -> Result<&las::PointData> {
+        if self.served >= self.buffer.len() {
+            self.reader.fill_points(max.max(self.batch) as u64, &mut self.buffer).map_err(|e| las_error(&self.path, e))?;
+            self.served = 0;
+            if self.buffer.len() <= max {
+                self.served = self.buffer.len();
+                return Ok(&self.buffer);
+            }
+        }
+        let take = max.min(self.buffer.len() - self.served);
+        let len = self.buffer.record_len();
+        let src = &self.buffer.raw_bytes()[self.served * len..(self.served + take) * len];
+        self.window.resize_for(take).copy_from_slice(src);
+        self.served += take;
+        Ok(&self.window)
     }
 
     /// The file's header.
@@ -104,10 +146,11 @@ impl LasReader {
     /// [`Error::Las`] for a truncated or corrupt point record.
     pub fn read_chunk(&mut self, max: usize, out: &mut Vec<las::Point>) -> Result<usize> {
         out.clear();
-        let n = self.reader.fill_points(max as u64, &mut self.buffer).map_err(|e| las_error(&self.path, e))?;
-        out.reserve(n as usize);
-        for p in self.buffer.points() {
-            out.push(p.map_err(|e| las_error(&self.path, e))?);
+        let path = self.path.clone();
+        let records = self.next_records(max)?;
+        out.reserve(records.len());
+        for p in records.points() {
+            out.push(p.map_err(|e| las_error(&path, e))?);
         }
         Ok(out.len())
     }
@@ -125,8 +168,7 @@ impl LasReader {
     /// # Errors
     /// [`Error::Las`] for a truncated or corrupt point record.
     pub fn read_records(&mut self, max: usize) -> Result<&las::PointData> {
-        self.reader.fill_points(max as u64, &mut self.buffer).map_err(|e| las_error(&self.path, e))?;
-        Ok(&self.buffer)
+        self.next_records(max)
     }
 }
 
@@ -390,6 +432,9 @@ pub struct LasWriter {
     /// Encoded output records not yet handed to the `las` writer.
     buffer: Vec<u8>,
     buffered: usize,
+    /// Records per hand-over: [`LAZ_BATCH_POINTS`] when compressing, so the
+    /// parallel compressor gets whole chunks to share out, else [`CHUNK_POINTS`].
+    batch: usize,
     written: u64,
 }
 
@@ -473,6 +518,7 @@ impl LasWriter {
         let header = builder.into_header().map_err(|e| las_error(path, e))?;
         let mut format = *header.point_format();
         format.is_compressed = false;
+        let batch = if compress { LAZ_BATCH_POINTS } else { CHUNK_POINTS };
         let tmp = crate::io::temp_path(path);
         let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
         let discard = Arc::new(AtomicBool::new(false));
@@ -495,8 +541,9 @@ impl LasWriter {
             output_extra,
             base_len: record_len - output_extra,
             slots,
-            buffer: Vec::with_capacity(CHUNK_POINTS * record_len),
+            buffer: Vec::with_capacity(batch * record_len),
             buffered: 0,
+            batch,
             written: 0,
         })
     }
@@ -615,7 +662,7 @@ impl LasWriter {
     fn record_done(&mut self) -> Result<()> {
         self.written += 1;
         self.buffered += 1;
-        if self.buffered >= CHUNK_POINTS {
+        if self.buffered >= self.batch {
             self.flush()?;
         }
         Ok(())
@@ -627,7 +674,7 @@ impl LasWriter {
         if self.buffered == 0 {
             return Ok(());
         }
-        let bytes = std::mem::replace(&mut self.buffer, Vec::with_capacity(CHUNK_POINTS * (self.base_len + self.output_extra)));
+        let bytes = std::mem::replace(&mut self.buffer, Vec::with_capacity(self.batch * (self.base_len + self.output_extra)));
         self.buffered = 0;
         let result = las::PointDataBuilder::new()
             .with_format(self.format)
