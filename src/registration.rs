@@ -58,8 +58,11 @@
 //! the principal axes); then residuals, RMS, σ0 and the singular values as
 //! the spread of the points along those axes, `σ_k² = Σ ŵ_i (ΔJ_i · a_k)²`
 //! (exact for the point matrix, which the scatter's own eigenvalues, squared
-//! quantities, are not below ~1e-8 σ1). [`register`] adds ids, residual
-//! vectors and the median-based blunder warnings.
+//! quantities, are not below ~1e-8 σ1). The rotation `V Uᵀ` of eq. 7 is the
+//! orthogonal factor of `Hᵀ`'s polar decomposition, computed by a few 3×3
+//! Newton steps; only a reflection (`det H < 0`) or an ill-conditioned `H`
+//! (coplanar or near-collinear pairs) takes the SVD of eq. 6. [`register`]
+//! adds ids, residual vectors and the median-based blunder warnings.
 
 mod icp;
 mod robust;
@@ -935,7 +938,8 @@ fn non_finite_pair(src: &[Point3], dst: &[Point3]) -> Error {
 /// the iteration — or when it does not settle: the SVD decides those.
 fn polar_rotation(h: &Matrix3) -> Option<Matrix3> {
     let size = h.norm() / 3f64.sqrt();
-    if !(h.determinant() > 1e-6 * size.powi(3)) {
+    let det = h.determinant();
+    if det.is_nan() || det <= 1e-6 * size.powi(3) {
         return None;
     }
     let mut x = h.transpose() / size;
@@ -1165,6 +1169,46 @@ mod tests {
         }
         let err = register(&pairs, &RegistrationOptions::default()).unwrap_err();
         assert!(matches!(err, Error::Degenerate(ref m) if m.contains("BIM points")), "{err}");
+    }
+
+    #[test]
+    fn arrays_fit_recovers_the_transform_and_names_bad_pairs_by_index() {
+        let t = Transform { rotation: rot(Vector3::new(0.3, -1.0, 0.5), 2.0), translation: Vector3::new(7.0, 8.0, -9.0), scale: 1.0 };
+        let scan = tetra();
+        let bim: Vec<Point3> = scan.iter().map(|p| t.apply(p)).collect();
+        let opts = RegistrationOptions::default();
+        let fit = register_points(&scan, &bim, None, &opts).unwrap();
+        assert!((fit.transform.rotation - t.rotation).abs().max() < 1e-12);
+        assert!((fit.transform.translation - t.translation).abs().max() < 1e-11);
+        assert_eq!((fit.residual_norms.len(), fit.dof), (5, 9));
+        assert!(fit.residual_norms.iter().all(|&r| r < 1e-11));
+        let mut bad = bim.clone();
+        bad[2].y = Real::NAN;
+        let err = register_points(&scan, &bad, None, &opts).unwrap_err().to_string();
+        assert!(err.contains("bim coordinates of pair '2'"), "{err}");
+        let err = register_points(&scan, &bim, Some(&[1.0, 1.0, 0.0, 1.0, 1.0]), &opts).unwrap_err().to_string();
+        assert!(err.contains("weight of pair '2'"), "{err}");
+        assert!(register_points(&scan, &bim[..4], None, &opts).unwrap_err().to_string().contains("same length"));
+    }
+
+    #[test]
+    fn polar_factor_is_the_svd_rotation() {
+        let h = Matrix3::new(3.0, 0.2, -0.5, 0.1, 2.0, 0.3, 0.4, -0.2, 1.0);
+        let svd = SVD::new(h, true, true);
+        let want = svd.v_t.unwrap().transpose() * svd.u.unwrap().transpose();
+        assert!((polar_rotation(&h).unwrap() - want).abs().max() < 1e-12);
+        // det H < 0: the polar factor is a reflection, left to the SVD.
+        assert!(polar_rotation(&-h).is_none());
+    }
+
+    #[test]
+    fn closed_form_eigenvalues_match_the_iterative_ones() {
+        let a = Matrix3::new(4.0, 1.0, -2.0, 1.0, 3.0, 0.5, -2.0, 0.5, 1.0);
+        let mut want: Vec<Real> = a.symmetric_eigenvalues().iter().copied().collect();
+        want.sort_by(|x, y| y.total_cmp(x));
+        let got = symmetric_eigenvalues(&a);
+        assert!((0..3).all(|k| (got[k] - want[k]).abs() < 1e-12), "{got:?} vs {want:?}");
+        assert_eq!(symmetric_eigenvalues(&(Matrix3::identity() * 2.0)), [2.0; 3]);
     }
 
     #[test]
