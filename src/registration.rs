@@ -51,6 +51,18 @@
 //!
 //! All arithmetic is `f64`; centroids are accumulated relative to the first
 //! pair so georeferenced coordinates (x ≈ 500 000 m) lose no precision.
+//!
+//! **Cost.** Three passes over the pairs and no allocation but the residuals
+//! ([`register_points`]): centroids; `H` with the 3×3 scatter matrices of both
+//! point sets (their eigenvalues decide the refusals, their eigenvectors are
+//! the principal axes); then residuals, RMS, σ0 and the singular values as
+//! the spread of the points along those axes, `σ_k² = Σ ŵ_i (ΔJ_i · a_k)²`
+//! (exact for the point matrix, which the scatter's own eigenvalues, squared
+//! quantities, are not below ~1e-8 σ1). The rotation `V Uᵀ` of eq. 7 is the
+//! orthogonal factor of `Hᵀ`'s polar decomposition, computed by a few 3×3
+//! Newton steps; only a reflection (`det H < 0`) or an ill-conditioned `H`
+//! (coplanar or near-collinear pairs) takes the SVD of eq. 6. [`register`]
+//! adds ids, residual vectors and the median-based blunder warnings.
 
 mod icp;
 mod robust;
@@ -62,7 +74,7 @@ pub use surface::{MeshSurface, SurfacePoint};
 
 use crate::math::{Iso3, Matrix3, Matrix4, Point3, Real, Vector3};
 use crate::{Error, Result};
-use nalgebra::{DMatrix, Rotation3, Translation3, UnitQuaternion, SVD};
+use nalgebra::{Rotation3, Translation3, UnitQuaternion, SVD};
 use std::collections::HashMap;
 
 /// Median of the norm of a 3D standard normal vector: `sqrt(χ²₃ median)`
@@ -419,16 +431,199 @@ pub struct Registration {
     pub warnings: Vec<String>,
 }
 
-/// The bare closed-form solution on a set of points.
+/// The bare closed-form solution on a set of points, with what the residual
+/// pass needs.
 #[derive(Debug, Clone, Copy)]
 struct Solution {
     transform: Transform,
     det: Real,
     reflection_corrected: bool,
-    source_centroid: Point3,
+    /// The first scan point: centroids are accumulated about it.
+    source_origin: Point3,
+    /// Weighted scan centroid minus `source_origin`.
+    source_offset: Vector3,
     target_centroid: Point3,
-    singular_values: [Real; 3],
-    principal_axis: Vector3,
+    /// `n / Σw`: a pair's normalised weight is `ŵ_i = w_i · this`.
+    weight_scale: Real,
+    /// Principal axes of the centred scan points (columns, by descending
+    /// eigenvalue of their scatter matrix).
+    axes: Matrix3,
+}
+
+impl Solution {
+    fn source_centroid(&self) -> Point3 {
+        self.source_origin + self.source_offset
+    }
+}
+
+/// The closed-form fit of pairs given as arrays, with its quality report:
+/// what [`register`] computes, for callers whose pairs have no names (the C
+/// ABI: pair `i` is index `i`). It leaves out what needs the median residual:
+/// [`register`] adds a warning for each residual above
+/// [`RegistrationOptions::outlier`]'s threshold; here every field is as in
+/// [`Registration`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fit {
+    /// Scan→BIM transform.
+    pub transform: Transform,
+    /// `det R` of the final rotation (+1 up to rounding).
+    pub det: Real,
+    /// True if `V Uᵀ` was a reflection and the correction `D` changed it.
+    pub reflection_corrected: bool,
+    /// `|s R J_i + t − K_i|` of every pair, in input order, metres.
+    pub residual_norms: Vec<Real>,
+    /// RMS of the residual norms, metres.
+    pub rms: Real,
+    /// Largest residual norm, metres.
+    pub max_residual: Real,
+    /// A-posteriori σ of unit weight, metres per axis: `sqrt(Σ ŵ|r|² / dof)`.
+    pub sigma0: Real,
+    /// Degrees of freedom: `3n − 6`, or `3n − 7` with scale.
+    pub dof: usize,
+    /// Weighted centroid of the scan points (`J_s`).
+    pub source_centroid: Point3,
+    /// Weighted centroid of the BIM points (`K_s`).
+    pub target_centroid: Point3,
+    /// `σ1 ≥ σ2 ≥ σ3` of the centred, weighted scan points, metres.
+    pub singular_values: [Real; 3],
+    /// Geometry verdict.
+    pub conditioning: Conditioning,
+    /// Warnings about the geometry (weak roll, reflection, only 3 pairs).
+    pub warnings: Vec<String>,
+}
+
+/// Computes the scan→BIM transform of pairs `scan[i]` ↔ `bim[i]` (weights
+/// `weights[i]`, all 1 when `None`) and its quality report, in three passes
+/// over the arrays and one allocation (the residual norms): the closed form of
+/// the module docs, with centroids and second moments accumulated in two
+/// passes, the spread of the points from the 3×3 scatter matrices instead of
+/// an SVD of the `n × 3` point matrix, and residuals, RMS, σ0 and the spread
+/// along the principal axes in the third pass.
+///
+/// ```
+/// use tunnelscan::registration::{register_points, RegistrationOptions};
+/// use tunnelscan::math::Point3;
+/// let scan = [Point3::new(0.0, 0.0, 0.0), Point3::new(100.0, 0.0, 0.0), Point3::new(50.0, 4.0, 6.0)];
+/// let bim: Vec<Point3> = scan.iter().map(|p| Point3::new(p.x + 10.0, p.y - 5.0, p.z + 1.0)).collect();
+/// let fit = register_points(&scan, &bim, None, &RegistrationOptions::default()).unwrap();
+/// assert!((fit.transform.translation.x - 10.0).abs() < 1e-9);
+/// assert!(fit.rms < 1e-9 && fit.residual_norms.len() == 3);
+/// ```
+///
+/// # Errors
+/// As [`register`], with pairs named by their 0-based index (`pair '2'`),
+/// and [`Error::InvalidParameter`] when the arrays differ in length.
+pub fn register_points(scan: &[Point3], bim: &[Point3], weights: Option<&[Real]>, options: &RegistrationOptions) -> Result<Fit> {
+    options.validate()?;
+    if scan.len() < 3 {
+        return Err(Error::invalid(
+            "number of pairs",
+            scan.len(),
+            "at least 3 non-collinear control pairs are needed to fix a rotation and a translation",
+        ));
+    }
+    if bim.len() != scan.len() || weights.is_some_and(|w| w.len() != scan.len()) {
+        return Err(Error::invalid(
+            "pair arrays",
+            format!("{} scan, {} bim, {} weights", scan.len(), bim.len(), weights.map_or(scan.len(), <[Real]>::len)),
+            "must have the same length",
+        ));
+    }
+    match weights {
+        None => fit(scan, bim, |_| 1.0, options),
+        Some(w) => {
+            if let Some(i) = w.iter().position(|w| !(w.is_finite() && *w > 0.0)) {
+                return Err(Error::invalid(format!("weight of pair '{i}'"), w[i], "must be finite and > 0"));
+            }
+            fit(scan, bim, |i| w[i], options)
+        }
+    }
+}
+
+/// [`register_points`] on checked arrays: the solution, then one pass for the
+/// residuals and the spread along the principal axes.
+fn fit(src: &[Point3], dst: &[Point3], weight: impl Fn(usize) -> Real, options: &RegistrationOptions) -> Result<Fit> {
+    let sol = solve(src, dst, &weight, options, options.collinear_tolerance)?;
+    let n = src.len();
+    let t = sol.transform;
+    let (s_r, axes_t) = (t.rotation * t.scale, sol.axes.transpose());
+    let centroid_offset = sol.source_origin.coords + sol.source_offset;
+    let mut residual_norms = Vec::with_capacity(n);
+    let (mut sum_sq, mut weighted_sq, mut max_residual) = (0.0, 0.0, 0.0);
+    let mut spread = Vector3::zeros();
+    // Sums of w_i terms, scaled to ŵ_i at the end.
+    for i in 0..n {
+        let w = weight(i);
+        let sq = (s_r * src[i].coords + t.translation - dst[i].coords).norm_squared();
+        let norm = sq.sqrt();
+        residual_norms.push(norm);
+        sum_sq += sq;
+        weighted_sq += w * sq;
+        max_residual = Real::max(max_residual, norm);
+        // σ_k² = Σ ŵ (ΔJ · a_k)², with a_k the scatter matrix's eigenvectors:
+        // exact singular values of the point matrix, free of the squaring
+        // that limits eigenvalues of the scatter matrix to ~1e-8 σ1.
+        let along = axes_t * (src[i].coords - centroid_offset);
+        spread += along.component_mul(&along) * w;
+    }
+    weighted_sq *= sol.weight_scale;
+    spread *= sol.weight_scale;
+    let mut order = [(spread[0].sqrt(), 0), (spread[1].sqrt(), 1), (spread[2].sqrt(), 2)];
+    order.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let singular_values = order.map(|(s, _)| s);
+    let axis: Vector3 = sol.axes.column(order[0].1).into_owned();
+    // A deterministic sign: the largest component positive.
+    let principal_axis = if axis[axis.iamax()] < 0.0 { -axis } else { axis };
+    let dof = 3 * n - if options.estimate_scale { 7 } else { 6 };
+    let sigma0 = (weighted_sq / dof as Real).sqrt();
+    let [s1, s2, s3] = singular_values;
+    let ratio = s2 / s1;
+    let perpendicular_spread = ((s2 * s2 + s3 * s3) / n as Real).sqrt();
+    let roll_info = (s2 * s2 + s3 * s3).sqrt();
+    let roll_std_dev = if roll_info > 0.0 { sigma0 / roll_info } else { Real::INFINITY };
+    let mut warnings = Vec::new();
+    let weak = ratio < options.weak_roll_ratio
+        || (ratio < options.elongation_ratio && perpendicular_spread < options.weak_roll_spread);
+    if weak {
+        let a = principal_axis;
+        warnings.push(format!(
+            "roll about the principal axis ({:.3}, {:.3}, {:.3}) is weakly determined: σ2/σ1 = {:.2e} \
+             (warn below {:.0e}), RMS spread off the axis {:.3} m (warn below {:.2} m), roll σ ≈ {:.2e} rad; \
+             add pairs on the walls or vault, away from the axis",
+            a.x, a.y, a.z, ratio, options.weak_roll_ratio, perpendicular_spread, options.weak_roll_spread, roll_std_dev
+        ));
+    }
+    if sol.reflection_corrected {
+        warnings.push(
+            "the unconstrained SVD solution V·Uᵀ was a reflection (det −1); the best proper rotation was used \
+             instead (pairs nearly coplanar or inconsistent)"
+                .to_string(),
+        );
+    }
+    if n == 3 {
+        warnings.push("only 3 pairs: σ0 rests on 3 degrees of freedom and no blunder can be detected".to_string());
+    }
+    Ok(Fit {
+        transform: t,
+        det: sol.det,
+        reflection_corrected: sol.reflection_corrected,
+        residual_norms,
+        rms: (sum_sq / n as Real).sqrt(),
+        max_residual,
+        sigma0,
+        dof,
+        source_centroid: sol.source_centroid(),
+        target_centroid: sol.target_centroid,
+        singular_values,
+        conditioning: Conditioning {
+            verdict: if weak { Verdict::WeakRoll } else { Verdict::Good },
+            principal_axis,
+            ratio,
+            perpendicular_spread,
+            roll_std_dev,
+        },
+        warnings,
+    })
 }
 
 /// Computes the scan→BIM transform from control pairs by weighted SVD (paper
@@ -506,71 +701,30 @@ fn report(pairs: &[ControlPair], used: &[bool], options: &RegistrationOptions) -
         dst.push(p.bim);
         w.push(p.weight);
     }
-    let sol = solve(&src, &dst, &w, options, options.collinear_tolerance)?;
-    let n = src.len();
-    let mean_w = w.iter().sum::<Real>() / n as Real;
-    let residuals: Vec<PairResidual> = pairs
+    let fit = fit(&src, &dst, |i| w[i], options)?;
+    let residuals = pairs
         .iter()
         .zip(used)
         .map(|(p, &inlier)| {
-            let r = sol.transform.apply(&p.scan) - p.bim;
+            let r = fit.transform.apply(&p.scan) - p.bim;
             PairResidual { id: p.id.clone(), residual: r, norm: r.norm(), inlier }
         })
         .collect();
-    let used_res = || residuals.iter().zip(pairs).filter(|(r, _)| r.inlier);
-    let sum_sq: Real = used_res().map(|(r, _)| r.norm * r.norm).sum();
-    let weighted_sq: Real = used_res().map(|(r, p)| p.weight / mean_w * r.norm * r.norm).sum();
-    let max_residual = used_res().map(|(r, _)| r.norm).fold(0.0, Real::max);
-    let dof = 3 * n - if options.estimate_scale { 7 } else { 6 };
-    let sigma0 = (weighted_sq / dof as Real).sqrt();
-    let [s1, s2, s3] = sol.singular_values;
-    let ratio = s2 / s1;
-    let perpendicular_spread = ((s2 * s2 + s3 * s3) / n as Real).sqrt();
-    let roll_info = (s2 * s2 + s3 * s3).sqrt();
-    let roll_std_dev = if roll_info > 0.0 { sigma0 / roll_info } else { Real::INFINITY };
-    let mut warnings = Vec::new();
-    let weak = ratio < options.weak_roll_ratio
-        || (ratio < options.elongation_ratio && perpendicular_spread < options.weak_roll_spread);
-    if weak {
-        let a = sol.principal_axis;
-        warnings.push(format!(
-            "roll about the principal axis ({:.3}, {:.3}, {:.3}) is weakly determined: σ2/σ1 = {:.2e} \
-             (warn below {:.0e}), RMS spread off the axis {:.3} m (warn below {:.2} m), roll σ ≈ {:.2e} rad; \
-             add pairs on the walls or vault, away from the axis",
-            a.x, a.y, a.z, ratio, options.weak_roll_ratio, perpendicular_spread, options.weak_roll_spread, roll_std_dev
-        ));
-    }
-    if sol.reflection_corrected {
-        warnings.push(
-            "the unconstrained SVD solution V·Uᵀ was a reflection (det −1); the best proper rotation was used \
-             instead (pairs nearly coplanar or inconsistent)"
-                .to_string(),
-        );
-    }
-    if n == 3 {
-        warnings.push("only 3 pairs: σ0 rests on 3 degrees of freedom and no blunder can be detected".to_string());
-    }
     Ok(Registration {
-        transform: sol.transform,
-        det: sol.det,
-        reflection_corrected: sol.reflection_corrected,
+        transform: fit.transform,
+        det: fit.det,
+        reflection_corrected: fit.reflection_corrected,
         residuals,
-        rms: (sum_sq / n as Real).sqrt(),
-        max_residual,
-        sigma0,
-        dof,
-        source_centroid: sol.source_centroid,
-        target_centroid: sol.target_centroid,
-        singular_values: sol.singular_values,
-        conditioning: Conditioning {
-            verdict: if weak { Verdict::WeakRoll } else { Verdict::Good },
-            principal_axis: sol.principal_axis,
-            ratio,
-            perpendicular_spread,
-            roll_std_dev,
-        },
+        rms: fit.rms,
+        max_residual: fit.max_residual,
+        sigma0: fit.sigma0,
+        dof: fit.dof,
+        source_centroid: fit.source_centroid,
+        target_centroid: fit.target_centroid,
+        singular_values: fit.singular_values,
+        conditioning: fit.conditioning,
         rejected: Vec::new(),
-        warnings,
+        warnings: fit.warnings,
     })
 }
 
@@ -604,20 +758,21 @@ fn order_statistic(values: &[Real], k: usize) -> Real {
     *x
 }
 
-/// The weighted closed-form solution (paper eqs. 1–8 with the reflection fix and
-/// optional scale). `collinear_tolerance` is the `σ2/σ1` below which the
-/// points are refused. Inputs are validated by the caller.
 /// Newton steps on SO(3) that maximise `F(R) = tr(R H)` from the SVD's
 /// rotation. nalgebra's 3×3 SVD can lose digits when `H` is nearly rank one
 /// (pairs close to a line, as in long tunnels: 1e-3 rad on pairs 3 cm off a
 /// 100 m line); two steps restore full precision. With `R ← R exp([φ]×)` and
 /// `M = H R`: the gradient is `g = (M₁₂ − M₂₁, M₂₀ − M₀₂, M₀₁ − M₁₀)` and the
 /// Hessian `sym(M) − tr(M) I`, so `φ = (tr(M) I − sym(M))⁻¹ g`. A step that
-/// does not raise `F` is not taken.
+/// does not raise `F` is not taken, nor one from a gradient at rounding level.
 fn polish_rotation(mut rotation: Matrix3, h: &Matrix3) -> Matrix3 {
     for _ in 0..2 {
         let m = h * rotation;
         let g = Vector3::new(m[(1, 2)] - m[(2, 1)], m[(2, 0)] - m[(0, 2)], m[(0, 1)] - m[(1, 0)]);
+        // At the optimum to rounding already (the polar factor usually is).
+        if g.norm() <= Real::EPSILON * m.norm() {
+            break;
+        }
         let hessian = Matrix3::identity() * m.trace() - (m + m.transpose()) * 0.5;
         let Some(phi) = hessian.lu().solve(&g) else { break };
         if !crate::math::all_finite(phi.as_slice()) {
@@ -632,66 +787,110 @@ fn polish_rotation(mut rotation: Matrix3, h: &Matrix3) -> Matrix3 {
     rotation
 }
 
+/// The weighted closed-form solution (paper eqs. 1–8 with the reflection fix and
+/// optional scale) of pairs `src[i]` ↔ `dst[i]` with weights `weight(i)`.
+/// `collinear_tolerance` is the `σ2/σ1` below which the points are refused.
+/// Counts and weights are checked by the caller; coordinates here.
 fn solve(
     src: &[Point3],
     dst: &[Point3],
-    w: &[Real],
+    weight: impl Fn(usize) -> Real,
     options: &RegistrationOptions,
     collinear_tolerance: Real,
 ) -> Result<Solution> {
     let n = src.len();
-    let mean_w = w.iter().sum::<Real>() / n as Real;
     // Eqs. 1–2 (weighted), accumulated about the first pair for precision.
     let (o_s, o_d) = (src[0], dst[0]);
-    let mut js = Vector3::zeros();
-    let mut ks = Vector3::zeros();
+    let (mut sum_w, mut js, mut ks) = (0.0, Vector3::zeros(), Vector3::zeros());
     for i in 0..n {
-        let wi = w[i] / mean_w;
-        js += (src[i] - o_s) * wi;
-        ks += (dst[i] - o_d) * wi;
+        let w = weight(i);
+        sum_w += w;
+        js += (src[i] - o_s) * w;
+        ks += (dst[i] - o_d) * w;
     }
-    js /= n as Real;
-    ks /= n as Real;
-    // Eqs. 3–5: demeaned points, cross-covariance H = Σ ŵ ΔJ ΔKᵀ, and the
-    // rows sqrt(ŵ) ΔJᵀ / sqrt(ŵ) ΔKᵀ for the conditioning SVDs.
-    let mut h = Matrix3::zeros();
-    let mut sum_sq_src = 0.0;
-    let mut xs = DMatrix::<Real>::zeros(n, 3);
-    let mut xd = DMatrix::<Real>::zeros(n, 3);
+    // A non-finite coordinate makes its sum non-finite.
+    if !(crate::math::all_finite(js.as_slice()) && crate::math::all_finite(ks.as_slice())) {
+        return Err(non_finite_pair(src, dst));
+    }
+    js /= sum_w;
+    ks /= sum_w;
+    let weight_scale = n as Real / sum_w;
+    // Eqs. 3–5: demeaned points and H = Σ ŵ ΔJ ΔKᵀ, with the scatter
+    // matrices Σ ŵ ΔJ ΔJᵀ and Σ ŵ ΔK ΔKᵀ (upper triangles), whose eigenvalues
+    // are the squared singular values of the rows sqrt(ŵ) ΔJᵀ (resp. ΔKᵀ).
+    // Sums of w_i terms, scaled to ŵ_i once at the end.
+    let (mut hs, mut ss, mut sd) = ([0.0; 9], [0.0; 6], [0.0; 6]);
     for i in 0..n {
-        let wi = w[i] / mean_w;
-        let dj = src[i] - o_s - js;
-        let dk = dst[i] - o_d - ks;
-        h += dj * dk.transpose() * wi;
-        sum_sq_src += wi * dj.norm_squared();
-        let sw = wi.sqrt();
-        for c in 0..3 {
-            xs[(i, c)] = sw * dj[c];
-            xd[(i, c)] = sw * dk[c];
-        }
+        let w = weight(i);
+        let a = src[i] - o_s - js;
+        let b = dst[i] - o_d - ks;
+        let (a0, a1, a2) = (a.x * w, a.y * w, a.z * w);
+        let (b0, b1, b2) = (b.x * w, b.y * w, b.z * w);
+        hs[0] += a0 * b.x;
+        hs[1] += a0 * b.y;
+        hs[2] += a0 * b.z;
+        hs[3] += a1 * b.x;
+        hs[4] += a1 * b.y;
+        hs[5] += a1 * b.z;
+        hs[6] += a2 * b.x;
+        hs[7] += a2 * b.y;
+        hs[8] += a2 * b.z;
+        ss[0] += a0 * a.x;
+        ss[1] += a0 * a.y;
+        ss[2] += a0 * a.z;
+        ss[3] += a1 * a.y;
+        ss[4] += a1 * a.z;
+        ss[5] += a2 * a.z;
+        sd[0] += b0 * b.x;
+        sd[1] += b0 * b.y;
+        sd[2] += b0 * b.z;
+        sd[3] += b1 * b.y;
+        sd[4] += b1 * b.z;
+        sd[5] += b2 * b.z;
     }
-    let magnitude = |pts: &[Point3]| pts.iter().map(|p| p.coords.amax()).fold(0.0, Real::max);
-    let (singular_values, principal_axis) = spread(xs, magnitude(src), options, "scan", collinear_tolerance)?;
-    spread(xd, magnitude(dst), options, "BIM", collinear_tolerance)?;
-    // Eq. 6.
-    let svd = SVD::try_new(h, true, true, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
-        Error::NoConvergence {
-            what: "SVD of the 3×3 cross-covariance H".to_string(),
-            iterations: options.svd_max_iterations,
-        }
-    })?;
-    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
-        return Err(Error::Degenerate("SVD returned no singular vectors".to_string()));
+    let h = Matrix3::from_row_slice(&hs) * weight_scale;
+    let symmetric = |m: [Real; 6]| Matrix3::new(m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]) * weight_scale;
+    let (scatter_s, scatter_d) = (symmetric(ss), symmetric(sd));
+    // Rounding noise of coordinates of the size of the centroid plus the RMS
+    // spread about it: spreads below it count as coincident points.
+    let noise = |centroid: Point3, scatter: &Matrix3| {
+        let magnitude = centroid.coords.amax() + (scatter.trace() / n as Real).sqrt();
+        1e-14 * (1.0 + magnitude) * (n as Real).sqrt()
     };
-    let v = v_t.transpose();
-    // Eq. 7 with D = diag(1, 1, sign det(V Uᵀ)); the singular values are in
-    // descending order, so D flips the least significant direction.
-    let d = if (v * u.transpose()).determinant() < 0.0 { -1.0 } else { 1.0 };
-    let dm = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d));
-    let rotation = polish_rotation(v * dm * u.transpose(), &h);
+    let eigen = nalgebra::SymmetricEigen::try_new(scatter_s, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
+        Error::NoConvergence { what: "eigenvalues of the centred scan points' scatter".to_string(), iterations: options.svd_max_iterations }
+    })?;
+    let mut order = [0, 1, 2];
+    order.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]));
+    let (source_centroid, target_centroid) = (o_s + js, o_d + ks);
+    check_spread(order.map(|k| eigen.eigenvalues[k]), noise(source_centroid, &scatter_s), "scan", collinear_tolerance)?;
+    let axes = Matrix3::from_columns(&order.map(|k| eigen.eigenvectors.column(k).into_owned()));
+    check_spread(symmetric_eigenvalues(&scatter_d), noise(target_centroid, &scatter_d), "BIM", collinear_tolerance)?;
+    // Eqs. 6–7: R = V Uᵀ, the polar factor of Hᵀ when det H is clearly
+    // positive, else from the SVD with D = diag(1, 1, sign det(V Uᵀ)) (the
+    // singular values are in descending order, so D flips the least
+    // significant direction).
+    let (rotation, d) = match polar_rotation(&h) {
+        Some(r) => (r, 1.0),
+        None => {
+            let svd = SVD::try_new(h, true, true, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
+                Error::NoConvergence {
+                    what: "SVD of the 3×3 cross-covariance H".to_string(),
+                    iterations: options.svd_max_iterations,
+                }
+            })?;
+            let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+                return Err(Error::Degenerate("SVD returned no singular vectors".to_string()));
+            };
+            let v = v_t.transpose();
+            let d = if (v * u.transpose()).determinant() < 0.0 { -1.0 } else { 1.0 };
+            (v * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * u.transpose(), d)
+        }
+    };
+    let rotation = polish_rotation(rotation, &h);
     let scale = if options.estimate_scale {
         // tr(R H) = σ1 + σ2 + d σ3 at the optimum (Umeyama 1991, eq. 42).
-        let s = (rotation * h).trace() / sum_sq_src;
+        let s = (rotation * h).trace() / scatter_s.trace();
         if !(s.is_finite() && s > 0.0) {
             return Err(Error::Degenerate(format!("estimated scale {s} is not positive")));
         }
@@ -700,37 +899,89 @@ fn solve(
         1.0
     };
     // Eq. 8, t = K_s − s R J_s, with both centroids relative to their origins.
-    let source_centroid = o_s + js;
-    let target_centroid = o_d + ks;
     let translation = target_centroid.coords - rotation * source_centroid.coords * scale;
     Ok(Solution {
         transform: Transform { rotation, translation, scale },
         det: rotation.determinant(),
         reflection_corrected: d < 0.0,
-        source_centroid,
+        source_origin: o_s,
+        source_offset: js,
         target_centroid,
-        singular_values,
-        principal_axis,
+        weight_scale,
+        axes,
     })
 }
 
-/// Singular values (descending) and principal direction of centred, weighted
-/// points (one point per row); refuses coincident or collinear points.
-/// `magnitude` is the largest absolute input coordinate: spreads below the
-/// rounding noise of such coordinates count as coincident points.
-fn spread(
-    x: DMatrix<Real>,
-    magnitude: Real,
-    options: &RegistrationOptions,
-    which: &str,
-    tol: Real,
-) -> Result<([Real; 3], Vector3)> {
-    let noise = 1e-14 * (1.0 + magnitude) * (x.nrows() as Real).sqrt();
-    let svd = SVD::try_new(x, false, true, Real::EPSILON, options.svd_max_iterations).ok_or_else(|| {
-        Error::NoConvergence { what: format!("SVD of the centred {which} points"), iterations: options.svd_max_iterations }
-    })?;
-    let s = &svd.singular_values;
-    let sv = [s[0], s[1], s[2]];
+/// The error naming the first pair with a non-finite coordinate (pairs named
+/// by index: callers with ids check them first).
+fn non_finite_pair(src: &[Point3], dst: &[Point3]) -> Error {
+    let finite = |p: &Point3| crate::math::all_finite(p.coords.as_slice());
+    let bad = (0..src.len())
+        .find_map(|i| [("scan", &src[i]), ("bim", &dst[i])].into_iter().find(|(_, p)| !finite(p)).map(|(w, p)| (i, w, *p)));
+    match bad {
+        Some((i, what, q)) => Error::invalid(
+            format!("{what} coordinates of pair '{i}'"),
+            format!("({}, {}, {})", q.x, q.y, q.z),
+            "must be finite numbers",
+        ),
+        None => Error::invalid("pair coordinates", "finite", "are too large to sum (beyond 1e300)"),
+    }
+}
+
+/// The rotation `R = V Uᵀ` maximising `tr(R H)` as the orthogonal factor of
+/// `Hᵀ`'s polar decomposition (`Hᵀ = V Σ Uᵀ = (V Uᵀ)(U Σ Uᵀ)`), by Higham's
+/// scaled Newton iteration `X ← (γ X + X⁻ᵀ / γ) / 2`, `γ = sqrt(‖X⁻¹‖/‖X‖)`
+/// (Frobenius norms; Higham 1986, "Computing the polar decomposition — with
+/// applications", SIAM J. Sci. Stat. Comput. 7(4):1160–1174): a few 3×3
+/// inverses instead of an SVD. `None` when `det H ≤ 1e-6 (‖H‖/√3)³` — a
+/// reflection (`det H < 0`), coplanar pairs, or `H` too ill-conditioned for
+/// the iteration — or when it does not settle: the SVD decides those.
+fn polar_rotation(h: &Matrix3) -> Option<Matrix3> {
+    let size = h.norm() / 3f64.sqrt();
+    let det = h.determinant();
+    if det.is_nan() || det <= 1e-6 * size.powi(3) {
+        return None;
+    }
+    let mut x = h.transpose() / size;
+    for _ in 0..32 {
+        let inv = x.try_inverse()?;
+        let gamma = (inv.norm() / x.norm()).sqrt();
+        let next = (x * gamma + inv.transpose() / gamma) * 0.5;
+        let change = (next - x).norm();
+        x = next;
+        // Quadratic convergence: after a step of 1e-9 the error is ~1e-18.
+        if change <= 1e-9 {
+            return Some(x);
+        }
+    }
+    None
+}
+
+/// Eigenvalues, descending, of a symmetric 3×3 matrix in closed form: the
+/// trigonometric solution of its characteristic cubic (Smith 1961,
+/// "Eigenvalues of a symmetric 3 × 3 matrix", Comm. ACM 4(4):168), with
+/// absolute error ~ε‖A‖ (enough to compare σ2/σ1 with 1e-3).
+fn symmetric_eigenvalues(a: &Matrix3) -> [Real; 3] {
+    let p1 = a[(0, 1)].powi(2) + a[(0, 2)].powi(2) + a[(1, 2)].powi(2);
+    let q = a.trace() / 3.0;
+    let p2 = (a[(0, 0)] - q).powi(2) + (a[(1, 1)] - q).powi(2) + (a[(2, 2)] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    if p == 0.0 {
+        return [q; 3];
+    }
+    let b = (a - Matrix3::identity() * q) / p;
+    let phi = (b.determinant() / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+    let l1 = q + 2.0 * p * phi.cos();
+    let l3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    [l1, 3.0 * q - l1 - l3, l3]
+}
+
+/// Refuses coincident or collinear points from the eigenvalues (descending)
+/// of their scatter matrix, the squared singular values of the centred,
+/// weighted points. `noise` is the rounding level of the input coordinates:
+/// spreads below it count as coincident points.
+fn check_spread(eigenvalues: [Real; 3], noise: Real, which: &str, tol: Real) -> Result<()> {
+    let sv = eigenvalues.map(|l| l.max(0.0).sqrt());
     if sv[0] <= noise {
         return Err(Error::Degenerate(format!("all {which} points of the pairs coincide: no rotation can be fixed")));
     }
@@ -741,13 +992,7 @@ fn spread(
              the rotation about their line is undetermined; add pairs off that line (walls, vault)"
         )));
     }
-    let axis = svd
-        .v_t
-        .map(|vt| Vector3::new(vt[(0, 0)], vt[(0, 1)], vt[(0, 2)]))
-        .unwrap_or_else(Vector3::x);
-    // A deterministic sign: the largest component positive.
-    let axis = if axis[axis.iamax()] < 0.0 { -axis } else { axis };
-    Ok((sv, axis))
+    Ok(())
 }
 
 #[cfg(test)]
@@ -924,6 +1169,46 @@ mod tests {
         }
         let err = register(&pairs, &RegistrationOptions::default()).unwrap_err();
         assert!(matches!(err, Error::Degenerate(ref m) if m.contains("BIM points")), "{err}");
+    }
+
+    #[test]
+    fn arrays_fit_recovers_the_transform_and_names_bad_pairs_by_index() {
+        let t = Transform { rotation: rot(Vector3::new(0.3, -1.0, 0.5), 2.0), translation: Vector3::new(7.0, 8.0, -9.0), scale: 1.0 };
+        let scan = tetra();
+        let bim: Vec<Point3> = scan.iter().map(|p| t.apply(p)).collect();
+        let opts = RegistrationOptions::default();
+        let fit = register_points(&scan, &bim, None, &opts).unwrap();
+        assert!((fit.transform.rotation - t.rotation).abs().max() < 1e-12);
+        assert!((fit.transform.translation - t.translation).abs().max() < 1e-11);
+        assert_eq!((fit.residual_norms.len(), fit.dof), (5, 9));
+        assert!(fit.residual_norms.iter().all(|&r| r < 1e-11));
+        let mut bad = bim.clone();
+        bad[2].y = Real::NAN;
+        let err = register_points(&scan, &bad, None, &opts).unwrap_err().to_string();
+        assert!(err.contains("bim coordinates of pair '2'"), "{err}");
+        let err = register_points(&scan, &bim, Some(&[1.0, 1.0, 0.0, 1.0, 1.0]), &opts).unwrap_err().to_string();
+        assert!(err.contains("weight of pair '2'"), "{err}");
+        assert!(register_points(&scan, &bim[..4], None, &opts).unwrap_err().to_string().contains("same length"));
+    }
+
+    #[test]
+    fn polar_factor_is_the_svd_rotation() {
+        let h = Matrix3::new(3.0, 0.2, -0.5, 0.1, 2.0, 0.3, 0.4, -0.2, 1.0);
+        let svd = SVD::new(h, true, true);
+        let want = svd.v_t.unwrap().transpose() * svd.u.unwrap().transpose();
+        assert!((polar_rotation(&h).unwrap() - want).abs().max() < 1e-12);
+        // det H < 0: the polar factor is a reflection, left to the SVD.
+        assert!(polar_rotation(&-h).is_none());
+    }
+
+    #[test]
+    fn closed_form_eigenvalues_match_the_iterative_ones() {
+        let a = Matrix3::new(4.0, 1.0, -2.0, 1.0, 3.0, 0.5, -2.0, 0.5, 1.0);
+        let mut want: Vec<Real> = a.symmetric_eigenvalues().iter().copied().collect();
+        want.sort_by(|x, y| y.total_cmp(x));
+        let got = symmetric_eigenvalues(&a);
+        assert!((0..3).all(|k| (got[k] - want[k]).abs() < 1e-12), "{got:?} vs {want:?}");
+        assert_eq!(symmetric_eigenvalues(&(Matrix3::identity() * 2.0)), [2.0; 3]);
     }
 
     #[test]

@@ -182,6 +182,6 @@ fn bad_monitoring_input_names_the_input_and_writes_nothing() {
     let e = run(&["gauge", "--piles", p.to_str().unwrap(), "--scan", "a.las", "--at", "300", "--gauge", g.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(e.contains("gauge.csv") && e.contains("line 4") && e.contains("`x`"), "{e}");
     let e = run(&["gauge", "--piles", p.to_str().unwrap(), "--scan", "a.las", "--at", "500", "--gauge-width", "6", "--gauge-height", "4", "--out", out.to_str().unwrap()]);
-    assert!(e.contains("station 500"), "{e}");
+    assert!(e.contains("station = 500") && e.contains("outside"), "{e}");
     assert!(!out.exists(), "a failed run leaves no output directory");
 }
