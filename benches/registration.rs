@@ -8,7 +8,6 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use nalgebra::{Rotation3, Unit};
 use std::path::PathBuf;
-use tunnelscan::io::las::transform_las;
 use tunnelscan::math::{Point3, Real, Vector3};
 use tunnelscan::mesh::TriMesh;
 use tunnelscan::registration::{
@@ -152,7 +151,8 @@ fn bench_apply(c: &mut Criterion) {
         let out = dir.path().join(output);
         g.throughput(Throughput::Elements(n));
         g.bench_function(format!("{input}_to_{output}"), |b| {
-            b.iter(|| transform_las(black_box(&path), &out, &t).unwrap())
+            let stages = tunnelscan::scan::Stages { transform: Some(&t), ..Default::default() };
+            b.iter(|| tunnelscan::scan::run(black_box(&path), &stages, Some(&out), &|_| ()).unwrap().written)
         });
     }
     g.finish();

@@ -38,7 +38,7 @@
 //! or that is farther than the deviator's maximum distance from it, is
 //! *flagged*: all four values are NaN and it is counted, never an error.
 
-use crate::io::las::{ExtraDimension, LasReader, LasWriter, LasWriterOptions};
+use crate::io::las::{header_bounds, ExtraDimension, LasReader, LasWriter, LasWriterOptions};
 use crate::io::points::{RawLasReader, RawLasWriter, XyzDecoder};
 use crate::math::{Point3, Real};
 use crate::registration::Transform;
@@ -312,14 +312,6 @@ struct BlockOut {
     slabs: Option<SlabBuckets>,
     xyz: Vec<Point3>,
     results: Vec<PointResult>,
-}
-
-/// The header's bounds as points, when they describe a non-empty box.
-fn header_bounds(header: &las::Header) -> Option<(Point3, Point3)> {
-    let b = header.bounds();
-    let lo = Point3::new(b.min.x, b.min.y, b.min.z);
-    let hi = Point3::new(b.max.x, b.max.y, b.max.z);
-    (header.number_of_points() > 0).then_some((lo, hi))
 }
 
 /// The axis-aligned box of the eight transformed corners of `[lo, hi]`.

@@ -8,7 +8,7 @@ use nalgebra::{Rotation3, Unit};
 use support::shared_data;
 use std::path::Path;
 use std::process::Command;
-use tunnelscan::io::las::{transform_las, LasReader};
+use tunnelscan::io::las::LasReader;
 use tunnelscan::math::{Point3, Real, Vector3};
 use tunnelscan::registration::Transform;
 
@@ -19,6 +19,23 @@ use tunnelscan::registration::Transform;
 /// scale is the input's or 0.1 mm, whichever is finer; the header keeps its
 /// identity and VLRs (the WKT bit aside, which LAS 1.4 requires with point
 /// formats 6–10), and its bounds enclose the points.
+
+/// What applying a transform wrote: points, output scale and offset.
+#[derive(Debug)]
+struct Applied {
+    points: u64,
+    scale: [Real; 3],
+    offset: [Real; 3],
+}
+
+/// `register --apply`: the scan pass with a transform stage only.
+fn transform_las(input: &Path, output: &Path, t: &Transform) -> tunnelscan::Result<Applied> {
+    let stages = tunnelscan::scan::Stages { transform: Some(t), ..Default::default() };
+    let s = tunnelscan::scan::run(input, &stages, Some(output), &|_| ())?;
+    let o = s.output_transforms.expect("an output was written");
+    Ok(Applied { points: s.written, scale: [o.x.scale, o.y.scale, o.z.scale], offset: [o.x.offset, o.y.offset, o.z.offset] })
+}
+
 const LASPY_CHECK: &str = r#"
 import sys, json
 import numpy as np

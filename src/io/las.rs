@@ -1,10 +1,10 @@
 //! LAS/LAZ point clouds through the `las` crate (0.11): a streaming reader, a
-//! writer that never leaves a partial file, `f64` extra-bytes dimensions, and
-//! [`transform_las`], which applies the scan→BIM transform of paper §3.1
-//! (eq. 8 and the rotation of eq. 7) to every point.
+//! writer that never leaves a partial file, and `f64` extra-bytes dimensions.
+//! The scan→BIM transform of paper §3.1 (eq. 8 and the rotation of eq. 7) is
+//! applied to every point by the scan pass ([`crate::scan`]) through them.
 //!
 //! # What is preserved
-//! [`transform_las`] copies every point record byte for byte (intensity,
+//! The scan pass copies every point record byte for byte (intensity,
 //! returns, classification and all flags, scan angle, user data, point source
 //! id, GPS time, colour, NIR, waveform packet, extra bytes) and rewrites only
 //! its `X, Y, Z` integers; it works on the raw records because the `las`
@@ -46,7 +46,6 @@
 //! the offsets of the new fields stay right.
 
 use crate::math::{Point3, Real};
-use crate::registration::Transform;
 use crate::{Error, Result};
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
@@ -54,7 +53,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// Points per chunk read by [`transform_las`] and [`read_xyz`].
+/// Points per chunk the writer buffers (and the reader's default request).
 pub const CHUNK_POINTS: usize = 65_536;
 /// Points decompressed (LAZ in) or compressed (LAZ out) per batch: about ten
 /// LASzip chunks of the usual 50 000 points, which the `laz` crate's parallel
@@ -177,33 +176,6 @@ impl LasReader {
 fn quantize(v: Real, t: &las::Transform) -> Option<i32> {
     let n = ((v - t.offset) / t.scale).round();
     (n.is_finite() && n.abs() < Real::from(i32::MAX)).then_some(n as i32)
-}
-
-/// Reads the `x, y, z` of a LAS/LAZ file, keeping every `k`-th point so that at
-/// most `max_points` are returned (`k = ⌈N / max_points⌉`), streaming.
-///
-/// # Errors
-/// As [`LasReader::open`] and [`LasReader::read_chunk`];
-/// [`Error::InvalidParameter`] if `max_points` is 0.
-pub fn read_xyz(path: &Path, max_points: usize) -> Result<Vec<Point3>> {
-    if max_points == 0 {
-        return Err(Error::invalid("max_points", 0, "must be ≥ 1"));
-    }
-    let mut reader = LasReader::open(path)?;
-    let total = reader.header().number_of_points();
-    let stride = total.div_ceil(max_points as u64).max(1);
-    let mut out = Vec::with_capacity(total.min(max_points as u64) as usize);
-    let mut chunk = Vec::new();
-    let mut index = 0u64;
-    while reader.read_chunk(CHUNK_POINTS, &mut chunk)? > 0 {
-        for p in &chunk {
-            if index % stride == 0 {
-                out.push(Point3::new(p.x, p.y, p.z));
-            }
-            index += 1;
-        }
-    }
-    Ok(out)
 }
 
 /// One described extra-bytes field of a point record.
@@ -748,84 +720,11 @@ fn unrepresentable(axis: &str, index: u64, v: Real, t: &las::Transform) -> Error
 }
 
 /// The header's bounds as points, when they describe a non-empty box.
-fn header_bounds(header: &las::Header) -> Option<(Point3, Point3)> {
+pub fn header_bounds(header: &las::Header) -> Option<(Point3, Point3)> {
     let b = header.bounds();
     let lo = Point3::new(b.min.x, b.min.y, b.min.z);
     let hi = Point3::new(b.max.x, b.max.y, b.max.z);
     (header.number_of_points() > 0).then_some((lo, hi))
-}
-
-/// What [`transform_las`] wrote.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LasSummary {
-    /// Points written.
-    pub points: u64,
-    /// Output scale per axis.
-    pub scale: [Real; 3],
-    /// Output offset per axis.
-    pub offset: [Real; 3],
-}
-
-/// Applies `transform` (`x' = s R x + t`) to every point of `input` and writes
-/// `output` (LAZ if it ends in `.laz`), streaming in chunks and preserving every
-/// attribute (module docs): the point records are copied byte for byte and
-/// only their `X, Y, Z` integers are rewritten. Offsets are placed near the
-/// transformed header bounds.
-///
-/// # Errors
-/// [`Error::InvalidParameter`] for a non-finite transform, a non-positive
-/// scale, or `output` naming the input file; otherwise as [`LasReader`] and
-/// [`LasWriter`]. On error `output` is left as it was.
-pub fn transform_las(input: &Path, output: &Path, transform: &Transform) -> Result<LasSummary> {
-    let finite = crate::math::all_finite(transform.rotation.as_slice())
-        && crate::math::all_finite(transform.translation.as_slice())
-        && transform.scale.is_finite();
-    if !finite || transform.scale <= 0.0 {
-        return Err(Error::invalid("transform", format!("{:?}", transform.to_pdal_matrix()), "must be finite with scale > 0"));
-    }
-    if same_file(input, output) {
-        return Err(Error::invalid("output", output.display(), "is the input file; write to a new file"));
-    }
-    let mut reader = LasReader::open(input)?;
-    let bounds = header_bounds(reader.header()).map(|(lo, hi)| {
-        let mut out = (Point3::from([Real::INFINITY; 3]), Point3::from([Real::NEG_INFINITY; 3]));
-        for k in 0..8 {
-            let c = Point3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            );
-            let p = transform.apply(&c);
-            out = (out.0.inf(&p), out.1.sup(&p));
-        }
-        out
-    });
-    let options = LasWriterOptions { bounds, ..Default::default() };
-    let input_t = *reader.header().transforms();
-    let mut writer = LasWriter::create(output, reader.header(), &options)?;
-    let t = *writer.transforms();
-    loop {
-        let records = reader.read_records(CHUNK_POINTS)?;
-        if records.is_empty() {
-            break;
-        }
-        for record in records.raw_bytes().chunks_exact(records.record_len()) {
-            // X, Y, Z are the first three little-endian i32 of every point format.
-            let raw = |k: usize| i32::from_le_bytes([record[4 * k], record[4 * k + 1], record[4 * k + 2], record[4 * k + 3]]);
-            let p = Point3::new(input_t.x.direct(raw(0)), input_t.y.direct(raw(1)), input_t.z.direct(raw(2)));
-            writer.write_record(record, &transform.apply(&p), &[])?;
-        }
-    }
-    let points = writer.finish()?;
-    Ok(LasSummary { points, scale: [t.x.scale, t.y.scale, t.z.scale], offset: [t.x.offset, t.y.offset, t.z.offset] })
-}
-
-/// True if both paths name the same existing file.
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
-    }
 }
 
 #[cfg(test)]
