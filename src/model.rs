@@ -110,16 +110,28 @@ impl Model {
     }
 }
 
+/// The most units one model may have (500 km of tunnel in 5 m units): a
+/// bound on memory checked before anything is allocated.
+pub const MAX_UNITS: usize = 100_000;
+
 /// Unit boundaries `start, start + S, …, end` (the last unit shorter; a final
 /// sliver under 1 mm is merged into the previous unit).
 ///
 /// # Errors
-/// `S` not finite or ≤ 0.
+/// `S` not finite or ≤ 0, or more than [`MAX_UNITS`] units.
 pub fn unit_stations(start: Real, end: Real, unit_length: Real) -> Result<Vec<Real>> {
     if !(unit_length.is_finite() && unit_length > 0.0) {
         return Err(Error::invalid("unit_length", unit_length, "must be > 0 metres"));
     }
-    let count = ((end - start) / unit_length).ceil().max(1.0) as usize;
+    let count = ((end - start) / unit_length).ceil().max(1.0);
+    if !(count <= MAX_UNITS as Real) {
+        return Err(Error::invalid(
+            "unit_length",
+            unit_length,
+            format!("gives {count:.3e} units over {:.3e} m of station, more than the limit of {MAX_UNITS}", end - start),
+        ));
+    }
+    let count = count as usize;
     let mut stations: Vec<Real> = (0..count).map(|k| start + k as Real * unit_length).collect();
     if stations.len() > 1 && end - stations[stations.len() - 1] < 1e-3 {
         stations.pop();
@@ -271,6 +283,9 @@ mod tests {
         assert_eq!(unit_stations(0.0, 10.0005, 5.0).unwrap(), vec![0.0, 5.0, 10.0005]);
         assert!(unit_stations(0.0, 10.0, 0.0).unwrap_err().to_string().contains("unit_length"));
         assert!(unit_stations(0.0, 10.0, -1.0).is_err());
+        let e = unit_stations(0.0, 500.0, 1e-12).unwrap_err().to_string();
+        assert!(e.contains("unit_length") && e.contains("100000"), "{e}");
+        assert_eq!(unit_stations(0.0, 500_000.0, 5.0).unwrap().len(), MAX_UNITS + 1);
     }
 
     #[test]

@@ -210,8 +210,12 @@ impl Contour {
 pub fn arc_segments(radius: Real, sweep: Real, tolerance: Real) -> usize {
     let tol = tolerance.clamp(1e-9, radius);
     let max_step = 2.0 * (1.0 - tol / radius).acos();
-    ((sweep / max_step).ceil() as usize).max(1)
+    // A radius so large that `1 − tol/r` rounds to 1 gives a zero step.
+    (sweep / max_step).ceil().clamp(1.0, MAX_ARC_SEGMENTS as Real) as usize
 }
+
+/// The most chords [`arc_segments`] returns (bounds memory for absurd radii).
+pub const MAX_ARC_SEGMENTS: usize = 4096;
 
 /// The straight-wall arch template's parameters (paper Fig. 8), metres.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -396,6 +400,9 @@ impl PolylineProfile {
         let area = Contour::polygon(&ring).area();
         if area.abs() < 1e-9 {
             return Err(Error::invalid("profile", "zero area", "the vertices must enclose the tunnel's clear section"));
+        }
+        if !is_simple_polygon(&ring) {
+            return Err(Error::invalid("profile", format!("{} vertices", ring.len()), "the intrados polyline crosses itself"));
         }
         if area < 0.0 {
             ring.reverse();

@@ -138,6 +138,10 @@ impl Default for ScanOptions {
     }
 }
 
+/// The most rays one setup may cast (a 0.06° grid), a bound on memory
+/// checked before anything is allocated.
+pub const MAX_RAYS_PER_SETUP: usize = 10_000_000;
+
 impl ScanOptions {
     /// Checks every value, naming the first bad one.
     ///
@@ -166,6 +170,15 @@ impl ScanOptions {
             if v > 10.0 {
                 return Err(Error::invalid(name, v, "must be at most 10 degrees"));
             }
+        }
+        let rays = (360.0 / self.step_h_deg).round().max(1.0)
+            * ((self.max_elevation_deg - self.min_elevation_deg) / self.step_v_deg).ceil().max(1.0);
+        if rays > MAX_RAYS_PER_SETUP as Real {
+            return Err(Error::invalid(
+                "step_h_deg × step_v_deg",
+                format!("{} × {}", self.step_h_deg, self.step_v_deg),
+                format!("gives {rays:.3e} rays per setup, more than the limit of {MAX_RAYS_PER_SETUP}"),
+            ));
         }
         for (name, v) in [("min_elevation_deg", self.min_elevation_deg), ("max_elevation_deg", self.max_elevation_deg)] {
             if !(v.is_finite() && (-90.0..=90.0).contains(&v)) {
@@ -424,7 +437,7 @@ impl Simulator {
         }
         let rings = build_rings(alignment, profiles, o, &options.deformations)?;
         let (s0, s1) = (alignment.start(), alignment.end());
-        let mut stations: Vec<Real> = (0..).map(|k| s0 + o.setup_every * (k as Real + 0.5)).take_while(|&s| s <= s1).collect();
+        let mut stations: Vec<Real> = (0..).map(|k| s0 + o.setup_every * (k as Real + 0.5)).take_while(|&s| s <= s1).take(usize::from(u16::MAX) + 1).collect();
         if stations.is_empty() {
             stations.push(0.5 * (s0 + s1));
         }

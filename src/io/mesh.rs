@@ -291,10 +291,14 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<TriMesh> {
         return Err(bad("only ascii and binary_little_endian PLY are supported".into()));
     }
     let mut mesh = TriMesh::default();
-    let mut faces: Vec<Vec<u32>> = Vec::new();
+    let mut faces: Vec<Vec<f64>> = Vec::new();
     let body = &bytes[end..];
     let mut ascii = std::str::from_utf8(body).unwrap_or("").split_ascii_whitespace();
     let mut pos = 0usize;
+    // Every list entry takes at least one byte (binary) or two (ASCII: a
+    // digit and a separator), so a count beyond this is a lie of the header
+    // and is refused before anything is allocated.
+    let max_entries = if format == "ascii" { body.len() / 2 + 1 } else { body.len() };
     let mut next = |t: PlyType| -> Result<f64> {
         if format == "ascii" {
             ascii.next().and_then(|s| s.parse::<f64>().ok()).ok_or_else(|| bad("truncated or malformed ASCII PLY body".into()))
@@ -306,7 +310,13 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<TriMesh> {
         }
     };
     for el in &elements {
-        for _ in 0..el.count {
+        if el.props.is_empty() {
+            if el.name == "vertex" && el.count > 0 {
+                return Err(bad("element `vertex` has no x, y, z properties".into()));
+            }
+            continue;
+        }
+        for i in 0..el.count {
             let mut xyz = [f64::NAN; 3];
             for prop in &el.props {
                 match prop {
@@ -322,13 +332,20 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<TriMesh> {
                         }
                     }
                     PlyProp::List(name, ct, it) => {
-                        let count = next(*ct)? as usize;
+                        let c = next(*ct)?;
+                        if !(c >= 0.0 && c.fract() == 0.0 && c <= max_entries as f64) {
+                            return Err(bad(format!(
+                                "{} {i}: list `{name}` claims {c} entries, more than the file holds",
+                                el.name
+                            )));
+                        }
+                        let count = c as usize;
                         let mut list = Vec::with_capacity(count);
                         for _ in 0..count {
                             list.push(next(*it)?);
                         }
                         if el.name == "face" && (name == "vertex_indices" || name == "vertex_index") {
-                            faces.push(list.into_iter().map(|v| v as u32).collect());
+                            faces.push(list);
                         }
                     }
                 }
@@ -341,11 +358,18 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<TriMesh> {
             }
         }
     }
-    let n = mesh.vertices.len() as u32;
+    let n = mesh.vertices.len();
+    if u32::try_from(n).is_err() {
+        return Err(bad(format!("{n} vertices: more than a u32 index can address")));
+    }
     for (i, f) in faces.iter().enumerate() {
-        if f.len() < 3 || f.iter().any(|&k| k >= n) {
-            return Err(bad(format!("face {i} has fewer than 3 vertices or an index out of range")));
+        if f.len() < 3 {
+            return Err(bad(format!("face {i} has fewer than 3 vertices")));
         }
+        if let Some(k) = f.iter().find(|&&k| !(k >= 0.0 && k.fract() == 0.0 && k < n as f64)) {
+            return Err(bad(format!("face {i}: vertex index {k} is not in 0..{n}")));
+        }
+        let f: Vec<u32> = f.iter().map(|&k| k as u32).collect();
         for k in 1..f.len() - 1 {
             mesh.triangles.push([f[0], f[k], f[k + 1]]);
         }
@@ -388,6 +412,27 @@ mod tests {
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         let m = parse_obj("v 0 0 0\nv 1 0 0\nv 1 1 0\nvn 0 0 1\nf 1//1 2//1 -1//1\n", Path::new("a.obj")).unwrap();
         assert_eq!(m.triangles, vec![[0, 1, 2]]);
+    }
+
+    #[test]
+    fn lying_counts_and_negative_indices_are_refused() {
+        let head = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n";
+        let mut b = head.as_bytes().to_vec();
+        for _ in 0..9 {
+            b.extend_from_slice(&0f32.to_le_bytes());
+        }
+        let mut huge = b.clone();
+        huge.extend_from_slice(&u32::MAX.to_le_bytes());
+        let e = parse_ply(&huge, Path::new("h.ply")).unwrap_err().to_string();
+        assert!(e.contains("h.ply") && e.contains("face 0") && e.contains("4294967295"), "{e}");
+        b.extend_from_slice(&3u32.to_le_bytes());
+        for k in [0i32, 1, -1] {
+            b.extend_from_slice(&k.to_le_bytes());
+        }
+        let e = parse_ply(&b, Path::new("n.ply")).unwrap_err().to_string();
+        assert!(e.contains("face 0") && e.contains("index -1"), "{e}");
+        let none = b"ply\nformat ascii 1.0\nelement junk 18446744073709551615\nend_header\n";
+        assert_eq!(parse_ply(none, Path::new("j.ply")).unwrap().vertices.len(), 0);
     }
 
     #[test]
