@@ -97,6 +97,11 @@ fn parse_plane(s: &str) -> anyhow::Result<Plane> {
 }
 
 pub fn model(a: ModelArgs) -> anyhow::Result<()> {
+    let inputs: Vec<_> = [("--piles", Some(&a.piles)), ("--profile", a.profile.as_ref())]
+        .into_iter()
+        .filter_map(|(n, p)| p.map(|p| (n, p.as_path())))
+        .collect();
+    io::output::check_outputs(&inputs, &[("--out", &a.out)])?;
     let alignment = load_alignment(&a.piles)?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let opts = SweepOptions { unit_length: a.unit_length, chord_tolerance: a.chord_tolerance };
@@ -146,6 +151,8 @@ pub fn frame(a: FrameArgs) -> anyhow::Result<()> {
 }
 
 pub fn profile(a: ProfileArgs) -> anyhow::Result<()> {
+    let inputs: Vec<_> = a.profile.iter().map(|p| ("--profile", p.as_path())).collect();
+    io::output::check_outputs(&inputs, &[("--svg", &a.svg)])?;
     let table = super::load_profiles(a.profile.as_deref())?;
     let p = table.at(a.at);
     let svg = tunnelscan::svg::profile_drawing(&p);

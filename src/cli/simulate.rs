@@ -101,6 +101,11 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         .iter()
         .map(|s| s.parse::<Deformation>().with_context(|| format!("--deform {s}")))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    let inputs: Vec<_> = [("--piles", Some(&a.piles)), ("--profile", a.profile.as_ref())]
+        .into_iter()
+        .filter_map(|(n, p)| p.map(|p| (n, p.as_path())))
+        .collect();
+    io::output::check_outputs(&inputs, &[("--out", &a.out), ("--pairs", &a.pairs), ("--truth", &a.truth)])?;
     let alignment = io::piles::read_alignment(&a.piles)?;
     let profiles = match &a.profile {
         Some(p) => io::profile::read_profile(p)?,

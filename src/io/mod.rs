@@ -7,6 +7,7 @@
 
 pub mod las;
 pub mod mesh;
+pub mod output;
 pub mod pairs;
 pub mod piles;
 pub mod points;
@@ -19,10 +20,13 @@ use std::path::{Path, PathBuf};
 /// Writes `path` atomically: `write` fills a buffered temporary file in the same
 /// directory, which is flushed, synced and renamed over `path` only if `write`
 /// succeeds. On any error the temporary file is removed and `path` is untouched.
+/// An existing `path` that is not a regular file (a FIFO, a device) is
+/// refused, never replaced ([`output`]).
 pub fn write_atomic<F>(path: &Path, write: F) -> Result<()>
 where
     F: FnOnce(&mut BufWriter<std::fs::File>) -> Result<()>,
 {
+    output::check_target("output", path)?;
     let tmp = temp_path(path);
     let result = (|| {
         let file = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
@@ -43,6 +47,44 @@ where
 pub fn temp_path(path: &Path) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// The largest coordinate magnitude accepted from a text input, metres: far
+/// beyond any projected or geocentric coordinate, far below where f64
+/// arithmetic (squares, sums) overflows.
+pub const MAX_COORDINATE: f64 = 1e8;
+
+/// Refuses a CSV record with more fields than its header (a decimal comma
+/// such as `12,5` splits one value into two).
+///
+/// # Errors
+/// [`Error::Parse`] naming `path` and `line`.
+pub fn check_field_count(record: &csv::StringRecord, header: &csv::StringRecord, path: &Path, line: Option<u64>) -> Result<()> {
+    if record.len() > header.len() {
+        return Err(Error::parse(
+            path,
+            line,
+            format!(
+                "{} fields but the header has {} (a decimal comma? write decimals with a point, `12.5`)",
+                record.len(),
+                header.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Parses a coordinate or station cell: a finite number within ±[`MAX_COORDINATE`].
+///
+/// # Errors
+/// A message naming `name` and the cell, for the caller to place.
+pub fn coordinate(cell: &str, name: &str) -> std::result::Result<f64, String> {
+    match cell.parse::<f64>() {
+        Ok(v) if v.is_finite() && v.abs() <= MAX_COORDINATE => Ok(v),
+        Ok(v) if v.is_finite() => Err(format!("{name} = '{cell}' is beyond ±{MAX_COORDINATE:e} m (not a plausible coordinate)")),
+        Ok(_) => Err(format!("{name} = '{cell}' is not a finite number")),
+        Err(_) => Err(format!("{name} = '{cell}' is not a number")),
+    }
 }
 
 /// Reads a whole text file, mapping failure to an error naming the file. Bytes
@@ -67,6 +109,18 @@ mod tests {
         assert!(r.is_err());
         assert!(!out.exists());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn a_fifo_is_refused_not_replaced() {
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("fifo");
+        assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+        let e = write_atomic(&fifo, |w| w.write_all(b"x").map_err(|e| Error::io("x", e))).unwrap_err().to_string();
+        assert!(e.contains("fifo") && e.contains("not a regular file"), "{e}");
+        use std::os::unix::fs::FileTypeExt;
+        assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 
     #[test]

@@ -2,9 +2,9 @@
 //! [`LasWriter`](crate::io::las::LasWriter)), the control pairs CSV (the
 //! layout [`crate::io::pairs`] reads) and the ground-truth JSON.
 //!
-//! Every file is written to a temporary sibling and renamed into place; if a
-//! later file fails, the earlier ones of the same call are removed, so a
-//! failed run leaves nothing.
+//! [`write_outputs`] writes every file to a staged hidden sibling and renames
+//! them into place only when all three are complete: a failed run leaves
+//! nothing of its own and never touches (let alone deletes) existing files.
 
 use super::{SimulatedPair, Simulator, Truth};
 use crate::io::las::{LasWriter, LasWriterOptions};
@@ -113,30 +113,33 @@ pub fn write_truth(path: &Path, truth: &Truth) -> Result<()> {
 /// Writes the scan, the pairs and the truth of `sim` (module doc).
 ///
 /// # Errors
-/// Two outputs naming the same file, a missing output directory, or any
-/// error of the writers; nothing is left behind.
+/// Two outputs naming the same file (however spelled), an output that is
+/// not a regular file, a missing output directory, or any error of the
+/// writers; nothing is left behind and existing files are untouched.
 pub fn write_outputs(sim: &Simulator, paths: &OutputPaths) -> Result<SimulationSummary> {
-    let all = [("scan", &paths.scan), ("pairs", &paths.pairs), ("truth", &paths.truth)];
-    for (i, (name, p)) in all.iter().enumerate() {
-        if let Some((other, _)) = all[..i].iter().find(|(_, q)| q == p) {
-            return Err(Error::invalid(format!("{name} path"), p.display(), format!("is also the {other} path")));
-        }
-        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        if !dir.is_dir() {
-            return Err(Error::invalid(format!("{name} path"), p.display(), format!("directory {} does not exist", dir.display())));
-        }
-    }
+    let all = [("scan", paths.scan.as_path()), ("pairs", paths.pairs.as_path()), ("truth", paths.truth.as_path())];
+    crate::io::output::check_outputs(&[], &all)?;
     let pairs = sim.pairs()?;
-    let points = write_scan(&paths.scan, sim)?;
-    let rest = (|| {
-        write_pairs_csv(&paths.pairs, &pairs)?;
-        write_truth(&paths.truth, &sim.truth(points)?)
+    let staged = all.map(|(_, p)| staged_path(p));
+    let result = (|| {
+        let points = write_scan(&staged[0], sim)?;
+        write_pairs_csv(&staged[1], &pairs)?;
+        write_truth(&staged[2], &sim.truth(points)?)?;
+        for (tmp, (_, path)) in staged.iter().zip(all) {
+            std::fs::rename(tmp, path).map_err(|e| Error::io(path, e))?;
+        }
+        Ok(points)
     })();
-    if let Err(e) = rest {
-        let _ = std::fs::remove_file(&paths.scan);
-        let _ = std::fs::remove_file(&paths.pairs);
-        return Err(e);
-    }
+    let points = match result {
+        Ok(points) => points,
+        Err(e) => {
+            // Only the staged files are this call's; the targets were never touched.
+            for tmp in &staged {
+                let _ = std::fs::remove_file(tmp);
+            }
+            return Err(e);
+        }
+    };
     Ok(SimulationSummary {
         points,
         setups: sim.setups().len(),
@@ -144,4 +147,12 @@ pub fn write_outputs(sim: &Simulator, paths: &OutputPaths) -> Result<SimulationS
         pairs: pairs.len(),
         scan_to_bim: sim.transform().to_pdal_matrix(),
     })
+}
+
+/// A hidden sibling of `path` holding the finished file until every output
+/// is complete; it keeps the extension (the LAS writer picks LAZ by it).
+fn staged_path(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+    path.with_file_name(format!(".{name}.staged-{}{ext}", std::process::id()))
 }
