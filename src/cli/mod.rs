@@ -73,9 +73,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
+/// A write to a closed stdout (`tunnelscan … | head -c 1`), wherever it was
+/// wrapped: a plain I/O error, the JSON writer's, or the library's.
 fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    use std::io::ErrorKind::BrokenPipe;
     err.chain().any(|e| {
-        e.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+        e.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == BrokenPipe)
+            || e.downcast_ref::<serde_json::Error>().is_some_and(|j| j.io_error_kind() == Some(BrokenPipe))
+            || matches!(e.downcast_ref::<tunnelscan::Error>(), Some(tunnelscan::Error::Io { cause, .. }) if cause.kind() == BrokenPipe)
     })
 }
 

@@ -84,16 +84,9 @@ pub fn parse_pairs(text: &str, path: &Path) -> Result<Vec<ControlPair>> {
                 Error::parse(path, Some(line), format!("missing value for '{name}'"))
             })
         };
+        crate::io::check_field_count(&record, &header, path, Some(line))?;
         let number = |c: usize, name: &str| -> Result<Real> {
-            let s = cell(c, name)?;
-            let v: Real = s
-                .parse()
-                .map_err(|_| Error::parse(path, Some(line), format!("{name} = '{s}' is not a number")))?;
-            if v.is_finite() {
-                Ok(v)
-            } else {
-                Err(Error::parse(path, Some(line), format!("{name} = '{s}' is not a finite number")))
-            }
+            crate::io::coordinate(cell(c, name)?, name).map_err(|m| Error::parse(path, Some(line), m))
         };
         let id = cell(cols[0], "id")?.to_string();
         let v: Vec<Real> = cols[1..]
@@ -125,6 +118,43 @@ pub fn parse_pairs(text: &str, path: &Path) -> Result<Vec<ControlPair>> {
         return Err(Error::parse(path, None, "no control pairs (only a header)"));
     }
     Ok(pairs)
+}
+
+/// The ratio of the BIM points' spread to the scan points' spread (RMS
+/// distance from their centroids), when both spread: 1 up to picking noise
+/// for a rigid pair set, about 1000 for BIM coordinates in millimetres
+/// against a scan in metres.
+pub fn spread_ratio(pairs: &[ControlPair]) -> Option<Real> {
+    let spread = |points: Vec<Point3>| {
+        let n = points.len() as Real;
+        let c = points.iter().fold(Point3::origin().coords, |a, p| a + p.coords) / n;
+        (points.iter().map(|p| (p.coords - c).norm_squared()).sum::<Real>() / n).sqrt()
+    };
+    let scan = spread(pairs.iter().map(|p| p.scan).collect());
+    let bim = spread(pairs.iter().map(|p| p.bim).collect());
+    (pairs.len() >= 2 && scan > 0.0 && bim > 0.0).then(|| bim / scan)
+}
+
+/// The largest [`spread_ratio`] (or its inverse) accepted for a rigid fit.
+pub const MAX_SPREAD_RATIO: Real = 1.5;
+
+/// Refuses pairs whose scan and BIM points are in different units
+/// ([`spread_ratio`] beyond [`MAX_SPREAD_RATIO`]).
+///
+/// # Errors
+/// [`Error::Parse`] naming `path` and the factor.
+pub fn check_units(pairs: &[ControlPair], path: &Path) -> Result<()> {
+    match spread_ratio(pairs) {
+        Some(r) if !(1.0 / MAX_SPREAD_RATIO..=MAX_SPREAD_RATIO).contains(&r) => Err(Error::parse(
+            path,
+            None,
+            format!(
+                "the BIM points spread {r:.4} times as far as the scan points: different units (a factor of 1000 is \
+                 millimetres against metres)? Convert one set, or estimate a scale (--scale)"
+            ),
+        )),
+        _ => Ok(()),
+    }
 }
 
 fn csv_error(path: &Path, e: &csv::Error) -> Error {
@@ -169,6 +199,20 @@ mod tests {
         assert!(e.contains("no control pairs"), "{e}");
         let e = parse("id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z\n,1,2,3,4,5,6\n").unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains("'id'"), "{e}");
+        let e = parse("id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z\nA,1,2,3,4,5,6,5\n").unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("8 fields") && e.contains("decimal comma"), "{e}");
+        let e = parse("id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z\nA,1,2,-1e308,4,5,6\n").unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("scan_z") && e.contains("plausible"), "{e}");
+    }
+
+    #[test]
+    fn millimetres_against_metres_are_named_by_their_factor() {
+        let p = parse("id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z\nA,0,0,0,0,0,0\nB,10,0,0,0,10000,0\nC,0,5,0,5000,0,0\n").unwrap();
+        assert!((spread_ratio(&p).unwrap() - 1000.0).abs() < 1e-9);
+        let e = check_units(&p, Path::new("pairs.csv")).unwrap_err().to_string();
+        assert!(e.contains("pairs.csv") && e.contains("1000.0000"), "{e}");
+        let p = parse("id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z\nA,0,0,0,0,0,0\nB,10,0,0,0,10.01,0\n").unwrap();
+        assert!(check_units(&p, Path::new("pairs.csv")).is_ok());
     }
 
     #[test]

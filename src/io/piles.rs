@@ -24,7 +24,37 @@ pub fn read_piles(path: &Path) -> Result<Vec<Pile>> {
 /// the file name.
 pub fn read_alignment(path: &Path) -> Result<Alignment> {
     let piles = read_piles(path)?;
+    check_spacing(&piles, path)?;
     Alignment::new(piles).map_err(|e| Error::parse(path, None, e.to_string()))
+}
+
+/// Refuses station steps that cannot be the length along the centreline
+/// between two piles: the arc between them is at least their chord `c`,
+/// and between survey piles not more than a half circle, `π/2 · c`.
+/// Steps outside `[c/2, 2c]` (with 1 mm of slack) are refused; stations in
+/// another unit than the coordinates (km against m) fail here.
+///
+/// # Errors
+/// [`Error::Parse`] naming the two piles, their station step and distance.
+pub fn check_spacing(piles: &[Pile], path: &Path) -> Result<()> {
+    for (i, w) in piles.windows(2).enumerate() {
+        let ds = w[1].station - w[0].station;
+        let chord = (w[1].point - w[0].point).norm();
+        if ds > 0.0 && (ds < 0.5 * chord - 1e-3 || ds > 2.0 * chord + 1e-3) {
+            return Err(Error::parse(
+                path,
+                None,
+                format!(
+                    "piles {} and {}: stations {} m apart but points {chord} m apart; the station step must be \
+                     between half and twice the distance (stations and coordinates in the same unit, metres)",
+                    i + 1,
+                    i + 2,
+                    ds
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Parses piles CSV `text`; `path` labels errors.
@@ -56,14 +86,11 @@ pub fn parse_piles(text: &str, path: &Path) -> Result<Vec<Pile>> {
         if record.iter().all(|f| f.is_empty()) {
             continue;
         }
+        super::check_field_count(&record, &headers, path, line)?;
         let mut v = [0.0; 4];
         for (k, &c) in cols.iter().enumerate() {
             let field = record.get(c).unwrap_or("");
-            v[k] = field
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| Error::parse(path, line, format!("column `{}`: `{field}` is not a finite number", names[k])))?;
+            v[k] = super::coordinate(field, names[k]).map_err(|m| Error::parse(path, line, format!("column `{}`: {m}", names[k])))?;
         }
         piles.push(Pile { station: v[0], point: Point3::new(v[1], v[2], v[3]) });
     }
@@ -90,5 +117,20 @@ mod tests {
         assert!(e.contains("missing column `z`"), "{e}");
         let e = parse_piles("station,x,y,z\n0,0,0\n", Path::new("p.csv")).unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains("`z`"), "{e}");
+        let e = parse_piles("station,x,y,z\n0,0,0,0\n10,10,5,0,0\n", Path::new("p.csv")).unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("5 fields") && e.contains("decimal comma"), "{e}");
+        let e = parse_piles("station,x,y,z\n0,0,0,0\n10,1e308,0,0\n", Path::new("p.csv")).unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("`x`") && e.contains("plausible"), "{e}");
+    }
+
+    #[test]
+    fn station_steps_must_match_the_pile_distance() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("p.csv");
+        std::fs::write(&p, "station,x,y,z\n0,0,0,0\n1e-12,1,0,0\n2,2,0,0\n").unwrap();
+        let e = read_alignment(&p).unwrap_err().to_string();
+        assert!(e.contains("p.csv") && e.contains("piles 1 and 2") && e.contains("points 1 m apart"), "{e}");
+        std::fs::write(&p, "station,x,y,z\n0,0,0,0\n1.6,1,1,0\n3,2,0,0\n").unwrap();
+        assert!(read_alignment(&p).is_ok());
     }
 }

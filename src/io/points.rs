@@ -64,6 +64,7 @@ impl RawLasReader {
         let file = File::open(path).map_err(|e| Error::io(path, e))?;
         let mut buffered = BufReader::new(file);
         let header = las::Header::new(&mut buffered).map_err(|e| las_error(path, e))?;
+        check_transforms(&header, path)?;
         if header.point_format().is_compressed || !header.evlrs().is_empty() {
             return Ok(None);
         }
@@ -73,7 +74,7 @@ impl RawLasReader {
         let record_len = usize::from(header.point_format().len());
         let n = header.number_of_points();
         let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
-        if len < start + n * record_len as u64 {
+        if (n.checked_mul(record_len as u64).and_then(|b| b.checked_add(start))).is_none_or(|end| len < end) {
             return Err(Error::Las {
                 path: path.to_path_buf(),
                 message: format!(
@@ -153,6 +154,24 @@ impl RawLasReader {
     pub fn decoder(&self) -> XyzDecoder {
         XyzDecoder { scale: self.scale, offset: self.offset, record_len: self.record_len }
     }
+}
+
+/// Refuses a header whose scale or offset cannot place a point: a scale that
+/// is zero or not finite, an offset that is not finite.
+///
+/// # Errors
+/// [`Error::Las`] naming `path`, the axis and the value.
+pub fn check_transforms(header: &las::Header, path: &Path) -> Result<()> {
+    let t = header.transforms();
+    for (axis, t) in [("x", t.x), ("y", t.y), ("z", t.z)] {
+        if !(t.scale.is_finite() && t.scale != 0.0 && t.offset.is_finite()) {
+            return Err(Error::Las {
+                path: path.to_path_buf(),
+                message: format!("header {axis} scale {} / offset {}: the scale must be finite and non-zero, the offset finite", t.scale, t.offset),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Decodes world coordinates from raw point records.

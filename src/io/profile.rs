@@ -88,6 +88,7 @@ pub fn read_profile(path: &Path) -> Result<ProfileTable> {
                 lining_thickness: file.lining_thickness.unwrap_or(d.lining_thickness),
             };
             base.validate().map_err(named)?;
+            plausible(&base).map_err(|m| Error::parse(path, None, m))?;
             if file.at.is_empty() {
                 return Ok(ProfileTable::constant(Profile::Arch(base)));
             }
@@ -102,7 +103,7 @@ pub fn read_profile(path: &Path) -> Result<ProfileTable> {
                         road_width: at.road_width.unwrap_or(base.road_width),
                         lining_thickness: at.lining_thickness.unwrap_or(base.lining_thickness),
                     };
-                    p.validate().map_err(|e| {
+                    p.validate().map_err(|e| e.to_string()).and_then(|()| plausible(&p)).map_err(|e| {
                         Error::parse(path, None, format!("[[at]] entry {} (station {}): {e}", i + 1, at.station))
                     })?;
                     Ok((at.station, Profile::Arch(p)))
@@ -147,11 +148,28 @@ fn line_of(text: &str, span: Option<std::ops::Range<usize>>) -> Option<u64> {
     span.map(|s| text[..s.start.min(text.len())].matches('\n').count() as u64 + 1)
 }
 
+/// The largest arch dimension accepted, metres (ten times the widest
+/// caverns): beyond it a value is a unit slip, and its tessellation would
+/// not hold the chord tolerance.
+pub const MAX_ARCH_DIMENSION: Real = 1000.0;
+
+fn plausible(p: &ArchParams) -> std::result::Result<(), String> {
+    let dims = [("wall_height", p.wall_height), ("arch_radius", p.arch_radius), ("road_width", p.road_width), ("lining_thickness", p.lining_thickness)];
+    match dims.iter().find(|(_, v)| *v > MAX_ARCH_DIMENSION) {
+        Some((name, v)) => Err(format!("{name} = {v} m is more than {MAX_ARCH_DIMENSION} m (not a plausible tunnel dimension)")),
+        None => Ok(()),
+    }
+}
+
+/// The most vertices a profile polyline may have: its checks are O(n²).
+pub const MAX_VERTICES: usize = 20_000;
+
 /// Reads `u v` vertices (whitespace- or comma-separated), skipping blank lines
 /// and `#` comments (which may be in any encoding).
 ///
 /// # Errors
-/// Unreadable file, or a line that is not two finite numbers (named by line).
+/// Unreadable file, a line that is not two finite numbers (named by line), or
+/// more than [`MAX_VERTICES`] vertices.
 pub fn read_vertices(path: &Path) -> Result<Vec<Point2>> {
     let text = super::read_text(path)?;
     let mut out = Vec::new();
@@ -164,6 +182,9 @@ pub fn read_vertices(path: &Path) -> Result<Vec<Point2>> {
         let parse = |s: &str| s.parse::<Real>().ok().filter(|v| v.is_finite());
         match nums.as_slice() {
             [u, v] => match (parse(u), parse(v)) {
+                _ if out.len() == MAX_VERTICES => {
+                    return Err(Error::parse(path, Some(i as u64 + 1), format!("more than {MAX_VERTICES} vertices (the limit of a profile polyline)")))
+                }
                 (Some(u), Some(v)) => out.push(Point2::new(u, v)),
                 _ => return Err(Error::parse(path, Some(i as u64 + 1), format!("`{line}` is not two finite numbers `u v`"))),
             },
