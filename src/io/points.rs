@@ -63,6 +63,13 @@ impl RawLasReader {
     pub fn open(path: &Path) -> Result<Option<RawLasReader>> {
         let file = File::open(path).map_err(|e| Error::io(path, e))?;
         let mut buffered = BufReader::new(file);
+        // The las crate computes the end of the points without overflow checks.
+        let raw = las::raw::Header::read_from(&mut buffered).map_err(|e| las_error(path, e))?;
+        let counts = [u64::from(raw.number_of_point_records), raw.large_file.map_or(0, |l| l.number_of_point_records)];
+        if counts.iter().any(|&n| n.checked_mul(u64::from(raw.point_data_record_length)).and_then(|b| b.checked_add(u64::from(raw.offset_to_point_data))).is_none()) {
+            return Err(Error::Las { path: path.to_path_buf(), message: format!("header point count {counts:?} × record length {} overflows", raw.point_data_record_length) });
+        }
+        buffered.rewind().map_err(|e| Error::io(path, e))?;
         let header = las::Header::new(&mut buffered).map_err(|e| las_error(path, e))?;
         check_transforms(&header, path)?;
         if header.point_format().is_compressed || !header.evlrs().is_empty() {
