@@ -303,3 +303,11 @@ fn a_tunnel_of_1e12_m_of_station_is_built_without_allocating_per_metre() {
     .unwrap();
     assert_eq!(a.end(), 1e12);
 }
+
+#[test]
+fn a_section_grid_of_1e9_m_is_refused_not_allocated() {
+    use tunnelscan::section::StationList;
+    let list = StationList { at: Vec::new(), every: Some(1e-9), from: None, to: None };
+    let e = list.resolve(0.0, 100.0).unwrap_err().to_string();
+    assert!(e.contains("every"), "{e}");
+}

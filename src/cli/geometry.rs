@@ -25,7 +25,7 @@ pub struct ModelArgs {
     /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
     #[arg(long, value_name = "PROFILE.toml")]
     profile: Option<PathBuf>,
-    /// Unit length S along the stations, metres.
+    /// Unit length S along the stations, metres (at most 100000 units per model).
     #[arg(long, value_name = "S", default_value_t = 5.0)]
     unit_length: f64,
     /// Maximum chord error of tessellated arcs, metres.

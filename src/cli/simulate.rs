@@ -64,7 +64,8 @@ pub struct SimulateArgs {
     /// Scanner height above the road centreline, metres.
     #[arg(long, value_name = "M", default_value_t = 1.5, allow_negative_numbers = true)]
     setup_height: f64,
-    /// Angular step of the ray grid in azimuth and elevation, degrees.
+    /// Angular step of the ray grid in azimuth and elevation, degrees (at most
+    /// 10 million rays per setup, about 0.06°; at most 65535 setups).
     #[arg(long, value_name = "DEG", default_value_t = 0.5, allow_negative_numbers = true)]
     step_deg: f64,
     /// Azimuth step, degrees (overrides --step-deg).
