@@ -124,7 +124,7 @@ pub fn unit_stations(start: Real, end: Real, unit_length: Real) -> Result<Vec<Re
         return Err(Error::invalid("unit_length", unit_length, "must be > 0 metres"));
     }
     let count = ((end - start) / unit_length).ceil().max(1.0);
-    if !(count <= MAX_UNITS as Real) {
+    if count.is_nan() || count > MAX_UNITS as Real {
         return Err(Error::invalid(
             "unit_length",
             unit_length,

@@ -81,7 +81,7 @@ impl RawLasReader {
         let record_len = usize::from(header.point_format().len());
         let n = header.number_of_points();
         let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
-        if (n.checked_mul(record_len as u64).and_then(|b| b.checked_add(start))).is_none_or(|end| len < end) {
+        if (n.checked_mul(record_len as u64).and_then(|b| b.checked_add(start))).map_or(true, |end| len < end) {
             return Err(Error::Las {
                 path: path.to_path_buf(),
                 message: format!(
