@@ -30,7 +30,7 @@ pub struct ModelArgs {
     /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
     #[arg(long, value_name = "PROFILE.toml")]
     profile: Option<PathBuf>,
-    /// Unit length S along the stations, metres.
+    /// Unit length S along the stations, metres (at most 100000 units per model).
     #[arg(long, value_name = "S", default_value_t = 5.0)]
     unit_length: f64,
     /// Maximum chord error of tessellated arcs, metres.
@@ -103,6 +103,11 @@ pub fn model(a: ModelArgs) -> anyhow::Result<()> {
         "--out {}: the extension must be .obj, .ply or .ifc",
         a.out.display()
     );
+    let inputs: Vec<_> = [("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())]
+        .into_iter()
+        .filter_map(|(n, p)| p.map(|p| (n, p.as_path())))
+        .collect();
+    io::output::check_outputs(&inputs, &[("--out", &a.out)])?;
     let imported = a.centreline.load()?;
     let alignment = &imported.alignment;
     let profiles = super::load_profiles(a.profile.as_deref())?;
@@ -160,6 +165,8 @@ pub fn frame(a: FrameArgs) -> anyhow::Result<()> {
 }
 
 pub fn profile(a: ProfileArgs) -> anyhow::Result<()> {
+    let inputs: Vec<_> = a.profile.iter().map(|p| ("--profile", p.as_path())).collect();
+    io::output::check_outputs(&inputs, &[("--svg", &a.svg)])?;
     let table = super::load_profiles(a.profile.as_deref())?;
     let p = table.at(a.at);
     let svg = tunnelscan::svg::profile_drawing(&p);

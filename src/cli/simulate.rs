@@ -69,7 +69,8 @@ pub struct SimulateArgs {
     /// Scanner height above the road centreline, metres.
     #[arg(long, value_name = "M", default_value_t = 1.5, allow_negative_numbers = true)]
     setup_height: f64,
-    /// Angular step of the ray grid in azimuth and elevation, degrees.
+    /// Angular step of the ray grid in azimuth and elevation, degrees (at most
+    /// 10 million rays per setup, about 0.06°; at most 65535 setups).
     #[arg(long, value_name = "DEG", default_value_t = 0.5, allow_negative_numbers = true)]
     step_deg: f64,
     /// Azimuth step, degrees (overrides --step-deg).
@@ -106,6 +107,11 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         .iter()
         .map(|s| s.parse::<Deformation>().with_context(|| format!("--deform {s}")))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    let inputs: Vec<_> = [("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())]
+        .into_iter()
+        .filter_map(|(n, p)| p.map(|p| (n, p.as_path())))
+        .collect();
+    io::output::check_outputs(&inputs, &[("--out", &a.out), ("--pairs", &a.pairs), ("--truth", &a.truth)])?;
     let alignment = a.centreline.alignment()?;
     let profiles = match &a.profile {
         Some(p) => io::profile::read_profile(p)?,
