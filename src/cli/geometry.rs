@@ -98,16 +98,12 @@ fn parse_plane(s: &str) -> anyhow::Result<Plane> {
 }
 
 pub fn model(a: ModelArgs) -> anyhow::Result<()> {
+    super::check_outputs(&[("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())], &[("--out", &a.out)])?;
     anyhow::ensure!(
         io::ifc_export::is_ifc_path(&a.out) || io::mesh::MeshFormat::from_path(&a.out).is_ok(),
         "--out {}: the extension must be .obj, .ply or .ifc",
         a.out.display()
     );
-    let inputs: Vec<_> = [("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())]
-        .into_iter()
-        .filter_map(|(n, p)| p.map(|p| (n, p.as_path())))
-        .collect();
-    io::output::check_outputs(&inputs, &[("--out", &a.out)])?;
     let imported = a.centreline.load()?;
     let alignment = &imported.alignment;
     let profiles = super::load_profiles(a.profile.as_deref())?;
@@ -165,8 +161,7 @@ pub fn frame(a: FrameArgs) -> anyhow::Result<()> {
 }
 
 pub fn profile(a: ProfileArgs) -> anyhow::Result<()> {
-    let inputs: Vec<_> = a.profile.iter().map(|p| ("--profile", p.as_path())).collect();
-    io::output::check_outputs(&inputs, &[("--svg", &a.svg)])?;
+    super::check_outputs(&[("--profile", a.profile.as_ref())], &[("--svg", &a.svg)])?;
     let table = super::load_profiles(a.profile.as_deref())?;
     let p = table.at(a.at);
     let svg = tunnelscan::svg::profile_drawing(&p);

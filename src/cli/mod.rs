@@ -154,6 +154,14 @@ fn station_list(
     Ok(tunnelscan::section::StationList { at, every, from, to })
 }
 
+/// Refuses outputs that collide with an input or with each other
+/// ([`tunnelscan::io::output::check_outputs`]); inputs that are `None` (an
+/// optional flag not given) are left out.
+fn check_outputs(inputs: &[(&str, Option<&std::path::PathBuf>)], outputs: &[(&str, &std::path::Path)]) -> anyhow::Result<()> {
+    let given: Vec<_> = inputs.iter().filter_map(|&(n, p)| p.map(|p| (n, p.as_path()))).collect();
+    Ok(tunnelscan::io::output::check_outputs(&given, outputs)?)
+}
+
 /// Prints one JSON value on stdout, followed by a newline.
 fn print_json(value: &serde_json::Value) -> anyhow::Result<()> {
     use std::io::Write;

@@ -107,10 +107,11 @@ pub struct RegisterArgs {
 
 /// Runs `tunnelscan register`.
 pub fn run(args: RegisterArgs) -> anyhow::Result<()> {
-    let inputs = [("--pairs", Some(&args.pairs)), ("--model", args.model.as_ref()), ("--scan", args.scan.as_ref()), ("--apply", args.apply.as_ref())];
-    let inputs: Vec<_> = inputs.iter().filter_map(|(n, p)| p.map(|p| (*n, p.as_path()))).collect();
     let outputs: Vec<_> = args.out.iter().map(|p| ("--out", p.as_path())).collect();
-    tunnelscan::io::output::check_outputs(&inputs, &outputs)?;
+    super::check_outputs(
+        &[("--pairs", Some(&args.pairs)), ("--model", args.model.as_ref()), ("--scan", args.scan.as_ref()), ("--apply", args.apply.as_ref())],
+        &outputs,
+    )?;
     let pairs = tunnelscan::io::pairs::read_pairs(&args.pairs)?;
     if !args.scale {
         tunnelscan::io::pairs::check_units(&pairs, &args.pairs)?;

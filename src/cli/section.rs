@@ -306,11 +306,7 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
 }
 
 pub fn deviation(a: DeviationArgs) -> anyhow::Result<()> {
-    let inputs: Vec<_> = [("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref()), ("--scan", Some(&a.scan))]
-        .into_iter()
-        .filter_map(|(n, p)| p.map(|p| (n, p.as_path())))
-        .collect();
-    io::output::check_outputs(&inputs, &[("--out", &a.out)])?;
+    super::check_outputs(&[("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref()), ("--scan", Some(&a.scan))], &[("--out", &a.out)])?;
     let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let deviator = Deviator::new(&alignment, &profiles, a.plane.parse()?).with_max_distance(a.max_distance)?;

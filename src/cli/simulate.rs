@@ -107,11 +107,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         .iter()
         .map(|s| s.parse::<Deformation>().with_context(|| format!("--deform {s}")))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let inputs: Vec<_> = [("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())]
-        .into_iter()
-        .filter_map(|(n, p)| p.map(|p| (n, p.as_path())))
-        .collect();
-    io::output::check_outputs(&inputs, &[("--out", &a.out), ("--pairs", &a.pairs), ("--truth", &a.truth)])?;
+    super::check_outputs(&[("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())], &[("--out", &a.out), ("--pairs", &a.pairs), ("--truth", &a.truth)])?;
     let alignment = a.centreline.alignment()?;
     let profiles = match &a.profile {
         Some(p) => io::profile::read_profile(p)?,

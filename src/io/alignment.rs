@@ -128,8 +128,7 @@ pub fn read_alignment(path: &Path, name: Option<&str>, elevation: Option<f64>) -
     let text = super::read_text(path)?;
     let format = Format::detect(&text);
     if format == Format::Piles {
-        let piles = super::piles::parse_piles(&text, path)?;
-        let alignment = Alignment::new(piles).map_err(|e| Error::parse(path, None, e.to_string()))?;
+        let alignment = super::piles::parse_alignment(&text, path)?;
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let info = AlignmentInfo { name: stem, format, unit: "metre".into(), metres_per_unit: 1.0, crs: None, z_source: ZSource::Piles };
         return Ok(ImportedAlignment { alignment, layout: None, info });

@@ -23,7 +23,16 @@ pub fn read_piles(path: &Path) -> Result<Vec<Pile>> {
 /// As [`read_piles`] and [`Alignment::new`]; alignment errors are prefixed with
 /// the file name.
 pub fn read_alignment(path: &Path) -> Result<Alignment> {
-    let piles = read_piles(path)?;
+    parse_alignment(&super::read_text(path)?, path)
+}
+
+/// The centreline of the piles CSV `text` read from `path` (for messages):
+/// parsed, its station steps checked ([`check_spacing`]), built.
+///
+/// # Errors
+/// As [`read_alignment`].
+pub fn parse_alignment(text: &str, path: &Path) -> Result<Alignment> {
+    let piles = parse_piles(text, path)?;
     check_spacing(&piles, path)?;
     Alignment::new(piles).map_err(|e| Error::parse(path, None, e.to_string()))
 }
