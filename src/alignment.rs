@@ -441,8 +441,8 @@ impl Alignment {
 
     /// Locates `p`, starting the search at station `hint` (e.g. the previous
     /// point's station in a scan, which makes the search one to three curve
-    /// evaluations); without a usable hint, at the station of the nearest
-    /// tabulated curve point (module doc).
+    /// evaluations); without a hint, or when Newton cannot converge from it,
+    /// at the station of the nearest tabulated curve point (module doc).
     ///
     /// Solves `f(s) = (P − C(s)) · C'(s) = 0` (for [`Plane::Vertical`], the same
     /// with horizontal components only), `f` decreasing through the foot, by
@@ -478,6 +478,19 @@ impl Alignment {
         if let Some(loc) = self.newton(&q, plane, s0, opts) {
             return Ok(loc);
         }
+        // A hint Newton cannot use (points in no particular order, a jump
+        // between setups) is replaced by the cold start before bracketing, so
+        // an unordered point costs a cold locate, not a walk along the table.
+        let s0 = match hint {
+            Some(h) if h.is_finite() => {
+                let cold = self.nearest_station(&q);
+                if let Some(loc) = self.newton(&q, plane, cold, opts) {
+                    return Ok(loc);
+                }
+                cold
+            }
+            _ => s0,
+        };
         self.bracketed(&q, plane, s0, opts)?.ok_or_else(outside)
     }
 
