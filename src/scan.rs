@@ -27,18 +27,21 @@
 //! # Output
 //! At most one file: every input record with its `X, Y, Z` rewritten when
 //! there is a transform, plus the four [`DIMENSIONS`] (`double` extra bytes)
-//! when there is a deviation stage. Without a transform, to an uncompressed
-//! LAS, and when the input's extra bytes allow it, records are copied byte for
-//! byte by [`RawLasWriter`] (the input's scale and offset kept); otherwise
-//! [`LasWriter`] writes them (offsets placed near the transformed data, LAZ by
-//! extension). Either writes a temporary file renamed into place at the end.
+//! when there is a deviation stage. From uncompressed LAS to uncompressed LAS,
+//! when the input's extra bytes allow it, [`RawLasWriter`] takes whole records
+//! built in the parallel blocks: copied byte for byte (the input's scale and
+//! offset kept), with `X, Y, Z` quantized in the block under the output scale
+//! and offset when there is a transform (the general writer's policy,
+//! [`output_transforms`]: offsets near the transformed data). Otherwise
+//! [`LasWriter`] writes them point by point (LAZ by extension). Either writes a
+//! temporary file renamed into place at the end.
 //!
 //! # Flagged points
 //! A point whose foot on the centreline is outside the alignment's stations,
 //! or that is farther than the deviator's maximum distance from it, is
 //! *flagged*: all four values are NaN and it is counted, never an error.
 
-use crate::io::las::{header_bounds, ExtraDimension, LasReader, LasWriter, LasWriterOptions};
+use crate::io::las::{header_bounds, output_transforms, quantize, unrepresentable, ExtraDimension, LasReader, LasWriter, LasWriterOptions};
 use crate::io::points::{RawLasReader, RawLasWriter, XyzDecoder};
 use crate::math::{Point3, Real};
 use crate::registration::Transform;
@@ -259,11 +262,6 @@ impl Sink {
     fn create(path: &Path, header: &las::Header, transform: Option<&Transform>, deviation: bool) -> Result<Sink> {
         let dims: &[(&str, &str)] = if deviation { &DIMENSIONS } else { &[] };
         let laz = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
-        if transform.is_none() && !laz && !header.point_format().is_compressed {
-            if let Some(w) = RawLasWriter::create(path, header, dims)? {
-                return Ok(Sink::Raw(w));
-            }
-        }
         let bounds = header_bounds(header).map(|(lo, hi)| match transform {
             Some(t) => transformed_box(t, lo, hi),
             None => (lo, hi),
@@ -273,12 +271,21 @@ impl Sink {
             bounds,
             ..LasWriterOptions::default()
         };
+        if !laz && !header.point_format().is_compressed {
+            let transforms = match transform {
+                Some(_) => Some(output_transforms(header.transforms(), bounds, options.finest_scale)?),
+                None => None,
+            };
+            if let Some(w) = RawLasWriter::create(path, header, dims, transforms)? {
+                return Ok(Sink::Raw(w));
+            }
+        }
         Ok(Sink::Las(LasWriter::create(path, header, &options)?))
     }
 
     fn transforms(&self, input: &las::Header) -> las::Vector<las::Transform> {
         match self {
-            Sink::Raw(_) => *input.transforms(),
+            Sink::Raw(w) => w.transforms(input),
             Sink::Las(w) => *w.transforms(),
         }
     }
@@ -430,7 +437,8 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
             _ => 0,
         };
         let in_len = dec.record_len();
-        let raw_write = raw_write;
+        // With a transform the raw writer takes records with new coordinates.
+        let requantize = if raw_write && stages.transform.is_some() { output_transforms } else { None };
         let sink_ref = &mut sink;
         let writer = scope.spawn(move || -> Result<()> {
             for job in job_rx {
@@ -469,9 +477,10 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
                     .zip(dsts.par_iter_mut())
                     .enumerate()
                     .map(|(b, (src, dst))| {
-                        block(stages, &dec, band, done + (b * BLOCK_POINTS) as u64, src, dst.take(), out_len, keep_points)
+                        let out = dst.take().map(|bytes| Out { bytes, record_len: out_len, transforms: requantize.as_ref() });
+                        block(stages, &dec, band, done + (b * BLOCK_POINTS) as u64, src, out, keep_points)
                     })
-                    .collect();
+                    .collect::<Result<_>>()?;
                 drop(dsts);
                 let mut xyz = Vec::new();
                 let mut results = Vec::new();
@@ -519,21 +528,31 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
     })
 }
 
+/// Where a block writes its output records for the raw writer.
+struct Out<'a> {
+    bytes: &'a mut [u8],
+    record_len: usize,
+    /// The output's scale and offset when the coordinates are new (a
+    /// transform stage); `None` keeps the input's integers.
+    transforms: Option<&'a las::Vector<las::Transform>>,
+}
+
 /// One block of records (module doc, "Stages"): `first` is the scan index
-/// of its first record; `dst` receives the output records for the raw
+/// of its first record; `out` receives the output records for the raw
 /// writer; with `keep_points` the block returns its (transformed) points and
 /// results for the `las` writer.
-#[allow(clippy::too_many_arguments)]
+///
+/// # Errors
+/// A transformed coordinate the output's integers cannot represent.
 fn block(
     stages: &Stages,
     dec: &XyzDecoder,
     band: Real,
     first: u64,
     src: &[u8],
-    dst: Option<&mut [u8]>,
-    out_len: usize,
+    out: Option<Out<'_>>,
     keep_points: bool,
-) -> BlockOut {
+) -> Result<BlockOut> {
     let in_len = dec.record_len();
     let mut xyz: Vec<Point3> = Vec::with_capacity(src.len() / in_len);
     dec.decode_all(src, &mut xyz);
@@ -555,9 +574,16 @@ fn block(
         cutter.route(&xyz, first, &mut b);
         b
     });
-    if let Some(dst) = dst {
-        for (k, (rec, out)) in src.chunks_exact(in_len).zip(dst.chunks_exact_mut(out_len)).enumerate() {
+    if let Some(Out { bytes, record_len, transforms }) = out {
+        for (k, (rec, out)) in src.chunks_exact(in_len).zip(bytes.chunks_exact_mut(record_len)).enumerate() {
             out[..in_len].copy_from_slice(rec);
+            if let Some(t) = transforms {
+                // X, Y, Z are the first 12 bytes of every point format.
+                for (j, (tr, axis)) in [(&t.x, "x"), (&t.y, "y"), (&t.z, "z")].into_iter().enumerate() {
+                    let n = quantize(xyz[k][j], tr).ok_or_else(|| unrepresentable(axis, first + k as u64, xyz[k][j], tr))?;
+                    out[4 * j..4 * j + 4].copy_from_slice(&n.to_le_bytes());
+                }
+            }
             if let Some(r) = results.get(k) {
                 let extra = &mut out[in_len..];
                 for (j, v) in [r.station, r.lateral, r.vertical, r.deviation].into_iter().enumerate() {
@@ -570,7 +596,7 @@ fn block(
         xyz = Vec::new();
         results = Vec::new();
     }
-    BlockOut { acc, slabs, xyz, results }
+    Ok(BlockOut { acc, slabs, xyz, results })
 }
 
 /// A strided sample of a scan's points (for ICP): every `k`-th point with

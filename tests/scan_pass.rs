@@ -2,7 +2,8 @@
 //! streams: with a transform, a deviation stage and sections in one read, its
 //! per-point values equal `Deviator` on the transformed points, its slabs
 //! equal `cut_scan` on them, its output holds the transformed coordinates,
-//! and LAS and LAZ inputs give the same results.
+//! and LAS and LAZ inputs give the same results; the raw writer with a
+//! transform changes only X, Y, Z and the header bounds.
 
 use nalgebra::{Rotation3, Unit};
 use std::path::{Path, PathBuf};
@@ -105,7 +106,7 @@ fn one_pass_equals_the_in_memory_stages_on_the_transformed_points() {
     let summary = run_all(&las_path, &out, &a, &t);
     assert_eq!(summary.points, bim.len() as u64);
     assert_eq!(summary.written, bim.len() as u64);
-    assert!(summary.raw_read && !summary.raw_write, "a transform goes through the las writer");
+    assert!(summary.raw_read && summary.raw_write, "LAS to LAS with a transform takes the raw writer");
 
     let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
     let deviator = Deviator::new(&a, &table, Plane::Normal).with_max_distance(20.0).unwrap();
@@ -210,4 +211,42 @@ fn the_icp_sample_reads_every_kth_point() {
         }
     }
     assert!(scan::sample(&las_path, 0).is_err());
+}
+
+#[test]
+fn with_a_transform_the_raw_writer_rewrites_only_xyz_and_the_header_bounds_hold_the_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, t) = (alignment(), scanner_to_bim());
+    let (las_path, bim) = write_scan(dir.path(), "scan.las", &a, &t);
+    let out = dir.path().join("dev.las");
+    let s = run_all(&las_path, &out, &a, &t);
+    assert!(s.raw_write);
+    // The las crate's reading of the output: the header's bounds are the
+    // points' own, and the transformed coordinates within half the scale.
+    let mut r = las::Reader::from_path(&out).unwrap();
+    let h = r.header().clone();
+    let points: Vec<las::Point> = r.read_all().unwrap().points().map(|p| p.unwrap()).collect();
+    let (lo, hi) = points.iter().fold(([Real::INFINITY; 3], [Real::NEG_INFINITY; 3]), |(lo, hi), p| {
+        ([lo[0].min(p.x), lo[1].min(p.y), lo[2].min(p.z)], [hi[0].max(p.x), hi[1].max(p.y), hi[2].max(p.z)])
+    });
+    let b = h.bounds();
+    assert_eq!([b.min.x, b.min.y, b.min.z], lo);
+    assert_eq!([b.max.x, b.max.y, b.max.z], hi);
+    let t_out = h.transforms();
+    // Offsets near the data (the centre of the transformed input box).
+    for (k, t) in [t_out.x, t_out.y, t_out.z].iter().enumerate() {
+        assert!(t.scale <= 1e-4 && t.offset > lo[k] - 10.0 && t.offset < hi[k] + 10.0, "{t_out:?}");
+    }
+    for (p, q) in points.iter().zip(&bim) {
+        assert!((p.x - q.x).abs() <= 0.5 * t_out.x.scale + 1e-9 && (p.y - q.y).abs() <= 0.5 * t_out.y.scale + 1e-9);
+        assert!((p.z - q.z).abs() <= 0.5 * t_out.z.scale + 1e-9);
+    }
+    // Every byte of a record after X, Y, Z is the input's.
+    let (li, lo_len) = (usize::from(las::Reader::from_path(&las_path).unwrap().header().point_format().len()), usize::from(h.point_format().len()));
+    let (bi, bo) = (std::fs::read(&las_path).unwrap(), std::fs::read(&out).unwrap());
+    let n = s.points as usize;
+    let (oi, oo) = (bi.len() - li * n, bo.len() - lo_len * n);
+    for k in 0..n {
+        assert_eq!(&bi[oi + k * li + 12..oi + (k + 1) * li], &bo[oo + k * lo_len + 12..oo + k * lo_len + li], "record {k}");
+    }
 }

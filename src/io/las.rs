@@ -173,7 +173,7 @@ impl LasReader {
 
 /// The 32-bit integer of coordinate `v` under `t`, or `None` when it is not
 /// finite or out of range.
-fn quantize(v: Real, t: &las::Transform) -> Option<i32> {
+pub(crate) fn quantize(v: Real, t: &las::Transform) -> Option<i32> {
     let n = ((v - t.offset) / t.scale).round();
     (n.is_finite() && n.abs() < Real::from(i32::MAX)).then_some(n as i32)
 }
@@ -711,7 +711,7 @@ impl Drop for LasWriter {
     }
 }
 
-fn unrepresentable(axis: &str, index: u64, v: Real, t: &las::Transform) -> Error {
+pub(crate) fn unrepresentable(axis: &str, index: u64, v: Real, t: &las::Transform) -> Error {
     Error::invalid(
         format!("{axis} of point {index}"),
         v,

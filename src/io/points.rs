@@ -18,6 +18,14 @@
 //! `LASF_Spec` record 4 VLR (192-byte descriptors, data type 10 = `double`)
 //! appended after the input's own descriptors, so laspy and PDAL see the new
 //! dimensions by name.
+//!
+//! With new coordinates (a rigid transform applied by the caller), the writer
+//! is given the output's scale and offset ([`crate::io::las::output_transforms`],
+//! the policy the general writer uses), the caller rewrites each record's first
+//! 12 bytes, and the writer tracks the integer bounds of what it writes and
+//! patches the header's bounds in place when it finishes (the six `f64` from
+//! byte 179 of the public header block, LAS 1.4 R15 Table 3, the same in
+//! every LAS version).
 
 use crate::math::{Point3, Real};
 use crate::{Error, Result};
@@ -262,17 +270,38 @@ pub struct RawLasWriter {
     expected: u64,
     written: u64,
     unsynced: u64,
+    requantized: Option<Requantized>,
 }
+
+/// New coordinates: the output's scale and offset and the integer bounds of
+/// the records written so far.
+#[derive(Debug)]
+struct Requantized {
+    transforms: las::Vector<las::Transform>,
+    lo: [i32; 3],
+    hi: [i32; 3],
+}
+
+/// Byte offset of Max X in the public header block (LAS 1.4 R15 Table 3),
+/// followed by Min X, Max Y, Min Y, Max Z, Min Z.
+const BOUNDS_OFFSET: u64 = 179;
 
 impl RawLasWriter {
     /// Starts `path` with the layout of `input` plus one `double` per
     /// `(name, description)` in `dims`, expecting exactly `input`'s point count.
-    /// Returns `Ok(None)` when the input's extra-bytes layout needs the general
-    /// writer (a name already present, bytes the descriptors do not cover).
+    /// With `transforms`, records carry new coordinates under that scale and
+    /// offset (module doc). Returns `Ok(None)` when the input's extra-bytes
+    /// layout needs the general writer (a name already present, bytes the
+    /// descriptors do not cover).
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for a bad name, [`Error::Las`]/[`Error::Io`].
-    pub fn create(path: &Path, input: &las::Header, dims: &[(&str, &str)]) -> Result<Option<RawLasWriter>> {
+    pub fn create(
+        path: &Path,
+        input: &las::Header,
+        dims: &[(&str, &str)],
+        transforms: Option<las::Vector<las::Transform>>,
+    ) -> Result<Option<RawLasWriter>> {
         let mut records: Vec<u8> = Vec::new();
         let mut described = 0usize;
         let mut names = Vec::new();
@@ -313,7 +342,10 @@ impl RawLasWriter {
             description: "Extra Bytes Record".to_string(),
             data: records,
         });
-        let header = builder.into_header().map_err(|e| las_error(path, e))?;
+        let mut header = builder.into_header().map_err(|e| las_error(path, e))?;
+        if let Some(t) = transforms {
+            header = with_transforms(header, &t).map_err(|e| las_error(path, e))?;
+        }
         let record_len = usize::from(header.point_format().len());
         let tmp = crate::io::temp_path(path);
         let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
@@ -323,7 +355,23 @@ impl RawLasWriter {
             let _ = std::fs::remove_file(&tmp);
             return Err(las_error(path, e));
         }
-        Ok(Some(RawLasWriter { file: Some(file), tmp, path: path.to_path_buf(), record_len, expected: input.number_of_points(), written: 0, unsynced: 0 }))
+        let requantized = transforms.map(|transforms| Requantized { transforms, lo: [i32::MAX; 3], hi: [i32::MIN; 3] });
+        Ok(Some(RawLasWriter {
+            file: Some(file),
+            tmp,
+            path: path.to_path_buf(),
+            record_len,
+            expected: input.number_of_points(),
+            written: 0,
+            unsynced: 0,
+            requantized,
+        }))
+    }
+
+    /// The output's scale and offset: the input's, or those given to
+    /// [`RawLasWriter::create`].
+    pub fn transforms(&self, input: &las::Header) -> las::Vector<las::Transform> {
+        self.requantized.as_ref().map_or(*input.transforms(), |r| r.transforms)
     }
 
     /// Bytes per output record.
@@ -341,6 +389,15 @@ impl RawLasWriter {
             return Err(Error::invalid("record bytes", bytes.len(), format!("not a multiple of the record length {}", self.record_len)));
         }
         let f = self.file.as_mut().ok_or_else(|| Error::invalid("LAS writer", self.path.display(), "is closed"))?;
+        if let Some(r) = self.requantized.as_mut() {
+            for rec in bytes.chunks_exact(self.record_len) {
+                for k in 0..3 {
+                    let n = i32::from_le_bytes([rec[4 * k], rec[4 * k + 1], rec[4 * k + 2], rec[4 * k + 3]]);
+                    r.lo[k] = r.lo[k].min(n);
+                    r.hi[k] = r.hi[k].max(n);
+                }
+            }
+        }
         f.write_all(bytes).map_err(|e| Error::io(&self.tmp, e))?;
         self.written += (bytes.len() / self.record_len) as u64;
         self.unsynced += bytes.len() as u64;
@@ -363,7 +420,11 @@ impl RawLasWriter {
             if self.written != self.expected {
                 return Err(Error::invalid("points written", self.written, format!("the header declares {}", self.expected)));
             }
-            let file = f.into_inner().map_err(|e| Error::io(&self.tmp, e.into_error()))?;
+            let mut file = f.into_inner().map_err(|e| Error::io(&self.tmp, e.into_error()))?;
+            if let Some(r) = &self.requantized {
+                file.seek(std::io::SeekFrom::Start(BOUNDS_OFFSET)).map_err(|e| Error::io(&self.tmp, e))?;
+                file.write_all(&bounds_bytes(r)).map_err(|e| Error::io(&self.tmp, e))?;
+            }
             file.sync_all().map_err(|e| Error::io(&self.tmp, e))?;
             std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
         })();
@@ -372,6 +433,29 @@ impl RawLasWriter {
         }
         result.map(|()| self.written)
     }
+}
+
+/// `header` with the scale and offset `t` and provisional bounds at the
+/// offsets (the `las` crate keeps bounds private and refuses to write bounds
+/// its transforms cannot represent; [`RawLasWriter::finish`] writes the real
+/// ones).
+fn with_transforms(header: las::Header, t: &las::Vector<las::Transform>) -> las::Result<las::Header> {
+    let (vlrs, evlrs, format) = (header.vlrs().clone(), header.evlrs().clone(), *header.point_format());
+    let mut raw = header.into_raw()?;
+    (raw.x_scale_factor, raw.y_scale_factor, raw.z_scale_factor) = (t.x.scale, t.y.scale, t.z.scale);
+    (raw.x_offset, raw.y_offset, raw.z_offset) = (t.x.offset, t.y.offset, t.z.offset);
+    (raw.min_x, raw.max_x, raw.min_y, raw.max_y, raw.min_z, raw.max_z) = (t.x.offset, t.x.offset, t.y.offset, t.y.offset, t.z.offset, t.z.offset);
+    let mut builder = las::Builder::new(raw)?;
+    (builder.vlrs, builder.evlrs, builder.point_format) = (vlrs, evlrs, format);
+    builder.into_header()
+}
+
+/// The header's six bounds (Max X, Min X, Max Y, Min Y, Max Z, Min Z) of the
+/// records written, in world units; zeros when none were.
+fn bounds_bytes(r: &Requantized) -> Vec<u8> {
+    let t = [r.transforms.x, r.transforms.y, r.transforms.z];
+    let world = |n: i32, k: usize| if r.lo[k] > r.hi[k] { 0.0 } else { Real::from(n) * t[k].scale + t[k].offset };
+    (0..3).flat_map(|k| [world(r.hi[k], k), world(r.lo[k], k)]).flat_map(Real::to_le_bytes).collect()
 }
 
 impl Drop for RawLasWriter {
@@ -430,7 +514,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("o.las");
         let raw = RawLasReader::open(&path).unwrap().unwrap();
-        let w = RawLasWriter::create(&out, raw.header(), &[("Station", "m")]).unwrap().unwrap();
+        let w = RawLasWriter::create(&out, raw.header(), &[("Station", "m")], None).unwrap().unwrap();
         drop(w);
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
