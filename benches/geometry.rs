@@ -45,6 +45,18 @@ fn bench_locate(c: &mut Criterion) {
             }
         })
     });
+    // The same points in no order (merged setups, tiles, a sort on another
+    // key), each warm-started from the previous one as the scan pass does.
+    let shuffled: Vec<Point3> = (0..n).map(|i| points[(i * 7919) % n]).collect();
+    g.bench_function("random_order_100k", |b| {
+        b.iter(|| {
+            let mut hint = None;
+            for p in &shuffled {
+                let l = a.locate_from(black_box(p), Plane::Normal, hint, &opts).unwrap();
+                hint = Some(l.station);
+            }
+        })
+    });
     g.bench_function("cold_start_100k", |b| {
         b.iter(|| {
             for p in &points {

@@ -24,14 +24,21 @@
 //! per-point pass, sections, the C ABI and the PDAL stages all call it). Its
 //! set-up is part of [`Alignment::new`]: a table of stations at most
 //! [`TABLE_SPACING`] apart and a k-d tree (kiddo) of the curve points there.
-//! A point starts at its hint (warm: the previous point's station) or at the
-//! station of the nearest tabulated curve point (cold); Newton's method then
+//! A point starts at its hint (warm: the previous point's station) or, cold,
+//! at the station the [`cold_start`] cubes give (one hash lookup; built once
+//! there are enough cold locates to repay it), else at the station of the
+//! nearest tabulated curve point; Newton's method then
 //! usually converges in one to three steps, and whenever it does not converge
 //! cleanly the root is bracketed on the table and found by safeguarded Newton.
 
 use crate::math::{Point3, Real, Vector3};
 use crate::{Error, Result};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
+
+pub mod cold_start;
+use cold_start::ColdStart;
 
 /// A surveyed pile: a station and the centreline point there (world metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -173,7 +180,11 @@ pub struct Alignment {
     /// Sample stations for bracketing in [`Alignment::locate_from`].
     table: Vec<Real>,
     /// The local curve points at the table's stations, for the cold start.
-    tree: std::sync::Arc<ImmutableKdTree<Real, 3>>,
+    tree: Arc<ImmutableKdTree<Real, 3>>,
+    /// The cold-start cubes, built after [`cold_start::BUILD_AFTER`] cold
+    /// locates (`None` inside: too long a centreline for them), and the count
+    /// of cold locates until then.
+    cold: Arc<(OnceLock<Option<ColdStart>>, AtomicUsize)>,
 }
 
 /// Gauss–Legendre 8-point nodes and weights on [−1, 1] (Abramowitz & Stegun 25.4.30).
@@ -206,6 +217,10 @@ const NEWTON_STEPS: usize = 8;
 
 /// Longest unbracketed Newton step accepted, metres.
 const NEWTON_MAX_STEP: Real = 5.0;
+
+/// Farthest a warm (or cube) start's answer may be from the start, metres;
+/// beyond it the cold start is asked which foot is the nearest.
+const WARM_REACH: Real = 2.0 * NEWTON_MAX_STEP;
 
 impl Alignment {
     /// Builds the centreline through `piles` with the default tangents (module doc).
@@ -293,11 +308,11 @@ impl Alignment {
                 [c.x, c.y, c.z]
             })
             .collect();
-        let tree = std::sync::Arc::new(
+        let tree = Arc::new(
             ImmutableKdTree::new_from_slice(&points)
                 .map_err(|e| Error::Degenerate(format!("cannot index the centreline for point location: {e:?}")))?,
         );
-        let alignment = Alignment { origin, piles, segments, table, tree };
+        let alignment = Alignment { origin, piles, segments, table, tree, cold: Arc::default() };
         for (i, seg) in alignment.segments.iter().enumerate() {
             let degenerate = (0..=4).any(|k| seg.eval(seg.s0 + seg.h * k as Real / 4.0).1.norm() < 1e-9);
             if degenerate {
@@ -442,7 +457,13 @@ impl Alignment {
     /// Locates `p`, starting the search at station `hint` (e.g. the previous
     /// point's station in a scan, which makes the search one to three curve
     /// evaluations); without a hint, or when Newton cannot converge from it,
-    /// at the station of the nearest tabulated curve point (module doc).
+    /// at the cold start (module doc). Once the cold-start cubes are built
+    /// (after many points without a usable hint), they start every point and
+    /// the hint is only a fallback. A start is trusted when Newton converges
+    /// within 10 m of it; a hint from an unrelated point can still give a
+    /// perpendicular foot that is not the nearest where the centreline comes
+    /// back within about 10 m of itself (a hairpin): locate such points
+    /// without a hint.
     ///
     /// Solves `f(s) = (P − C(s)) · C'(s) = 0` (for [`Plane::Vertical`], the same
     /// with horizontal components only), `f` decreasing through the foot, by
@@ -471,31 +492,48 @@ impl Alignment {
         if !crate::math::all_finite(q.as_slice()) {
             return Err(outside());
         }
-        let s0 = match hint {
-            Some(h) if h.is_finite() => h.clamp(self.start(), self.end()),
-            _ => self.nearest_station(&q),
-        };
+        // Once the cold-start cubes exist (many points came without a usable
+        // hint: no particular order), they start every point: as close as a
+        // warm hint, and never far as a hint from an unrelated point is.
+        let cubes = self.cold.0.get().and_then(Option::as_ref).and_then(|c| c.station(&q));
+        let warm = hint.filter(|h| h.is_finite()).map(|h| h.clamp(self.start(), self.end()));
+        if let Some(s) = cubes.or(warm) {
+            // A foot far from the start is a foot, but maybe not the nearest
+            // one (another branch of a hairpin): only a cold start decides.
+            if let Some(loc) = self.newton(&q, plane, s, opts).filter(|l| (l.station - s).abs() <= WARM_REACH) {
+                return Ok(loc);
+            }
+        }
+        // A start Newton cannot use is replaced by the cold start before
+        // bracketing, so an unordered point costs a cold locate, not a walk
+        // along the table.
+        let s0 = if cubes.is_some() { self.tabulated_nearest(&q) } else { self.nearest_station(&q) };
         if let Some(loc) = self.newton(&q, plane, s0, opts) {
             return Ok(loc);
         }
-        // A hint Newton cannot use (points in no particular order, a jump
-        // between setups) is replaced by the cold start before bracketing, so
-        // an unordered point costs a cold locate, not a walk along the table.
-        let s0 = match hint {
-            Some(h) if h.is_finite() => {
-                let cold = self.nearest_station(&q);
-                if let Some(loc) = self.newton(&q, plane, cold, opts) {
-                    return Ok(loc);
-                }
-                cold
-            }
-            _ => s0,
-        };
         self.bracketed(&q, plane, s0, opts)?.ok_or_else(outside)
     }
 
-    /// The station of the tabulated curve point nearest the local point `q`.
+    /// The cold start for the local point `q` (module doc): the cubes'
+    /// station, else that of the tabulated curve point nearest `q`.
     fn nearest_station(&self, q: &Vector3) -> Real {
+        let (cubes, count) = &*self.cold;
+        if cubes.get().is_none() && count.fetch_add(1, Ordering::Relaxed) < cold_start::BUILD_AFTER {
+            return self.tabulated_nearest(q);
+        }
+        let cold = cubes.get_or_init(|| {
+            let foot = |m: &Vector3, s: Real| {
+                let loc = self.newton(m, Plane::Normal, s, &LocateOptions::default())?;
+                let d1 = self.eval_local(loc.station).1;
+                Some((loc.station, d1 / d1.norm_squared()))
+            };
+            ColdStart::build(self.start(), self.end(), |s| self.eval_local(s).0, |p| self.tabulated_nearest(p), foot)
+        });
+        cold.as_ref().and_then(|c| c.station(q)).unwrap_or_else(|| self.tabulated_nearest(q))
+    }
+
+    /// The station of the tabulated curve point nearest the local point `q`.
+    fn tabulated_nearest(&self, q: &Vector3) -> Real {
         let nearest = self.tree.query(&[q.x, q.y, q.z]).nearest_one::<SquaredEuclidean<Real>>().execute();
         self.table.get(nearest.item as usize).copied().unwrap_or(self.start())
     }
@@ -886,6 +924,77 @@ mod tests {
             assert!((guess - s).abs() <= 1.0, "guess {guess} for {s}");
             let loc = a.locate(&p, Plane::Normal).unwrap();
             assert!((loc.station - s).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn points_in_no_order_start_from_the_cubes_and_find_the_bracketed_foot() {
+        // A graded R = 150 m curve and a hairpin (out along y = 0, a half
+        // circle of radius 9 m, back along y = 18): points 2–8 m from the
+        // curve in a scrambled order, each with the previous point's station
+        // as hint, as the scan pass gives them once the cubes are built. (Before,
+        // a hint from a point on the other branch may find a farther foot: a
+        // hint is trusted within WARM_REACH of its answer.)
+        let r = 150.0;
+        let curve: Vec<Pile> = (0..=30)
+            .map(|i| {
+                let s = i as Real * 10.0;
+                Pile { station: s, point: Point3::new(r * (s / r).sin(), r * (1.0 - (s / r).cos()), 0.02 * s) }
+            })
+            .collect();
+        let rh = 9.0;
+        let turn = std::f64::consts::PI * rh;
+        let hairpin: Vec<Pile> = (0..=60)
+            .map(|i| {
+                let s = i as Real * 5.0 * (200.0 + turn + 200.0) / 300.0;
+                let p = if s <= 200.0 {
+                    Point3::new(s, 0.0, 0.0)
+                } else if s <= 200.0 + turn {
+                    let th = (s - 200.0) / rh;
+                    Point3::new(200.0 + rh * th.sin(), rh * (1.0 - th.cos()), 0.0)
+                } else {
+                    Point3::new(200.0 - (s - 200.0 - turn), 2.0 * rh, 0.0)
+                };
+                Pile { station: s, point: p }
+            })
+            .collect();
+        let opts = LocateOptions::default();
+        for piles in [curve, hairpin] {
+            let a = Alignment::new(piles).unwrap();
+            let (s0, s1) = (a.start() + 1.0, a.end() - 1.0);
+            let n = 3 * cold_start::BUILD_AFTER;
+            let points: Vec<Point3> = (0..n)
+                .map(|i| {
+                    let k = (i * 7919) % n;
+                    let s = s0 + (s1 - s0) * k as Real / n as Real;
+                    let th = k as Real * 0.61;
+                    let d = 2.0 + 6.0 * ((k % 13) as Real / 12.0);
+                    // Stay on the outer side of the hairpin's branches (y < 0
+                    // out, y > 18 back), where the nearest foot is unique.
+                    a.frame(s, Plane::Normal).unwrap().to_world(-d * th.cos().abs(), d * th.sin())
+                })
+                .collect();
+            let mut hint = None;
+            let mut exact = Vec::with_capacity(n);
+            // Cold locates until the cubes are built; then hints too.
+            for p in &points[..cold_start::BUILD_AFTER + 1] {
+                a.locate(p, Plane::Normal).unwrap();
+            }
+            assert!(a.cold.0.get().is_some_and(Option::is_some), "the cubes were built");
+            for p in &points {
+                let l = a.locate_from(p, Plane::Normal, hint, &opts).unwrap();
+                hint = Some(l.station);
+                let q = p.coords - a.origin;
+                let b = a.bracketed(&q, Plane::Normal, l.station, &opts).unwrap().unwrap();
+                assert!((l.station - b.station).abs() < 1e-9, "{p}: {} vs {}", l.station, b.station);
+                exact.push(l);
+            }
+            // The same points on a fresh alignment (no cubes) give the same feet.
+            let fresh = Alignment::new(a.piles.clone()).unwrap();
+            for (p, e) in points.iter().zip(&exact).take(5000) {
+                let l = fresh.locate(p, Plane::Normal).unwrap();
+                assert!((l.station - e.station).abs() < 1e-9 && (l.lateral - e.lateral).abs() < 1e-9, "{p}: fresh {l:?}, cubes {e:?}");
+            }
         }
     }
 
