@@ -18,8 +18,19 @@
 //!   5 m) at a 1° step, a crown settlement of −15 mm over stations 240–280
 //!   (10 m tapers), 2 mm range noise, nine control pairs with 1 mm picking
 //!   noise, a random scanner frame (`scan.las`, `pairs.csv`, `truth.json`).
+//! - **Second epoch** (a year later, say): the same tunnel scanned again
+//!   from other setups (every 11 m, the first at 5.5 m), another seed and
+//!   another random scanner frame with its own nine control pairs
+//!   (`scan_2.las`, `pairs_2.csv`, `truth_2.json`), the lining moved since
+//!   the first epoch by a wall convergence of 8 mm per wall over stations
+//!   200–260 (15 m tapers; the springline chord closes by 16 mm) and a
+//!   crown settlement of 12 mm over 380–420 (10 m tapers), on top of the
+//!   first epoch's settlement.
 //! - **Project**: `tunnel.toml` ([`crate::project`]): sections every 20 m from
-//!   10 m and at 250, 260 and 270 m, slabs 0.25 m thick.
+//!   10 m and at 250, 260 and 270 m, slabs 0.25 m thick; the second epoch;
+//!   1.5 m slabs for the epoch comparison (at 11 m setups a 1 m slab holds
+//!   fewer than 20 points in the springline strip at some stations); a 6.4 m × 4.9 m road gauge with
+//!   1.2 m chamfers; an unrolled map in 2.5 m × 0.5 m cells.
 //!
 //! # Scan density
 //! The sections are monitored to the millimetre, so each must be seen all
@@ -77,8 +88,14 @@ pub struct DemoOptions {
     pub pick_noise: Real,
     /// The deformations (default: crown settlement −15 mm over 240–280 m).
     pub deformations: Vec<Deformation>,
-    /// Seed (default 1).
+    /// Seed (default 1; the second epoch's is `seed + 1`).
     pub seed: u64,
+    /// Setup spacing of the second epoch, metres (default 11).
+    pub setup_every_2: Real,
+    /// What moved between the epochs (default: the module doc's wall
+    /// convergence and crown settlement); the second epoch has
+    /// `deformations` and these.
+    pub movement: Vec<Deformation>,
     /// Write `scan.laz` instead of `scan.las`.
     pub laz: bool,
 }
@@ -99,6 +116,11 @@ impl Default for DemoOptions {
                 taper: 10.0,
             }],
             seed: 1,
+            setup_every_2: 11.0,
+            movement: vec![
+                Deformation { kind: DeformationKind::WallConvergence, from: 200.0, to: 260.0, amplitude: -0.008, taper: 15.0 },
+                Deformation { kind: DeformationKind::CrownSettlement, from: 380.0, to: 420.0, amplitude: -0.012, taper: 10.0 },
+            ],
             laz: false,
         }
     }
@@ -123,6 +145,10 @@ pub struct DemoFiles {
     pub truth: PathBuf,
     /// The simulation's summary.
     pub summary: SimulationSummary,
+    /// The second epoch's scan, pairs and truth.
+    pub epoch_2: OutputPaths,
+    /// The second epoch's simulation summary.
+    pub summary_2: SimulationSummary,
 }
 
 /// The demo centreline's piles (module doc): every 20 m and at 515 m.
@@ -214,7 +240,8 @@ fn write_text(path: &Path, text: &str) -> Result<()> {
 
 /// Writes the demo case into `dir` (created if missing; files there are
 /// replaced): `piles.csv`, `profile.toml`, `terrain.obj`, `scan.las|laz`,
-/// `pairs.csv`, `truth.json` and `tunnel.toml`.
+/// `pairs.csv`, `truth.json`, the second epoch's `scan_2.las|laz`,
+/// `pairs_2.csv` and `truth_2.json`, and `tunnel.toml`.
 ///
 /// # Errors
 /// Invalid options (named), or an I/O error naming the file.
@@ -243,6 +270,13 @@ pub fn generate(dir: &Path, opts: &DemoOptions) -> Result<DemoFiles> {
     };
     let sim = Simulator::new(&alignment, &profiles, &options)?;
     let scan_name = if opts.laz { "scan.laz" } else { "scan.las" };
+    let scan_2_name = if opts.laz { "scan_2.laz" } else { "scan_2.las" };
+    let mut options_2 = options.clone();
+    options_2.scan.setup_every = opts.setup_every_2;
+    options_2.deformations.extend(opts.movement.iter().cloned());
+    options_2.seed = opts.seed.wrapping_add(1);
+    let epoch_2 = OutputPaths { scan: dir.join(scan_2_name), pairs: dir.join("pairs_2.csv"), truth: dir.join("truth_2.json") };
+    let summary_2 = write_outputs(&Simulator::new(&alignment, &profiles, &options_2)?, &epoch_2)?;
     let files = DemoFiles {
         project: dir.join("tunnel.toml"),
         piles: dir.join("piles.csv"),
@@ -252,6 +286,8 @@ pub fn generate(dir: &Path, opts: &DemoOptions) -> Result<DemoFiles> {
         pairs: dir.join("pairs.csv"),
         truth: dir.join("truth.json"),
         summary: write_outputs(&sim, &OutputPaths { scan: dir.join(scan_name), pairs: dir.join("pairs.csv"), truth: dir.join("truth.json") })?,
+        epoch_2,
+        summary_2,
     };
     let mut csv = String::from("station,x,y,z\n");
     for p in &piles {
@@ -268,10 +304,11 @@ pub fn generate(dir: &Path, opts: &DemoOptions) -> Result<DemoFiles> {
     crate::io::mesh::write_mesh(&files.terrain, &terrain(&alignment, 10.0)?)?;
     let thickness = opts.thickness;
     let deformed = opts.deformations.iter().map(Deformation::spec).collect::<Vec<_>>().join(", ");
+    let moved = opts.movement.iter().map(Deformation::spec).collect::<Vec<_>>().join(", ");
     write_text(
         &files.project,
         &format!(
-            "# tunnelscan demo: the paper's 515 m tunnel with a simulated scan.\n# Known deformation(s): {deformed}\npiles = \"piles.csv\"\nprofile = \"profile.toml\"\nunit_length = 5.0\nscan = \"{scan_name}\"\npairs = \"pairs.csv\"\nterrain = \"terrain.obj\"\ntruth = \"truth.json\"\n\n[sections]\nevery = 20.0\nfrom = 10.0\nat = [250.0, 260.0, 270.0]\nthickness = {thickness:?}\nplane = \"normal\"\n\n[registration]\nrobust = true\nicp = true\n\n[thresholds]\ndeviation_tolerance = 0.01\n"
+            "# tunnelscan demo: the paper's 515 m tunnel with a simulated scan.\n# Known deformation(s): {deformed}\npiles = \"piles.csv\"\nprofile = \"profile.toml\"\nunit_length = 5.0\nscan = \"{scan_name}\"\npairs = \"pairs.csv\"\nterrain = \"terrain.obj\"\ntruth = \"truth.json\"\nlabel = \"epoch 1\"\n\n[sections]\nevery = 20.0\nfrom = 10.0\nat = [250.0, 260.0, 270.0]\nthickness = {thickness:?}\nplane = \"normal\"\n\n[registration]\nrobust = true\nicp = true\n\n[thresholds]\ndeviation_tolerance = 0.01\n\n# Epoch 2 adds: {moved}\n[[epochs]]\nlabel = \"epoch 2\"\nscan = \"{scan_2_name}\"\npairs = \"pairs_2.csv\"\n\n[monitoring]\nthickness = 1.5\nsector_deg = 10.0\n\n[gauge]\nwidth = 6.4\nheight = 4.9\nchamfer = 1.2\n\n[unroll]\ncell_station = 2.5\ncell_arc = 0.5\n"
         ),
     )?;
     Ok(files)

@@ -26,6 +26,29 @@
 //!
 //! [thresholds]
 //! deviation_tolerance = 0.01   # |deviation| above this is flagged, metres
+//!
+//! # Monitoring (optional): `scan` is the first epoch, the reference.
+//! label = "2025-03"            # the first epoch's label (default "epoch 1")
+//!
+//! [[epochs]]                   # a later scan of the same tunnel; repeat
+//! label = "2026-03"            # its label (default "epoch N")
+//! scan = "scan_2026.las"       # LAS/LAZ
+//! pairs = "pairs_2026.csv"     # its control pairs (omit: already in the BIM frame)
+//!
+//! [monitoring]
+//! thickness = 1.0              # slab of the epoch comparison and gauge, metres (default 1)
+//! sector_deg = 10.0            # angular sector width, degrees (default 10)
+//! min_points = 20              # fewest points per sector and epoch (default 20)
+//!
+//! [gauge]                      # clearance gauge: a polygon file …
+//! file = "gauge.csv"           # `u,v`, metres; or the rectangle:
+//! # width = 6.4, height = 4.9, chamfer = 1.2, base = 0.0
+//!
+//! [unroll]                     # the unrolled map (optional)
+//! cell_station = 1.0           # cell along the tunnel, metres (default 1)
+//! cell_arc = 0.25              # cell around the intrados, metres (default 0.25)
+//! scale_mm = 20.0              # colour limit (default: the largest |value|)
+//! pixels = 4                   # PNG pixels per cell side (default 4)
 //! ```
 //!
 //! Paths are relative to the directory holding the TOML file. Unknown keys are
@@ -56,6 +79,48 @@ struct ProjectFile {
     registration: RegistrationFile,
     #[serde(default)]
     thresholds: ThresholdsFile,
+    label: Option<String>,
+    #[serde(default)]
+    epochs: Vec<EpochFile>,
+    #[serde(default)]
+    monitoring: MonitoringFile,
+    gauge: Option<GaugeFile>,
+    unroll: Option<UnrollFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EpochFile {
+    label: Option<String>,
+    scan: PathBuf,
+    pairs: Option<PathBuf>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MonitoringFile {
+    thickness: Option<Real>,
+    sector_deg: Option<Real>,
+    min_points: Option<usize>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GaugeFile {
+    file: Option<PathBuf>,
+    width: Option<Real>,
+    height: Option<Real>,
+    chamfer: Option<Real>,
+    base: Option<Real>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UnrollFile {
+    cell_station: Option<Real>,
+    cell_arc: Option<Real>,
+    scale_mm: Option<Real>,
+    pixels: Option<usize>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -104,6 +169,59 @@ pub struct RegistrationSettings {
     pub icp: bool,
 }
 
+/// A later epoch of the same tunnel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Epoch {
+    /// Its label.
+    pub label: String,
+    /// Its scan (LAS/LAZ).
+    pub scan: PathBuf,
+    /// Its control pairs; `None`: the scan is already in the BIM frame.
+    pub pairs: Option<PathBuf>,
+}
+
+/// Epoch comparison settings (`[monitoring]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Monitoring {
+    /// Slab thickness of the comparison and gauge sections, metres.
+    pub thickness: Real,
+    /// Sector width, degrees.
+    pub sector_deg: Real,
+    /// Fewest points per sector and epoch.
+    pub min_points: usize,
+}
+
+/// The clearance gauge (`[gauge]`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum GaugeSpec {
+    /// A polygon CSV `u,v`.
+    File(PathBuf),
+    /// The parametric rectangle ([`crate::monitor::Gauge::rectangle`]).
+    Rectangle {
+        /// Width, metres.
+        width: Real,
+        /// Height above the base, metres.
+        height: Real,
+        /// Leg of the top corners' 45° chamfers, metres.
+        chamfer: Real,
+        /// Height of the base, metres.
+        base: Real,
+    },
+}
+
+/// The unrolled map (`[unroll]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Unroll {
+    /// Cell size along the tunnel, metres.
+    pub cell_station: Real,
+    /// Cell size around the intrados, metres.
+    pub cell_arc: Real,
+    /// Colour limit, millimetres (`None`: the largest |value|).
+    pub scale_mm: Option<Real>,
+    /// PNG pixels per cell side.
+    pub pixels: usize,
+}
+
 /// A loaded project: absolute paths and validated settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Project {
@@ -131,6 +249,16 @@ pub struct Project {
     pub registration: RegistrationSettings,
     /// Deviation tolerance, metres.
     pub deviation_tolerance: Real,
+    /// The first epoch's (the scan's) label.
+    pub label: String,
+    /// Later epochs, in order.
+    pub epochs: Vec<Epoch>,
+    /// Epoch comparison settings.
+    pub monitoring: Monitoring,
+    /// The clearance gauge, checked against the latest epoch.
+    pub gauge: Option<GaugeSpec>,
+    /// The unrolled map.
+    pub unroll: Option<Unroll>,
 }
 
 /// Default section slab thickness, metres.
@@ -212,6 +340,57 @@ impl Project {
             thickness: positive("sections.thickness", s.thickness.unwrap_or(DEFAULT_THICKNESS))?,
             plane,
         };
+        let epochs = file
+            .epochs
+            .iter()
+            .enumerate()
+            .map(|(i, e)| {
+                Ok(Epoch {
+                    label: e.label.clone().unwrap_or_else(|| format!("epoch {}", i + 2)),
+                    scan: input(&format!("epochs[{i}].scan"), &e.scan)?,
+                    pairs: e.pairs.as_deref().map(|p| input(&format!("epochs[{i}].pairs"), p)).transpose()?,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let label = file.label.clone().unwrap_or_else(|| "epoch 1".into());
+        let mut labels: Vec<&str> = std::iter::once(label.as_str()).chain(epochs.iter().map(|e| e.label.as_str())).collect();
+        labels.sort_unstable();
+        if let Some(w) = labels.windows(2).find(|w| w[0] == w[1]) {
+            return Err(bad("epochs.label", format!("`{}` labels two epochs; give each its own", w[0])));
+        }
+        let m = &file.monitoring;
+        let sector_deg = positive("monitoring.sector_deg", m.sector_deg.unwrap_or(10.0))?;
+        if sector_deg > 360.0 {
+            return Err(bad("monitoring.sector_deg", format!("{sector_deg} must be at most 360 degrees")));
+        }
+        let monitoring = Monitoring {
+            thickness: positive("monitoring.thickness", m.thickness.unwrap_or(1.0))?,
+            sector_deg,
+            min_points: m.min_points.unwrap_or(20).max(1),
+        };
+        let gauge = match &file.gauge {
+            None => None,
+            Some(GaugeFile { file: Some(f), width: None, height: None, chamfer: None, base: None }) => Some(GaugeSpec::File(input("gauge.file", f)?)),
+            Some(GaugeFile { file: None, width: Some(w), height: Some(h), chamfer, base }) => Some(GaugeSpec::Rectangle {
+                width: positive("gauge.width", *w)?,
+                height: positive("gauge.height", *h)?,
+                chamfer: chamfer.unwrap_or(0.0),
+                base: base.unwrap_or(0.0),
+            }),
+            Some(_) => return Err(bad("gauge", "give either `file` or `width` and `height` (with optional `chamfer`, `base`)".into())),
+        };
+        let unroll = match &file.unroll {
+            None => None,
+            Some(u) => Some(Unroll {
+                cell_station: positive("unroll.cell_station", u.cell_station.unwrap_or(1.0))?,
+                cell_arc: positive("unroll.cell_arc", u.cell_arc.unwrap_or(0.25))?,
+                scale_mm: u.scale_mm.map(|v| positive("unroll.scale_mm", v)).transpose()?,
+                pixels: match u.pixels.unwrap_or(4) {
+                    0 => return Err(bad("unroll.pixels", "0 must be at least 1".into())),
+                    n => n,
+                },
+            }),
+        };
         Ok(Project {
             path: path.to_path_buf(),
             piles: input("piles", &file.piles)?,
@@ -231,6 +410,11 @@ impl Project {
                 "thresholds.deviation_tolerance",
                 file.thresholds.deviation_tolerance.unwrap_or(DEFAULT_TOLERANCE),
             )?,
+            label,
+            epochs,
+            monitoring,
+            gauge,
+            unroll,
         })
     }
 }
@@ -294,6 +478,28 @@ mod tests {
         assert!(e("[sections]\nfrom = 20\nto = 10\n").contains("`sections.from`"));
         assert!(e("[thresholds]\ndeviation_tolerance = 0\n").contains("deviation_tolerance"));
         assert!(e("unit_length = \"five\"\n").contains("tunnel.toml"));
+    }
+
+    #[test]
+    fn epochs_gauge_and_map_are_read_and_checked() {
+        let (dir, p) = setup(
+            "label = \"2025\"\n[[epochs]]\nlabel = \"2026\"\nscan = \"terrain.obj\"\npairs = \"pairs.csv\"\n[[epochs]]\nscan = \"scan.laz\"\n[gauge]\nwidth = 6.4\nheight = 4.9\nchamfer = 1.2\n[unroll]\ncell_arc = 0.5\n",
+        );
+        let p = p.unwrap();
+        assert_eq!(p.label, "2025");
+        assert_eq!(p.epochs.len(), 2);
+        assert_eq!(p.epochs[0].pairs, Some(dir.path().join("pairs.csv")));
+        assert_eq!((p.epochs[1].label.as_str(), &p.epochs[1].pairs), ("epoch 3", &None));
+        assert_eq!(p.gauge, Some(GaugeSpec::Rectangle { width: 6.4, height: 4.9, chamfer: 1.2, base: 0.0 }));
+        assert_eq!(p.unroll, Some(Unroll { cell_station: 1.0, cell_arc: 0.5, scale_mm: None, pixels: 4 }));
+        assert_eq!(p.monitoring, Monitoring { thickness: 1.0, sector_deg: 10.0, min_points: 20 });
+        let e = |extra: &str| setup(extra).1.unwrap_err().to_string();
+        assert!(e("[[epochs]]\nscan = \"gone.las\"\n").contains("`epochs[0].scan`"));
+        assert!(e("[[epochs]]\nlabel = \"epoch 1\"\nscan = \"scan.laz\"\n").contains("epochs.label"));
+        assert!(e("[gauge]\nfile = \"g.csv\"\n").contains("`gauge.file`"));
+        assert!(e("[gauge]\nwidth = 3\n").contains("`gauge`"));
+        assert!(e("[unroll]\ncell_arc = 0\n").contains("`unroll.cell_arc`"));
+        assert!(e("[monitoring]\nsector_deg = 400\n").contains("monitoring.sector_deg"));
     }
 
     #[test]

@@ -6,8 +6,12 @@
 //! plan and long section (road, crown and terrain lines against station,
 //! vertically exaggerated) with the section stations marked; a summary table
 //! of every section; each section's drawing (SVG rendered by the caller,
-//! embedded as is) with its statistics; and, for a simulated scan, the
-//! recovered deformation against the truth. Rows out of tolerance are
+//! embedded as is) with its statistics; for a simulated scan, the
+//! recovered deformation against the truth; and, when monitored
+//! ([`Monitoring`]), the epoch tables (per station the sector displacements,
+//! the springline chord change and the crown change of each later epoch),
+//! the gauge table (minimum clearance and intrusions per station) and the
+//! unrolled maps, drawn as SVG cells with a colour bar in millimetres. Rows out of tolerance are
 //! highlighted (class `out`, red background): a section whose largest
 //! outward or inward deviation exceeds the tolerance, a truth row whose
 //! recovered value misses the truth by more than the tolerance, a pair that
@@ -20,6 +24,7 @@ mod chart;
 
 use crate::alignment::Alignment;
 use crate::io::write_atomic;
+use crate::monitor::{Cell, ColourScale, EpochComparison, GaugeCheck};
 use crate::math::{Point2, Real};
 use crate::registration::Registration;
 use crate::svg::escape;
@@ -191,6 +196,48 @@ pub struct TruthRow {
     pub recovered: Real,
 }
 
+/// The gauge check of one epoch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaugeTable {
+    /// The epoch checked.
+    pub epoch: String,
+    /// Per station.
+    pub checks: Vec<GaugeCheck>,
+}
+
+/// An unrolled map (from [`crate::monitor::UnrolledMap::cells`] or
+/// `displacement`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapView {
+    /// What the map shows.
+    pub title: String,
+    /// Station of the first column's start, metres.
+    pub from: Real,
+    /// Cell size along the tunnel, metres.
+    pub cell_station: Real,
+    /// Cell size around the intrados, metres.
+    pub cell_arc: Real,
+    /// Station columns.
+    pub columns: usize,
+    /// Arc rows.
+    pub rows: usize,
+    /// The cells, column by column, rows from the left wall foot.
+    pub cells: Vec<Cell>,
+    /// The colour scale.
+    pub scale: ColourScale,
+}
+
+/// Monitoring over time.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Monitoring {
+    /// The epoch comparison.
+    pub comparison: Option<EpochComparison>,
+    /// The gauge check.
+    pub gauge: Option<GaugeTable>,
+    /// Unrolled maps.
+    pub maps: Vec<MapView>,
+}
+
 /// Everything the report shows.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ReportInput {
@@ -208,6 +255,8 @@ pub struct ReportInput {
     pub tolerance: Real,
     /// Recovered vs true deformation, for a simulated scan.
     pub truth: Option<Vec<TruthRow>>,
+    /// Epochs, gauge and maps.
+    pub monitoring: Monitoring,
 }
 
 const STYLE: &str = "body{font-family:sans-serif;margin:24px;color:#222;max-width:1200px}\
@@ -272,6 +321,9 @@ pub fn render(input: &ReportInput) -> String {
     alignment(&mut h, input);
     sections(&mut h, input);
     truth(&mut h, input);
+    epochs(&mut h, input);
+    gauge(&mut h, input);
+    maps(&mut h, input);
     h.push_str("</body></html>\n");
     h
 }
@@ -393,6 +445,96 @@ fn truth(h: &mut String, input: &ReportInput) {
         );
     }
     h.push_str("</table>\n");
+}
+
+/// `v` in millimetres, or `–` with the reason as a tooltip.
+fn change_cell(c: &crate::monitor::Change) -> String {
+    match (c.value, &c.reason) {
+        (Some(v), _) => format!("<td>{}</td>", mm(v)),
+        (None, r) => format!("<td title=\"{}\">–</td>", escape(r.as_deref().unwrap_or("no value"))),
+    }
+}
+
+fn epochs(h: &mut String, input: &ReportInput) {
+    let Some(cmp) = &input.monitoring.comparison else { return };
+    let tol = input.tolerance;
+    h.push_str("<h2 id=\"epochs\">Epochs: what moved since the first scan</h2>\n");
+    let _ = writeln!(
+        h,
+        "<p class=\"note\">Epochs {}; displacements of each later epoch relative to {}, millimetres along the design normal, positive outward: per angular sector of {}° (angles at the profile centre from the crown, positive to the left: +90° left springline, −90° right), the median of the later epoch's deviations minus the first's (– where an epoch has fewer than {} points; hover for the reason); the springline chord change (negative = closing) and the crown height change (negative = settlement). Rows with a change beyond ±{} mm are highlighted.</p>",
+        escape(&cmp.labels.join(", ")),
+        escape(&cmp.labels[0]),
+        cmp.sector_deg,
+        cmp.min_points,
+        mm(tol)
+    );
+    // Only the sectors that hold a value somewhere (the floor has none).
+    let Some(first) = cmp.stations.first() else { return };
+    for (e, label) in cmp.labels.iter().enumerate().skip(1) {
+        let shown: Vec<usize> = (0..first.sectors.len()).filter(|&k| cmp.stations.iter().any(|s| s.sectors.get(k).is_some_and(|x| x.displacement[e - 1].value.is_some()))).collect();
+        let _ = writeln!(h, "<h3>{} relative to {}</h3>\n<table class=\"epoch-table\" data-epoch=\"{}\">", escape(label), escape(&cmp.labels[0]), escape(label));
+        h.push_str("<tr><th>station (m)</th><th>chord change (mm)</th><th>crown change (mm)</th>");
+        for &k in &shown {
+            let sec = &first.sectors[k];
+            let _ = write!(h, "<th>{:.0}°…{:.0}°</th>", sec.from_deg, sec.to_deg);
+        }
+        h.push_str("</tr>\n");
+        for st in &cmp.stations {
+            let moved = [&st.springline_chord_change[e - 1], &st.crown_change[e - 1]]
+                .into_iter()
+                .chain(st.sectors.iter().map(|s| &s.displacement[e - 1]))
+                .any(|c| c.value.is_some_and(|v| v.abs() > tol));
+            let _ = write!(
+                h,
+                "<tr{} data-station=\"{}\"><td>{:.3}</td>{}{}",
+                row_class(moved),
+                st.station,
+                st.station,
+                change_cell(&st.springline_chord_change[e - 1]),
+                change_cell(&st.crown_change[e - 1])
+            );
+            for &k in &shown {
+                h.push_str(&st.sectors.get(k).map_or("<td>–</td>".into(), |s| change_cell(&s.displacement[e - 1])));
+            }
+            h.push_str("</tr>\n");
+        }
+        h.push_str("</table>\n");
+    }
+}
+
+fn gauge(h: &mut String, input: &ReportInput) {
+    let Some(g) = &input.monitoring.gauge else { return };
+    let intruding = g.checks.iter().filter(|c| !c.intrusions.is_empty()).count();
+    let _ = writeln!(
+        h,
+        "<h2 id=\"gauge\">Clearance gauge ({})</h2>\n<p class=\"note\">Per station the minimum clearance between the gauge and the measured lining (median of 1° bins), metres, negative = intrusion, and the points inside the gauge; {intruding} station(s) with intrusions (highlighted).</p>\n<table class=\"gauge-table\">\n<tr><th>station (m)</th><th>points</th><th>min clearance (mm)</th><th>at (°)</th><th>intruding points</th><th>deepest (mm)</th></tr>",
+        escape(&g.epoch)
+    );
+    for c in &g.checks {
+        let deepest = c.intrusions.iter().map(|i| i.clearance).fold(Real::NAN, Real::min);
+        let _ = writeln!(
+            h,
+            "<tr{}><td>{:.3}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            row_class(!c.intrusions.is_empty()),
+            c.station,
+            c.points,
+            c.min_clearance.map_or("–".into(), mm),
+            c.at_deg.map_or("–".into(), |a| format!("{a:.0}")),
+            c.intrusions.len(),
+            mm(deepest)
+        );
+    }
+    h.push_str("</table>\n");
+}
+
+fn maps(h: &mut String, input: &ReportInput) {
+    if input.monitoring.maps.is_empty() {
+        return;
+    }
+    h.push_str("<h2 id=\"maps\">Unrolled maps</h2>\n<p class=\"note\">The intrados unwrapped along the alignment: station to the right, arc length along the design contour downwards from the left wall foot over the crown to the right wall foot. Colour = mean value of the cell, blue inward, red outward, saturating at the ends of the bar; blank cells have no scan data.</p>\n");
+    for m in &input.monitoring.maps {
+        let _ = writeln!(h, "<h3>{}</h3>\n<figure>{}</figure>", escape(&m.title), chart::unrolled(m));
+    }
 }
 
 /// Renders and writes the report to `path` atomically.

@@ -8,6 +8,7 @@
 mod alignment;
 mod geometry;
 mod monitor;
+mod monitoring;
 mod register;
 mod run;
 mod section;

@@ -1,38 +1,19 @@
 //! `tunnelscan compare | gauge | unroll`: monitoring over time — epoch
 //! displacements, the clearance gauge and the unrolled deviation map. Glue
-//! over [`tunnelscan::monitor`]; the scans are read by [`read_sections`] only.
+//! over [`tunnelscan::monitor`]; the scans are read by
+//! [`super::monitoring::read_sections`] only, the files written by
+//! [`super::monitoring`] (shared with `run`).
 
+use super::monitoring::{map_scale, read_sections, write_comparison, write_gauge, write_map};
 use anyhow::Context;
 use serde_json::json;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use tunnelscan::alignment::{Alignment, Plane};
 use tunnelscan::io;
 use tunnelscan::math::Real;
-use tunnelscan::monitor::{
-    check_gauge, compare_epochs, ColourScale, CompareOptions, Gauge, GaugeOptions, StationSamples, UnrolledMap, DEFAULT_BAND,
-};
+use tunnelscan::monitor::{check_gauge, compare_epochs, CompareOptions, Gauge, GaugeOptions, StationSamples, UnrolledMap, DEFAULT_BAND};
 use tunnelscan::profile::ProfileTable;
-use tunnelscan::scan::{self, Stages};
-use tunnelscan::section::{Section, SectionCutter, SliceOptions};
-
-/// The one way these commands read a scan: the slabs at `stations` (one pass
-/// over the file), with every point's deviation.
-fn read_sections(
-    alignment: &Alignment,
-    profiles: &ProfileTable,
-    stations: &[Real],
-    slice: &SliceOptions,
-    scan: &Path,
-    quiet: bool,
-) -> anyhow::Result<Vec<Section>> {
-    let cutter = SectionCutter::new(alignment, stations, slice)?;
-    let bar = super::section::progress_bar(scan, quiet)?;
-    let pass = scan::run(scan, &Stages { sections: Some(&cutter), ..Stages::default() }, None, &|n| bar.set_position(n))
-        .with_context(|| format!("reading {}", scan.display()))?;
-    bar.finish_and_clear();
-    Ok(cutter.sections(pass.slabs.unwrap_or_else(|| cutter.buckets()), profiles))
-}
+use tunnelscan::section::SliceOptions;
 
 /// Where the sections are and how thick their slabs are.
 #[derive(Debug, clap::Args)]
@@ -81,7 +62,7 @@ impl Stations {
 
     /// The lining samples of `scan` at `stations`.
     fn samples(&self, alignment: &Alignment, profiles: &ProfileTable, stations: &[Real], scan: &Path, quiet: bool) -> anyhow::Result<StationSamples> {
-        let sections = read_sections(alignment, profiles, stations, &self.slice()?, scan, quiet)?;
+        let sections = read_sections(alignment, profiles, stations, &self.slice()?, scan, None, quiet)?;
         Ok(StationSamples::from_sections(&sections, self.band)?)
     }
 }
@@ -150,10 +131,6 @@ fn labels(given: &[String], files: &[PathBuf]) -> anyhow::Result<Vec<String>> {
     Ok(given.to_vec())
 }
 
-fn csv_opt(v: Option<Real>) -> String {
-    v.map_or(String::new(), |x| x.to_string())
-}
-
 pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.epochs.len() >= 2, "give at least two --epoch scans to compare ({} given)", a.epochs.len());
     let labels = labels(&a.labels, &a.epochs)?;
@@ -169,34 +146,7 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
         .collect::<anyhow::Result<Vec<_>>>()?;
     let cmp = compare_epochs(&profiles, &epochs, &labels, &opts)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let sectors_csv = a.out.join("compare_sectors.csv");
-    io::write_atomic(&sectors_csv, |w| {
-        let err = |e| tunnelscan::Error::io(&sectors_csv, e);
-        writeln!(w, "station,from_deg,to_deg,epoch,points_first,points,displacement,reason").map_err(err)?;
-        for st in &cmp.stations {
-            for s in &st.sectors {
-                for (e, d) in s.displacement.iter().enumerate() {
-                    let reason = d.reason.as_deref().unwrap_or("").replace(',', ";");
-                    writeln!(w, "{},{},{},{},{},{},{},{}", st.station, s.from_deg, s.to_deg, labels[e + 1], s.points[0], s.points[e + 1], csv_opt(d.value), reason)
-                        .map_err(err)?;
-                }
-            }
-        }
-        Ok(())
-    })?;
-    let stations_csv = a.out.join("compare_stations.csv");
-    io::write_atomic(&stations_csv, |w| {
-        let err = |e| tunnelscan::Error::io(&stations_csv, e);
-        writeln!(w, "station,epoch,springline_chord,springline_chord_change,crown_height,crown_change").map_err(err)?;
-        for st in &cmp.stations {
-            for (e, label) in labels.iter().enumerate() {
-                let (dc, dh) = if e == 0 { (Some(0.0), Some(0.0)) } else { (st.springline_chord_change[e - 1].value, st.crown_change[e - 1].value) };
-                writeln!(w, "{},{},{},{},{},{}", st.station, label, csv_opt(st.springline_chord[e]), csv_opt(dc), csv_opt(st.crown_height[e]), csv_opt(dh))
-                    .map_err(err)?;
-            }
-        }
-        Ok(())
-    })?;
+    let (sectors_csv, stations_csv) = write_comparison(&a.out, &cmp)?;
     let mut v = serde_json::to_value(&cmp)?;
     v["sectors_csv"] = json!(sectors_csv);
     v["stations_csv"] = json!(stations_csv);
@@ -267,26 +217,7 @@ pub fn gauge(a: GaugeArgs) -> anyhow::Result<()> {
     let samples = a.stations.samples(&alignment, &profiles, &stations, &a.scan, a.quiet)?;
     let checks = check_gauge(&gauge, &profiles, &samples, &GaugeOptions::default())?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let gauge_csv = a.out.join("gauge.csv");
-    io::write_atomic(&gauge_csv, |w| {
-        let err = |e| tunnelscan::Error::io(&gauge_csv, e);
-        writeln!(w, "station,points,min_clearance,at_deg,intrusions").map_err(err)?;
-        for c in &checks {
-            writeln!(w, "{},{},{},{},{}", c.station, c.points, csv_opt(c.min_clearance), csv_opt(c.at_deg), c.intrusions.len()).map_err(err)?;
-        }
-        Ok(())
-    })?;
-    let intrusions_csv = a.out.join("intrusions.csv");
-    io::write_atomic(&intrusions_csv, |w| {
-        let err = |e| tunnelscan::Error::io(&intrusions_csv, e);
-        writeln!(w, "station,u,v,clearance").map_err(err)?;
-        for c in &checks {
-            for i in &c.intrusions {
-                writeln!(w, "{},{},{},{}", c.station, i.u, i.v, i.clearance).map_err(err)?;
-            }
-        }
-        Ok(())
-    })?;
+    let (gauge_csv, intrusions_csv) = write_gauge(&a.out, &checks)?;
     let intruding: Vec<Real> = checks.iter().filter(|c| !c.intrusions.is_empty()).map(|c| c.station).collect();
     super::print_json(&json!({
         "gauge": gauge.vertices().iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(),
@@ -374,9 +305,8 @@ pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
     let map_of = |scan: &Path| -> anyhow::Result<UnrolledMap> {
         let mut map = UnrolledMap::new(&profiles, from, to, a.cell_station, a.cell_arc, a.band)?;
         // One section per station column, its slab as thick as the column.
-        let stations: Vec<Real> = (0..map.columns()).map(|i| from + (i as Real + 0.5) * a.cell_station).collect();
         let slice = SliceOptions { plane: a.plane.parse::<Plane>()?, thickness: a.cell_station, extent: a.extent };
-        for s in read_sections(&alignment, &profiles, &stations, &slice, scan, a.quiet)? {
+        for s in read_sections(&alignment, &profiles, &map.column_stations(), &slice, scan, None, a.quiet)? {
             map.push_section(&s);
         }
         Ok(map)
@@ -386,23 +316,8 @@ pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
         Some(b) => map.displacement(&map_of(b)?)?,
         None => map.cells(),
     };
-    let scale = match a.scale_mm {
-        Some(mm) => {
-            anyhow::ensure!(mm.is_finite() && mm > 0.0, "--scale-mm {mm}: must be > 0");
-            ColourScale { limit: mm / 1000.0 }
-        }
-        None => ColourScale::fit(&cells),
-    };
-    let raster = map.render(&cells, a.pixels, &scale)?;
-    io::png::write_png(&a.png, &raster)?;
-    io::write_atomic(&a.csv, |w| {
-        let err = |e| tunnelscan::Error::io(&a.csv, e);
-        writeln!(w, "station,arc,value,count").map_err(err)?;
-        for c in &cells {
-            writeln!(w, "{},{},{},{}", c.station, c.arc, csv_opt(c.value), c.count).map_err(err)?;
-        }
-        Ok(())
-    })?;
+    let scale = map_scale(a.scale_mm, &cells)?;
+    write_map(&map, &cells, &scale, a.pixels, &a.png, &a.csv)?;
     super::print_json(&json!({
         "columns": map.columns(),
         "rows": map.rows(),

@@ -5,6 +5,7 @@
 //! library call.
 
 use super::load_profiles;
+use super::monitoring::{map_scale, read_sections, write_comparison, write_gauge, write_map};
 use super::section::{progress_bar, render_section, Bim, SectionRender};
 use anyhow::Context;
 use rayon::prelude::*;
@@ -16,32 +17,56 @@ use tunnelscan::demo::{self, DemoOptions};
 use tunnelscan::io;
 use tunnelscan::math::{Point2, Real};
 use tunnelscan::model::{sweep, SweepOptions};
+use tunnelscan::monitor::{check_gauge, compare_epochs, CompareOptions, Gauge, GaugeOptions, StationSamples, UnrolledMap, DEFAULT_BAND};
 use tunnelscan::profile::ProfileTable;
-use tunnelscan::project::Project;
+use tunnelscan::project::{GaugeSpec, Project};
 use tunnelscan::registration::{self, IcpOptions, Registration, RegistrationOptions, RobustOptions, Transform};
 use tunnelscan::report::{self, AlignmentView, RegistrationSummary, ReportInput, SectionEntry, TruthRow};
 use tunnelscan::scan::{self, DeviationSummary, Stages};
-use tunnelscan::section::{self, Deviator, SectionCutter, SliceOptions, StatsOptions};
+use tunnelscan::section::{self, Deviator, Section, SectionCutter, SliceOptions, StatsOptions};
 use tunnelscan::simulate::check::{crown, crown_deformation, registration_error, RegistrationError};
 use tunnelscan::simulate::Truth;
 use tunnelscan::terrain::Terrain;
 
 /// Run the whole workflow on a project file: model, registration, per-point
-/// deviation, sections, report.
+/// deviation, sections, and (when the project asks) epoch comparison,
+/// clearance gauge and unrolled map; the report.
 ///
 /// PROJECT.toml names the inputs (paths relative to it): `piles`, `profile`,
 /// `unit_length`, `scan` (in the scanner's frame), `pairs` (scan↔BIM control
 /// points), `terrain`, optional `truth`, a `[sections]` table (`every`,
 /// `from`, `to`, `at`, `thickness`, `plane`), `[registration]` (`robust`,
-/// `icp`) and `[thresholds]` (`deviation_tolerance`). Every input is read and
-/// checked before anything is written. The scan is read once (plus a strided
-/// sample of it for ICP): DIR receives `model.ply`, `deviation.las` (the scan
-/// in the BIM frame, every attribute kept, plus `Station`, `Lateral`,
-/// `Vertical`, `Deviation`), `sections/` (`section_<station>.svg|csv|dxf`),
-/// `sections.csv`, `summary.json` and `report.html` (one self-contained
-/// page), and with --registered also `registered.las` (the scan in the BIM
-/// frame without the extra dimensions, a second pass). Prints the summary as
-/// JSON.
+/// `icp`) and `[thresholds]` (`deviation_tolerance`, metres). Monitoring,
+/// optional: `label` (the scan's epoch label); `[[epochs]]` tables, one per
+/// later scan of the same tunnel (`label`, `scan`, `pairs`: its own control
+/// pairs, registered as the first; without, the scan must be in the BIM
+/// frame); `[monitoring]` (`thickness` of the comparison slabs at the section
+/// stations, default 1 m; `sector_deg`, default 10; `min_points`, default 20);
+/// `[gauge]` (`file` = a `u,v` polygon CSV, or `width`, `height`, `chamfer`,
+/// `base` of a rectangle with 45° top chamfers, metres), checked against the
+/// latest epoch; `[unroll]` (`cell_station`, default 1 m; `cell_arc`,
+/// default 0.25 m; `scale_mm`; `pixels`). Displacements are later minus first
+/// along the design normal, positive outward; chord and crown changes
+/// negative = closing / settling; clearance negative = intrusion (see
+/// `tunnelscan compare --help`, `gauge --help`, `unroll --help`).
+///
+/// Every input is read and checked first; outputs are written into a
+/// staging directory beside DIR and moved into DIR only when everything
+/// succeeded, so a failed run leaves DIR as it was (not created, no file
+/// replaced). Each scan is read once (plus a strided sample of it for ICP):
+/// DIR receives `model.ply`, `deviation.las` (the first scan in the BIM
+/// frame, every attribute kept, plus `Station`, `Lateral`, `Vertical`,
+/// `Deviation`), `sections/` (`section_<station>.svg|csv|dxf`),
+/// `sections.csv`, with epochs `compare_sectors.csv` and
+/// `compare_stations.csv`, with a gauge `gauge.csv` and `intrusions.csv`,
+/// with a map `unrolled.png|csv` (deviation of the first epoch) and with
+/// epochs `unrolled_displacement.png|csv` (latest minus first),
+/// `summary.json` (the full record) and `report.html` (one self-contained
+/// page); with --registered also `registered.las` (the scan in the BIM frame
+/// without the extra dimensions, a second pass). Prints a short JSON on
+/// stdout (paths and headline figures, metres: deviation RMS and largest,
+/// largest chord and crown change, least clearance) and the same for a
+/// person on stderr.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Example:\n  tunnelscan run tunnel.toml --out results/\n  (open results/report.html)")]
 pub struct RunArgs {
@@ -68,10 +93,14 @@ pub struct RunArgs {
 /// (1.5 %) alignment under a synthetic hill, scanned by a simulated
 /// terrestrial laser scanner every 10 m (1° steps, 2 mm range noise) in its own
 /// coordinate frame, with a 15 mm crown settlement between stations 240 and
-/// 280, and nine control pairs picked with 1 mm noise. DIR/input holds the
-/// generated project (tunnel.toml and its files, and truth.json); DIR holds
-/// the results as `tunnelscan run` writes them, with the recovered
-/// deformation compared against the truth in report.html.
+/// 280, and nine control pairs picked with 1 mm noise; a second epoch scanned
+/// from other setups (every 11 m) in another frame with its own pairs, the
+/// lining moved since by a wall convergence of 8 mm per wall over stations
+/// 200–260 and a crown settlement of 12 mm over 380–420; a 6.4 m × 4.9 m
+/// road gauge and an unrolled map. DIR/input holds the generated project
+/// (tunnel.toml and its files, truth.json and truth_2.json); DIR holds the
+/// results as `tunnelscan run` writes them, with the recovered deformation
+/// compared against the truth in report.html.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Example:\n  tunnelscan demo --out demo\n  (open demo/report.html)")]
 pub struct DemoArgs {
@@ -102,25 +131,34 @@ const ICP_SAMPLE: usize = 100_000;
 
 /// Runs `tunnelscan run`.
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
-    let summary = run_project(&a.project, &a.out, a.registered, a.quiet)?;
-    super::print_json(&summary)
+    let done = run_project(&a.project, &a.out, a.registered, a.quiet)?;
+    print_summary(&done.headline);
+    super::print_json(&done.headline)
 }
 
 /// Runs `tunnelscan demo`.
 pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
     let input = a.out.join("input");
     let opts = DemoOptions { step_deg: a.step_deg, seed: a.seed, ..DemoOptions::default() };
-    say(a.quiet, &format!("generating the demo case into {}", input.display()));
+    say(a.quiet, &format!("generating the demo case (two epochs) into {}", input.display()));
     let files = demo::generate(&input, &opts).context("generating the demo case")?;
-    let summary = run_project(&files.project, &a.out, false, a.quiet)?;
-    eprintln!("tunnelscan: report written to {}", a.out.join("report.html").display());
-    super::print_json(&summary)
+    let done = run_project(&files.project, &a.out, false, a.quiet)?;
+    print_summary(&done.headline);
+    super::print_json(&done.headline)
 }
 
 fn say(quiet: bool, message: &str) {
     if !quiet {
         eprintln!("tunnelscan: {message}");
     }
+}
+
+/// A later epoch, read and checked: its scan, label, and its registration
+/// when it has pairs.
+struct EpochInput {
+    label: String,
+    scan: PathBuf,
+    pairs: Option<(PathBuf, Vec<registration::ControlPair>)>,
 }
 
 /// Everything read and checked before any output is written.
@@ -131,8 +169,17 @@ struct Inputs {
     pairs: Vec<registration::ControlPair>,
     terrain: Option<Terrain>,
     truth: Option<Truth>,
+    /// The section stations.
     stations: Vec<Real>,
+    /// The section stations, then the map's columns.
+    cut_at: Vec<Real>,
+    /// The slab holding every cut (the thickest).
+    slice: SliceOptions,
     cutter: SectionCutter,
+    epochs: Vec<EpochInput>,
+    gauge: Option<Gauge>,
+    /// The empty unrolled map, when one is asked for.
+    map: Option<UnrolledMap>,
 }
 
 fn load(path: &Path) -> anyhow::Result<Inputs> {
@@ -151,10 +198,45 @@ fn load(path: &Path) -> anyhow::Result<Inputs> {
         .resolve(alignment.start(), alignment.end())
         .with_context(|| format!("{}: [sections]", path.display()))?;
     anyhow::ensure!(!stations.is_empty(), "{}: [sections] gives no station", path.display());
-    let slice = SliceOptions { plane: project.sections.plane, thickness: project.sections.thickness, ..SliceOptions::default() };
-    let cutter = SectionCutter::new(&alignment, &stations, &slice)?;
     scan::Source::open(&project.scan)?;
-    Ok(Inputs { project, alignment, profiles, pairs, terrain, truth, stations, cutter })
+    let epochs = project
+        .epochs
+        .iter()
+        .map(|e| {
+            scan::Source::open(&e.scan)?;
+            let pairs = e.pairs.as_ref().map(|p| io::pairs::read_pairs(p).map(|v| (p.clone(), v))).transpose()?;
+            Ok(EpochInput { label: e.label.clone(), scan: e.scan.clone(), pairs })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let gauge = match &project.gauge {
+        None => None,
+        Some(GaugeSpec::File(f)) => Some(io::gauge::read_gauge(f)?),
+        Some(GaugeSpec::Rectangle { width, height, chamfer, base }) => {
+            Some(Gauge::rectangle(*width, *height, *chamfer, *base).with_context(|| format!("{}: [gauge]", path.display()))?)
+        }
+    };
+    let map = match &project.unroll {
+        None => None,
+        Some(u) => Some(
+            UnrolledMap::new(&profiles, alignment.start(), alignment.end(), u.cell_station, u.cell_arc, DEFAULT_BAND)
+                .with_context(|| format!("{}: [unroll]", path.display()))?,
+        ),
+    };
+    // One cutter for the sections, the monitored stations (the same) and the
+    // map's columns, at the thickest of their slabs; each is thinned to its own.
+    let monitored = !epochs.is_empty() || gauge.is_some();
+    let columns = map.as_ref().map(UnrolledMap::column_stations).unwrap_or_default();
+    let thickness = [
+        project.sections.thickness,
+        if monitored { project.monitoring.thickness } else { 0.0 },
+        project.unroll.map_or(0.0, |u| u.cell_station),
+    ]
+    .into_iter()
+    .fold(0.0, Real::max);
+    let slice = SliceOptions { plane: project.sections.plane, thickness, ..SliceOptions::default() };
+    let cut_at: Vec<Real> = stations.iter().copied().chain(columns).collect();
+    let cutter = SectionCutter::new(&alignment, &cut_at, &slice)?;
+    Ok(Inputs { project, alignment, profiles, pairs, terrain, truth, stations, cut_at, slice, cutter, epochs, gauge, map })
 }
 
 /// Bytes this process has read through `read(2)` and friends so far (Linux
@@ -164,57 +246,234 @@ fn process_read_bytes() -> Option<u64> {
     text.lines().find_map(|l| l.strip_prefix("rchar:")).and_then(|v| v.trim().parse().ok())
 }
 
-/// The workflow; returns the summary also written to `out/summary.json`.
-fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> anyhow::Result<Value> {
+/// The outputs of `run` in DIR (files; `sections/` is a directory).
+const OUTPUTS: &[&str] = &[
+    "model.ply",
+    "deviation.las",
+    "registered.las",
+    "sections.csv",
+    "summary.json",
+    "report.html",
+    "compare_sectors.csv",
+    "compare_stations.csv",
+    "gauge.csv",
+    "intrusions.csv",
+    "unrolled.png",
+    "unrolled.csv",
+    "unrolled_displacement.png",
+    "unrolled_displacement.csv",
+];
+
+/// A directory beside the output directory where a run writes everything;
+/// [`Staging::commit`] moves its files into the output directory at the end,
+/// and a run that fails drops it (removing only what it wrote there), so the
+/// output directory is left as it was found.
+struct Staging {
+    dir: PathBuf,
+    committed: bool,
+}
+
+impl Staging {
+    /// Creates the staging directory in the nearest existing ancestor of `out`
+    /// (the same file system, so the files move by rename).
+    fn new(out: &Path) -> anyhow::Result<Staging> {
+        let out = if out.is_absolute() { out.to_path_buf() } else { std::env::current_dir()?.join(out) };
+        anyhow::ensure!(!out.exists() || out.is_dir(), "--out {}: exists and is not a directory", out.display());
+        let mut base = out.as_path();
+        while !base.is_dir() {
+            base = base.parent().with_context(|| format!("--out {}: no existing parent directory", out.display()))?;
+        }
+        let name = out.file_name().map_or("out".into(), |n| n.to_string_lossy().into_owned());
+        let dir = base.join(format!(".{name}.tunnelscan-{}", std::process::id()));
+        std::fs::create_dir(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        Ok(Staging { dir, committed: false })
+    }
+
+    /// Moves every staged file into `out` (created if missing), replacing
+    /// files of the same name, then removes the staging directory.
+    fn commit(mut self, out: &Path) -> anyhow::Result<()> {
+        fn move_into(from: &Path, to: &Path) -> anyhow::Result<()> {
+            std::fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
+            for entry in std::fs::read_dir(from).with_context(|| format!("reading {}", from.display()))? {
+                let entry = entry?;
+                let target = to.join(entry.file_name());
+                if entry.file_type()?.is_dir() {
+                    move_into(&entry.path(), &target)?;
+                    std::fs::remove_dir(entry.path())?;
+                } else {
+                    std::fs::rename(entry.path(), &target).with_context(|| format!("moving {} to {}", entry.path().display(), target.display()))?;
+                }
+            }
+            Ok(())
+        }
+        move_into(&self.dir, out)?;
+        std::fs::remove_dir(&self.dir).with_context(|| format!("removing {}", self.dir.display()))?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if !self.committed {
+            // Only this run's own files are in it; an error here leaves them for the user to see.
+            let _ = std::fs::remove_dir_all(&self.dir);
+        }
+    }
+}
+
+/// Rewrites every string of `v` that starts with `from` (a staged path) to
+/// start with `to` (where the file ends up).
+fn relocate(v: &mut Value, from: &Path, to: &Path) {
+    match v {
+        Value::String(s) => {
+            if let Ok(rest) = Path::new(s.as_str()).strip_prefix(from) {
+                *s = to.join(rest).display().to_string();
+            }
+        }
+        Value::Array(a) => a.iter_mut().for_each(|x| relocate(x, from, to)),
+        Value::Object(o) => o.values_mut().for_each(|x| relocate(x, from, to)),
+        _ => (),
+    }
+}
+
+/// What a run produced: the full record (`summary.json`) and the headline
+/// figures printed on stdout.
+struct RunOutcome {
+    headline: Value,
+}
+
+/// The workflow: checks every input, writes every output into a staging
+/// directory and moves them into `out` only when all succeeded.
+fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> anyhow::Result<RunOutcome> {
     let inp = load(path)?;
+    let mut inputs: Vec<(&str, &Path)> = vec![("project", path), ("piles", &inp.project.piles), ("scan", &inp.project.scan), ("pairs", &inp.project.pairs)];
+    inputs.extend(inp.project.epochs.iter().map(|e| ("epochs.scan", e.scan.as_path())));
+    inputs.extend(inp.project.epochs.iter().filter_map(|e| e.pairs.as_deref().map(|p| ("epochs.pairs", p))));
+    inputs.extend([("profile", inp.project.profile.as_deref()), ("terrain", inp.project.terrain.as_deref()), ("truth", inp.project.truth.as_deref())].into_iter().filter_map(|(k, p)| p.map(|p| (k, p))));
+    if out.is_dir() {
+        let outputs: Vec<PathBuf> = OUTPUTS.iter().map(|n| out.join(n)).collect();
+        let named: Vec<(&str, &Path)> = outputs.iter().map(|p| ("--out", p.as_path())).collect();
+        io::output::check_outputs(&inputs, &named)?;
+        for (name, p) in &inputs {
+            let inside = p.canonicalize().ok().zip(out.canonicalize().ok()).is_some_and(|(p, o)| p.starts_with(o.join("sections")));
+            anyhow::ensure!(!inside, "{name} {} is inside {}/sections, which run replaces; move it", p.display(), out.display());
+        }
+    }
+    let staging = Staging::new(out)?;
+    let final_out = if out.is_absolute() { out.to_path_buf() } else { std::env::current_dir()?.join(out) };
+    let outcome = work(&inp, path, &staging.dir, &final_out, write_registered, quiet)?;
+    staging.commit(out)?;
+    Ok(outcome)
+}
+
+/// Registers `pairs` by the project's settings, refined by ICP of `scan`
+/// against the `fine` design surface when asked; returns the pairs'
+/// registration, the final transform and the ICP record.
+fn register_scan(
+    p: &Project,
+    pairs: &[registration::ControlPair],
+    pairs_path: &Path,
+    scan_path: &Path,
+    fine: Option<&tunnelscan::mesh::TriMesh>,
+) -> anyhow::Result<(Registration, Transform, Value)> {
+    let options = RegistrationOptions::default();
+    let reg = if p.registration.robust {
+        registration::register_robust(pairs, &options, &RobustOptions::default())
+    } else {
+        registration::register(pairs, &options)
+    }
+    .with_context(|| format!("registering the pairs of {}", pairs_path.display()))?;
+    let Some(fine) = fine else {
+        let t = reg.transform;
+        return Ok((reg, t, Value::Null));
+    };
+    let points = scan::sample(scan_path, ICP_SAMPLE)?;
+    // Only motions the lining determines well are refined: on a gently
+    // curved open tube the slide along the axis is observed only through
+    // the curvature (eigenvalue ~1e-3 of the largest), where a lining
+    // deformation would bias it; those keep the pairs' value.
+    // The pairs leave millimetres of error, so a 1 cm cut-off keeps ICP
+    // off deformed or damaged lining (what the survey is looking for).
+    let icp_options = IcpOptions { observability_threshold: ICP_OBSERVABILITY, max_distance: ICP_MAX_DISTANCE, ..IcpOptions::default() };
+    let icp = registration::refine_icp(&points, fine, &reg.transform, &icp_options)
+        .with_context(|| format!("ICP of {} against the model", scan_path.display()))?;
+    let json = json!({
+        "iterations": icp.iterations,
+        "correspondences": icp.correspondences,
+        "initial_rms": icp.initial_rms,
+        "rms": icp.rms,
+        "unobservable": icp.unobservable.len(),
+        "warnings": icp.warnings,
+    });
+    Ok((reg, icp.transform, json))
+}
+
+/// `section` with only the points within `thickness / 2` of its plane.
+fn thinned(section: &Section, thickness: Real) -> Section {
+    let points = section.points.iter().filter(|p| p.w.abs() <= 0.5 * thickness).copied().collect();
+    Section::new(section.frame, section.profile.clone(), points)
+}
+
+/// One epoch's monitoring data: the lining samples at the section stations
+/// (slabs `[monitoring] thickness` thick) and its unrolled map.
+struct EpochData {
+    samples: StationSamples,
+    map: Option<UnrolledMap>,
+}
+
+/// Splits the cut of an epoch (`inp.cut_at`, the thickest slab) into its
+/// sections (thinned to `[sections] thickness`) and its monitoring data.
+fn split(inp: &Inputs, sections: &[Section]) -> anyhow::Result<(Vec<Section>, EpochData)> {
+    let (at, cols) = sections.split_at(inp.stations.len());
+    let report: Vec<Section> = at.iter().map(|s| thinned(s, inp.project.sections.thickness)).collect();
+    let monitored: Vec<Section> = at.iter().map(|s| thinned(s, inp.project.monitoring.thickness)).collect();
+    let samples = StationSamples::from_sections(&monitored, DEFAULT_BAND)?;
+    let map = match (&inp.map, inp.project.unroll) {
+        (Some(empty), Some(u)) => {
+            let mut map = empty.clone();
+            for s in cols {
+                map.push_section(&thinned(s, u.cell_station));
+            }
+            Some(map)
+        }
+        _ => None,
+    };
+    Ok((report, EpochData { samples, map }))
+}
+
+/// Everything `run` computes and writes, into `out` (the staging directory).
+/// Paths in the record and the headline are rewritten to `final_out`.
+fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registered: bool, quiet: bool) -> anyhow::Result<RunOutcome> {
     let p = &inp.project;
     let plane = p.sections.plane;
     std::fs::create_dir_all(out.join("sections")).with_context(|| format!("creating {}", out.display()))?;
+    let monitoring = !inp.epochs.is_empty() || inp.gauge.is_some() || inp.map.is_some();
+    let steps = if monitoring { 5 } else { 4 };
 
-    say(quiet, &format!("[1/4] sweeping the BIM model in {} m units", p.unit_length));
+    say(quiet, &format!("[1/{steps}] sweeping the BIM model in {} m units", p.unit_length));
     let model = sweep(&inp.alignment, &inp.profiles, &SweepOptions { unit_length: p.unit_length, ..SweepOptions::default() })?;
     let model_path = out.join("model.ply");
     io::mesh::write_model(&model_path, &model)?;
 
-    say(quiet, &format!("[2/4] registering the scan from {} control pairs", inp.pairs.len()));
-    let options = RegistrationOptions::default();
-    let reg = if p.registration.robust {
-        registration::register_robust(&inp.pairs, &options, &RobustOptions::default())
+    say(quiet, &format!("[2/{steps}] registering the scan from {} control pairs", inp.pairs.len()));
+    // ICP matches against the design surface, not the S-unit model: a
+    // unit lofted straight between sections on a curve of radius R sits
+    // up to S²/8R inside it (4 mm for S = 5 m, R = 800 m), which would bias
+    // the fit. A 1 m sweep with 0.1 mm chords is within 0.2 mm.
+    let fine = if p.registration.icp {
+        Some(sweep(&inp.alignment, &inp.profiles, &SweepOptions { unit_length: 1.0, chord_tolerance: 1e-4 })?.intrados_mesh())
     } else {
-        registration::register(&inp.pairs, &options)
-    }
-    .with_context(|| format!("registering the pairs of {}", p.pairs.display()))?;
-    let mut transform = reg.transform;
-    let mut icp_json = Value::Null;
-    if p.registration.icp {
-        let points = scan::sample(&p.scan, ICP_SAMPLE)?;
-        // Only motions the lining determines well are refined: on a gently
-        // curved open tube the slide along the axis is observed only through
-        // the curvature (eigenvalue ~1e-3 of the largest), where a lining
-        // deformation would bias it; those keep the pairs' value.
-        // The pairs leave millimetres of error, so a 1 cm cut-off keeps ICP
-        // off deformed or damaged lining (what the survey is looking for).
-        let icp_options =
-            IcpOptions { observability_threshold: ICP_OBSERVABILITY, max_distance: ICP_MAX_DISTANCE, ..IcpOptions::default() };
-        // ICP matches against the design surface, not the S-unit model: a
-        // unit lofted straight between sections on a curve of radius R sits
-        // up to S²/8R inside it (4 mm for S = 5 m, R = 800 m), which would bias
-        // the fit. A 1 m sweep with 0.1 mm chords is within 0.2 mm.
-        let fine = sweep(&inp.alignment, &inp.profiles, &SweepOptions { unit_length: 1.0, chord_tolerance: 1e-4 })?;
-        let icp = registration::refine_icp(&points, &fine.intrados_mesh(), &reg.transform, &icp_options)
-            .with_context(|| format!("ICP of {} against the model", p.scan.display()))?;
-        icp_json = json!({
-            "iterations": icp.iterations,
-            "correspondences": icp.correspondences,
-            "initial_rms": icp.initial_rms,
-            "rms": icp.rms,
-            "unobservable": icp.unobservable.len(),
-            "warnings": icp.warnings,
-        });
-        transform = icp.transform;
-    }
+        None
+    };
+    let (reg, transform, icp_json) = register_scan(p, &inp.pairs, &p.pairs, &p.scan, fine.as_ref())?;
+    let epoch_regs = inp
+        .epochs
+        .iter()
+        .map(|e| e.pairs.as_ref().map(|(pp, pairs)| register_scan(p, pairs, pp, &e.scan, fine.as_ref())).transpose())
+        .collect::<anyhow::Result<Vec<_>>>()?;
 
-    say(quiet, &format!("[3/4] one pass over the scan: BIM frame, per-point deviation, {} sections", inp.stations.len()));
+    say(quiet, &format!("[3/{steps}] one pass over the scan: BIM frame, per-point deviation, {} sections", inp.stations.len()));
     let deviation_path = out.join("deviation.las");
     let deviator = Deviator::new(&inp.alignment, &inp.profiles, plane);
     let stages = Stages { transform: Some(&transform), deviation: Some(&deviator), sections: Some(&inp.cutter), ..Stages::default() };
@@ -228,9 +487,81 @@ fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> 
         let stages = Stages { transform: Some(&transform), ..Stages::default() };
         scan::run(&p.scan, &stages, Some(&registered), &|_| ()).with_context(|| format!("writing {}", registered.display()))?;
     }
-    let sections = inp.cutter.sections(pass.slabs.take().unwrap_or_else(|| inp.cutter.buckets()), &inp.profiles);
+    let (sections, first) = split(inp, &inp.cutter.sections(pass.slabs.take().unwrap_or_else(|| inp.cutter.buckets()), &inp.profiles))?;
 
-    say(quiet, "[4/4] drawing the sections and writing the report");
+    let mut monitor_json = serde_json::Map::new();
+    let mut report_monitor = report::Monitoring::default();
+    if monitoring {
+        say(quiet, &format!("[4/{steps}] monitoring: {} later epoch(s), one pass over each", inp.epochs.len()));
+        let mut data = vec![first];
+        for (e, r) in inp.epochs.iter().zip(&epoch_regs) {
+            let cut = read_sections(&inp.alignment, &inp.profiles, &inp.cut_at, &inp.slice, &e.scan, r.as_ref().map(|r| &r.1), quiet)?;
+            data.push(split(inp, &cut)?.1);
+        }
+        let labels: Vec<String> = std::iter::once(p.label.clone()).chain(inp.epochs.iter().map(|e| e.label.clone())).collect();
+        if !inp.epochs.is_empty() {
+            let opts = CompareOptions { sector_deg: p.monitoring.sector_deg, min_points: p.monitoring.min_points, ..CompareOptions::default() };
+            let samples: Vec<StationSamples> = data.iter().map(|d| d.samples.clone()).collect();
+            let cmp = compare_epochs(&inp.profiles, &samples, &labels, &opts)?;
+            let (sectors_csv, stations_csv) = write_comparison(out, &cmp)?;
+            monitor_json.insert("epochs".into(), json!({
+                "labels": labels,
+                "registrations": inp.epochs.iter().zip(&epoch_regs).map(|(e, r)| json!({
+                    "label": e.label,
+                    "pairs": e.pairs.as_ref().map(|(pp, v)| json!({"path": pp, "count": v.len()})),
+                    "rms": r.as_ref().map(|r| r.0.rms),
+                    "matrix": r.as_ref().map(|r| r.1.to_pdal_matrix()),
+                    "icp": r.as_ref().map(|r| r.2.clone()),
+                })).collect::<Vec<_>>(),
+                "comparison": cmp,
+                "sectors_csv": sectors_csv,
+                "stations_csv": stations_csv,
+            }));
+            report_monitor.comparison = Some(cmp);
+        }
+        if let Some(gauge) = &inp.gauge {
+            let latest = data.last().map(|d| &d.samples).context("no epoch")?;
+            let checks = check_gauge(gauge, &inp.profiles, latest, &GaugeOptions::default())?;
+            let (gauge_csv, intrusions_csv) = write_gauge(out, &checks)?;
+            let intruding: Vec<Real> = checks.iter().filter(|c| !c.intrusions.is_empty()).map(|c| c.station).collect();
+            monitor_json.insert("gauge".into(), json!({
+                "epoch": labels.last(),
+                "polygon": gauge.vertices().iter().map(|q| [q.x, q.y]).collect::<Vec<_>>(),
+                "stations": checks,
+                "intruding_stations": intruding,
+                "gauge_csv": gauge_csv,
+                "intrusions_csv": intrusions_csv,
+            }));
+            report_monitor.gauge = Some(report::GaugeTable { epoch: labels.last().cloned().unwrap_or_default(), checks });
+        }
+        if let (Some(u), Some(first)) = (p.unroll, data[0].map.as_ref()) {
+            let mut maps = vec![("unrolled", format!("deviation, {}", labels[0]), first.cells())];
+            if let Some(last) = data.last().and_then(|d| d.map.as_ref()).filter(|_| data.len() > 1) {
+                maps.push(("unrolled_displacement", format!("displacement, {} relative to {}", labels[labels.len() - 1], labels[0]), last.displacement(first)?));
+            }
+            let mut files = Vec::new();
+            for (name, what, cells) in maps {
+                let scale = map_scale(u.scale_mm, &cells)?;
+                let (png, csv) = (out.join(format!("{name}.png")), out.join(format!("{name}.csv")));
+                write_map(first, &cells, &scale, u.pixels, &png, &csv)?;
+                files.push(json!({"value": what, "png": png, "csv": csv, "scale_mm": scale.limit * 1000.0,
+                    "cells_with_data": cells.iter().filter(|c| c.value.is_some()).count()}));
+                report_monitor.maps.push(report::MapView {
+                    title: format!("Unrolled map: {what}"),
+                    from: inp.alignment.start(),
+                    cell_station: u.cell_station,
+                    cell_arc: u.cell_arc,
+                    columns: first.columns(),
+                    rows: first.rows(),
+                    cells,
+                    scale,
+                });
+            }
+            monitor_json.insert("maps".into(), json!({"columns": first.columns(), "rows": first.rows(), "files": files}));
+        }
+    }
+
+    say(quiet, &format!("[{steps}/{steps}] drawing the sections and writing the report"));
     let stats_opts = StatsOptions::default();
     let bim = Bim::Swept(model);
     let plane_name = match plane {
@@ -275,12 +606,11 @@ fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> 
     };
     let tolerance = p.deviation_tolerance;
     let report_path = out.join("report.html");
-    report::write(
-        &report_path,
-        &report_input(&inp, &reg, &transform, &rendered, truth_rows.as_deref(), registration_error.as_ref().zip(pairs_error.as_ref()), &deviation)?,
-    )?;
+    let mut input = report_input(inp, &reg, &transform, &rendered, truth_rows.as_deref(), registration_error.as_ref().zip(pairs_error.as_ref()), &deviation)?;
+    input.monitoring = report_monitor;
+    report::write(&report_path, &input)?;
 
-    let summary = json!({
+    let mut summary = json!({
         "project": path,
         "model": {"path": model_path, "units": match &bim { Bim::Swept(m) => m.units.len(), Bim::Mesh(_) => 0 }},
         "registration": {
@@ -309,6 +639,7 @@ fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> 
         "deformation": truth_rows.as_ref().map(|rows| rows.iter().map(|r| json!({
             "station": r.station, "true": r.true_deformation, "recovered": r.recovered,
         })).collect::<Vec<_>>()),
+        "monitoring": monitor_json,
         "scan_reads": {
             "scan_bytes": std::fs::metadata(&p.scan).map(|m| m.len()).ok(),
             "pass_bytes_read": pass.bytes_read,
@@ -320,12 +651,83 @@ fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> 
             "sections": out.join("sections"),
             "sections_csv": out.join("sections.csv"),
             "report": report_path,
+            "summary": out.join("summary.json"),
         },
     });
+    relocate(&mut summary, out, final_out);
+    let headline = headline(&summary, &input);
     let summary_path = out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary)?;
     io::write_atomic(&summary_path, |w| w.write_all(text.as_bytes()).map_err(|e| tunnelscan::Error::io(&summary_path, e)))?;
-    Ok(summary)
+    Ok(RunOutcome { headline })
+}
+
+/// The largest |v| of `values` with its sign, and where.
+fn extreme<T: Copy>(values: impl Iterator<Item = (T, Real)>) -> Option<(T, Real)> {
+    values.filter(|(_, v)| v.is_finite()).max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+}
+
+/// The short record printed on stdout: where the files are and the headline
+/// figures (metres); the whole record is in `summary.json`.
+fn headline(summary: &Value, input: &ReportInput) -> Value {
+    let d = &summary["deviation"];
+    let max_dev = extreme([d["max_outward"].as_f64(), d["max_inward"].as_f64()].into_iter().flatten().map(|v| ((), v))).map(|x| x.1);
+    let m = &input.monitoring;
+    let mut convergence = Value::Null;
+    let mut settlement = Value::Null;
+    if let Some(cmp) = &m.comparison {
+        let change = |pick: fn(&tunnelscan::monitor::StationComparison) -> &Vec<tunnelscan::monitor::Change>| {
+            extreme(cmp.stations.iter().flat_map(|s| pick(s).iter().enumerate().filter_map(move |(e, c)| c.value.map(|v| ((s.station, e + 1), v)))))
+                .map(|((station, e), v)| json!({"station": station, "epoch": cmp.labels[e], "value": v}))
+        };
+        convergence = json!(change(|s| &s.springline_chord_change));
+        settlement = json!(change(|s| &s.crown_change));
+    }
+    let clearance = m.gauge.as_ref().and_then(|g| {
+        g.checks.iter().filter_map(|c| c.min_clearance.map(|v| (c.station, v))).min_by(|a, b| a.1.total_cmp(&b.1)).map(|(s, v)| {
+            json!({"station": s, "min_clearance": v, "epoch": g.epoch, "intruding_stations": g.checks.iter().filter(|c| !c.intrusions.is_empty()).map(|c| c.station).collect::<Vec<_>>()})
+        })
+    });
+    let mon = &summary["monitoring"];
+    json!({
+        "report": summary["files"]["report"],
+        "summary": summary["files"]["summary"],
+        "points": d["points"],
+        "rms": d["rms"],
+        "max_deviation": max_dev,
+        "registration_rms": summary["registration"]["rms"],
+        "sections": summary["sections"].as_array().map_or(0, Vec::len),
+        "out_of_tolerance": summary["sections"].as_array().map(|a| a.iter().filter(|s| s["out_of_tolerance"] == json!(true)).map(|s| s["station"].clone()).collect::<Vec<_>>()),
+        "epochs": mon["epochs"]["labels"],
+        "max_convergence": convergence,
+        "max_settlement": settlement,
+        "worst_clearance": clearance,
+        "maps": mon["maps"]["files"].as_array().map(|a| a.iter().map(|f| f["png"].clone()).collect::<Vec<_>>()),
+    })
+}
+
+/// The headline for a person, on stderr.
+fn print_summary(h: &Value) {
+    let mm = |v: &Value| v.as_f64().map_or("–".into(), |x| format!("{:+.1} mm", 1000.0 * x));
+    let mut lines = vec![
+        format!("{} points; deviation RMS {}, largest {}; registration RMS {}", h["points"], mm(&h["rms"]).trim_start_matches('+'), mm(&h["max_deviation"]), mm(&h["registration_rms"]).trim_start_matches('+')),
+        format!("{} sections, {} beyond tolerance", h["sections"], h["out_of_tolerance"].as_array().map_or(0, Vec::len)),
+    ];
+    for (key, what) in [("max_convergence", "largest springline chord change"), ("max_settlement", "largest crown change")] {
+        let c = &h[key];
+        if !c.is_null() {
+            lines.push(format!("{what}: {} at station {} ({})", mm(&c["value"]), c["station"], c["epoch"].as_str().unwrap_or("")));
+        }
+    }
+    let g = &h["worst_clearance"];
+    if !g.is_null() {
+        let n = g["intruding_stations"].as_array().map_or(0, Vec::len);
+        lines.push(format!("gauge: least clearance {} at station {} ({}), {n} station(s) with intrusions", mm(&g["min_clearance"]), g["station"], g["epoch"].as_str().unwrap_or("")));
+    }
+    lines.push(format!("report: {}", h["report"].as_str().unwrap_or("")));
+    for l in lines {
+        eprintln!("tunnelscan: {l}");
+    }
 }
 
 fn out_of_tolerance(s: &section::SectionStats, tolerance: Real) -> bool {
@@ -451,5 +853,6 @@ fn report_input(
         sections,
         tolerance: p.deviation_tolerance,
         truth: truth.map(|t| t.to_vec()),
+        monitoring: report::Monitoring::default(),
     })
 }

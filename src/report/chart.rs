@@ -1,11 +1,12 @@
-//! The report's two alignment drawings as inline SVG: the plan (equal
+//! The report's drawings as inline SVG: the unrolled map (below) and the two
+//! alignment drawings: the plan (equal
 //! scales, east to the right, north up, coordinates relative to a rounded
 //! local origin so georeferenced values stay readable) and the long section
 //! (station to the right, level up, vertically exaggerated to fill the
 //! figure). [`crate::svg::Canvas`] draws section coordinates with `u` to the
 //! left and equal scales, which suits neither, so these use their own axes.
 
-use super::AlignmentView;
+use super::{AlignmentView, MapView};
 use crate::math::{Point2, Real};
 use crate::svg::{escape, nice_step};
 use std::fmt::Write as _;
@@ -158,6 +159,85 @@ pub(super) fn long_section(a: &AlignmentView) -> String {
     document(WIDTH, height + 2.0 * MARGIN + 10.0, "Long section", &body)
 }
 
+/// `#rrggbb` of an RGBA colour.
+fn hex(c: [u8; 4]) -> String {
+    format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+}
+
+/// The unrolled map: one rectangle per run of equally coloured cells along
+/// each arc row (blank cells are not drawn), station ticks below, the wall
+/// feet and the crown named on the left, and the colour bar in millimetres.
+pub(super) fn unrolled(m: &MapView) -> String {
+    let map_w = WIDTH - 2.0 * MARGIN;
+    let cw = map_w / m.columns.max(1) as Real;
+    let rh = (400.0 / m.rows.max(1) as Real).clamp(2.0, 8.0);
+    let map_h = rh * m.rows as Real;
+    let top = MARGIN;
+    let mut body = String::new();
+    let colour = |i: usize, j: usize| m.cells.get(i * m.rows + j).and_then(|c| c.value).map(|v| hex(m.scale.colour(v)));
+    let mut drawn = 0usize;
+    for j in 0..m.rows {
+        let mut i = 0;
+        while i < m.columns {
+            let c = colour(i, j);
+            let mut k = i + 1;
+            while k < m.columns && colour(k, j) == c {
+                k += 1;
+            }
+            if let Some(fill) = c {
+                drawn += k - i;
+                let _ = write!(
+                    body,
+                    "<rect x=\"{:.2}\" y=\"{:.2}\" width=\"{:.2}\" height=\"{rh:.2}\" fill=\"{fill}\"/>",
+                    MARGIN + cw * i as Real,
+                    top + rh * j as Real,
+                    cw * (k - i) as Real
+                );
+            }
+            i = k;
+        }
+        body.push('\n');
+    }
+    let _ = writeln!(body, "<rect x=\"{MARGIN}\" y=\"{top}\" width=\"{map_w:.1}\" height=\"{map_h:.1}\" fill=\"none\" stroke=\"#888\"/>");
+    let (s0, s1) = (m.from, m.from + m.cell_station * m.columns as Real);
+    let step = nice_step(s1 - s0);
+    let mut s = (s0 / step).ceil() * step;
+    while s <= s1 + 1e-9 {
+        let x = MARGIN + (s - s0) / (s1 - s0) * map_w;
+        let _ = writeln!(body, "<line x1=\"{x:.1}\" y1=\"{:.1}\" x2=\"{x:.1}\" y2=\"{:.1}\" stroke=\"#888\"/><text x=\"{x:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\">{}</text>", top + map_h, top + map_h + 5.0, top + map_h + 17.0, tick(s));
+        s += step;
+    }
+    let _ = writeln!(body, "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"12\" text-anchor=\"middle\">station (m)</text>", MARGIN + map_w / 2.0, top + map_h + 32.0);
+    for (y, label) in [(top + 4.0, "left foot"), (top + map_h / 2.0, "crown"), (top + map_h, "right foot")] {
+        let _ = writeln!(body, "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" text-anchor=\"end\">{label}</text>", MARGIN - 4.0, y);
+    }
+    // The colour bar: 40 steps from −limit to +limit, labelled in mm.
+    let (bar_x, bar_y, bar_w) = (MARGIN, top + map_h + 44.0, 300.0);
+    let limit_mm = m.scale.limit * 1000.0;
+    let mut bar = String::new();
+    for k in 0..40 {
+        let v = m.scale.limit * (2.0 * (k as Real + 0.5) / 40.0 - 1.0);
+        let _ = write!(bar, "<rect x=\"{:.2}\" y=\"{bar_y:.1}\" width=\"{:.2}\" height=\"10\" fill=\"{}\"/>", bar_x + bar_w * k as Real / 40.0, bar_w / 40.0 + 0.1, hex(m.scale.colour(v)));
+    }
+    let _ = writeln!(
+        body,
+        "<g class=\"scale-bar\" data-limit-mm=\"{limit_mm}\">{bar}<text x=\"{bar_x:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\">−{} mm</text><text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\">0</text><text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\">+{} mm</text><text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\">blue inward, red outward; blank: no data; cells {} m × {} m</text></g>",
+        bar_y + 24.0,
+        tick(limit_mm),
+        bar_x + bar_w / 2.0,
+        bar_y + 24.0,
+        bar_x + bar_w,
+        bar_y + 24.0,
+        tick(limit_mm),
+        bar_x + bar_w + 20.0,
+        bar_y + 9.0,
+        tick(m.cell_station),
+        tick(m.cell_arc)
+    );
+    let svg = document(WIDTH, bar_y + 40.0, &m.title, &body);
+    svg.replacen("<svg ", &format!("<svg class=\"unrolled-map\" data-cells=\"{drawn}\" data-columns=\"{}\" data-rows=\"{}\" ", m.columns, m.rows), 1)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -173,6 +253,25 @@ mod tests {
         assert!(svg.starts_with("<svg") && svg.ends_with("</svg>"));
         assert!(svg.contains("east − 512000 (m)") && svg.contains("north − 3400000 (m)"));
         assert!(svg.contains(">100</text>"));
+    }
+
+    #[test]
+    fn unrolled_map_draws_runs_and_leaves_blanks() {
+        use crate::monitor::{Cell, ColourScale};
+        // 3 columns × 2 rows: column 1 blank, the rest one value but the last cell.
+        let value = |i: usize, j: usize| match (i, j) {
+            (1, _) => None,
+            (2, 1) => Some(0.01),
+            _ => Some(-0.01),
+        };
+        let cells = (0..3).flat_map(|i| (0..2).map(move |j| Cell { station: i as Real, arc: j as Real, value: value(i, j), count: 1 })).collect();
+        let m = MapView { title: "t".into(), from: 0.0, cell_station: 1.0, cell_arc: 1.0, columns: 3, rows: 2, cells, scale: ColourScale { limit: 0.01 } };
+        let svg = unrolled(&m);
+        assert!(svg.starts_with("<svg class=\"unrolled-map\" data-cells=\"4\""));
+        // Row 0: two runs (blank between); row 1: two runs of different colour.
+        let map_rects = svg.split("<g class").next().unwrap().matches("<rect x=").count() - 1;
+        assert_eq!(map_rects, 4);
+        assert!(svg.contains(&hex(ColourScale { limit: 0.01 }.colour(-0.01))) && svg.contains("+10 mm") && svg.contains("−10 mm"));
     }
 
     #[test]

@@ -1,0 +1,129 @@
+//! What the monitoring commands (`compare`, `gauge`, `unroll`) and `run`
+//! share: the one way they read a scan's sections, and the CSV and PNG files
+//! they write. Glue over [`tunnelscan::monitor`] and [`tunnelscan::scan`].
+
+use anyhow::Context;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use tunnelscan::alignment::Alignment;
+use tunnelscan::io;
+use tunnelscan::math::Real;
+use tunnelscan::monitor::{Cell, ColourScale, EpochComparison, GaugeCheck, UnrolledMap};
+use tunnelscan::profile::ProfileTable;
+use tunnelscan::registration::Transform;
+use tunnelscan::scan::{self, Stages};
+use tunnelscan::section::{Section, SectionCutter, SliceOptions};
+
+/// The one way these commands read a scan: the slabs at `stations` (one pass
+/// over the file, each point first moved by `transform` when given), with
+/// every point's deviation.
+pub(super) fn read_sections(
+    alignment: &Alignment,
+    profiles: &ProfileTable,
+    stations: &[Real],
+    slice: &SliceOptions,
+    scan: &Path,
+    transform: Option<&Transform>,
+    quiet: bool,
+) -> anyhow::Result<Vec<Section>> {
+    let cutter = SectionCutter::new(alignment, stations, slice)?;
+    let bar = super::section::progress_bar(scan, quiet)?;
+    let pass = scan::run(scan, &Stages { transform, sections: Some(&cutter), ..Stages::default() }, None, &|n| bar.set_position(n))
+        .with_context(|| format!("reading {}", scan.display()))?;
+    bar.finish_and_clear();
+    Ok(cutter.sections(pass.slabs.unwrap_or_else(|| cutter.buckets()), profiles))
+}
+
+/// A CSV field: the value, or empty for none.
+pub(super) fn csv_opt(v: Option<Real>) -> String {
+    v.map_or(String::new(), |x| x.to_string())
+}
+
+/// Writes `dir/compare_sectors.csv` (one row per station, sector and later
+/// epoch) and `dir/compare_stations.csv` (one row per station and epoch);
+/// returns their paths.
+pub(super) fn write_comparison(dir: &Path, cmp: &EpochComparison) -> anyhow::Result<(PathBuf, PathBuf)> {
+    let labels = &cmp.labels;
+    let sectors_csv = dir.join("compare_sectors.csv");
+    io::write_atomic(&sectors_csv, |w| {
+        let err = |e| tunnelscan::Error::io(&sectors_csv, e);
+        writeln!(w, "station,from_deg,to_deg,epoch,points_first,points,displacement,reason").map_err(err)?;
+        for st in &cmp.stations {
+            for s in &st.sectors {
+                for (e, d) in s.displacement.iter().enumerate() {
+                    let reason = d.reason.as_deref().unwrap_or("").replace(',', ";");
+                    writeln!(w, "{},{},{},{},{},{},{},{}", st.station, s.from_deg, s.to_deg, labels[e + 1], s.points[0], s.points[e + 1], csv_opt(d.value), reason)
+                        .map_err(err)?;
+                }
+            }
+        }
+        Ok(())
+    })?;
+    let stations_csv = dir.join("compare_stations.csv");
+    io::write_atomic(&stations_csv, |w| {
+        let err = |e| tunnelscan::Error::io(&stations_csv, e);
+        writeln!(w, "station,epoch,springline_chord,springline_chord_change,crown_height,crown_change").map_err(err)?;
+        for st in &cmp.stations {
+            for (e, label) in labels.iter().enumerate() {
+                let (dc, dh) = if e == 0 { (Some(0.0), Some(0.0)) } else { (st.springline_chord_change[e - 1].value, st.crown_change[e - 1].value) };
+                writeln!(w, "{},{},{},{},{},{}", st.station, label, csv_opt(st.springline_chord[e]), csv_opt(dc), csv_opt(st.crown_height[e]), csv_opt(dh))
+                    .map_err(err)?;
+            }
+        }
+        Ok(())
+    })?;
+    Ok((sectors_csv, stations_csv))
+}
+
+/// Writes `dir/gauge.csv` (one row per station) and `dir/intrusions.csv`
+/// (one per intruding point); returns their paths.
+pub(super) fn write_gauge(dir: &Path, checks: &[GaugeCheck]) -> anyhow::Result<(PathBuf, PathBuf)> {
+    let gauge_csv = dir.join("gauge.csv");
+    io::write_atomic(&gauge_csv, |w| {
+        let err = |e| tunnelscan::Error::io(&gauge_csv, e);
+        writeln!(w, "station,points,min_clearance,at_deg,intrusions").map_err(err)?;
+        for c in checks {
+            writeln!(w, "{},{},{},{},{}", c.station, c.points, csv_opt(c.min_clearance), csv_opt(c.at_deg), c.intrusions.len()).map_err(err)?;
+        }
+        Ok(())
+    })?;
+    let intrusions_csv = dir.join("intrusions.csv");
+    io::write_atomic(&intrusions_csv, |w| {
+        let err = |e| tunnelscan::Error::io(&intrusions_csv, e);
+        writeln!(w, "station,u,v,clearance").map_err(err)?;
+        for c in checks {
+            for i in &c.intrusions {
+                writeln!(w, "{},{},{},{}", c.station, i.u, i.v, i.clearance).map_err(err)?;
+            }
+        }
+        Ok(())
+    })?;
+    Ok((gauge_csv, intrusions_csv))
+}
+
+/// The colour scale of a map: `scale_mm` when given (> 0), else fitted to
+/// the cells.
+pub(super) fn map_scale(scale_mm: Option<Real>, cells: &[Cell]) -> anyhow::Result<ColourScale> {
+    match scale_mm {
+        Some(mm) => {
+            anyhow::ensure!(mm.is_finite() && mm > 0.0, "map colour scale {mm} mm: must be > 0");
+            Ok(ColourScale { limit: mm / 1000.0 })
+        }
+        None => Ok(ColourScale::fit(cells)),
+    }
+}
+
+/// Writes the map image `png` (`pixels` per cell, colour `scale`) and the
+/// cell CSV `station,arc,value,count`.
+pub(super) fn write_map(map: &UnrolledMap, cells: &[Cell], scale: &ColourScale, pixels: usize, png: &Path, csv: &Path) -> anyhow::Result<()> {
+    io::png::write_png(png, &map.render(cells, pixels, scale)?)?;
+    io::write_atomic(csv, |w| {
+        let err = |e| tunnelscan::Error::io(csv, e);
+        writeln!(w, "station,arc,value,count").map_err(err)?;
+        for c in cells {
+            writeln!(w, "{},{},{},{}", c.station, c.arc, csv_opt(c.value), c.count).map_err(err)?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}
