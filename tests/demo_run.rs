@@ -1,14 +1,17 @@
 //! The main job end to end: `tunnelscan demo` generates the paper's case
 //! (simulated scan in a foreign frame, known crown settlement, nine noisy
-//! control pairs) and runs the workflow on it. Checked against the simulation's
-//! ground truth, not against earlier output: the registration's displacement
-//! error over the whole lining, the recovered deformation at every section,
-//! and the report as a browser renders it. `run` on a broken project names
-//! the problem and writes nothing.
+//! control pairs; a second epoch from other setups in another frame with a
+//! planted wall convergence and crown settlement) and runs the workflow on
+//! it. Checked against the simulation's ground truth, not against earlier
+//! output: the registration's displacement error over the whole lining, the
+//! recovered deformation at every section, the epoch changes against the
+//! planted movement in closed form, and the report as a browser renders it.
+//! `run` on a broken project names the problem and writes nothing.
 
 mod support;
 
 use serde_json::Value;
+use std::path::Path;
 use std::process::Command;
 
 fn tunnelscan() -> Command {
@@ -19,27 +22,112 @@ fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or(f64::NAN)
 }
 
-/// A coarser scan than the default (1.5° steps) keeps the test quick; the
-/// checks are the issue's: registration error < 3 mm along the tunnel with
-/// 1 mm picking noise, and the deformation found at the right stations with
-/// the right sign and amplitude (±2 mm), and ICP bringing the error under
-/// 1 mm.
+/// The simulator's taper window (`simulate::deformation`): 0 outside
+/// `from..to`, 1 beyond `taper` from both ends, a raised cosine between.
+fn window(s: f64, from: f64, to: f64, taper: f64) -> f64 {
+    if s < from || s > to {
+        return 0.0;
+    }
+    let x = (s - from).min(to - s);
+    if x >= taper { 1.0 } else { 0.5 * (1.0 - (std::f64::consts::PI * x / taper).cos()) }
+}
+
+/// The demo's planted movement between the epochs (`tunnelscan demo --help`):
+/// 8 mm per wall over 200–260 m (15 m tapers) and 12 mm at the crown over
+/// 380–420 m (10 m tapers), inward. Returns (wall displacement, springline
+/// chord change, crown change) at station `s`, metres.
+fn planted(s: f64) -> (f64, f64, f64) {
+    let wall = -0.008 * window(s, 200.0, 260.0, 15.0);
+    (wall, 2.0 * wall, -0.012 * window(s, 380.0, 420.0, 10.0))
+}
+
+/// The epoch comparison in `summary.json` against [`planted`]: per station
+/// the springline chord change and the crown change within 1 mm, the wall
+/// sectors next to the springlines (±90°…±100°, all wall: `n_u² = 1`)
+/// within 1 mm of the wall displacement, and no sector beyond 1.5 mm where
+/// nothing moved. Returns the stations with a full-amplitude movement seen.
+fn check_epochs(summary: &Value) -> usize {
+    let cmp = &summary["monitoring"]["epochs"]["comparison"];
+    assert_eq!(cmp["labels"], serde_json::json!(["epoch 1", "epoch 2"]));
+    let mut moved = 0;
+    for st in cmp["stations"].as_array().unwrap() {
+        let s = f(&st["station"]);
+        let (wall, chord, crown) = planted(s);
+        let got_chord = f(&st["springline_chord_change"][0]["value"]);
+        let got_crown = f(&st["crown_change"][0]["value"]);
+        assert!((got_chord - chord).abs() <= 0.001, "station {s}: chord change {got_chord} m, planted {chord} m ({})", st["springline_chord_change"][0]);
+        assert!((got_crown - crown).abs() <= 0.001, "station {s}: crown change {got_crown} m, planted {crown} m");
+        for sec in st["sectors"].as_array().unwrap() {
+            let (from, d) = (f(&sec["from_deg"]), &sec["displacement"][0]["value"]);
+            let Some(d) = d.as_f64() else { continue };
+            if from == 90.0 || from == -100.0 {
+                assert!((d - wall).abs() <= 0.001, "station {s} sector {from}: {d} m, planted {wall} m");
+            }
+            if wall == 0.0 && crown == 0.0 {
+                assert!(d.abs() <= 0.0015, "station {s} sector {from}: {d} m where nothing moved");
+            }
+        }
+        if chord <= -0.016 + 1e-12 || crown <= -0.012 + 1e-12 {
+            moved += 1;
+        }
+    }
+    moved
+}
+
+/// The demo at its own density; the checks are the issue's: registration
+/// error < 3 mm along the tunnel with 1 mm picking noise, the deformation
+/// found at the right stations with the right sign and amplitude (±2 mm),
+/// ICP bringing the error under 1 mm, the epochs' planted movement recovered
+/// ([`check_epochs`]), the gauge and the maps written; stdout holds the
+/// short record (paths and headline figures), summary.json the whole one.
 #[test]
-fn demo_recovers_the_transform_and_the_crown_settlement() {
+fn demo_recovers_the_transform_the_settlement_and_the_epoch_movement() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
-    let run = tunnelscan()
-        .args(["demo", "--out", out.to_str().unwrap(), "--step-deg", "1.5", "--quiet"])
-        .output()
-        .unwrap();
+    let run = tunnelscan().args(["demo", "--out", out.to_str().unwrap(), "--quiet"]).output().unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    assert!(String::from_utf8_lossy(&run.stderr).contains("report.html"));
-    let summary: Value = serde_json::from_slice(&run.stdout).unwrap();
-    let on_disk: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary, on_disk);
-    for file in ["report.html", "model.ply", "deviation.las", "sections.csv"] {
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("report.html") && stderr.contains("springline chord"), "{stderr}");
+    assert!(run.stdout.len() < 4000, "stdout holds {} bytes", run.stdout.len());
+    let headline: Value = serde_json::from_slice(&run.stdout).unwrap();
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(headline["summary"].as_str().map(std::path::PathBuf::from), Some(out.join("summary.json")));
+    assert_eq!(headline["rms"], summary["deviation"]["rms"]);
+    assert_eq!(headline["points"], summary["deviation"]["points"]);
+    for file in [
+        "report.html",
+        "model.ply",
+        "deviation.las",
+        "sections.csv",
+        "compare_sectors.csv",
+        "compare_stations.csv",
+        "gauge.csv",
+        "intrusions.csv",
+        "unrolled.png",
+        "unrolled.csv",
+        "unrolled_displacement.png",
+        "unrolled_displacement.csv",
+    ] {
         assert!(out.join(file).is_file(), "{file} missing");
     }
+    // Every path in the record is where the file is (none in the staging directory).
+    assert!(!std::fs::read_to_string(out.join("summary.json")).unwrap().contains(".tunnelscan-"));
+    for s in summary["sections"].as_array().unwrap() {
+        assert!(Path::new(s["svg"].as_str().unwrap()).is_file(), "{}", s["svg"]);
+    }
+    assert!(check_epochs(&summary) >= 3, "the full movement was cut at too few stations");
+    // The headline's largest convergence is the planted chord closure at full amplitude.
+    let conv = &headline["max_convergence"];
+    assert!((f(&conv["value"]) + 0.016).abs() <= 0.001 && (215.0..=245.0).contains(&f(&conv["station"])), "{conv}");
+    let settle = &headline["max_settlement"];
+    assert!((f(&settle["value"]) + 0.012).abs() <= 0.001 && (390.0..=410.0).contains(&f(&settle["station"])), "{settle}");
+    // The gauge (6.4 m × 4.9 m, 1.2 m chamfers) clears the arch (radius 4 m
+    // about (0, 1.56)) by 4 − |(2.0, 4.9) − (0, 1.56)| = 0.106 m at its top
+    // corners, less the settlement where the crown came down; no intrusion.
+    let g = &headline["worst_clearance"];
+    let design = 4.0 - (2.0f64.powi(2) + (4.9f64 - 1.56).powi(2)).sqrt();
+    assert!(f(&g["min_clearance"]) > design - 0.03 && f(&g["min_clearance"]) < design + 0.005, "{g}");
+    assert!(g["intruding_stations"].as_array().unwrap().is_empty());
     assert!(!out.join("registered.las").exists(), "registered.las is written only with --registered");
 
     // One read of the scan: what the process read in all (the kernel's count,
@@ -56,7 +144,8 @@ fn demo_recovers_the_transform_and_the_crown_settlement() {
         .filter(|p| *p != scan)
         .map(|p| std::fs::metadata(p).unwrap().len())
         .sum();
-    let bound = 1.2 * scan_bytes as f64 + (100_000 * record_len + others) as f64;
+    // The second epoch's scan is among the others (read once too) and has its own ICP sample.
+    let bound = 1.2 * scan_bytes as f64 + (2 * 100_000 * record_len + others) as f64;
     let process = reads["process_bytes_read"].as_u64().expect("Linux /proc/self/io") as f64;
     assert!(process <= bound, "read {process} bytes; a scan of {scan_bytes} bytes allows {bound}");
     let pass = reads["pass_bytes_read"].as_u64().unwrap() as f64;
@@ -94,6 +183,7 @@ fn demo_recovers_the_transform_and_the_crown_settlement() {
             assert!((240.0..=280.0).contains(&st), "station {st} flagged");
         }
     }
+    check_report_in_chromium(dir.path(), &out, &summary);
 }
 
 /// The value of attribute `name` in the tag text `tag`.
@@ -141,15 +231,11 @@ fn crown_whiskers(whiskers: &[&str]) -> (f64, String) {
 /// their colour against the unsettled 230 m and 290 m (truth: 0 there), the
 /// overview with the cover dimensioned wherever the terrain was cut (within
 /// 0.5 m of the vertical cover the summary reports: the drawing measures
-/// along `v` in the section plane), and the tables.
-#[test]
-fn demo_report_renders_in_chromium() {
+/// along `v` in the section plane), the tables, the epoch table with the
+/// planted chord closure at 230 m and the crown settlement at 390 m, the
+/// gauge table, and both unrolled maps with their millimetre colour bars.
+fn check_report_in_chromium(dir: &Path, out: &Path, summary: &Value) {
     let Some(chromium) = support::chromium() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("demo");
-    let run = tunnelscan().args(["demo", "--out", out.to_str().unwrap(), "--quiet"]).output().unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let summary: Value = serde_json::from_slice(&run.stdout).unwrap();
     let report = out.join("report.html");
     let url = format!("file://{}", report.display());
     let browser = |extra: &[&str]| {
@@ -175,6 +261,25 @@ fn demo_report_renders_in_chromium() {
     let dom = String::from_utf8(browser(&["--dump-dom"]).stdout).unwrap();
     let sections = summary["sections"].as_array().unwrap();
     assert!(dom.matches("<svg").count() >= sections.len() + 2, "section drawings and the plan/long section");
+    // The epoch table: one row per station, the chord change in the first
+    // numeric column, the crown change in the second (millimetres).
+    let table = dom.split("<table class=\"epoch-table\" data-epoch=\"epoch 2\">").nth(1).expect("the epoch table").split("</table>").next().unwrap();
+    let row = |station: &str| -> Vec<f64> {
+        let r = table.split("<tr").find(|r| r.contains(&format!("data-station=\"{station}\""))).unwrap_or_else(|| panic!("no row for {station}"));
+        r.split("<td").skip(1).map(|c| c.split('>').nth(1).unwrap().split('<').next().unwrap().parse().unwrap_or(f64::NAN)).collect()
+    };
+    let (r230, r390) = (row("230"), row("390"));
+    assert!((r230[1] + 16.0).abs() <= 1.0, "chord change at 230 m in the table: {}", r230[1]);
+    assert!((r390[2] + 12.0).abs() <= 1.0, "crown change at 390 m in the table: {}", r390[2]);
+    assert!(r230.len() > 20, "sector columns in the epoch table: {}", r230.len());
+    assert!(dom.contains("class=\"gauge-table\""), "the gauge table");
+    let maps: Vec<&str> = dom.split("<svg").filter(|s| s.contains("class=\"unrolled-map\"")).collect();
+    assert_eq!(maps.len(), 2, "the deviation and displacement maps");
+    for m in &maps {
+        let cells: usize = attr(m, "data-cells").unwrap().parse().unwrap();
+        assert!(cells > 1000, "{cells} map cells drawn");
+        assert!(m.contains("class=\"scale-bar\"") && m.contains(" mm</text>"), "the map's mm colour bar");
+    }
     for s in sections {
         assert!(dom.contains(&format!("{:.3}", f(&s["station"]))), "station {} not in the page", s["station"]);
     }
@@ -210,7 +315,7 @@ fn demo_report_renders_in_chromium() {
         assert_ne!(colour, settled_colour, "the settled crown has the colour of {neighbour} m");
     }
 
-    let shot = dir.path().join("report.png");
+    let shot = dir.join("report.png");
     browser(&[&format!("--screenshot={}", shot.display()), "--window-size=1280,2000"]);
     let png = std::fs::read(&shot).unwrap();
     assert_eq!(&png[1..4], b"PNG");
