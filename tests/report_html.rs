@@ -9,8 +9,9 @@ use std::path::Path;
 use std::process::Command;
 use tunnelscan::math::{Point2, Real};
 use tunnelscan::profile::{ArchParams, Profile};
+use tunnelscan::monitor::{Cell, ColourScale, GaugeCheck, Intrusion};
 use tunnelscan::report::{
-    AlignmentView, RegistrationSummary, ReportInput, ResidualRow, SectionEntry, SectionStats, TruthRow,
+    AlignmentView, GaugeTable, MapView, Monitoring, RegistrationSummary, ReportInput, ResidualRow, SectionEntry, SectionStats, TruthRow,
 };
 use tunnelscan::section::coverage::ContourArc;
 use tunnelscan::svg::{section_sheet, DeviationScale, SectionLayers, SectionNotes};
@@ -103,6 +104,34 @@ fn sample_input() -> ReportInput {
             TruthRow { station: 100.0, true_deformation: 0.0, recovered: 0.0002 },
             TruthRow { station: 260.0, true_deformation: -0.015, recovered: -0.0147 },
         ]),
+        monitoring: Monitoring {
+            comparison: None,
+            gauge: Some(GaugeTable {
+                epoch: "2026".into(),
+                checks: vec![
+                    GaugeCheck { station: 100.0, points: 900, min_clearance: Some(0.106), at_deg: Some(31.0), intrusions: vec![] },
+                    GaugeCheck {
+                        station: 260.0,
+                        points: 900,
+                        min_clearance: Some(-0.004),
+                        at_deg: Some(-30.0),
+                        intrusions: vec![Intrusion { u: -2.0, v: 4.9, clearance: -0.004 }],
+                    },
+                ],
+            }),
+            maps: vec![MapView {
+                title: "Unrolled map: deviation".into(),
+                from: 0.0,
+                cell_station: 10.0,
+                cell_arc: 1.0,
+                columns: 50,
+                rows: 16,
+                cells: (0..50)
+                    .flat_map(|i| (0..16).map(move |j| Cell { station: 10.0 * i as Real + 5.0, arc: j as Real + 0.5, value: (j != 3).then_some(if i == 26 { -0.015 } else { 0.0 }), count: 10 }))
+                    .collect(),
+                scale: ColourScale { limit: 0.015 },
+            }],
+        },
     }
 }
 
@@ -135,7 +164,12 @@ fn report_holds_every_section_drawing_and_table() {
     assert!(crown_bin(sheets[0]).abs() < 1e-9 && crown_bin(sheets[2]).abs() < 1e-9);
     assert!(html.contains("<em>Coverage</em> is the share of the design contour"));
     // Section 260 (max inward −19 mm) and the rejected pair are highlighted.
-    assert_eq!(html.matches("<tr class=\"out\">").count(), 2);
+    // The 260 m section and the truth row beyond tolerance, and the intruding gauge station.
+    assert_eq!(html.matches("<tr class=\"out\">").count(), 3);
+    assert!(html.contains("class=\"gauge-table\"") && html.contains("<td>-4.0</td>"));
+    // The map: 50 × 16 cells, row 3 blank; runs of one colour per row.
+    assert!(html.contains("class=\"unrolled-map\" data-cells=\"750\""));
+    assert!(html.contains("−15 mm</text>") && html.contains("+15 mm</text>"));
     // No script, and the only URLs are SVG namespace names (never fetched).
     assert!(!html.contains("<script"));
     assert_eq!(html.matches("http").count(), html.matches("http://www.w3.org/2000/svg").count());
