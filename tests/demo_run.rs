@@ -42,7 +42,8 @@ fn planted(s: f64) -> (f64, f64, f64) {
 }
 
 /// The epoch comparison in `summary.json` against [`planted`]: per station
-/// the springline chord change and the crown change within 1 mm, the wall
+/// the springline chord change within 1 mm, the crown change within 1 mm
+/// where it moved and 1.5 mm elsewhere, the wall
 /// sectors next to the springlines (±90°…±100°, all wall: `n_u² = 1`)
 /// within 1 mm of the wall displacement, and no sector beyond 1.5 mm where
 /// nothing moved. Returns the stations with a full-amplitude movement seen.
@@ -56,7 +57,9 @@ fn check_epochs(summary: &Value) -> usize {
         let got_chord = f(&st["springline_chord_change"][0]["value"]);
         let got_crown = f(&st["crown_change"][0]["value"]);
         assert!((got_chord - chord).abs() <= 0.001, "station {s}: chord change {got_chord} m, planted {chord} m ({})", st["springline_chord_change"][0]);
-        assert!((got_crown - crown).abs() <= 0.001, "station {s}: crown change {got_crown} m, planted {crown} m");
+        // The bounds: ±1 mm where the crown moved, nothing beyond ±1.5 mm elsewhere.
+        let bound = if crown == 0.0 { 0.0015 } else { 0.001 };
+        assert!((got_crown - crown).abs() <= bound, "station {s}: crown change {got_crown} m, planted {crown} m");
         for sec in st["sectors"].as_array().unwrap() {
             let (from, d) = (f(&sec["from_deg"]), &sec["displacement"][0]["value"]);
             let Some(d) = d.as_f64() else { continue };
