@@ -38,4 +38,15 @@ fn demo_writes_a_loadable_project_with_its_truth() {
     // Setups every 10 m from 5 m: 5, 15, …, 515.
     assert_eq!(truth.setups.len(), 52);
     assert_eq!(tunnelscan::io::pairs::read_pairs(&p.pairs).unwrap().len(), 9);
+    // The second epoch: its own scan and pairs in the project, the first
+    // epoch's settlement plus the planted movement, setups every 11 m from
+    // 5.5 m (5.5, 16.5, …, 511.5), another scanner frame.
+    assert_eq!(p.epochs.len(), 1);
+    assert_eq!((p.epochs[0].scan.as_path(), p.epochs[0].pairs.as_deref()), (files.epoch_2.scan.as_path(), Some(files.epoch_2.pairs.as_path())));
+    let truth_2 = tunnelscan::simulate::Truth::read(&files.epoch_2.truth).unwrap();
+    let defs_2: Vec<(f64, f64, f64)> = truth_2.deformations().unwrap().iter().map(|d| (d.from, d.to, d.amplitude)).collect();
+    assert_eq!(defs_2, vec![(240.0, 280.0, -0.015), (200.0, 260.0, -0.008), (380.0, 420.0, -0.012)]);
+    assert_eq!(truth_2.setups.len(), 47);
+    assert_ne!(files.summary_2.scan_to_bim, files.summary.scan_to_bim);
+    assert!(p.gauge.is_some() && p.unroll.is_some());
 }
