@@ -18,8 +18,10 @@
 //! 2. [`Stages::deviation`] — station, `u`, `v` and deviation from the design
 //!    intrados ([`Deviator`], warm-started from the previous point of the
 //!    block), summarised over the points within [`Stages::band`];
-//! 3. [`Stages::sections`] — routing to the slabs of any number of sections
-//!    ([`SectionCutter`]).
+//! 3. [`Stages::range`] — with a deviation stage, keeps only the points of a
+//!    [`StationRange`] (module doc, "Station partitions");
+//! 4. [`Stages::sections`] — routing to the slabs of any number of sections
+//!    ([`SectionCutter`]); every point read is routed, whatever the range.
 //!
 //! A reader thread reads the next chunk while one is computed, and a writer
 //! thread writes the previous one.
@@ -37,6 +39,30 @@
 //! A point whose foot on the centreline is outside the alignment's stations,
 //! or that is farther than the deviator's maximum distance from it, is
 //! *flagged*: all four values are NaN and it is counted, never an error.
+//!
+//! # Station partitions
+//! A [`StationRange`] cuts one job into jobs over adjacent ranges of the
+//! alignment whose outputs merge to the one-run result. The rule:
+//! - a range is half-open, `[from, to)`; a range whose `to` is at or past the
+//!   alignment's end (or not given) is closed, so the end station belongs to
+//!   the last range;
+//! - a located point belongs to the range holding its station;
+//! - a flagged point (no station) belongs to the range holding the
+//!   alignment's *start* station (the first range), and to no other;
+//! - a section (or station row, or map column) belongs to the range holding
+//!   its station; its slab is cut from every point of the scan, so it is the
+//!   same section as in one run.
+//!
+//! Points outside the range are not written and not counted in the summary
+//! (only in [`DeviationSummary::outside_range`]). Within a range the output
+//! keeps the input order, so each range's output is exactly the subsequence
+//! of the one-run output that falls in it; concatenating them in range order
+//! gives the one-run output when the scan's points come in range order (a
+//! scan tiled or sorted along the alignment), and the same records in range
+//! order otherwise. With a range the output is written by [`LasWriter`]
+//! (the point count is known only at the end), under the same scale and
+//! offset for every range, so their records are byte for byte those of a
+//! one-run output by the same writer (`.laz`).
 
 use crate::io::las::{header_bounds, ExtraDimension, LasReader, LasWriter, LasWriterOptions};
 use crate::io::points::{RawLasReader, RawLasWriter, XyzDecoder};
@@ -146,20 +172,103 @@ pub struct Stages<'a> {
     pub band: Real,
     /// Sections whose slabs collect points.
     pub sections: Option<&'a SectionCutter>,
+    /// Keep only the points of this station range (needs the deviation
+    /// stage; module doc, "Station partitions").
+    pub range: Option<&'a StationRange>,
 }
 
 impl Default for Stages<'_> {
     /// No stage: the pass only reads (and copies, given an output).
     fn default() -> Self {
-        Stages { transform: None, deviation: None, band: 0.5, sections: None }
+        Stages { transform: None, deviation: None, band: 0.5, sections: None, range: None }
+    }
+}
+
+/// A station range of a partitioned job (module doc, "Station partitions"):
+/// `[from, to)` on an alignment from `start` to `end`, closed at `end`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StationRange {
+    from: Real,
+    to: Real,
+    flagged: bool,
+}
+
+impl StationRange {
+    /// The range `[from, to)` (an end not given is the alignment's) on an
+    /// alignment from `start` to `end`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] when an end is not finite or `from ≥ to`.
+    ///
+    /// # Examples
+    /// ```
+    /// use tunnelscan::scan::StationRange;
+    /// let (a, b) = (StationRange::new(None, Some(100.0), 0.0, 250.0).unwrap(), StationRange::new(Some(100.0), None, 0.0, 250.0).unwrap());
+    /// assert!(a.contains(99.999) && !a.contains(100.0) && b.contains(100.0) && b.contains(250.0));
+    /// assert!(a.keeps_flagged() && !b.keeps_flagged());
+    /// ```
+    pub fn new(from: Option<Real>, to: Option<Real>, start: Real, end: Real) -> Result<StationRange> {
+        for (name, v) in [("range from", from), ("range to", to)] {
+            if let Some(v) = v.filter(|v| !v.is_finite()) {
+                return Err(Error::invalid(name, v, "must be a finite station (metres)"));
+            }
+        }
+        let lo = from.unwrap_or(Real::NEG_INFINITY);
+        let hi = to.unwrap_or(Real::INFINITY);
+        if lo >= hi {
+            return Err(Error::invalid("range", format!("{lo}..{hi}"), "must have from < to (stations, metres)"));
+        }
+        // Closed at the alignment's end: a `to` at or past it takes everything up to it.
+        let to = if hi >= end { Real::INFINITY } else { hi };
+        Ok(StationRange { from: lo, to, flagged: lo <= start && start < to })
+    }
+
+    /// Parses `FROM..TO`, either end optional (`100..200`, `..200`, `100..`).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the text when it has no `..` or an
+    /// end is not a number.
+    pub fn parse(text: &str) -> Result<(Option<Real>, Option<Real>)> {
+        let bad = |why: &str| Error::invalid("range", format!("`{text}`"), why.to_string());
+        let (a, b) = text.split_once("..").ok_or_else(|| bad("must be FROM..TO (stations in metres, either end may be left out)"))?;
+        let end = |s: &str| -> Result<Option<Real>> {
+            let s = s.trim();
+            if s.is_empty() {
+                return Ok(None);
+            }
+            s.parse::<Real>().map(Some).map_err(|_| bad(&format!("`{s}` is not a station")))
+        };
+        Ok((end(a)?, end(b)?))
+    }
+
+    /// Whether station `s` (of a located point or a section) is in the range.
+    pub fn contains(&self, s: Real) -> bool {
+        s >= self.from && s < self.to
+    }
+
+    /// Whether the flagged points (no station) belong to this range: the
+    /// range holding the alignment's start.
+    pub fn keeps_flagged(&self) -> bool {
+        self.flagged
+    }
+
+    /// Whether a point with this result belongs to the range.
+    pub fn keeps(&self, r: &PointResult) -> bool {
+        if r.is_located() {
+            self.contains(r.station)
+        } else {
+            self.flagged
+        }
     }
 }
 
 /// Summary of the deviation stage.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DeviationSummary {
-    /// Points read (and written).
+    /// Points read (and written); with a station range, the points in it.
     pub points: u64,
+    /// Points read and left out by the station range (0 without one).
+    pub outside_range: u64,
     /// Points flagged (NaN values): outside the stations or too far.
     pub flagged: u64,
     /// Located points within the band (the ones the statistics count).
@@ -200,6 +309,7 @@ pub struct PassSummary {
 /// Running sums of the deviation summary.
 #[derive(Debug, Clone, Copy)]
 struct Acc {
+    outside: u64,
     flagged: u64,
     n: u64,
     sum: Real,
@@ -209,7 +319,7 @@ struct Acc {
 }
 
 impl Acc {
-    const EMPTY: Acc = Acc { flagged: 0, n: 0, sum: 0.0, sq: 0.0, hi: Real::NEG_INFINITY, lo: Real::INFINITY };
+    const EMPTY: Acc = Acc { outside: 0, flagged: 0, n: 0, sum: 0.0, sq: 0.0, hi: Real::NEG_INFINITY, lo: Real::INFINITY };
 
     fn add(&mut self, r: &PointResult, band: Real) {
         if !r.is_located() {
@@ -225,6 +335,7 @@ impl Acc {
 
     fn merge(self, o: Acc) -> Acc {
         Acc {
+            outside: self.outside + o.outside,
             flagged: self.flagged + o.flagged,
             n: self.n + o.n,
             sum: self.sum + o.sum,
@@ -237,7 +348,8 @@ impl Acc {
     fn summary(&self, points: u64, raw_path: bool) -> DeviationSummary {
         let some = |v: Real| (self.n > 0).then_some(v);
         DeviationSummary {
-            points,
+            points: points - self.outside,
+            outside_range: self.outside,
             flagged: self.flagged,
             in_band: self.n,
             mean: some(self.sum / self.n as Real),
@@ -256,10 +368,12 @@ enum Sink {
 }
 
 impl Sink {
-    fn create(path: &Path, header: &las::Header, transform: Option<&Transform>, deviation: bool) -> Result<Sink> {
-        let dims: &[(&str, &str)] = if deviation { &DIMENSIONS } else { &[] };
+    fn create(path: &Path, header: &las::Header, stages: &Stages) -> Result<Sink> {
+        let transform = stages.transform;
+        let dims: &[(&str, &str)] = if stages.deviation.is_some() { &DIMENSIONS } else { &[] };
         let laz = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
-        if transform.is_none() && !laz && !header.point_format().is_compressed {
+        // The raw writer copies the input's point count: not for a range.
+        if transform.is_none() && stages.range.is_none() && !laz && !header.point_format().is_compressed {
             if let Some(w) = RawLasWriter::create(path, header, dims)? {
                 return Ok(Sink::Raw(w));
             }
@@ -312,6 +426,8 @@ struct BlockOut {
     slabs: Option<SlabBuckets>,
     xyz: Vec<Point3>,
     results: Vec<PointResult>,
+    /// With a station range, the input records of the points kept.
+    records: Option<Vec<u8>>,
 }
 
 /// The axis-aligned box of the eight transformed corners of `[lo, hi]`.
@@ -360,6 +476,9 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
     }
     if let Some(t) = stages.transform {
         check_transform(t)?;
+    }
+    if stages.range.is_some() && stages.deviation.is_none() {
+        return Err(Error::invalid("station range", "given", "needs the deviation stage (the points' stations)"));
     }
     if let Some(out) = output {
         if same_file(input, out) {
@@ -421,7 +540,7 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
             _ => return Err(Error::Degenerate("the scan reader thread stopped before opening the file".into())),
         };
         if let Some(path) = output {
-            sink = Some(Sink::create(path, &header, stages.transform, stages.deviation.is_some())?);
+            sink = Some(Sink::create(path, &header, stages)?);
         }
         raw_write = matches!(sink, Some(Sink::Raw(_)));
         output_transforms = sink.as_ref().map(|s| s.transforms(&header));
@@ -475,6 +594,7 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
                 drop(dsts);
                 let mut xyz = Vec::new();
                 let mut results = Vec::new();
+                let mut kept = stages.range.map(|_| Vec::new());
                 for b in blocks {
                     acc = acc.merge(b.acc);
                     if let (Some(all), Some(part)) = (slabs.as_mut(), b.slabs) {
@@ -484,11 +604,14 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
                         xyz.extend(b.xyz);
                         results.extend(b.results);
                     }
+                    if let (Some(all), Some(part)) = (kept.as_mut(), b.records) {
+                        all.extend_from_slice(&part);
+                    }
                 }
                 done += n as u64;
                 progress(done);
                 if output.is_some() {
-                    let job = if raw_write { Job::Records(out) } else { Job::Points { records: chunk, xyz, results } };
+                    let job = if raw_write { Job::Records(out) } else { Job::Points { records: kept.unwrap_or(chunk), xyz, results } };
                     job_tx.send(job).map_err(|_| Error::invalid("output writer", "thread", "stopped early"))?;
                 } else {
                     let _ = back_tx.try_send(chunk);
@@ -544,10 +667,17 @@ fn block(
     }
     let mut acc = Acc::EMPTY;
     let mut results = Vec::new();
+    let mut keep = Vec::new();
     if let Some(deviator) = stages.deviation {
         deviator.batch(&xyz, &mut results);
         for r in &results {
-            acc.add(r, band);
+            let kept = stages.range.map_or(true, |range| range.keeps(r));
+            if kept {
+                acc.add(r, band);
+            } else {
+                acc.outside += 1;
+            }
+            keep.push(kept);
         }
     }
     let slabs = stages.sections.map(|cutter| {
@@ -555,6 +685,20 @@ fn block(
         cutter.route(&xyz, first, &mut b);
         b
     });
+    // The range filter (module doc, "Station partitions"); the raw writer,
+    // which `dst` feeds, is never used with a range.
+    let records = match stages.range {
+        Some(_) if keep_points => {
+            xyz = xyz.into_iter().zip(&keep).filter_map(|(p, &k)| k.then_some(p)).collect();
+            results = results.into_iter().zip(&keep).filter_map(|(r, &k)| k.then_some(r)).collect();
+            let mut kept = Vec::with_capacity(src.len());
+            for (rec, _) in src.chunks_exact(in_len).zip(&keep).filter(|(_, &k)| k) {
+                kept.extend_from_slice(rec);
+            }
+            Some(kept)
+        }
+        _ => None,
+    };
     if let Some(dst) = dst {
         for (k, (rec, out)) in src.chunks_exact(in_len).zip(dst.chunks_exact_mut(out_len)).enumerate() {
             out[..in_len].copy_from_slice(rec);
@@ -570,7 +714,7 @@ fn block(
         xyz = Vec::new();
         results = Vec::new();
     }
-    BlockOut { acc, slabs, xyz, results }
+    BlockOut { acc, slabs, xyz, results, records }
 }
 
 /// A strided sample of a scan's points (for ICP): every `k`-th point with

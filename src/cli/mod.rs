@@ -137,21 +137,69 @@ fn load_profiles(path: Option<&std::path::Path>) -> anyhow::Result<tunnelscan::p
     })
 }
 
-/// The stations of `--at S1,S2,..` and `--every M [--from A] [--to B]`, for
-/// every command that cuts sections (resolved against the alignment by
-/// [`tunnelscan::section::StationList::resolve`]).
-fn station_list(
-    at: Option<&str>,
+/// The station-selection flags of every command that cuts sections
+/// (`#[command(flatten)]`): `--at S1,S2,..` and `--every M [--from A] [--to B]`,
+/// resolved against the alignment by
+/// [`tunnelscan::section::StationList::resolve`].
+#[derive(Debug, clap::Args)]
+pub struct StationArgs {
+    /// Stations, comma-separated metres.
+    #[arg(long, value_name = "S1,S2,..", allow_hyphen_values = true, required_unless_present = "every")]
+    at: Option<String>,
+    /// A station every this many metres (from --from to --to). Stations must
+    /// lie within the alignment; --at and --every may be combined.
+    #[arg(long, value_name = "M")]
     every: Option<f64>,
+    /// First station with --every (default: the alignment's start).
+    #[arg(long, value_name = "A", requires = "every", allow_hyphen_values = true)]
     from: Option<f64>,
+    /// Last station with --every, included (default: the alignment's end).
+    #[arg(long, value_name = "B", requires = "every", allow_hyphen_values = true)]
     to: Option<f64>,
-) -> anyhow::Result<tunnelscan::section::StationList> {
-    use anyhow::Context;
-    let at = match at {
-        Some(text) => tunnelscan::section::StationList::parse_at(text).context("--at")?,
-        None => Vec::new(),
-    };
-    Ok(tunnelscan::section::StationList { at, every, from, to })
+}
+
+impl StationArgs {
+    /// The stations on `alignment`, those of `range` only when one is given.
+    fn list(&self, alignment: &tunnelscan::alignment::Alignment, range: Option<&tunnelscan::scan::StationRange>) -> anyhow::Result<Vec<f64>> {
+        use anyhow::Context;
+        let at = match self.at.as_deref() {
+            Some(text) => tunnelscan::section::StationList::parse_at(text).context("--at")?,
+            None => Vec::new(),
+        };
+        let list = tunnelscan::section::StationList { at, every: self.every, from: self.from, to: self.to };
+        let mut stations = list.resolve(alignment.start(), alignment.end()).context("the stations")?;
+        if let Some(r) = range {
+            stations.retain(|&s| r.contains(s));
+        }
+        Ok(stations)
+    }
+}
+
+/// The station partition flag of every per-point command
+/// (`#[command(flatten)]`; [`tunnelscan::scan::StationRange`]).
+#[derive(Debug, clap::Args)]
+pub struct RangeArgs {
+    /// Only this station range of the job, FROM..TO metres (either end may be
+    /// left out: `..500`, `500..1000`, `1000..`), so that a long scan can be
+    /// processed in parts (on several machines) whose outputs merge to the
+    /// one-run result. The range is half-open [FROM, TO), closed at the
+    /// alignment's end; a point belongs to the range of its station, a point
+    /// without one (flagged) to the range holding the alignment's start; a
+    /// section or station row to the range of its station (its slab still
+    /// takes every point of the scan). Not --from/--to, which place the
+    /// --every grid: keep the same --every/--from/--to in every part.
+    #[arg(long, value_name = "FROM..TO", allow_hyphen_values = true)]
+    range: Option<String>,
+}
+
+impl RangeArgs {
+    /// The range on `alignment`, if one is given.
+    fn resolve(&self, alignment: &tunnelscan::alignment::Alignment) -> anyhow::Result<Option<tunnelscan::scan::StationRange>> {
+        use anyhow::Context;
+        let Some(text) = self.range.as_deref() else { return Ok(None) };
+        let (from, to) = tunnelscan::scan::StationRange::parse(text).context("--range")?;
+        Ok(Some(tunnelscan::scan::StationRange::new(from, to, alignment.start(), alignment.end()).context("--range")?))
+    }
 }
 
 /// Refuses outputs that collide with an input or with each other

@@ -37,18 +37,10 @@ fn read_sections(
 /// Where the sections are and how thick their slabs are.
 #[derive(Debug, clap::Args)]
 struct Stations {
-    /// Stations, comma-separated metres.
-    #[arg(long, value_name = "S1,S2,..", allow_hyphen_values = true, required_unless_present = "every")]
-    at: Option<String>,
-    /// A station every this many metres (from --from to --to).
-    #[arg(long, value_name = "M")]
-    every: Option<f64>,
-    /// First station with --every (default: the alignment's start).
-    #[arg(long, value_name = "A", requires = "every", allow_hyphen_values = true)]
-    from: Option<f64>,
-    /// Last station with --every (default: the alignment's end).
-    #[arg(long, value_name = "B", requires = "every", allow_hyphen_values = true)]
-    to: Option<f64>,
+    #[command(flatten)]
+    stations: super::StationArgs,
+    #[command(flatten)]
+    range: super::RangeArgs,
     /// Slab thickness across the section plane, metres: the points of a
     /// station are those within half of it.
     #[arg(long, value_name = "T", default_value_t = 0.5)]
@@ -66,11 +58,9 @@ struct Stations {
 
 impl Stations {
     /// The stations on the alignment (the one station rule of
-    /// [`tunnelscan::section::StationList`]).
+    /// [`tunnelscan::section::StationList`]), those of --range only.
     fn list(&self, alignment: &Alignment) -> anyhow::Result<Vec<Real>> {
-        super::station_list(self.at.as_deref(), self.every, self.from, self.to)?
-            .resolve(alignment.start(), alignment.end())
-            .context("the stations")
+        self.stations.list(alignment, self.range.resolve(alignment)?.as_ref())
     }
 
     fn slice(&self) -> anyhow::Result<SliceOptions> {
@@ -312,6 +302,11 @@ pub fn gauge(a: GaugeArgs) -> anyhow::Result<()> {
 /// outward, saturating at ±--scale-mm (default: the largest |value|), and a
 /// colour bar labelled in mm below the map. Road points are not mapped.
 ///
+/// With --range only the columns whose middle station is in the range are
+/// cut and written (the parts' CSV rows concatenate to the one-run CSV; the
+/// map keeps --from/--to, give --scale-mm for one colour scale across the
+/// parts' PNGs).
+///
 /// Prints JSON {"columns", "rows", "cells_with_data", "scale_mm",
 /// "pixels_per_cell", "png", "csv"}; writes the CSV `station,arc,value,count`
 /// (cell middles, metres) and the PNG.
@@ -338,6 +333,8 @@ pub struct UnrollArgs {
     /// Cell size along the tunnel, metres.
     #[arg(long, value_name = "M")]
     cell_station: f64,
+    #[command(flatten)]
+    range: super::RangeArgs,
     /// Cell size around the intrados, metres of arc.
     #[arg(long, value_name = "M")]
     cell_arc: f64,
@@ -371,10 +368,12 @@ pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
     let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let (from, to) = (a.from.unwrap_or(alignment.start()), a.to.unwrap_or(alignment.end()));
+    let range = a.range.resolve(&alignment)?;
+    let in_range = |s: Real| range.as_ref().map_or(true, |r| r.contains(s));
     let map_of = |scan: &Path| -> anyhow::Result<UnrolledMap> {
         let mut map = UnrolledMap::new(&profiles, from, to, a.cell_station, a.cell_arc, a.band)?;
         // One section per station column, its slab as thick as the column.
-        let stations: Vec<Real> = (0..map.columns()).map(|i| from + (i as Real + 0.5) * a.cell_station).collect();
+        let stations: Vec<Real> = (0..map.columns()).map(|i| from + (i as Real + 0.5) * a.cell_station).filter(|&s| in_range(s)).collect();
         let slice = SliceOptions { plane: a.plane.parse::<Plane>()?, thickness: a.cell_station, extent: a.extent };
         for s in read_sections(&alignment, &profiles, &stations, &slice, scan, a.quiet)? {
             map.push_section(&s);
@@ -382,10 +381,11 @@ pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
         Ok(map)
     };
     let map = map_of(&a.scan)?;
-    let cells = match &a.base {
+    let mut cells = match &a.base {
         Some(b) => map.displacement(&map_of(b)?)?,
         None => map.cells(),
     };
+    cells.retain(|c| in_range(c.station));
     let scale = match a.scale_mm {
         Some(mm) => {
             anyhow::ensure!(mm.is_finite() && mm > 0.0, "--scale-mm {mm}: must be > 0");

@@ -28,7 +28,7 @@ use tunnelscan::terrain::Terrain;
 /// and prints a JSON array, one object per section: station, points, mean, rms,
 /// max_outward, max_inward, overbreak_area, underbreak_area, cover, and more.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Examples:\n  tunnelscan section --piles piles.csv --scan scan.las --at 12.5,250 --out sections/ --dxf\n  tunnelscan section --piles piles.csv --scan scan.las --every 10 --from 100 --to 600 --terrain dem.obj --out sections/")]
+#[command(after_help = "Examples:\n  tunnelscan section --piles piles.csv --scan scan.las --at 12.5,250 --out sections/ --dxf\n  tunnelscan section --piles piles.csv --scan scan.las --every 10 --from 100 --to 600 --terrain dem.obj --out sections/\n  In two parts whose JSON arrays concatenate to the one-run array:\n  tunnelscan section --piles piles.csv --scan scan.las --every 10 --range ..300 --out sections/\n  tunnelscan section --piles piles.csv --scan scan.las --every 10 --range 300.. --out sections/")]
 pub struct SectionArgs {
     #[command(flatten)]
     centreline: super::CentrelineArgs,
@@ -38,19 +38,10 @@ pub struct SectionArgs {
     /// The scan, LAS or LAZ, in the piles' coordinate system (registered).
     #[arg(long, value_name = "S.las")]
     scan: PathBuf,
-    /// Stations of the sections, comma-separated metres.
-    #[arg(long, value_name = "S1,S2,..", allow_hyphen_values = true, required_unless_present = "every")]
-    at: Option<String>,
-    /// A section every this many metres (from --from to --to). Stations must
-    /// lie within the alignment; --at and --every may be combined.
-    #[arg(long, value_name = "M")]
-    every: Option<f64>,
-    /// First station with --every (default: the alignment's start).
-    #[arg(long, value_name = "A", requires = "every", allow_hyphen_values = true)]
-    from: Option<f64>,
-    /// Last station with --every (default: the alignment's end).
-    #[arg(long, value_name = "B", requires = "every", allow_hyphen_values = true)]
-    to: Option<f64>,
+    #[command(flatten)]
+    stations: super::StationArgs,
+    #[command(flatten)]
+    range: super::RangeArgs,
     /// Slab thickness across the plane, metres.
     #[arg(long, value_name = "T", default_value_t = 0.05)]
     thickness: f64,
@@ -99,10 +90,14 @@ pub struct SectionArgs {
 /// design intrados, positive outside). All original attributes are kept byte
 /// for byte. Points whose foot is outside the alignment or farther than
 /// --max-distance from the centreline are flagged: NaN values, counted.
-/// Prints {"points","flagged","in_band","mean","rms","max_outward","max_inward"}
-/// (statistics over located points within --band of the intrados).
+/// Prints {"points","outside_range","flagged","in_band","mean","rms",
+/// "max_outward","max_inward"} (statistics over located points within --band
+/// of the intrados). With --range only the points of that station range are
+/// written and counted, in input order (written by the `las` crate's writer,
+/// the same for every range, so the parts' records are those of a one-run
+/// .laz output).
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Example:\n  tunnelscan deviation --piles piles.csv --scan scan.las --out scan_dev.las")]
+#[command(after_help = "Examples:\n  tunnelscan deviation --piles piles.csv --scan scan.las --out scan_dev.las\n  In parts (merge: concatenate the point records in range order):\n  tunnelscan deviation --piles piles.csv --scan scan.las --range ..500 --out part1.laz\n  tunnelscan deviation --piles piles.csv --scan scan.las --range 500.. --out part2.laz")]
 pub struct DeviationArgs {
     #[command(flatten)]
     centreline: super::CentrelineArgs,
@@ -124,6 +119,8 @@ pub struct DeviationArgs {
     /// Summary statistics count points within this distance of the intrados, metres.
     #[arg(long, value_name = "M", default_value_t = 0.5)]
     band: f64,
+    #[command(flatten)]
+    range: super::RangeArgs,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -266,9 +263,8 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let plane: Plane = a.plane.parse()?;
-    let stations = super::station_list(a.at.as_deref(), a.every, a.from, a.to)?
-        .resolve(alignment.start(), alignment.end())
-        .context("the section stations")?;
+    let range = a.range.resolve(&alignment)?;
+    let stations = a.stations.list(&alignment, range.as_ref()).context("the section stations")?;
     let slice = SliceOptions { plane, thickness: a.thickness, extent: a.extent };
     let cutter = SectionCutter::new(&alignment, &stations, &slice)?;
     let stats_opts = StatsOptions { band: a.band, sector_deg: a.sector, ..StatsOptions::default() };
@@ -282,6 +278,20 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
         None => None,
     };
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let kinds: &[&str] = if a.dxf { &["svg", "csv", "dxf"] } else { &["svg", "csv"] };
+    let out = a.out.as_path();
+    let outputs: Vec<PathBuf> = stations.iter().flat_map(|&s| kinds.iter().map(move |k| out.join(format!("section_{}.{k}", station_name(s))))).collect();
+    let named: Vec<(&str, &Path)> = outputs.iter().map(|p| ("--out", p.as_path())).collect();
+    super::check_outputs(
+        &[
+            ("--alignment", Some(&a.centreline.alignment)),
+            ("--profile", a.profile.as_ref()),
+            ("--scan", Some(&a.scan)),
+            ("--terrain", a.terrain.as_ref()),
+            ("--model", a.model.as_ref()),
+        ],
+        &named,
+    )?;
     let bar = progress_bar(&a.scan, a.quiet)?;
     let pass = scan::run(&a.scan, &Stages { sections: Some(&cutter), ..Stages::default() }, None, &|n| bar.set_position(n))
         .with_context(|| format!("cutting sections from {}", a.scan.display()))?;
@@ -311,7 +321,8 @@ pub fn deviation(a: DeviationArgs) -> anyhow::Result<()> {
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let deviator = Deviator::new(&alignment, &profiles, a.plane.parse()?).with_max_distance(a.max_distance)?;
     let bar = progress_bar(&a.scan, a.quiet)?;
-    let stages = Stages { deviation: Some(&deviator), band: a.band, ..Stages::default() };
+    let range = a.range.resolve(&alignment)?;
+    let stages = Stages { deviation: Some(&deviator), band: a.band, range: range.as_ref(), ..Stages::default() };
     let pass = scan::run(&a.scan, &stages, Some(&a.out), &|n| bar.set_position(n))
         .with_context(|| format!("deviation of {}", a.scan.display()))?;
     bar.finish_and_clear();
