@@ -1,0 +1,325 @@
+//! `tunnelscan._tunnelscan`: the Python bindings of the tunnelscan library.
+//! Glue only — every number comes from the `tunnelscan` crate: arrays cross
+//! as numpy arrays (read in place when C-contiguous `float64`, results handed
+//! to numpy without a copy), [`tunnelscan::Error`] becomes
+//! `tunnelscan.TunnelscanError` with the library's message, and the GIL is
+//! released around every call that walks points or files.
+
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use std::path::PathBuf;
+use tunnelscan::alignment::{Pile, Plane};
+use tunnelscan::math::{Point3, Real};
+use tunnelscan::profile::{ArchParams, ProfileTable};
+use tunnelscan::registration::{ControlPair, RegistrationOptions};
+use tunnelscan::scan::{Stages, StationRange};
+use tunnelscan::section::{Deviator, SectionCutter, SliceOptions, StatsOptions};
+
+pyo3::create_exception!(_tunnelscan, TunnelscanError, PyValueError, "An error of the tunnelscan library (bad input, I/O); the message names the input.");
+
+/// The one conversion of the library's errors.
+fn err(e: tunnelscan::Error) -> PyErr {
+    TunnelscanError::new_err(e.to_string())
+}
+
+fn invalid(name: &str, value: impl std::fmt::Display, why: &str) -> PyErr {
+    err(tunnelscan::Error::invalid(name, value, why))
+}
+
+fn plane(name: &str) -> PyResult<Plane> {
+    name.parse().map_err(err)
+}
+
+/// Rows of an `(n, k)` float64 array (copied only when not C-contiguous).
+fn rows<'a>(a: &'a PyReadonlyArray2<'a, f64>, name: &str, k: usize) -> PyResult<std::borrow::Cow<'a, [f64]>> {
+    let shape = a.shape();
+    if shape[1] != k {
+        return Err(invalid(name, format!("shape {shape:?}"), &format!("must be an (n, {k}) array")));
+    }
+    Ok(match a.as_slice() {
+        Ok(s) => std::borrow::Cow::Borrowed(s),
+        Err(_) => std::borrow::Cow::Owned(a.as_array().iter().copied().collect()),
+    })
+}
+
+fn points(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Point3>> {
+    Ok(rows(a, name, 3)?.chunks_exact(3).map(|c| Point3::new(c[0], c[1], c[2])).collect())
+}
+
+/// `(n, k)` float64 array from rows, without a copy.
+fn array2<'py>(py: Python<'py>, data: Vec<f64>, k: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let n = data.len() / k;
+    Ok(numpy::ndarray::Array2::from_shape_vec((n, k), data).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py))
+}
+
+/// A centreline: from piles or a design file (LandXML 1.2, IFC 4.3).
+#[pyclass(module = "tunnelscan._tunnelscan", frozen)]
+struct Alignment(tunnelscan::alignment::Alignment);
+
+#[pymethods]
+impl Alignment {
+    /// From an `(n, 4)` array of piles `station, x, y, z` (metres, strictly
+    /// increasing stations).
+    #[staticmethod]
+    fn from_piles(piles: PyReadonlyArray2<'_, f64>) -> PyResult<Alignment> {
+        let piles = rows(&piles, "piles", 4)?.chunks_exact(4).map(|c| Pile { station: c[0], point: Point3::new(c[1], c[2], c[3]) }).collect();
+        tunnelscan::alignment::Alignment::new(piles).map(Alignment).map_err(err)
+    }
+
+    /// From a file recognised by its content: piles CSV, LandXML 1.2 or IFC 4.3
+    /// (`tunnelscan::io::alignment::read_alignment`).
+    #[staticmethod]
+    #[pyo3(signature = (path, name=None, elevation=None))]
+    fn from_file(py: Python<'_>, path: PathBuf, name: Option<String>, elevation: Option<f64>) -> PyResult<Alignment> {
+        py.allow_threads(|| tunnelscan::io::alignment::read_alignment(&path, name.as_deref(), elevation)).map(|a| Alignment(a.alignment)).map_err(err)
+    }
+
+    /// First station, metres.
+    #[getter]
+    fn start(&self) -> f64 {
+        self.0.start()
+    }
+
+    /// Last station, metres.
+    #[getter]
+    fn end(&self) -> f64 {
+        self.0.end()
+    }
+
+    /// `(n, 4)` rows `station, lateral (u, + left), vertical (v), distance`
+    /// of the `(n, 3)` points.
+    #[pyo3(signature = (xyz, plane="normal"))]
+    fn locate<'py>(&self, py: Python<'py>, xyz: PyReadonlyArray2<'py, f64>, plane: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let pts = points(&xyz, "xyz")?;
+        let pl = self::plane(plane)?;
+        let out = py.allow_threads(|| -> tunnelscan::Result<Vec<f64>> {
+            let mut out = Vec::with_capacity(4 * pts.len());
+            for p in &pts {
+                let l = self.0.locate(p, pl)?;
+                out.extend([l.station, l.lateral, l.vertical, l.distance]);
+            }
+            Ok(out)
+        });
+        array2(py, out.map_err(err)?, 4)
+    }
+
+    /// The section frame at `station`: `(origin, tangent, lateral, up, normal)`,
+    /// a `(5, 3)` array (u left, v up).
+    #[pyo3(signature = (station, plane="normal"))]
+    fn frame<'py>(&self, py: Python<'py>, station: f64, plane: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let f = self.0.frame(station, self::plane(plane)?).map_err(err)?;
+        let mut out = vec![f.origin.x, f.origin.y, f.origin.z];
+        for v in [f.tangent, f.lateral, f.up, f.normal] {
+            out.extend([v.x, v.y, v.z]);
+        }
+        array2(py, out, 3)
+    }
+}
+
+/// A lining profile table: the straight-wall arch, or a profile TOML.
+#[pyclass(module = "tunnelscan._tunnelscan", frozen)]
+struct Profile(ProfileTable);
+
+#[pymethods]
+impl Profile {
+    /// The straight-wall arch (defaults: the paper's h=1.56 r=4.2 l=7.0 d=0.2).
+    #[staticmethod]
+    #[pyo3(signature = (wall_height=1.56, arch_radius=4.2, road_width=7.0, lining_thickness=0.2))]
+    fn arch(wall_height: f64, arch_radius: f64, road_width: f64, lining_thickness: f64) -> PyResult<Profile> {
+        let p = ArchParams { wall_height, arch_radius, road_width, lining_thickness };
+        p.validate().map_err(err)?;
+        Ok(Profile(ProfileTable::constant(tunnelscan::profile::Profile::Arch(p))))
+    }
+
+    /// From a profile TOML (`tunnelscan::io::profile::read_profile`).
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Profile> {
+        tunnelscan::io::profile::read_profile(&path).map(Profile).map_err(err)
+    }
+
+    /// Areas at `station`, m²: `(intrados, extrados, lining)`.
+    #[pyo3(signature = (station=0.0))]
+    fn areas(&self, station: f64) -> (f64, f64, f64) {
+        let p = self.0.at(station);
+        (p.intrados().area(), p.extrados().area(), p.lining_area())
+    }
+}
+
+/// The BIM sweep: `(vertices (n, 3) float64, triangles (m, 3) uint32)`.
+#[pyfunction]
+#[pyo3(signature = (alignment, profile, unit_length=5.0))]
+fn sweep<'py>(py: Python<'py>, alignment: &Alignment, profile: &Profile, unit_length: f64) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>)> {
+    let opts = tunnelscan::model::SweepOptions { unit_length, ..Default::default() };
+    let m = py.allow_threads(|| tunnelscan::model::sweep(&alignment.0, &profile.0, &opts)).map_err(err)?;
+    let v: Vec<f64> = m.mesh.vertices.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+    let t: Vec<u32> = m.mesh.triangles.iter().flatten().copied().collect();
+    let n = t.len() / 3;
+    let tris = numpy::ndarray::Array2::from_shape_vec((n, 3), t).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok((array2(py, v, 3)?, tris.into_pyarray(py)))
+}
+
+/// Scan→BIM registration from pairs: `(4×4 matrix, report JSON)`.
+#[pyfunction]
+#[pyo3(signature = (scan, bim, weights=None, scale=false))]
+fn register<'py>(
+    py: Python<'py>,
+    scan: PyReadonlyArray2<'py, f64>,
+    bim: PyReadonlyArray2<'py, f64>,
+    weights: Option<PyReadonlyArray1<'py, f64>>,
+    scale: bool,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, String)> {
+    let (s, b) = (points(&scan, "scan")?, points(&bim, "bim")?);
+    if s.len() != b.len() {
+        return Err(invalid("bim", b.len(), &format!("must have as many points as scan ({})", s.len())));
+    }
+    let w: Option<Vec<f64>> = weights.map(|w| w.as_array().to_vec());
+    if let Some(w) = &w {
+        if w.len() != s.len() {
+            return Err(invalid("weights", w.len(), &format!("must have one weight per pair ({})", s.len())));
+        }
+    }
+    let pairs: Vec<ControlPair> = s
+        .iter()
+        .zip(&b)
+        .enumerate()
+        .map(|(i, (p, q))| {
+            let pair = ControlPair::new(i.to_string(), *p, *q);
+            match &w {
+                Some(w) => ControlPair { weight: w[i], ..pair },
+                None => pair,
+            }
+        })
+        .collect();
+    let options = RegistrationOptions { estimate_scale: scale, ..Default::default() };
+    let reg = py.allow_threads(|| tunnelscan::registration::register(&pairs, &options)).map_err(err)?;
+    // The report's fields under the names of `tunnelscan register`'s JSON.
+    let report = serde_json::json!({
+        "scale": reg.transform.scale,
+        "det": reg.det,
+        "reflection_corrected": reg.reflection_corrected,
+        "rms": reg.rms,
+        "max_residual": reg.max_residual,
+        "sigma0": reg.sigma0,
+        "dof": reg.dof,
+        "residual_norms": reg.residuals.iter().map(|r| r.norm).collect::<Vec<_>>(),
+        "singular_values": reg.singular_values,
+        "warnings": reg.warnings,
+    });
+    array2(py, reg.transform.to_pdal_matrix().to_vec(), 4).map(|m| (m, report.to_string()))
+}
+
+fn deviator<'a>(alignment: &'a Alignment, profile: &Profile, plane: &str, max_distance: f64) -> PyResult<Deviator<'a>> {
+    Deviator::new(&alignment.0, &profile.0, self::plane(plane)?).with_max_distance(max_distance).map_err(err)
+}
+
+/// `(n, 4)` rows `station, lateral, vertical, deviation` (+ outside the
+/// intrados; NaN for a flagged point).
+#[pyfunction]
+#[pyo3(signature = (alignment, profile, xyz, plane="normal", max_distance=50.0))]
+fn deviation<'py>(py: Python<'py>, alignment: &Alignment, profile: &Profile, xyz: PyReadonlyArray2<'py, f64>, plane: &str, max_distance: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let pts = points(&xyz, "xyz")?;
+    let d = deviator(alignment, profile, plane, max_distance)?;
+    let out = py.allow_threads(|| {
+        let mut results = Vec::new();
+        d.batch(&pts, &mut results);
+        results.iter().flat_map(|r| [r.station, r.lateral, r.vertical, r.deviation]).collect::<Vec<f64>>()
+    });
+    array2(py, out, 4)
+}
+
+fn slice(plane: &str, thickness: f64, extent: f64) -> PyResult<SliceOptions> {
+    let s = SliceOptions { plane: self::plane(plane)?, thickness, extent };
+    s.validate().map_err(err)?;
+    Ok(s)
+}
+
+fn stats_opts(band: f64, sector: f64) -> PyResult<StatsOptions> {
+    let o = StatsOptions { band, sector_deg: sector, ..StatsOptions::default() };
+    o.validate().map_err(err)?;
+    Ok(o)
+}
+
+/// The sections of the `(n, 3)` points at `stations`: a JSON array of their
+/// statistics (the `section` command's fields).
+#[pyfunction]
+#[pyo3(signature = (alignment, profile, xyz, stations, thickness=0.05, extent=50.0, plane="normal", band=0.5, sector=10.0))]
+#[allow(clippy::too_many_arguments)]
+fn sections(
+    py: Python<'_>,
+    alignment: &Alignment,
+    profile: &Profile,
+    xyz: PyReadonlyArray2<'_, f64>,
+    stations: PyReadonlyArray1<'_, f64>,
+    thickness: f64,
+    extent: f64,
+    plane: &str,
+    band: f64,
+    sector: f64,
+) -> PyResult<String> {
+    let pts = points(&xyz, "xyz")?;
+    let st = stations.as_array().to_vec();
+    let (sl, so) = (slice(plane, thickness, extent)?, stats_opts(band, sector)?);
+    py.allow_threads(|| -> tunnelscan::Result<String> {
+        let secs = tunnelscan::section::cut_scan(&alignment.0, &profile.0, &st, &sl, &pts)?;
+        Ok(stats_json(&secs, &so))
+    })
+    .map_err(err)
+}
+
+fn stats_json(secs: &[tunnelscan::section::Section], so: &StatsOptions) -> String {
+    serde_json::Value::Array(secs.iter().map(|s| serde_json::to_value(s.stats(so)).unwrap_or(serde_json::Value::Null)).collect()).to_string()
+}
+
+/// One pass over a LAS/LAZ file (the CLI's pass) restricted to the station
+/// range `[range_from, range_to)` (`tunnelscan::scan::StationRange`): the
+/// deviation summary, and with `stations` the statistics of the sections of
+/// the range; with `out` the per-point LAS/LAZ. Returns a JSON object
+/// `{"deviation", "sections", "points_read"}`.
+#[pyfunction]
+#[pyo3(signature = (alignment, profile, path, range_from=None, range_to=None, stations=None, out=None, plane="normal", max_distance=50.0, band=0.5, thickness=0.05, extent=50.0, sector=10.0))]
+#[allow(clippy::too_many_arguments)]
+fn scan_pass(
+    py: Python<'_>,
+    alignment: &Alignment,
+    profile: &Profile,
+    path: PathBuf,
+    range_from: Option<f64>,
+    range_to: Option<f64>,
+    stations: Option<Vec<f64>>,
+    out: Option<PathBuf>,
+    plane: &str,
+    max_distance: f64,
+    band: f64,
+    thickness: f64,
+    extent: f64,
+    sector: f64,
+) -> PyResult<String> {
+    let a = &alignment.0;
+    let range = StationRange::new(range_from, range_to, a.start(), a.end()).map_err(err)?;
+    let d = deviator(alignment, profile, plane, max_distance)?;
+    let (sl, so) = (slice(plane, thickness, extent)?, stats_opts(band, sector)?);
+    py.allow_threads(|| -> tunnelscan::Result<String> {
+        let st: Vec<Real> = stations.unwrap_or_default().into_iter().filter(|&s| range.contains(s)).collect();
+        let cutter = SectionCutter::new(a, &st, &sl)?;
+        let stages = Stages { deviation: Some(&d), band, range: Some(&range), sections: Some(&cutter), ..Stages::default() };
+        let pass = tunnelscan::scan::run(&path, &stages, out.as_deref(), &|_| ())?;
+        let secs = cutter.sections(pass.slabs.unwrap_or_else(|| cutter.buckets()), &profile.0);
+        let deviation = serde_json::to_value(pass.deviation).unwrap_or(serde_json::Value::Null);
+        Ok(format!("{{\"deviation\":{deviation},\"sections\":{},\"points_read\":{}}}", stats_json(&secs, &so), pass.points))
+    })
+    .map_err(err)
+}
+
+#[pymodule]
+fn _tunnelscan(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("TunnelscanError", m.py().get_type::<TunnelscanError>())?;
+    m.add_class::<Alignment>()?;
+    m.add_class::<Profile>()?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(register, m)?)?;
+    m.add_function(wrap_pyfunction!(deviation, m)?)?;
+    m.add_function(wrap_pyfunction!(sections, m)?)?;
+    m.add_function(wrap_pyfunction!(scan_pass, m)?)?;
+    Ok(())
+}
