@@ -33,13 +33,16 @@ fn plane(name: &str) -> PyResult<Plane> {
 
 /// Rows of an `(n, k)` float64 array (copied only when not C-contiguous).
 fn rows<'a>(a: &'a PyReadonlyArray2<'a, f64>, name: &str, k: usize) -> PyResult<std::borrow::Cow<'a, [f64]>> {
-    let shape = a.shape();
+    let shape = a.as_array().shape().to_vec();
     if shape[1] != k {
         return Err(invalid(name, format!("shape {shape:?}"), &format!("must be an (n, {k}) array")));
     }
-    Ok(match a.as_slice() {
-        Ok(s) => std::borrow::Cow::Borrowed(s),
-        Err(_) => std::borrow::Cow::Owned(a.as_array().iter().copied().collect()),
+    // ndarray's `as_slice` is `Some` only in row-major (C) order; numpy's
+    // would also take a Fortran-ordered array, whose memory is column by column.
+    let view = a.as_array();
+    Ok(match view.to_slice() {
+        Some(s) => std::borrow::Cow::Borrowed(s),
+        None => std::borrow::Cow::Owned(view.iter().copied().collect()),
     })
 }
 
@@ -220,10 +223,19 @@ fn deviator<'a>(alignment: &'a Alignment, profile: &Profile, plane: &str, max_di
 fn deviation<'py>(py: Python<'py>, alignment: &Alignment, profile: &Profile, xyz: PyReadonlyArray2<'py, f64>, plane: &str, max_distance: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let pts = points(&xyz, "xyz")?;
     let d = deviator(alignment, profile, plane, max_distance)?;
+    // In the pass's blocks (each warm-started from its own first point), in
+    // parallel, so the values are the file pass's to the bit.
     let out = py.allow_threads(|| {
-        let mut results = Vec::new();
-        d.batch(&pts, &mut results);
-        results.iter().flat_map(|r| [r.station, r.lateral, r.vertical, r.deviation]).collect::<Vec<f64>>()
+        use rayon::prelude::*;
+        let blocks: Vec<Vec<f64>> = pts
+            .par_chunks(tunnelscan::scan::BLOCK_POINTS)
+            .map(|block| {
+                let mut results = Vec::new();
+                d.batch(block, &mut results);
+                results.iter().flat_map(|r| [r.station, r.lateral, r.vertical, r.deviation]).collect()
+            })
+            .collect();
+        blocks.concat()
     });
     array2(py, out, 4)
 }
@@ -301,10 +313,13 @@ fn scan_pass(
     let (sl, so) = (slice(plane, thickness, extent)?, stats_opts(band, sector)?);
     py.allow_threads(|| -> tunnelscan::Result<String> {
         let st: Vec<Real> = stations.unwrap_or_default().into_iter().filter(|&s| range.contains(s)).collect();
-        let cutter = SectionCutter::new(a, &st, &sl)?;
-        let stages = Stages { deviation: Some(&d), band, range: Some(&range), sections: Some(&cutter), ..Stages::default() };
+        let cutter = if st.is_empty() { None } else { Some(SectionCutter::new(a, &st, &sl)?) };
+        let stages = Stages { deviation: Some(&d), band, range: Some(&range), sections: cutter.as_ref(), ..Stages::default() };
         let pass = tunnelscan::scan::run(&path, &stages, out.as_deref(), &|_| ())?;
-        let secs = cutter.sections(pass.slabs.unwrap_or_else(|| cutter.buckets()), &profile.0);
+        let secs = match (&cutter, pass.slabs) {
+            (Some(c), Some(slabs)) => c.sections(slabs, &profile.0),
+            _ => Vec::new(),
+        };
         let deviation = serde_json::to_value(pass.deviation).unwrap_or(serde_json::Value::Null);
         Ok(format!("{{\"deviation\":{deviation},\"sections\":{},\"points_read\":{}}}", stats_json(&secs, &so), pass.points))
     })

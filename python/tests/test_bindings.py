@@ -1,0 +1,139 @@
+"""Every binding against the tunnelscan CLI on the same inputs, and a bad
+input per binding (a TunnelscanError with the library's message, no crash)."""
+
+import csv
+
+import laspy
+import numpy as np
+import pytest
+
+import tunnelscan
+from tunnelscan import Alignment, Profile, TunnelscanError
+
+from conftest import cli
+
+
+def piles_array(path):
+    with open(path) as f:
+        return np.array([[float(r[k]) for k in ("station", "x", "y", "z")] for r in csv.DictReader(f)])
+
+
+def sample_points(scan, every=97):
+    las = laspy.read(scan)
+    return np.ascontiguousarray(np.column_stack([las.x, las.y, las.z])[::every])
+
+
+@pytest.mark.parametrize("kind", ["piles", "landxml", "ifc"])
+def test_alignment_frame_and_locate_match_the_cli(data, kind):
+    path = data[kind]
+    a = Alignment.from_file(path)
+    s = a.start + 0.37 * (a.end - a.start)
+    f = a.frame(s)
+    ref = cli("frame", "--alignment", path, "--at", s)
+    for row, key in zip(f, ["point", "tangent", "lateral_axis", "up_axis", "normal"]):
+        assert row.tolist() == ref[key]
+    p = f[0] + 2.0 * f[2] + 3.0 * f[3]
+    loc = a.locate(p[None, :])
+    ref = cli("locate", "--alignment", path, "--point", ",".join(repr(float(c)) for c in p))
+    assert loc[0].tolist() == [ref["station"], ref["lateral"], ref["vertical"], ref["distance"]]
+
+
+def test_alignment_from_piles_is_the_file_alignment(data):
+    a, b = Alignment.from_piles(piles_array(data["piles"])), Alignment.from_file(data["piles"])
+    assert (a.start, a.end) == (b.start, b.end)
+    assert np.array_equal(a.frame(33.3), b.frame(33.3))
+    # A Fortran-ordered (non-contiguous) array is read correctly too.
+    assert np.array_equal(Alignment.from_piles(np.asfortranarray(piles_array(data["piles"]))).frame(50.0), b.frame(50.0))
+
+
+def test_profile_areas_match_the_cli(data, tmp_path):
+    ref = cli("profile", "--at", 0, "--svg", tmp_path / "p.svg")
+    assert Profile.arch().areas(0.0) == (ref["intrados_area"], ref["extrados_area"], ref["lining_area"])
+
+
+def test_sweep_matches_the_cli_model(data, tmp_path):
+    v, t = tunnelscan.sweep(Alignment.from_file(data["piles"]), Profile.arch(), unit_length=5.0)
+    ref = cli("model", "--piles", data["piles"], "--unit-length", 5, "--out", tmp_path / "m.ply")
+    assert (len(v), len(t)) == (ref["vertices"], ref["triangles"])
+    assert t.dtype == np.uint32 and v.flags["C_CONTIGUOUS"]
+    # The divergence theorem over the triangles, computed here.
+    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+    c0 = v.mean(axis=0)
+    volume = np.einsum("ij,ij->i", a - c0, np.cross(b - c0, c - c0)).sum() / 6.0
+    assert volume == pytest.approx(ref["volume"], rel=1e-9)
+
+
+def test_register_matches_the_cli(data):
+    with open(data["pairs"]) as f:
+        rows = list(csv.DictReader(f))
+    scan = np.array([[float(r[f"scan_{k}"]) for k in "xyz"] for r in rows])
+    bim = np.array([[float(r[f"bim_{k}"]) for k in "xyz"] for r in rows])
+    w = np.array([float(r["weight"]) for r in rows])
+    m, report = tunnelscan.register(scan, bim, w)
+    ref = cli("register", "--pairs", data["pairs"])
+    assert m.shape == (4, 4) and m.ravel().tolist() == ref["matrix"]
+    for key in ("rms", "max_residual", "sigma0", "dof", "det"):
+        assert report[key] == ref[key], key
+    assert report["residual_norms"] == [r["norm"] for r in ref["residuals"]]
+
+
+def test_deviation_matches_the_cli_pass(data, tmp_path):
+    out = tmp_path / "dev.las"
+    cli("deviation", "--piles", data["piles"], "--scan", data["scan"], "--out", out, "--quiet")
+    las = laspy.read(out)
+    xyz = np.ascontiguousarray(np.column_stack([laspy.read(data["scan"]).x, laspy.read(data["scan"]).y, laspy.read(data["scan"]).z]))
+    r = tunnelscan.deviation(Alignment.from_file(data["piles"]), Profile.arch(), xyz)
+    assert r.shape == (len(xyz), 4)
+    for k, name in enumerate(["Station", "Lateral", "Vertical", "Deviation"]):
+        assert np.array_equal(r[:, k], np.asarray(las[name]), equal_nan=True), name
+
+
+def without_paths(v):
+    return {k: x for k, x in v.items() if k not in ("svg", "csv", "dxf", "cover", "bim_cut_polylines", "terrain_polylines")}
+
+
+def test_sections_match_the_cli(data, tmp_path):
+    las = laspy.read(data["scan"])
+    xyz = np.column_stack([las.x, las.y, las.z])
+    got = tunnelscan.sections(Alignment.from_file(data["piles"]), Profile.arch(), xyz, np.array([25.0, 61.5]))
+    ref = cli("section", "--piles", data["piles"], "--scan", data["scan"], "--at", "25,61.5", "--out", tmp_path, "--quiet")
+    assert [without_paths(s) for s in got] == [without_paths(s) for s in ref]
+    assert got[0]["points"] > 20
+
+
+def test_scan_pass_with_a_range_matches_the_cli(data, tmp_path):
+    a, p = Alignment.from_file(data["piles"]), Profile.arch()
+    r = tunnelscan.scan_pass(a, p, data["scan"], 30.0, 70.0, stations=[10.0, 30.0, 50.0, 70.0], out=tmp_path / "part.laz")
+    ref = cli("deviation", "--piles", data["piles"], "--scan", data["scan"], "--range", "30..70", "--out", tmp_path / "cli.laz", "--quiet")
+    assert r["deviation"] == ref
+    sec = cli("section", "--piles", data["piles"], "--scan", data["scan"], "--at", "10,30,50,70", "--range", "30..70", "--out", tmp_path, "--quiet")
+    assert [s["station"] for s in r["sections"]] == [30.0, 50.0]
+    assert r["sections"] == [{k: x for k, x in s.items() if k not in ("svg", "csv", "cover", "bim_cut_polylines", "terrain_polylines")} for s in sec]
+    assert np.array_equal(np.asarray(laspy.read(tmp_path / "part.laz")["Deviation"]), np.asarray(laspy.read(tmp_path / "cli.laz")["Deviation"]))
+
+
+# One bad input per binding: the library's message, raised as TunnelscanError.
+BAD = [
+    ("Alignment.from_piles", lambda d: Alignment.from_piles(np.array([[0, 0, 0, 0], [0, 1, 0, 0.0]])), "station"),
+    ("Alignment.from_piles shape", lambda d: Alignment.from_piles(np.zeros((3, 3))), "(n, 4)"),
+    ("Alignment.from_file", lambda d: Alignment.from_file(d["dir"] / "missing.csv"), "missing.csv"),
+    ("Alignment.locate", lambda d: Alignment.from_file(d["piles"]).locate(np.zeros((2, 2))), "(n, 3)"),
+    ("Alignment.frame", lambda d: Alignment.from_file(d["piles"]).frame(1e6), "1000000"),
+    ("Alignment.frame plane", lambda d: Alignment.from_file(d["piles"]).frame(1.0, "sideways"), "sideways"),
+    ("Profile.arch", lambda d: Profile.arch(lining_thickness=9.0), "lining_thickness"),
+    ("Profile.from_file", lambda d: Profile.from_file(d["dir"] / "nope.toml"), "nope.toml"),
+    ("sweep", lambda d: tunnelscan.sweep(Alignment.from_file(d["piles"]), Profile.arch(), unit_length=-1.0), "unit"),
+    ("register", lambda d: tunnelscan.register(np.zeros((2, 3)), np.zeros((2, 3))), "pair"),
+    ("register lengths", lambda d: tunnelscan.register(np.zeros((4, 3)), np.zeros((3, 3))), "as many points"),
+    ("deviation", lambda d: tunnelscan.deviation(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((4, 3)), max_distance=-1.0), "max_distance"),
+    ("sections", lambda d: tunnelscan.sections(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), np.array([999.0])), "999"),
+    ("scan_pass", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), d["dir"] / "none.las"), "none.las"),
+    ("scan_pass range", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), d["scan"], 50.0, 10.0), "from < to"),
+]
+
+
+@pytest.mark.parametrize("name,call,says", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_raises_the_library_message(data, name, call, says):
+    with pytest.raises(TunnelscanError) as e:
+        call(data)
+    assert says in str(e.value), str(e.value)
