@@ -71,9 +71,7 @@ fn records(path: &Path) -> (Vec<u8>, usize) {
 /// `k` of the boundaries `b` holds stations in `[b[k-1], b[k])`, the last
 /// closed at the end; a NaN station (flagged) is part 0's.
 fn part_of(station: f64) -> usize {
-    if station.is_nan() {
-        0
-    } else if station < 137.5 {
+    if station.is_nan() || station < 137.5 {
         0
     } else if station < 181.25 {
         1
@@ -225,7 +223,7 @@ fn epoch_gauge_and_map_tables_concatenate_to_the_one_run_tables() {
         }
         for (m, name) in merged_csv.iter().zip(csvs) {
             let whole = std::fs::read(one_dir.join(name)).unwrap();
-            assert!(body(&whole).len() > 0, "{cmd} {name} is empty");
+            assert!(!body(&whole).is_empty(), "{cmd} {name} is empty");
             assert!(m.as_slice() == body(&whole), "{cmd} {name}: the parts' rows differ from the one run's");
         }
     }

@@ -149,10 +149,13 @@ impl Profile {
     }
 }
 
+/// Vertices and triangles of a mesh as numpy arrays.
+type MeshArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>);
+
 /// The BIM sweep: `(vertices (n, 3) float64, triangles (m, 3) uint32)`.
 #[pyfunction]
 #[pyo3(signature = (alignment, profile, unit_length=5.0))]
-fn sweep<'py>(py: Python<'py>, alignment: &Alignment, profile: &Profile, unit_length: f64) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>)> {
+fn sweep<'py>(py: Python<'py>, alignment: &Alignment, profile: &Profile, unit_length: f64) -> PyResult<MeshArrays<'py>> {
     let opts = tunnelscan::model::SweepOptions { unit_length, ..Default::default() };
     let m = py.allow_threads(|| tunnelscan::model::sweep(&alignment.0, &profile.0, &opts)).map_err(err)?;
     let v: Vec<f64> = m.mesh.vertices.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
