@@ -4,9 +4,11 @@
 # time should stay within 1.3x the bare pass. Generates the demo project at
 # two scan densities (STEPS, degrees: 1.5 gives ~1 M points, 0.5 ~10 M), turns
 # ICP off (the ratio is about the pass; ICP time is reported by `run` itself),
-# writes the registered scan once, then times with hyperfine (3 runs each):
+# drops the second epoch (its scan is a second pass), writes the registered
+# scan once, then times with hyperfine (3 runs each):
 #   deviation --scan registered.las        (one read, one write)
-#   run tunnel.toml                        (sweep, pairs, one pass with 26 sections, report)
+#   run tunnel.toml                        (sweep, pairs, one pass with 27 sections,
+#                                           gauge, unrolled map, report)
 # Usage: benches/one_pass.sh [TUNNELSCAN] [STEPS...]
 # Needs: hyperfine, a release build (cargo build --release).
 set -euo pipefail
@@ -21,8 +23,11 @@ for step in $STEPS; do
     d="$WORK/demo-$step"
     "$BIN" demo --out "$d" --step-deg "$step" --quiet > /dev/null
     sed -i 's/^icp *= *true/icp = false/' "$d/input/tunnel.toml"
+    # One epoch: the ratio is about one scan's pass (the demo's second epoch
+    # is a second scan, a second pass); the gauge and the map stay.
+    sed -i '/^\[\[epochs\]\]/,/^\[monitoring\]/{/^\[monitoring\]/!d}' "$d/input/tunnel.toml"
     "$BIN" run "$d/input/tunnel.toml" --out "$d/once" --registered --quiet > "$d/once.json"
-    points=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['deviation']['points'])" "$d/once.json")
+    points=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['points'])" "$d/once.json")
     piles="$d/input/piles.csv --profile $d/input/profile.toml"
     hyperfine --runs 3 --warmup 1 --export-json "$d/h.json" \
         -n deviation "$BIN deviation --piles $piles --scan $d/once/registered.las --out $d/dev.las --quiet" \
