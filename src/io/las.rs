@@ -50,8 +50,7 @@ use crate::{Error, Result};
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// Points per chunk the writer buffers (and the reader's default request).
 pub const CHUNK_POINTS: usize = 65_536;
@@ -351,36 +350,77 @@ pub fn output_transforms(
     Ok(las::Vector { x: axis(&input.x, 0, "x")?, y: axis(&input.y, 1, "y")?, z: axis(&input.z, 2, "z")? })
 }
 
-/// The writer's stream: a buffered file that can be told to swallow everything
-/// once the output is abandoned, so closing the `las` writer then cannot fail
-/// (its `Drop` panics on a failed close).
+/// What the `las` writer writes into: the temporary file, buffered, with a
+/// way to sync it. A trait so the tests can put a failing stream under the
+/// writer.
+trait Target: Write + Seek + Send {
+    /// Flushes the buffer and syncs the file to disk.
+    fn sync(&mut self) -> std::io::Result<()>;
+}
+
+impl Target for BufWriter<File> {
+    fn sync(&mut self) -> std::io::Result<()> {
+        self.flush()?;
+        self.get_ref().sync_all()
+    }
+}
+
+/// The `las` writer's stream: the [`Target`] until the output is abandoned,
+/// then nothing (a null stream that keeps a position), so the `las` writer can
+/// then be closed without I/O errors: its `Drop` panics on a failed close
+/// (las 0.11, `Writer::drop`). The target is shared with [`LasWriter`], which
+/// takes it out (closing the file) when it abandons the output and to sync it
+/// when it finishes.
 struct Sink {
-    file: BufWriter<File>,
-    discard: Arc<AtomicBool>,
+    target: Arc<Mutex<Option<Box<dyn Target>>>>,
+    /// The stream position, followed through writes and seeks so the null
+    /// stream answers seeks as the file did.
+    pos: u64,
+    /// The end of the stream.
+    end: u64,
+}
+
+impl Sink {
+    fn target(&self) -> std::sync::MutexGuard<'_, Option<Box<dyn Target>>> {
+        self.target.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
 }
 
 impl Write for Sink {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        if self.discard.load(Ordering::Relaxed) {
-            return Ok(buf.len());
-        }
-        self.file.write(buf)
+        let n = match self.target().as_mut() {
+            Some(t) => t.write(buf)?,
+            None => buf.len(),
+        };
+        self.pos += n as u64;
+        self.end = self.end.max(self.pos);
+        Ok(n)
     }
 
     fn flush(&mut self) -> std::io::Result<()> {
-        if self.discard.load(Ordering::Relaxed) {
-            return Ok(());
+        match self.target().as_mut() {
+            Some(t) => t.flush(),
+            None => Ok(()),
         }
-        self.file.flush()
     }
 }
 
 impl Seek for Sink {
     fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
-        if self.discard.load(Ordering::Relaxed) {
-            return Ok(0);
-        }
-        self.file.seek(pos)
+        let at = match self.target().as_mut() {
+            Some(t) => t.seek(pos)?,
+            None => {
+                let base = match pos {
+                    SeekFrom::Start(n) => Some(n),
+                    SeekFrom::Current(d) => self.pos.checked_add_signed(d),
+                    SeekFrom::End(d) => self.end.checked_add_signed(d),
+                };
+                base.ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "seek before the start"))?
+            }
+        };
+        self.pos = at;
+        self.end = self.end.max(at);
+        Ok(at)
     }
 }
 
@@ -390,7 +430,8 @@ impl Seek for Sink {
 /// and leaves the target untouched.
 pub struct LasWriter {
     writer: Option<las::Writer<Sink>>,
-    discard: Arc<AtomicBool>,
+    /// The temporary file under the writer's [`Sink`].
+    target: Arc<Mutex<Option<Box<dyn Target>>>>,
     tmp: PathBuf,
     path: PathBuf,
     transforms: las::Vector<las::Transform>,
@@ -426,6 +467,20 @@ impl LasWriter {
     /// input with a type other than `double`, or too many extra bytes;
     /// [`Error::Io`]/[`Error::Las`] if the file cannot be created.
     pub fn create(path: &Path, template: &las::Header, options: &LasWriterOptions) -> Result<LasWriter> {
+        LasWriter::create_on(path, template, options, |tmp| {
+            let file = File::create(tmp)?;
+            Ok(Box::new(BufWriter::with_capacity(1 << 20, file)))
+        })
+    }
+
+    /// [`LasWriter::create`] writing into the stream `open` makes of the
+    /// temporary path.
+    fn create_on(
+        path: &Path,
+        template: &las::Header,
+        options: &LasWriterOptions,
+        open: impl FnOnce(&Path) -> std::io::Result<Box<dyn Target>>,
+    ) -> Result<LasWriter> {
         let transforms = output_transforms(template.transforms(), options.bounds.or_else(|| header_bounds(template)), options.finest_scale)?;
         let existing = parse_descriptors(template, path)?;
         let input_extra = usize::from(template.point_format().extra_bytes);
@@ -492,19 +547,21 @@ impl LasWriter {
         format.is_compressed = false;
         let batch = if compress { LAZ_BATCH_POINTS } else { CHUNK_POINTS };
         let tmp = crate::io::temp_path(path);
-        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        let discard = Arc::new(AtomicBool::new(false));
-        let sink = Sink { file: BufWriter::with_capacity(1 << 20, file), discard: Arc::clone(&discard) };
+        let target = open(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let target = Arc::new(Mutex::new(Some(target)));
+        let sink = Sink { target: Arc::clone(&target), pos: 0, end: 0 };
         let writer = match las::Writer::new(sink, header) {
             Ok(w) => w,
             Err(e) => {
+                // The `las` writer was never built, so nothing can panic: close and remove.
+                drop(target.lock().unwrap_or_else(std::sync::PoisonError::into_inner).take());
                 let _ = std::fs::remove_file(&tmp);
                 return Err(las_error(path, e));
             }
         };
         Ok(LasWriter {
             writer: Some(writer),
-            discard,
+            target,
             tmp,
             path: path.to_path_buf(),
             transforms,
@@ -673,11 +730,18 @@ impl LasWriter {
         let Some(mut w) = self.writer.take() else {
             return Err(Error::invalid("LAS writer", self.path.display(), "was abandoned after an earlier error"));
         };
+        let closed = w.close().map_err(|e| las_error(&self.path, e));
+        if let Err(e) = closed {
+            self.writer = Some(w);
+            self.abandon();
+            return Err(e);
+        }
+        drop(w);
         let result = (|| {
-            w.close().map_err(|e| las_error(&self.path, e))?;
-            let sink = w.into_inner().map_err(|e| las_error(&self.path, e))?;
-            let file = sink.file.into_inner().map_err(|e| Error::io(&self.tmp, e.into_error()))?;
-            file.sync_all().map_err(|e| Error::io(&self.tmp, e))?;
+            let target = self.take_target();
+            let mut target = target.ok_or_else(|| Error::invalid("LAS writer", self.path.display(), "lost its file"))?;
+            target.sync().map_err(|e| Error::io(&self.path, e))?;
+            drop(target);
             std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
         })();
         match result {
@@ -689,12 +753,20 @@ impl LasWriter {
         }
     }
 
-    /// Gives up the output: the `las` writer is closed into a sink that
-    /// discards everything (or, should even that fail, leaked rather than
-    /// dropped, since its `Drop` would panic), and the temporary file removed.
+    /// Takes the temporary file from under the `las` writer, which then
+    /// writes into nothing.
+    fn take_target(&self) -> Option<Box<dyn Target>> {
+        self.target.lock().unwrap_or_else(std::sync::PoisonError::into_inner).take()
+    }
+
+    /// Gives up the output: the temporary file is closed and removed, and the
+    /// `las` writer closed into the null stream left in its place (should even
+    /// that fail, it is leaked rather than dropped, since its `Drop` would
+    /// panic).
     fn abandon(&mut self) {
+        // Dropping the buffered file may try to write its buffer once more; the file goes anyway.
+        drop(self.take_target());
         if let Some(mut w) = self.writer.take() {
-            self.discard.store(true, Ordering::Relaxed);
             if w.close().is_err() {
                 std::mem::forget(w);
             }
@@ -762,6 +834,90 @@ mod tests {
         let keep = output_transforms(&input, None, 1e-4).unwrap();
         assert_eq!(keep.x.scale, 1e-4);
         assert!(output_transforms(&input, None, 0.0).is_err());
+    }
+
+    /// The temporary file, refusing (like a full disk) to grow beyond `budget` bytes.
+    struct FullDisk {
+        file: BufWriter<File>,
+        budget: u64,
+    }
+
+    impl Write for FullDisk {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            let room = self.budget.saturating_sub(self.file.stream_position()?);
+            if room == 0 && !buf.is_empty() {
+                return Err(std::io::Error::other("no space left on device"));
+            }
+            let n = buf.len().min(usize::try_from(room).unwrap_or(usize::MAX));
+            self.file.write(&buf[..n])
+        }
+
+        fn flush(&mut self) -> std::io::Result<()> {
+            self.file.flush()
+        }
+    }
+
+    impl Seek for FullDisk {
+        fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+            self.file.seek(pos)
+        }
+    }
+
+    impl Target for FullDisk {
+        fn sync(&mut self) -> std::io::Result<()> {
+            self.file.sync()
+        }
+    }
+
+    /// Writes `n` records of point format `format` (LAZ when `compress`) onto a
+    /// disk that fills at `budget` bytes.
+    fn write_onto(dir: &Path, format: u8, compress: bool, n: usize, budget: u64) -> Result<u64> {
+        let mut b = las::Builder::from((1, 4));
+        b.point_format = las::point::Format::new(format).unwrap();
+        let template = b.into_header().unwrap();
+        let path = dir.join(if compress { "out.laz" } else { "out.las" });
+        let options = LasWriterOptions {
+            extra_dimensions: vec![ExtraDimension::new("Deviation", "m")],
+            bounds: Some((Point3::new(0.0, 0.0, 0.0), Point3::new(100.0, 100.0, 100.0))),
+            ..LasWriterOptions::default()
+        };
+        let mut w = LasWriter::create_on(&path, &template, &options, |tmp| {
+            Ok(Box::new(FullDisk { file: BufWriter::with_capacity(1 << 16, File::create(tmp)?), budget }))
+        })?;
+        let len = usize::from(template.point_format().len());
+        for i in 0..n {
+            let record: Vec<u8> = (0..len).map(|j| (i * 7 + j * 13) as u8).collect();
+            let x = i as Real * 1e-3;
+            w.write_record(&record, &Point3::new(x, 50.0 - x, 2.0 * x), &[x])?;
+        }
+        w.finish()
+    }
+
+    #[test]
+    fn a_full_disk_ends_in_an_error_naming_the_output_and_no_file() {
+        let n = 150_000;
+        for format in [0, 3, 6, 8, 10] {
+            for compress in [false, true] {
+                let d = tempfile::tempdir().unwrap();
+                let size = {
+                    assert_eq!(write_onto(d.path(), format, compress, n, u64::MAX).unwrap(), n as u64);
+                    let out = std::fs::read_dir(d.path()).unwrap().next().unwrap().unwrap().path();
+                    let r = LasReader::open(&out).unwrap();
+                    assert_eq!(r.header().number_of_points(), n as u64);
+                    let size = std::fs::metadata(&out).unwrap().len();
+                    std::fs::remove_file(out).unwrap();
+                    size
+                };
+                for budget in [0, 100, 375, 4096, size / 3, size / 2, size - 8, size - 1] {
+                    let e = write_onto(d.path(), format, compress, n, budget)
+                        .expect_err(&format!("format {format}, LAZ {compress}: {size} bytes fit in {budget}"));
+                    let m = e.to_string();
+                    assert!(m.contains("out.la"), "format {format}, LAZ {compress}, budget {budget}: {m}");
+                    let left: Vec<_> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+                    assert!(left.is_empty(), "format {format}, LAZ {compress}, budget {budget}: left {left:?}");
+                }
+            }
+        }
     }
 
     #[test]
