@@ -27,13 +27,15 @@ use tunnelscan::profile::Profile;
 pub struct ModelArgs {
     #[command(flatten)]
     centreline: super::CentrelineArgs,
-    /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
+    /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2;
+    /// arch dimensions at most 1000 m, polylines at most 20000 vertices).
     #[arg(long, value_name = "PROFILE.toml")]
     profile: Option<PathBuf>,
     /// Unit length S along the stations, metres (at most 100000 units per model).
     #[arg(long, value_name = "S", default_value_t = 5.0)]
     unit_length: f64,
-    /// Maximum chord error of tessellated arcs, metres.
+    /// Maximum chord error of tessellated arcs, metres (an arc gets at most
+    /// 4096 chords, so a huge radius is tessellated coarser, never refused).
     #[arg(long, value_name = "M", default_value_t = 0.001)]
     chord_tolerance: f64,
     /// Output by extension: `.obj` (one group per unit), `.ply` (binary, face
@@ -82,7 +84,8 @@ pub struct FrameArgs {
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Example:\n  tunnelscan profile --profile profile.toml --svg profile.svg")]
 pub struct ProfileArgs {
-    /// Profile TOML (default: the paper's straight-wall arch).
+    /// Profile TOML (default: the paper's straight-wall arch; arch dimensions
+    /// at most 1000 m, polylines at most 20000 vertices).
     #[arg(long, value_name = "PROFILE.toml")]
     profile: Option<PathBuf>,
     /// Station whose profile to draw, when the profile varies along the tunnel.

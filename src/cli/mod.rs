@@ -102,7 +102,9 @@ pub struct CentrelineArgs {
     /// `station,x,y,z`, metres, strictly increasing stations), a LandXML 1.2 file
     /// (Alignments/Alignment: lines, arcs, clothoids, profile) or an IFC 4.3 file
     /// (IfcAlignment). Design files are converted to metres; their stations are
-    /// the file's chainage. `--piles` is the same option.
+    /// the file's chainage. `--piles` is the same option. Coordinates and
+    /// stations within ±1e8 m; consecutive piles' station step between half
+    /// and twice their distance (stations and coordinates both in metres).
     #[arg(long = "alignment", visible_alias = "piles", value_name = "FILE")]
     alignment: std::path::PathBuf,
     /// The alignment to use when the design file holds several (without it,

@@ -59,7 +59,9 @@ use tunnelscan::registration::{
 #[derive(Debug, clap::Args)]
 pub struct RegisterArgs {
     /// Control pairs CSV: id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z[,weight]
-    /// (metres; weight optional, relative, e.g. 1/σ²).
+    /// (metres; weight optional, relative, e.g. 1/σ²). Coordinates within
+    /// ±1e8 m; without --scale the scan and BIM points must spread alike
+    /// (within a factor 1.5, else they are in different units).
     #[arg(long, value_name = "PAIRS.csv")]
     pairs: PathBuf,
     /// Also estimate a uniform scale (Umeyama); off by default since scan and
@@ -79,7 +81,8 @@ pub struct RegisterArgs {
     /// Refine by point-to-plane ICP of --scan against --model.
     #[arg(long, requires_all = ["model", "scan"])]
     icp: bool,
-    /// BIM model mesh (OBJ or PLY, BIM coordinates) for --icp.
+    /// BIM model mesh (OBJ or PLY, BIM coordinates) for --icp (at most 50
+    /// million surface samples; PLY counts and indices must fit the file).
     #[arg(long, value_name = "M.ply|M.obj", requires = "icp")]
     model: Option<PathBuf>,
     /// Scan point cloud (LAS/LAZ, scan coordinates) for --icp.

@@ -88,7 +88,8 @@ pub struct SimulateArgs {
     /// Picking noise σ of the control pairs per axis (Gaussian), metres.
     #[arg(long, value_name = "M", default_value_t = 0.001, allow_negative_numbers = true)]
     pick_noise: f64,
-    /// A deformation of the lining, KIND:FROM:TO:AMPLITUDE[:TAPER] (see below); repeatable.
+    /// A deformation of the lining, KIND:FROM:TO:AMPLITUDE[:TAPER] (see below;
+    /// amplitude in metres, within ±0.5); repeatable.
     #[arg(long = "deform", value_name = "SPEC", allow_hyphen_values = true)]
     deform: Vec<String>,
     /// The scan→BIM transform: `identity` (scan in the BIM frame) or `random`

@@ -130,6 +130,13 @@ pub fn read_alignment(path: &Path, name: Option<&str>, elevation: Option<f64>) -
     if format == Format::Piles {
         let alignment = super::piles::parse_alignment(&text, path)?;
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        if let Some(wanted) = name.filter(|n| *n != stem) {
+            return Err(Error::parse(
+                path,
+                None,
+                format!("no alignment named `{wanted}`: a piles CSV holds one alignment, named after the file (`{stem}`)"),
+            ));
+        }
         let info = AlignmentInfo { name: stem, format, unit: "metre".into(), metres_per_unit: 1.0, crs: None, z_source: ZSource::Piles };
         return Ok(ImportedAlignment { alignment, layout: None, info });
     }
@@ -176,5 +183,16 @@ mod tests {
         assert_eq!(Format::detect("\u{feff}  ISO-10303-21;\nHEADER;"), Format::Ifc);
         assert_eq!(Format::detect("<?xml version=\"1.0\"?>\n<LandXML xmlns=\"x\">"), Format::LandXml);
         assert_eq!(Format::detect("station,x,y,z\n0,0,0,0\n"), Format::Piles);
+    }
+
+    #[test]
+    fn a_name_that_a_piles_csv_cannot_hold_is_refused() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("line.csv");
+        std::fs::write(&p, "station,x,y,z\n0,0,0,0\n100,100,0,0\n").unwrap();
+        let e = read_alignment(&p, Some("Nope"), None).unwrap_err().to_string();
+        assert!(e.contains("line.csv") && e.contains("`Nope`") && e.contains("`line`"), "{e}");
+        assert_eq!(read_alignment(&p, Some("line"), None).unwrap().info.name, "line");
+        assert!(read_alignment(&p, None, None).is_ok());
     }
 }
