@@ -2,6 +2,7 @@
 #   c_abi, cpp_abi                 every export, closed forms and error paths
 #   c_abi_asan, cpp_abi_asan       the same under AddressSanitizer (leaks included)
 #   c_abi_valgrind, cpp_abi_valgrind  both under valgrind memcheck (when installed)
+#   c_bad_input, c_bad_input_asan  the bad-input table (NULL, NaN, empty, absurd sizes, bad files)
 #   install_consumer               cmake --install, then find_package(tunnelscan) and pkg-config consumers
 #   pcl_svd_agreement              tunnelscan_register vs PCL TransformationEstimationSVD (PCL)
 #   pcl_section_filter             tunnelscan::pcl::SectionFilter on a synthetic cloud (PCL)
@@ -37,7 +38,11 @@ add_test(NAME c_abi COMMAND test_abi "${TUNNELSCAN_TEST_SCRATCH}")
 add_test(NAME c_abi_asan COMMAND test_abi_asan "${TUNNELSCAN_TEST_SCRATCH}")
 add_test(NAME cpp_abi COMMAND test_abi_cpp "${TUNNELSCAN_TEST_SCRATCH}")
 add_test(NAME cpp_abi_asan COMMAND test_abi_cpp_asan "${TUNNELSCAN_TEST_SCRATCH}")
-set_tests_properties(c_abi_asan cpp_abi_asan PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=0")
+tunnelscan_abi_test(test_bad_input c/test_bad_input.c)
+tunnelscan_abi_test(test_bad_input_asan c/test_bad_input.c ${TUNNELSCAN_ASAN_FLAGS})
+add_test(NAME c_bad_input COMMAND test_bad_input "${TUNNELSCAN_TEST_SCRATCH}")
+add_test(NAME c_bad_input_asan COMMAND test_bad_input_asan "${TUNNELSCAN_TEST_SCRATCH}")
+set_tests_properties(c_abi_asan cpp_abi_asan c_bad_input_asan PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=0")
 
 find_program(VALGRIND valgrind)
 if(VALGRIND)

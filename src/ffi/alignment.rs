@@ -2,7 +2,7 @@
 //! `locate` and per-point deviation.
 
 use super::{
-    boundary, free_box, invalid, null, path_arg, read_points, to_boxed_ptr, try_ref, write_out, Castable, Failure,
+    boundary, free_box, invalid, null, path_arg, check_size, read_points, slice_arg, to_boxed_ptr, try_ref, write_out, Castable, Failure,
     tunnelscan_plane, tunnelscan_status,
 };
 use crate::alignment::{Alignment, LocateOptions, Pile, Plane};
@@ -140,7 +140,19 @@ pub unsafe extern "C" fn tunnelscan_alignment_from_arrays(
             return Err(null("out"));
         }
         let points = read_points(xyz, count, 0, "xyz")?;
-        let s = std::slice::from_raw_parts(stations, count);
+        let s = slice_arg(stations, count, "stations")?;
+        let limit = crate::io::MAX_COORDINATE;
+        if let Some(i) = (0..count).find(|&i| s[i].abs() > limit || points[i].coords.iter().any(|v| v.abs() > limit)) {
+            let p = points[i];
+            return Err(invalid(format!(
+                "pile {} = ({:?}, {:?}, {:?}, {:?}) is beyond ±{limit:e} m (not a plausible station or coordinate)",
+                i + 1,
+                s[i],
+                p.x,
+                p.y,
+                p.z
+            )));
+        }
         let piles = s.iter().zip(points).map(|(&station, point)| Pile { station, point }).collect();
         let a = Alignment::new(piles)?;
         write_out(out, to_boxed_ptr::<tunnelscan_alignment>(a));
@@ -373,6 +385,10 @@ pub unsafe extern "C" fn tunnelscan_profile_deviation(
         let stride = if stride == 0 { 16 } else { stride };
         if stride < 16 || stride % 8 != 0 {
             return Err(invalid(format!("stride {stride} of `uv` is below 16 bytes or misaligned")));
+        }
+        check_size(count, stride, "uv")?;
+        if !station.is_finite() {
+            return Err(invalid(format!("station {station} is not a finite number")));
         }
         let p = t.at(station);
         let base = uv.cast::<u8>();

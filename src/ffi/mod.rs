@@ -216,7 +216,36 @@ fn check_strided<T>(ptr: *const T, count: usize, stride: usize, name: &str) -> R
     if count > 0 && (ptr as usize) % std::mem::align_of::<T>() != 0 {
         return Err(invalid(format!("`{name}` is not aligned for its element type")));
     }
+    check_size(count, stride, name)?;
     Ok(stride)
+}
+
+/// Refuses `count` records of `size` bytes that no array can hold (more than
+/// `isize::MAX` bytes, the most Rust and C allow in one object), so an absurd
+/// count fails before anything is read or allocated.
+pub(crate) fn check_size(count: usize, size: usize, name: &str) -> Result<(), Failure> {
+    match count.checked_mul(size) {
+        Some(bytes) if isize::try_from(bytes).is_ok() => Ok(()),
+        _ => Err(invalid(format!("count {count} of `{name}` is larger than any array ({size}-byte entries)"))),
+    }
+}
+
+/// The `count` values at `ptr` as a slice (empty for 0, whatever `ptr`).
+///
+/// # Safety
+/// `ptr` is NULL or valid for `count` reads of `T`.
+pub(crate) unsafe fn slice_arg<'a, T>(ptr: *const T, count: usize, name: &str) -> Result<&'a [T], Failure> {
+    if count == 0 {
+        return Ok(&[]);
+    }
+    if ptr.is_null() {
+        return Err(null(name));
+    }
+    if (ptr as usize) % std::mem::align_of::<T>() != 0 {
+        return Err(invalid(format!("`{name}` is not aligned for its element type")));
+    }
+    check_size(count, std::mem::size_of::<T>(), name)?;
+    Ok(std::slice::from_raw_parts(ptr, count))
 }
 
 /// Reads `count` points `xyz` from a strided array of `T` (`double` or `float`).

@@ -5,7 +5,7 @@ use std::ffi::{c_char, CStr};
 use std::path::Path;
 
 use super::{
-    boundary, copy_str, copy_to_buffer, path_arg, free_box, invalid, map_points_in_place, null, read_points, to_boxed_ptr, try_ref, write_out,
+    boundary, copy_str, copy_to_buffer, path_arg, free_box, invalid, map_points_in_place, null, read_points, slice_arg, to_boxed_ptr, try_ref, write_out,
     Castable, Coord, FfiResult, tunnelscan_status,
 };
 use crate::io::pairs::{parse_pairs, read_pairs};
@@ -103,7 +103,7 @@ unsafe fn register_strided<T: Coord>(
         check_flags(flags)?;
         let scan = read_points(scan, count, scan_stride, "scan")?;
         let bim = read_points(bim, count, bim_stride, "bim")?;
-        let weights: Option<&[Real]> = (!weights.is_null()).then(|| std::slice::from_raw_parts(weights, count));
+        let weights: Option<&[Real]> = if weights.is_null() { None } else { Some(slice_arg(weights, count, "weights")?) };
         if flags & TUNNELSCAN_REGISTER_ROBUST == 0 {
             let fit = register_points(&scan, &bim, weights, &options(flags))?;
             write_out(out, to_boxed_ptr::<tunnelscan_registration>(Held::Arrays(fit)));

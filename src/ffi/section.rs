@@ -13,7 +13,7 @@
 //! from a [`StationList`].
 
 use super::{
-    boundary, copy_to_buffer, free_box, null, read_points, to_boxed_ptr, try_ref, write_out, Castable, Coord,
+    boundary, copy_to_buffer, free_box, null, read_points, slice_arg, to_boxed_ptr, try_ref, write_out, Castable, Coord,
     Failure, FfiResult, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status,
 };
 use super::alignment::plane_arg;
@@ -403,13 +403,7 @@ pub unsafe extern "C" fn tunnelscan_cutter_new(
         if out.is_null() {
             return Err(null("out"));
         }
-        let at = if list.at_count == 0 {
-            Vec::new()
-        } else if list.at.is_null() {
-            return Err(null("list.at"));
-        } else {
-            std::slice::from_raw_parts(list.at, list.at_count).to_vec()
-        };
+        let at = slice_arg(list.at, list.at_count, "list.at")?.to_vec();
         let stations = StationList {
             at,
             every: (list.every != 0.0).then_some(list.every),
