@@ -125,6 +125,18 @@ fn cases() -> Vec<Case> {
         ),
         case("profile SVG over its input", &[("profile.toml", arch)], "profile --profile profile.toml --svg profile.toml", &["--svg", "profile.toml", "same file"]),
         case(
+            "unrolled map CSV over its scan",
+            &[("piles.csv", piles), ("scan.las", b"user scan")],
+            "unroll --piles piles.csv --scan scan.las --cell-station 1 --cell-arc 0.25 --png m.png --csv ./scan.las",
+            &["--csv", "scan.las", "same file"],
+        ),
+        case(
+            "gauge table over its gauge",
+            &[("piles.csv", piles), ("scan.las", b"user scan"), ("g/gauge.csv", b"u,v\n0,0\n1,0\n1,1\n")],
+            "gauge --piles piles.csv --scan scan.las --gauge g/gauge.csv --every 10 --out g",
+            &["--out", "gauge.csv", "same file"],
+        ),
+        case(
             "register output over its pairs",
             &[("pairs.csv", pairs), ("scan.las", &las_with_scale(0.001))],
             "register --pairs pairs.csv --apply scan.las --out ./pairs.csv",

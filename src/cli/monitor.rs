@@ -125,6 +125,13 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.epochs.len() >= 2, "give at least two --epoch scans to compare ({} given)", a.epochs.len());
     let labels = labels(&a.labels, &a.epochs)?;
     anyhow::ensure!(a.times.is_empty() || a.times.len() == a.epochs.len(), "{} --time for {} --epoch: give one time per epoch", a.times.len(), a.epochs.len());
+    // Outputs in an existing directory may be inputs; in a new one they cannot.
+    if a.out.is_dir() {
+        let mut inputs = vec![("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())];
+        inputs.extend(a.epochs.iter().map(|e| ("--epoch", Some(e))));
+        let (sectors, stations) = (a.out.join("compare_sectors.csv"), a.out.join("compare_stations.csv"));
+        super::check_outputs(&inputs, &[("--out", &sectors), ("--out", &stations)])?;
+    }
     let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let stations = a.stations.list(&alignment)?;
@@ -196,6 +203,14 @@ pub struct GaugeArgs {
 }
 
 pub fn gauge(a: GaugeArgs) -> anyhow::Result<()> {
+    // Outputs in an existing directory may be inputs; in a new one they cannot.
+    if a.out.is_dir() {
+        let (gauge_out, intrusions_out) = (a.out.join("gauge.csv"), a.out.join("intrusions.csv"));
+        super::check_outputs(
+            &[("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref()), ("--scan", Some(&a.scan)), ("--gauge", a.gauge.as_ref())],
+            &[("--out", &gauge_out), ("--out", &intrusions_out)],
+        )?;
+    }
     let gauge = match (&a.gauge, a.gauge_width, a.gauge_height) {
         (Some(p), _, _) => io::gauge::read_gauge(p)?,
         (None, Some(w), Some(h)) => Gauge::rectangle(w, h, a.gauge_chamfer, a.gauge_base)?,
@@ -296,6 +311,10 @@ pub struct UnrollArgs {
 }
 
 pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
+    super::check_outputs(
+        &[("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref()), ("--scan", Some(&a.scan)), ("--base", a.base.as_ref())],
+        &[("--png", &a.png), ("--csv", &a.csv)],
+    )?;
     let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let (from, to) = (a.from.unwrap_or(alignment.start()), a.to.unwrap_or(alignment.end()));

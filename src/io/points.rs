@@ -398,12 +398,12 @@ impl RawLasWriter {
                 }
             }
         }
-        f.write_all(bytes).map_err(|e| Error::io(&self.tmp, e))?;
+        f.write_all(bytes).map_err(|e| Error::io(&self.path, e))?;
         self.written += (bytes.len() / self.record_len) as u64;
         self.unsynced += bytes.len() as u64;
         if self.unsynced >= SYNC_EVERY {
-            f.flush().map_err(|e| Error::io(&self.tmp, e))?;
-            f.get_ref().sync_data().map_err(|e| Error::io(&self.tmp, e))?;
+            f.flush().map_err(|e| Error::io(&self.path, e))?;
+            f.get_ref().sync_data().map_err(|e| Error::io(&self.path, e))?;
             self.unsynced = 0;
         }
         Ok(())
@@ -420,12 +420,12 @@ impl RawLasWriter {
             if self.written != self.expected {
                 return Err(Error::invalid("points written", self.written, format!("the header declares {}", self.expected)));
             }
-            let mut file = f.into_inner().map_err(|e| Error::io(&self.tmp, e.into_error()))?;
+            let mut file = f.into_inner().map_err(|e| Error::io(&self.path, e.into_error()))?;
             if let Some(r) = &self.requantized {
-                file.seek(std::io::SeekFrom::Start(BOUNDS_OFFSET)).map_err(|e| Error::io(&self.tmp, e))?;
-                file.write_all(&bounds_bytes(r)).map_err(|e| Error::io(&self.tmp, e))?;
+                file.seek(std::io::SeekFrom::Start(BOUNDS_OFFSET)).map_err(|e| Error::io(&self.path, e))?;
+                file.write_all(&bounds_bytes(r)).map_err(|e| Error::io(&self.path, e))?;
             }
-            file.sync_all().map_err(|e| Error::io(&self.tmp, e))?;
+            file.sync_all().map_err(|e| Error::io(&self.path, e))?;
             std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
         })();
         if result.is_err() {
