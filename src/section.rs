@@ -26,16 +26,20 @@
 //! - [`stats`] — per-section statistics (mean, RMS, extremes, over/underbreak
 //!   areas, clear width, crown height, sectors);
 //! - [`multi`] — many sections in one pass over a scan;
+//! - [`region`] — the boxes of space a pass needs (slabs, station intervals),
+//!   for spatially indexed reads;
 //! - [`stations`] — which stations to cut (one rule for every front end).
 
 pub mod coverage;
 pub mod cut;
 pub mod multi;
+pub mod region;
 pub mod stations;
 pub mod stats;
 
 pub use cut::{cut_mesh, cut_mesh_within, cut_model, Polyline2};
 pub use multi::{cut_scan, SectionCutter, SlabBuckets};
+pub use region::{Aabb, Region};
 pub use stations::StationList;
 pub use stats::{SectionStats, SectorStats, StatsOptions};
 

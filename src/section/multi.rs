@@ -84,6 +84,21 @@ impl SectionCutter {
         self.frames.is_empty()
     }
 
+    /// The sections' frames, sorted by station.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// Half the slab thickness, metres.
+    pub fn half_thickness(&self) -> Real {
+        self.half
+    }
+
+    /// The slab extent (largest distance from `C(s)` kept), metres.
+    pub fn extent(&self) -> Real {
+        self.extent2.sqrt()
+    }
+
     /// Empty buckets, one per section.
     pub fn buckets(&self) -> SlabBuckets {
         SlabBuckets { points: vec![Vec::new(); self.frames.len()] }
