@@ -6,9 +6,19 @@
 //! # Reading
 //! [`Source::open`] chooses, in this one place, how records are read:
 //! uncompressed LAS without EVLRs as raw bytes straight from the file
-//! ([`RawLasReader`]), anything else (LAZ) through the `las` crate
-//! ([`LasReader::read_records`]). Either way a chunk is the file's own point
-//! records, decoded by an [`XyzDecoder`].
+//! ([`RawLasReader`]), COPC by octree node ([`CopcReader`]), anything else
+//! (LAZ) through the `las` crate ([`LasReader::read_records`]). Either way a
+//! chunk is the file's own point records, decoded by an [`XyzDecoder`].
+//!
+//! # Reading part of a COPC file
+//! When the sections' slabs are the only stage and nothing is written, the
+//! pass needs only the points in the slabs: it opens a COPC file with the
+//! slabs' [`Region`] (in the scan's frame: mapped back through the inverse of
+//! a transform stage) and reads only the octree nodes that meet it. Every
+//! point read is still routed exactly, so the slabs hold the same points as
+//! a full pass; their indices are the records' positions in the file. A
+//! pass that computes every point's deviation or writes every point reads
+//! every node. [`PassSummary::decoded`] counts the records decoded.
 //!
 //! # Stages
 //! A chunk of [`CHUNK_POINTS`] records is split into blocks of
@@ -38,11 +48,12 @@
 //! or that is farther than the deviator's maximum distance from it, is
 //! *flagged*: all four values are NaN and it is counted, never an error.
 
+use crate::io::copc::{CopcReader, IndexMap};
 use crate::io::las::{header_bounds, ExtraDimension, LasReader, LasWriter, LasWriterOptions};
 use crate::io::points::{RawLasReader, RawLasWriter, XyzDecoder};
 use crate::math::{Point3, Real};
 use crate::registration::Transform;
-use crate::section::{Deviator, PointResult, SectionCutter, SlabBuckets};
+use crate::section::{Aabb, Deviator, PointResult, Region, SectionCutter, SlabBuckets};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -67,19 +78,35 @@ pub const DIMENSIONS: [(&str, &str); 4] = [
 pub enum Source {
     /// Uncompressed LAS read as raw records.
     Raw(RawLasReader),
+    /// COPC, by octree node.
+    Copc(CopcReader, XyzDecoder),
     /// Anything else, through the `las` crate.
     Las(LasReader, XyzDecoder),
 }
 
 impl Source {
-    /// Opens `path` (LAS or LAZ, by content).
+    /// Opens `path` (LAS, LAZ or COPC, by content) to read every record.
     ///
     /// # Errors
     /// [`Error::Io`] if it cannot be opened, [`Error::Las`] for an invalid or
     /// truncated file.
     pub fn open(path: &Path) -> Result<Source> {
+        Source::open_within(path, None)
+    }
+
+    /// Opens `path` to read at least the records in `region` (module doc,
+    /// "Reading part of a COPC file"): a COPC file only the nodes that meet
+    /// it, any other file every record.
+    ///
+    /// # Errors
+    /// As [`Source::open`].
+    pub fn open_within(path: &Path, region: Option<&Region>) -> Result<Source> {
         if let Some(raw) = RawLasReader::open(path)? {
             return Ok(Source::Raw(raw));
+        }
+        if let Some(copc) = CopcReader::open(path, region)? {
+            let decoder = XyzDecoder::for_header(copc.header());
+            return Ok(Source::Copc(copc, decoder));
         }
         let reader = LasReader::open(path)?;
         let decoder = XyzDecoder::for_header(reader.header());
@@ -90,6 +117,7 @@ impl Source {
     pub fn header(&self) -> &las::Header {
         match self {
             Source::Raw(r) => r.header(),
+            Source::Copc(r, _) => r.header(),
             Source::Las(r, _) => r.header(),
         }
     }
@@ -98,7 +126,7 @@ impl Source {
     pub fn decoder(&self) -> XyzDecoder {
         match self {
             Source::Raw(r) => r.decoder(),
-            Source::Las(_, d) => *d,
+            Source::Copc(_, d) | Source::Las(_, d) => *d,
         }
     }
 
@@ -115,6 +143,7 @@ impl Source {
     pub fn read_chunk(&mut self, max: usize, buf: &mut Vec<u8>) -> Result<usize> {
         match self {
             Source::Raw(r) => r.read_chunk(max, buf),
+            Source::Copc(r, _) => r.read_chunk(max, buf),
             Source::Las(r, d) => {
                 let records = r.read_records(max)?;
                 buf.clear();
@@ -125,11 +154,30 @@ impl Source {
     }
 
     /// Bytes read from the file so far, where the reader counts them (the
-    /// raw path); `None` for the `las` crate's path.
+    /// raw path; a COPC file's point chunks); `None` for the `las` crate's
+    /// path.
     pub fn bytes_read(&self) -> Option<u64> {
         match self {
             Source::Raw(r) => Some(r.bytes_read()),
+            Source::Copc(r, _) => Some(r.bytes_read()),
             Source::Las(..) => None,
+        }
+    }
+
+    /// The file index of each record read, when records are not read in
+    /// file order from the first (part of a COPC file).
+    pub fn index_map(&self) -> Option<&IndexMap> {
+        match self {
+            Source::Copc(r, _) if !r.index_map().is_identity() => Some(r.index_map()),
+            _ => None,
+        }
+    }
+
+    /// `(nodes chosen, nodes with points)` of a COPC file.
+    pub fn copc_nodes(&self) -> Option<(usize, usize)> {
+        match self {
+            Source::Copc(r, _) => Some((r.nodes().count(), r.total_nodes())),
+            _ => None,
         }
     }
 }
@@ -191,8 +239,15 @@ pub struct PassSummary {
     pub raw_read: bool,
     /// Whether the output records were copied byte for byte (raw writer).
     pub raw_write: bool,
-    /// Bytes read from the scan file, where counted (the raw path).
+    /// Bytes read from the scan file, where counted (the raw path, COPC).
     pub bytes_read: Option<u64>,
+    /// Records decoded from the scan file: all of them, except for a COPC
+    /// file read by region (module doc).
+    pub decoded: u64,
+    /// Point records in the scan file (its header's count).
+    pub file_points: u64,
+    /// `(nodes read, nodes with points)` for a COPC file.
+    pub copc_nodes: Option<(usize, usize)>,
     /// The output's scale and offset per axis.
     pub output_transforms: Option<las::Vector<las::Transform>>,
 }
@@ -265,7 +320,10 @@ impl Sink {
             }
         }
         let bounds = header_bounds(header).map(|(lo, hi)| match transform {
-            Some(t) => transformed_box(t, lo, hi),
+            Some(t) => {
+                let b = Aabb::new(lo, hi).transformed(t);
+                (b.min, b.max)
+            }
             None => (lo, hi),
         });
         let options = LasWriterOptions {
@@ -291,6 +349,34 @@ impl Sink {
     }
 }
 
+/// What the reader thread returns once the file is read.
+#[derive(Default)]
+struct ReadEnd {
+    bytes_read: Option<u64>,
+    index: Option<IndexMap>,
+    copc_nodes: Option<(usize, usize)>,
+}
+
+impl ReadEnd {
+    fn of(source: &Source) -> ReadEnd {
+        ReadEnd { bytes_read: source.bytes_read(), index: source.index_map().cloned(), copc_nodes: source.copc_nodes() }
+    }
+}
+
+/// The part of the scan the stages need, in the scan's frame (module doc,
+/// "Reading part of a COPC file"): the slabs when they are the only stage
+/// and nothing is written; `None` for every point.
+fn needed_region(stages: &Stages, output: Option<&Path>) -> Option<Region> {
+    if output.is_some() || stages.deviation.is_some() {
+        return None;
+    }
+    let slabs = Region::from_slabs(stages.sections?);
+    Some(match stages.transform {
+        Some(t) => slabs.transformed(&t.inverse()),
+        None => slabs,
+    })
+}
+
 /// What the reader thread sends: first what the file is, then its chunks.
 enum Read {
     Opened { header: las::Header, decoder: XyzDecoder, raw: bool },
@@ -312,21 +398,6 @@ struct BlockOut {
     slabs: Option<SlabBuckets>,
     xyz: Vec<Point3>,
     results: Vec<PointResult>,
-}
-
-/// The axis-aligned box of the eight transformed corners of `[lo, hi]`.
-fn transformed_box(t: &Transform, lo: Point3, hi: Point3) -> (Point3, Point3) {
-    let mut out = (Point3::from([Real::INFINITY; 3]), Point3::from([Real::NEG_INFINITY; 3]));
-    for k in 0..8 {
-        let c = Point3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        );
-        let p = t.apply(&c);
-        out = (out.0.inf(&p), out.1.sup(&p));
-    }
-    out
 }
 
 fn same_file(a: &Path, b: &Path) -> bool {
@@ -379,18 +450,20 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
     let mut raw_write = false;
     let mut sink: Option<Sink> = None;
     let mut output_transforms = None;
-    let bytes_read = std::thread::scope(|scope| -> Result<Option<u64>> {
+    let mut file_points = 0;
+    let region = needed_region(stages, output);
+    let end = std::thread::scope(|scope| -> Result<ReadEnd> {
         let reader = scope.spawn(move || {
-            let mut source = match Source::open(input) {
+            let mut source = match Source::open_within(input, region.as_ref()) {
                 Ok(s) => s,
                 Err(e) => {
                     let _ = chunk_tx.send(Err(e));
-                    return None;
+                    return ReadEnd::default();
                 }
             };
             let opened = Read::Opened { header: source.header().clone(), decoder: source.decoder(), raw: source.is_raw() };
             if chunk_tx.send(Ok(opened)).is_err() {
-                return source.bytes_read();
+                return ReadEnd::of(&source);
             }
             loop {
                 let mut buf = back_rx.try_recv().unwrap_or_default();
@@ -407,11 +480,12 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
                     }
                 }
             }
-            source.bytes_read()
+            ReadEnd::of(&source)
         });
         let (header, dec) = match chunk_rx.recv() {
             Ok(Ok(Read::Opened { header, decoder, raw })) => {
                 raw_read = raw;
+                file_points = header.number_of_points();
                 (header, decoder)
             }
             Ok(Err(e)) => {
@@ -498,11 +572,16 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
         })();
         drop(job_tx);
         let written = writer.join().unwrap_or_else(|_| Err(Error::Degenerate("the writer thread panicked".into())));
-        let bytes = reader.join().map_err(|_| Error::Degenerate("the reader thread panicked".into()))?;
+        let end = reader.join().map_err(|_| Error::Degenerate("the reader thread panicked".into()))?;
         // A writer failure also stops the computation; report its cause.
         written.and(computed)?;
-        Ok(bytes)
+        Ok(end)
     })?;
+    if let (Some(map), Some(slabs)) = (&end.index, slabs.as_mut()) {
+        for p in slabs.points.iter_mut().flatten() {
+            p.index = map.file_index(p.index);
+        }
+    }
     let written = match sink {
         Some(s) => s.finish()?,
         None => 0,
@@ -514,7 +593,10 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
         slabs,
         raw_read,
         raw_write,
-        bytes_read,
+        bytes_read: end.bytes_read,
+        decoded: done,
+        file_points,
+        copc_nodes: end.copc_nodes,
         output_transforms,
     })
 }

@@ -35,7 +35,7 @@ pub struct SectionArgs {
     /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
     #[arg(long, value_name = "PR.toml")]
     profile: Option<PathBuf>,
-    /// The scan, LAS or LAZ, in the piles' coordinate system (registered).
+    /// The scan, LAS, LAZ or COPC (only the octree nodes the slabs meet are read), in the piles' coordinate system (registered).
     #[arg(long, value_name = "S.las")]
     scan: PathBuf,
     /// Stations of the sections, comma-separated metres.

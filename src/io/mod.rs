@@ -6,6 +6,7 @@
 //! failed run never leaves a half-written file.
 
 pub mod alignment;
+pub mod copc;
 pub mod dxf;
 pub mod ifc;
 pub mod ifc_export;

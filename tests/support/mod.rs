@@ -67,3 +67,15 @@ pub fn chromium() -> Option<&'static Path> {
         None
     }
 }
+
+/// PDAL's `pdal` program: `$PDAL`, else `pdal` on `PATH`, else
+/// `/opt/pdal/bin/pdal` (where `.ci/setup` builds it); `None` after
+/// [`missing`].
+pub fn pdal() -> Option<PathBuf> {
+    let candidates = [std::env::var_os("PDAL").map(PathBuf::from), Some(PathBuf::from("pdal")), Some(PathBuf::from("/opt/pdal/bin/pdal"))];
+    let found = candidates.into_iter().flatten().find(|p| Command::new(p).arg("--version").output().is_ok_and(|o| o.status.success()));
+    if found.is_none() {
+        missing("PDAL (`pdal` on PATH, $PDAL or /opt/pdal/bin/pdal)");
+    }
+    found
+}
