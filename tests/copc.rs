@@ -165,6 +165,37 @@ fn sections(cutter: &SectionCutter, pass: PassSummary) -> Vec<Section> {
     cutter.sections(pass.slabs.unwrap(), &profiles())
 }
 
+/// The bench's case (benches/copc.sh): `TUNNELSCAN_COPC_BENCH` names a
+/// directory with `piles.csv`, `scan.las` and `scan.copc.laz` (10 M points);
+/// the ten sections from both files hold the same points, and the share of
+/// the COPC file decoded is printed.
+#[test]
+#[ignore = "run by benches/copc.sh on its 10 M-point files"]
+fn ten_sections_of_the_bench_files() {
+    let dir = PathBuf::from(std::env::var("TUNNELSCAN_COPC_BENCH").expect("TUNNELSCAN_COPC_BENCH names the bench directory"));
+    let scan = Scan { piles: dir.join("piles.csv"), las: dir.join("scan.las"), copc: dir.join("scan.copc.laz"), truth: PathBuf::new() };
+    let a = alignment(&scan);
+    let stations = ten_stations(&a);
+    for (thickness, extent) in [(0.05, 50.0), (0.5, 50.0), (0.5, 12.0)] {
+        let cutter = SectionCutter::new(&a, &stations, &SliceOptions { plane: Plane::Normal, thickness, extent }).unwrap();
+        let stages = Stages { sections: Some(&cutter), ..Stages::default() };
+        let (full, part) = (cut(&scan.las, &stages), cut(&scan.copc, &stages));
+        let (read, nodes) = part.copc_nodes.unwrap();
+        println!(
+            "| {thickness} | {extent} | {} | {} | {:.1} % | {read} / {nodes} |",
+            part.file_points,
+            part.decoded,
+            100.0 * part.decoded as Real / part.file_points as Real
+        );
+        let opts = StatsOptions::default();
+        for (l, c) in sections(&cutter, full).iter().zip(&sections(&cutter, part)) {
+            assert_eq!(point_set(&l.points), point_set(&c.points), "station {}", l.station());
+            let (ls, cs) = (serde_json::to_value(l.stats(&opts)).unwrap(), serde_json::to_value(c.stats(&opts)).unwrap());
+            assert_close(&ls, &cs, 1e-9, &format!("station {}", l.station()));
+        }
+    }
+}
+
 /// Ten stations 10 % of the tunnel apart, on the straight and on the curve.
 fn ten_stations(a: &Alignment) -> Vec<Real> {
     let l = a.end() - a.start();
