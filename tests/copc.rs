@@ -74,7 +74,10 @@ fn to_copc(pdal: &Path, las: &Path, copc: &Path) {
 /// `identity` or `random`) and converts it to COPC; `None` without PDAL.
 fn make_scan(name: &str, length: Real, step_deg: &str, transform: &str) -> Option<Scan> {
     let pdal = support::pdal()?;
-    let dir = std::env::temp_dir().join(format!("tunnelscan-copc-{}-{name}", std::process::id()));
+    // In the target directory under a fixed name, replaced by each run, so
+    // runs do not pile up copies of the files.
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("copc-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let piles = write_piles(&dir, length);
     let (las, copc, truth) = (dir.join("scan.las"), dir.join("scan.copc.laz"), dir.join("truth.json"));
