@@ -26,16 +26,20 @@
 //! - [`stats`] — per-section statistics (mean, RMS, extremes, over/underbreak
 //!   areas, clear width, crown height, sectors);
 //! - [`multi`] — many sections in one pass over a scan;
+//! - [`region`] — the boxes of space a pass needs (slabs, station intervals),
+//!   for spatially indexed reads;
 //! - [`stations`] — which stations to cut (one rule for every front end).
 
 pub mod coverage;
 pub mod cut;
 pub mod multi;
+pub mod region;
 pub mod stations;
 pub mod stats;
 
 pub use cut::{cut_mesh, cut_mesh_within, cut_model, Polyline2};
 pub use multi::{cut_scan, SectionCutter, SlabBuckets};
+pub use region::{Aabb, Region};
 pub use stations::StationList;
 pub use stats::{SectionStats, SectorStats, StatsOptions};
 
@@ -319,6 +323,12 @@ impl<'a> Deviator<'a> {
     /// The alignment points are located on.
     pub fn alignment(&self) -> &Alignment {
         &self.alignment
+    }
+
+    /// The distance beyond which points are flagged, metres (infinite by
+    /// default).
+    pub fn max_distance(&self) -> Real {
+        self.max_distance
     }
 
     /// Locates `p` (warm-started at station `hint`) and measures its deviation.
