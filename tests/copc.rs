@@ -426,3 +426,24 @@ fn a_damaged_hierarchy_is_refused_naming_the_file() {
     assert!(stderr.contains(&path.display().to_string()) && stderr.contains("root hierarchy page"), "{stderr}");
     assert!(!out_dir.exists() || std::fs::read_dir(&out_dir).unwrap().next().is_none());
 }
+
+#[test]
+fn a_station_range_reads_only_its_nodes_and_equals_the_las_range() {
+    let Some(scan) = scanner_frame_scan() else { return };
+    let a = alignment(scan);
+    let t = tunnelscan::simulate::Truth::read(&scan.truth).unwrap().transform().unwrap();
+    let deviator = Deviator::new(&a, &profiles(), Plane::Normal).with_max_distance(10.0).unwrap();
+    let (s0, s1) = (a.start(), a.end());
+    // The middle third: it holds no flagged points (they belong to the range
+    // holding the start), so the pass reads only the nodes near its stations.
+    let range = tunnelscan::scan::StationRange::new(Some(s0 + (s1 - s0) / 3.0), Some(s0 + 2.0 * (s1 - s0) / 3.0), s0, s1).unwrap();
+    let stages = Stages { transform: Some(&t), deviation: Some(&deviator), range: Some(&range), ..Stages::default() };
+    let (las, copc) = (cut(&scan.las, &stages), cut(&scan.copc, &stages));
+    assert!(copc.decoded < copc.file_points * 2 / 3, "decoded {} of {}", copc.decoded, copc.file_points);
+    let (l, c) = (las.deviation.unwrap(), copc.deviation.unwrap());
+    assert!(l.points > 0);
+    assert_eq!((l.points, l.flagged, l.in_band), (c.points, c.flagged, c.in_band));
+    for (x, y) in [(l.mean, c.mean), (l.rms, c.rms), (l.max_outward, c.max_outward), (l.max_inward, c.max_inward)] {
+        assert!((x.unwrap() - y.unwrap()).abs() <= 1e-9, "{x:?} vs {y:?}");
+    }
+}
