@@ -140,11 +140,7 @@ impl CopcReader {
     pub fn open(path: &Path, region: Option<&Region>) -> Result<Option<CopcReader>> {
         let mut file = BufReader::with_capacity(1 << 20, File::open(path).map_err(|e| Error::io(path, e))?);
         let raw = las::raw::Header::read_from(&mut file).map_err(|e| bad(path, e.to_string()))?;
-        // The las crate computes the end of the points without overflow checks.
-        let count = raw.large_file.map_or(u64::from(raw.number_of_point_records), |l| l.number_of_point_records);
-        if count.checked_mul(u64::from(raw.point_data_record_length)).and_then(|b| b.checked_add(u64::from(raw.offset_to_point_data))).is_none() {
-            return Err(bad(path, format!("header point count {count} × record length {} overflows", raw.point_data_record_length)));
-        }
+        crate::io::points::check_point_count(&raw, path)?;
         let first_point = u64::from(raw.offset_to_point_data);
         file.rewind().map_err(|e| Error::io(path, e))?;
         let header = las::Header::new(&mut file).map_err(|e| bad(path, e.to_string()))?;

@@ -60,14 +60,14 @@ pub const CHUNK_POINTS: usize = 65_536;
 /// chunk, like [`CHUNK_POINTS`], leave it one chunk at a time on one core.
 pub const LAZ_BATCH_POINTS: usize = 1 << 19;
 
-const EXTRA_BYTES_USER_ID: &str = "LASF_Spec";
-const EXTRA_BYTES_RECORD_ID: u16 = 4;
-const DESCRIPTOR_LEN: usize = 192;
-const DOUBLE: u8 = 10;
-const LASZIP_USER_ID: &str = "laszip encoded";
+pub(crate) const EXTRA_BYTES_USER_ID: &str = "LASF_Spec";
+pub(crate) const EXTRA_BYTES_RECORD_ID: u16 = 4;
+pub(crate) const DESCRIPTOR_LEN: usize = 192;
+pub(crate) const DOUBLE: u8 = 10;
+pub(crate) const LASZIP_USER_ID: &str = "laszip encoded";
 const LASZIP_RECORD_ID: u16 = 22204;
 
-fn las_error(path: &Path, e: las::Error) -> Error {
+pub(crate) fn las_error(path: &Path, e: las::Error) -> Error {
     Error::Las { path: path.to_path_buf(), message: e.to_string() }
 }
 
@@ -204,7 +204,7 @@ impl ExtraBytesField {
 }
 
 /// Size of a LAS extra-bytes data type; `options` is the byte count of type 0.
-fn data_type_size(data_type: u8, options: u8) -> Option<usize> {
+pub(crate) fn data_type_size(data_type: u8, options: u8) -> Option<usize> {
     const BASE: [usize; 10] = [1, 1, 2, 2, 4, 4, 8, 8, 4, 8];
     match data_type {
         0 => Some(usize::from(options)),
@@ -215,7 +215,7 @@ fn data_type_size(data_type: u8, options: u8) -> Option<usize> {
     }
 }
 
-fn is_extra_bytes_vlr(v: &las::Vlr) -> bool {
+pub(crate) fn is_extra_bytes_vlr(v: &las::Vlr) -> bool {
     v.user_id == EXTRA_BYTES_USER_ID && v.record_id == EXTRA_BYTES_RECORD_ID
 }
 
@@ -258,7 +258,7 @@ fn parse_descriptors(header: &las::Header, path: &Path) -> Result<Vec<(ExtraByte
 }
 
 /// A 192-byte extra-bytes descriptor.
-fn descriptor(data_type: u8, options: u8, name: &str, description: &str) -> Vec<u8> {
+pub(crate) fn descriptor(data_type: u8, options: u8, name: &str, description: &str) -> Vec<u8> {
     let mut d = vec![0u8; DESCRIPTOR_LEN];
     d[2] = data_type;
     d[3] = options;

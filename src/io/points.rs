@@ -27,25 +27,19 @@
 //! byte 179 of the public header block, LAS 1.4 R15 Table 3, the same in
 //! every LAS version).
 
+use crate::io::las::{
+    data_type_size, descriptor, is_extra_bytes_vlr, las_error, DESCRIPTOR_LEN, DOUBLE, EXTRA_BYTES_RECORD_ID, EXTRA_BYTES_USER_ID, LASZIP_USER_ID,
+};
 use crate::math::{Point3, Real};
 use crate::{Error, Result};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
-const EXTRA_BYTES_USER_ID: &str = "LASF_Spec";
-const EXTRA_BYTES_RECORD_ID: u16 = 4;
-const DESCRIPTOR_LEN: usize = 192;
-const DOUBLE: u8 = 10;
-const LASZIP_USER_ID: &str = "laszip encoded";
 /// [`RawLasWriter`] syncs its data to disk every this many bytes, so the final
 /// sync of a multi-gigabyte output is short and the disk works while points
 /// are computed.
 pub const SYNC_EVERY: u64 = 128 << 20;
-
-fn las_error(path: &Path, e: las::Error) -> Error {
-    Error::Las { path: path.to_path_buf(), message: e.to_string() }
-}
 
 /// Reads an uncompressed LAS file's point records as raw bytes.
 #[derive(Debug)]
@@ -73,10 +67,7 @@ impl RawLasReader {
         let mut buffered = BufReader::new(file);
         // The las crate computes the end of the points without overflow checks.
         let raw = las::raw::Header::read_from(&mut buffered).map_err(|e| las_error(path, e))?;
-        let counts = [u64::from(raw.number_of_point_records), raw.large_file.map_or(0, |l| l.number_of_point_records)];
-        if counts.iter().any(|&n| n.checked_mul(u64::from(raw.point_data_record_length)).and_then(|b| b.checked_add(u64::from(raw.offset_to_point_data))).is_none()) {
-            return Err(Error::Las { path: path.to_path_buf(), message: format!("header point count {counts:?} × record length {} overflows", raw.point_data_record_length) });
-        }
+        check_point_count(&raw, path)?;
         buffered.rewind().map_err(|e| Error::io(path, e))?;
         let header = las::Header::new(&mut buffered).map_err(|e| las_error(path, e))?;
         check_transforms(&header, path)?;
@@ -171,6 +162,19 @@ impl RawLasReader {
     }
 }
 
+/// Refuses a raw header whose point count times its record length overflows
+/// (the `las` crate computes the end of the points without overflow checks).
+///
+/// # Errors
+/// [`Error::Las`] naming `path` and the counts.
+pub fn check_point_count(raw: &las::raw::Header, path: &Path) -> Result<()> {
+    let counts = [u64::from(raw.number_of_point_records), raw.large_file.map_or(0, |l| l.number_of_point_records)];
+    if counts.iter().any(|&n| n.checked_mul(u64::from(raw.point_data_record_length)).and_then(|b| b.checked_add(u64::from(raw.offset_to_point_data))).is_none()) {
+        return Err(Error::Las { path: path.to_path_buf(), message: format!("header point count {counts:?} × record length {} overflows", raw.point_data_record_length) });
+    }
+    Ok(())
+}
+
 /// Refuses a header whose scale or offset cannot place a point: a scale that
 /// is zero or not finite, an offset that is not finite.
 ///
@@ -230,34 +234,6 @@ impl XyzDecoder {
     }
 }
 
-/// A 192-byte extra-bytes descriptor (LAS 1.4 R15 Table 24).
-fn descriptor(data_type: u8, options: u8, name: &str, description: &str) -> Vec<u8> {
-    let mut d = vec![0u8; DESCRIPTOR_LEN];
-    d[2] = data_type;
-    d[3] = options;
-    let n = name.len().min(32);
-    d[4..4 + n].copy_from_slice(&name.as_bytes()[..n]);
-    let desc: Vec<u8> = description.bytes().filter(u8::is_ascii).take(32).collect();
-    d[160..160 + desc.len()].copy_from_slice(&desc);
-    d
-}
-
-fn is_extra_bytes_vlr(v: &las::Vlr) -> bool {
-    v.user_id == EXTRA_BYTES_USER_ID && v.record_id == EXTRA_BYTES_RECORD_ID
-}
-
-/// Bytes per field of an extra-bytes descriptor's data type (0 = `options` bytes).
-fn field_size(data_type: u8, options: u8) -> Option<usize> {
-    match data_type {
-        0 => Some(usize::from(options)),
-        1 | 2 => Some(1),
-        3 | 4 => Some(2),
-        5 | 6 | 9 => Some(4),
-        7 | 8 | 10 => Some(8),
-        _ => None,
-    }
-}
-
 /// Writes raw point records of an input file with `f64` extra bytes appended
 /// (module doc), to a temporary sibling renamed into place by
 /// [`RawLasWriter::finish`]; dropped unfinished, it removes the temporary.
@@ -307,7 +283,7 @@ impl RawLasWriter {
         let mut names = Vec::new();
         if let Some(v) = input.all_vlrs().find(|v| is_extra_bytes_vlr(v)) {
             for d in v.data.chunks(DESCRIPTOR_LEN) {
-                let size = match (d.len() == DESCRIPTOR_LEN).then(|| field_size(d[2], d[3])).flatten() {
+                let size = match (d.len() == DESCRIPTOR_LEN).then(|| data_type_size(d[2], d[3])).flatten() {
                     Some(s) => s,
                     None => return Ok(None),
                 };
