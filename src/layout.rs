@@ -89,6 +89,14 @@ pub const CURVATURE_TOLERANCE: Real = 1e-7;
 /// Relative part of the curvature agreement required at a clothoid's ends.
 pub const CURVATURE_RELATIVE_TOLERANCE: Real = 1e-4;
 
+/// Longest horizontal segment accepted, metres (beyond any real element; the
+/// coordinate bound of text inputs is 1e8 m).
+pub const MAX_SEGMENT_LENGTH: Real = 1e7;
+/// Most turning of one spiral, radians (about 16 full turns).
+pub const MAX_SPIRAL_TURNING: Real = 100.0;
+/// Most points of [`Layout::to_alignment`]'s fit (about 60 MB): thousands of
+/// kilometres of the tightest clothoids.
+pub const MAX_FIT_PILES: usize = 1_000_000;
 /// Position error budget of the Hermite fit (half the 0.01 mm goal), metres.
 const FIT_POSITION: Real = 5e-6;
 /// Tangent error budget of the Hermite fit, radians.
@@ -222,6 +230,22 @@ enum Side {
 }
 
 impl HorizontalSegment {
+    /// Checks the length ([`MAX_SEGMENT_LENGTH`]) and, for a spiral, the
+    /// turning ([`MAX_SPIRAL_TURNING`]: a clothoid is integrated in steps of
+    /// at most a radian) before the segment is evaluated; `Err` holds the
+    /// field, its value and the rule.
+    pub fn check_extent(&self) -> std::result::Result<(), (&'static str, Real, String)> {
+        if !(self.length.is_finite() && self.length > 0.0 && self.length <= MAX_SEGMENT_LENGTH) {
+            return Err(("length", self.length, format!("must be positive and at most {MAX_SEGMENT_LENGTH} m")));
+        }
+        let (k0, k1) = self.curvatures();
+        let turning = 0.5 * (k0.abs() + k1.abs()) * self.length;
+        if self.kind == HorizontalKind::Clothoid && !(turning <= MAX_SPIRAL_TURNING) {
+            return Err(("turning", turning, format!("a spiral turning more than {MAX_SPIRAL_TURNING} radians is not a road or rail curve")));
+        }
+        Ok(())
+    }
+
     fn curvatures(&self) -> (Real, Real) {
         (1.0 / self.start_radius, 1.0 / self.end_radius)
     }
@@ -389,8 +413,8 @@ impl Layout {
         }
         for (i, seg) in horizontal.iter().enumerate() {
             let field = |f: &str| what("horizontal", i, &seg.label, f);
-            if !(seg.length.is_finite() && seg.length > 0.0) {
-                return Err(Error::invalid(field("length"), seg.length, "must be finite and positive"));
+            if let Err((f, v, rule)) = seg.check_extent() {
+                return Err(Error::invalid(field(f), v, rule));
             }
             if !(seg.start.iter().all(|c| c.is_finite()) && seg.direction.is_finite()) {
                 return Err(Error::invalid(
@@ -674,7 +698,8 @@ impl Layout {
         by_position.min(by_tangent)
     }
 
-    /// The layout as a centreline: the dense Hermite fit of the module doc,
+    /// The layout as a centreline: the dense Hermite fit of the module doc
+    /// (at most [`MAX_FIT_PILES`] points),
     /// station = the design chainage over [`Layout::range`]. `elevation` is the
     /// height of a layout without a vertical layout (default 0); it is not
     /// used when there is one.
@@ -695,6 +720,18 @@ impl Layout {
         bounds.dedup_by(|b, a| *b - *a < 1e-6);
         if let Some(last) = bounds.last_mut() {
             *last = end;
+        }
+        // Bound the fit before building it (an element of absurd length).
+        let mut count = 1.0;
+        for w in bounds.windows(2) {
+            count += ((w[1] - w[0]) / self.piece_length(w[0], w[1])).ceil().max(1.0) + 1.0;
+            if !(count <= MAX_FIT_PILES as Real) {
+                return Err(Error::invalid(
+                    format!("alignment `{}`", self.name),
+                    format!("stations {start} to {end}"),
+                    format!("its fit would need more than {MAX_FIT_PILES} points (an element of absurd length?)"),
+                ));
+            }
         }
         let mut piles = Vec::new();
         let mut tangents = Vec::new();

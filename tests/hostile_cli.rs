@@ -323,3 +323,23 @@ fn a_section_grid_of_1e9_m_is_refused_not_allocated() {
     let e = list.resolve(0.0, 100.0).unwrap_err().to_string();
     assert!(e.contains("every"), "{e}");
 }
+
+#[test]
+fn a_landxml_spiral_of_absurd_length_or_turning_is_refused_at_once() {
+    let sample = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/alignment/landxml_road_cl_sample.xml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    // Found by fuzz/run.sh: a 4.3e11 m spiral hung the import (one step per
+    // radian of turning); a long spiral with tight radii turns too much.
+    for (name, from, to, expect) in [
+        ("long.xml", "<Spiral length=\"80.000000000000\" radiusStart=\"INF\"", "<Spiral length=\"429496729580\" radiusStart=\"INF\"", "at most 10000000 m"),
+        ("turning.xml", "<Spiral length=\"80.000000000000\" radiusStart=\"INF\" radiusEnd=\"400.000000000000\"", "<Spiral length=\"9000000\" radiusStart=\"INF\" radiusEnd=\"400.000000000000\"", "turning"),
+    ] {
+        assert!(sample.contains(from), "{name}: the sample changed");
+        let path = dir.path().join(name);
+        std::fs::write(&path, sample.replacen(from, to, 1)).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_tunnelscan")).arg("alignment").arg(&path).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name}: {err}");
+        assert!(err.contains(name) && err.contains("Spiral") && err.contains(expect), "{name}: {err}");
+    }
+}

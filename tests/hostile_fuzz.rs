@@ -221,6 +221,34 @@ fn fuzz_las_header() {
 
 #[test]
 #[ignore = "fuzzing: run with fuzz/run.sh"]
+fn fuzz_landxml_and_ifc() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/alignment");
+    let seeds: Vec<Vec<u8>> = ["landxml_road_cl_sample.xml", "pass-alb012-correct_radius_parabolic_curve_type.ifc", "pass-alb022-helmert_curve.ifc"]
+        .iter()
+        .map(|n| std::fs::read(data.join(n)).unwrap())
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("design.txt");
+    fuzz("landxml_and_ifc", &seeds, |b| {
+        std::fs::write(&file, b).unwrap();
+        if let Ok(imported) = tunnelscan::io::alignment::read_alignment(&file, None, Some(0.0)) {
+            let a = imported.alignment;
+            let _ = a.frame(0.5 * (a.start() + a.end()), tunnelscan::alignment::Plane::Normal);
+        }
+    });
+}
+
+#[test]
+#[ignore = "fuzzing: run with fuzz/run.sh"]
+fn fuzz_gauge_csv() {
+    let seeds = [b"u,v\n-3.2,0\n3.2,0\n3.2,3.7\n2,4.9\n-2,4.9\n-3.2,3.7\n".to_vec(), b"# gauge\nu,v\n0,0\n1,0\n0.5,1\n".to_vec()];
+    fuzz("gauge_csv", &seeds, |b| {
+        let _ = tunnelscan::io::gauge::parse_gauge(&text(b), Path::new("<fuzz>"));
+    });
+}
+
+#[test]
+#[ignore = "fuzzing: run with fuzz/run.sh"]
 fn fuzz_c_abi() {
     use tunnelscan::ffi::*;
     let seeds = [

@@ -306,8 +306,8 @@ impl Ctx<'_, '_> {
                     end_radius: r1,
                     label,
                 };
-                if !(length.is_finite() && length > 0.0) {
-                    return Err(self.err(e, format!("length={length} must be positive")));
+                if let Err((field, value, rule)) = seg.check_extent() {
+                    return Err(self.err(e, format!("{field} {value}: {rule}")));
                 }
                 // The chord of the clothoid started at the origin heading +x,
                 // rotated onto the file's chord, gives the start direction.
