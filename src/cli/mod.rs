@@ -213,6 +213,17 @@ fn check_outputs(inputs: &[(&str, Option<&std::path::PathBuf>)], outputs: &[(&st
     Ok(tunnelscan::io::output::check_outputs(&given, outputs)?)
 }
 
+/// [`check_outputs`] for the files `names` a command writes into `dir`
+/// (`--out`); a directory that does not exist yet holds no input.
+fn check_dir_outputs(inputs: &[(&str, Option<&std::path::PathBuf>)], dir: &std::path::Path, names: &[&str]) -> anyhow::Result<()> {
+    if !dir.is_dir() {
+        return Ok(());
+    }
+    let outputs: Vec<std::path::PathBuf> = names.iter().map(|n| dir.join(n)).collect();
+    let named: Vec<(&str, &std::path::Path)> = outputs.iter().map(|p| ("--out", p.as_path())).collect();
+    check_outputs(inputs, &named)
+}
+
 /// Prints one JSON value on stdout, followed by a newline.
 fn print_json(value: &serde_json::Value) -> anyhow::Result<()> {
     use std::io::Write;

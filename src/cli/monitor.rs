@@ -4,7 +4,7 @@
 //! [`super::monitoring::read_sections`] only, the files written by
 //! [`super::monitoring`] (shared with `run`).
 
-use super::monitoring::{map_scale, read_sections, write_comparison, write_gauge, write_map};
+use super::monitoring::{map_scale, read_sections, write_comparison, write_gauge, write_map, COMPARISON_FILES, GAUGE_FILES};
 use anyhow::Context;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -125,13 +125,9 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.epochs.len() >= 2, "give at least two --epoch scans to compare ({} given)", a.epochs.len());
     let labels = labels(&a.labels, &a.epochs)?;
     anyhow::ensure!(a.times.is_empty() || a.times.len() == a.epochs.len(), "{} --time for {} --epoch: give one time per epoch", a.times.len(), a.epochs.len());
-    // Outputs in an existing directory may be inputs; in a new one they cannot.
-    if a.out.is_dir() {
-        let mut inputs = vec![("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())];
-        inputs.extend(a.epochs.iter().map(|e| ("--epoch", Some(e))));
-        let (sectors, stations) = (a.out.join("compare_sectors.csv"), a.out.join("compare_stations.csv"));
-        super::check_outputs(&inputs, &[("--out", &sectors), ("--out", &stations)])?;
-    }
+    let mut inputs = vec![("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())];
+    inputs.extend(a.epochs.iter().map(|e| ("--epoch", Some(e))));
+    super::check_dir_outputs(&inputs, &a.out, &COMPARISON_FILES)?;
     let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let stations = a.stations.list(&alignment)?;
@@ -203,14 +199,11 @@ pub struct GaugeArgs {
 }
 
 pub fn gauge(a: GaugeArgs) -> anyhow::Result<()> {
-    // Outputs in an existing directory may be inputs; in a new one they cannot.
-    if a.out.is_dir() {
-        let (gauge_out, intrusions_out) = (a.out.join("gauge.csv"), a.out.join("intrusions.csv"));
-        super::check_outputs(
-            &[("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref()), ("--scan", Some(&a.scan)), ("--gauge", a.gauge.as_ref())],
-            &[("--out", &gauge_out), ("--out", &intrusions_out)],
-        )?;
-    }
+    super::check_dir_outputs(
+        &[("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref()), ("--scan", Some(&a.scan)), ("--gauge", a.gauge.as_ref())],
+        &a.out,
+        &GAUGE_FILES,
+    )?;
     let gauge = match (&a.gauge, a.gauge_width, a.gauge_height) {
         (Some(p), _, _) => io::gauge::read_gauge(p)?,
         (None, Some(w), Some(h)) => Gauge::rectangle(w, h, a.gauge_chamfer, a.gauge_base)?,

@@ -39,12 +39,17 @@ pub(super) fn csv_opt(v: Option<Real>) -> String {
     v.map_or(String::new(), |x| x.to_string())
 }
 
+/// The files [`write_comparison`] writes into its directory.
+pub(super) const COMPARISON_FILES: [&str; 2] = ["compare_sectors.csv", "compare_stations.csv"];
+/// The files [`write_gauge`] writes into its directory.
+pub(super) const GAUGE_FILES: [&str; 2] = ["gauge.csv", "intrusions.csv"];
+
 /// Writes `dir/compare_sectors.csv` (one row per station, sector and later
 /// epoch) and `dir/compare_stations.csv` (one row per station and epoch);
 /// returns their paths.
 pub(super) fn write_comparison(dir: &Path, cmp: &EpochComparison) -> anyhow::Result<(PathBuf, PathBuf)> {
     let labels = &cmp.labels;
-    let sectors_csv = dir.join("compare_sectors.csv");
+    let sectors_csv = dir.join(COMPARISON_FILES[0]);
     io::write_atomic(&sectors_csv, |w| {
         let err = |e| tunnelscan::Error::io(&sectors_csv, e);
         writeln!(w, "station,from_deg,to_deg,epoch,points_first,points,displacement,reason").map_err(err)?;
@@ -59,7 +64,7 @@ pub(super) fn write_comparison(dir: &Path, cmp: &EpochComparison) -> anyhow::Res
         }
         Ok(())
     })?;
-    let stations_csv = dir.join("compare_stations.csv");
+    let stations_csv = dir.join(COMPARISON_FILES[1]);
     io::write_atomic(&stations_csv, |w| {
         let err = |e| tunnelscan::Error::io(&stations_csv, e);
         writeln!(w, "station,epoch,springline_chord,springline_chord_change,crown_height,crown_change").map_err(err)?;
@@ -78,7 +83,7 @@ pub(super) fn write_comparison(dir: &Path, cmp: &EpochComparison) -> anyhow::Res
 /// Writes `dir/gauge.csv` (one row per station) and `dir/intrusions.csv`
 /// (one per intruding point); returns their paths.
 pub(super) fn write_gauge(dir: &Path, checks: &[GaugeCheck]) -> anyhow::Result<(PathBuf, PathBuf)> {
-    let gauge_csv = dir.join("gauge.csv");
+    let gauge_csv = dir.join(GAUGE_FILES[0]);
     io::write_atomic(&gauge_csv, |w| {
         let err = |e| tunnelscan::Error::io(&gauge_csv, e);
         writeln!(w, "station,points,min_clearance,at_deg,intrusions").map_err(err)?;
@@ -87,7 +92,7 @@ pub(super) fn write_gauge(dir: &Path, checks: &[GaugeCheck]) -> anyhow::Result<(
         }
         Ok(())
     })?;
-    let intrusions_csv = dir.join("intrusions.csv");
+    let intrusions_csv = dir.join(GAUGE_FILES[1]);
     io::write_atomic(&intrusions_csv, |w| {
         let err = |e| tunnelscan::Error::io(&intrusions_csv, e);
         writeln!(w, "station,u,v,clearance").map_err(err)?;
