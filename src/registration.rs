@@ -65,6 +65,7 @@
 //! adds ids, residual vectors and the median-based blunder warnings.
 
 mod icp;
+mod report;
 mod robust;
 mod surface;
 

@@ -199,19 +199,8 @@ fn register<'py>(
         .collect();
     let options = RegistrationOptions { estimate_scale: scale, ..Default::default() };
     let reg = py.allow_threads(|| tunnelscan::registration::register(&pairs, &options)).map_err(err)?;
-    // The report's fields under the names of `tunnelscan register`'s JSON.
-    let report = serde_json::json!({
-        "scale": reg.transform.scale,
-        "det": reg.det,
-        "reflection_corrected": reg.reflection_corrected,
-        "rms": reg.rms,
-        "max_residual": reg.max_residual,
-        "sigma0": reg.sigma0,
-        "dof": reg.dof,
-        "residual_norms": reg.residuals.iter().map(|r| r.norm).collect::<Vec<_>>(),
-        "singular_values": reg.singular_values,
-        "warnings": reg.warnings,
-    });
+    // The report of `tunnelscan register` (the pairs' ids are their indices).
+    let report = reg.report_json();
     array2(py, reg.transform.to_pdal_matrix().to_vec(), 4).map(|m| (m, report.to_string()))
 }
 

@@ -72,9 +72,18 @@ def test_register_matches_the_cli(data):
     m, report = tunnelscan.register(scan, bim, w)
     ref = cli("register", "--pairs", data["pairs"])
     assert m.shape == (4, 4) and m.ravel().tolist() == ref["matrix"]
-    for key in ("rms", "max_residual", "sigma0", "dof", "det"):
-        assert report[key] == ref[key], key
-    assert report["residual_norms"] == [r["norm"] for r in ref["residuals"]]
+    # One report builder: the CLI's keys, in its order, and its values; only
+    # the pairs' ids differ (the bindings number the rows).
+    assert list(report) == list(ref)
+    ids = {r["id"]: str(k) for k, r in enumerate(ref["residuals"])}
+    for r in ref["residuals"]:
+        r["id"] = ids[r["id"]]
+    for r in ref["rejected_reasons"]:
+        r["id"] = ids[r["id"]]
+    ref["rejected"] = [ids[i] for i in ref["rejected"]]
+    for old, new in ids.items():
+        ref["warnings"] = [w.replace(f"pair '{old}'", f"pair '{new}'") for w in ref["warnings"]]
+    assert report == ref
 
 
 def test_deviation_matches_the_cli_pass(data, tmp_path):

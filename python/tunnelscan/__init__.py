@@ -32,9 +32,11 @@ __all__ = [
 def register(scan, bim, weights=None, scale=False):
     """Scan→BIM rigid transform from control pairs (Kabsch/Umeyama with the
     reflection fix): ``(matrix, report)`` with the 4×4 row-major matrix (the
-    layout of PDAL's ``filters.transformation``) and a dict of the fit's
-    quality (``rms``, ``max_residual``, ``sigma0``, ``dof``, ``det``,
-    ``residual_norms``, ``warnings``, ...)."""
+    layout of PDAL's ``filters.transformation``) and the report of
+    ``tunnelscan register`` as a dict, with the same keys (``matrix``,
+    ``rms``, ``max_residual``, ``sigma0``, ``dof``, ``det``, ``residuals``,
+    ``conditioning``, ``warnings``, ...); pairs are identified by their row
+    numbers ``"0"``, ``"1"``, ..."""
     matrix, report = _tunnelscan.register(scan, bim, weights, scale)
     return matrix, _json.loads(report)
 

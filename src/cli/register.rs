@@ -5,13 +5,9 @@
 //! succeeds.
 
 use anyhow::Context;
-use serde_json::{json, Value};
+use serde_json::json;
 use std::path::PathBuf;
-use tunnelscan::math::{Point3, Vector3};
-use tunnelscan::registration::{
-    self, DirectionKind, IcpOptions, IcpReport, OutlierRule, Registration, RegistrationOptions, RobustOptions,
-    Transform, Verdict,
-};
+use tunnelscan::registration::{self, IcpOptions, OutlierRule, RegistrationOptions, RobustOptions};
 
 /// Compute the rigid scan→BIM transform from control-point pairs (SVD).
 ///
@@ -130,7 +126,7 @@ pub fn run(args: RegisterArgs) -> anyhow::Result<()> {
         registration::register(&pairs, &options)
     }
     .with_context(|| format!("registering the pairs of {}", args.pairs.display()))?;
-    let mut out = registration_json(&reg);
+    let mut out = reg.report_json();
     let mut applied = reg.transform;
     let mut source = "pairs";
     if let (true, Some(model), Some(scan)) = (args.icp, &args.model, &args.scan) {
@@ -144,7 +140,7 @@ pub fn run(args: RegisterArgs) -> anyhow::Result<()> {
         };
         let icp = registration::refine_icp(&points, &mesh, &reg.transform, &icp_options)
             .with_context(|| format!("ICP of {} against {}", scan.display(), model.display()))?;
-        out["icp"] = icp_json(&icp, points.len());
+        out["icp"] = icp.report_json(points.len());
         applied = icp.transform;
         source = "icp";
     }
@@ -165,86 +161,3 @@ pub fn run(args: RegisterArgs) -> anyhow::Result<()> {
     super::print_json(&out)
 }
 
-fn v3(v: &Vector3) -> Value {
-    json!([v.x, v.y, v.z])
-}
-
-fn p3(p: &Point3) -> Value {
-    json!([p.x, p.y, p.z])
-}
-
-fn transform_json(t: &Transform) -> Value {
-    let r = &t.rotation;
-    json!({
-        "matrix": t.to_pdal_matrix(),
-        "pdal_matrix": t.to_pdal_string(),
-        "rotation": [[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]],
-        "translation": v3(&t.translation),
-        "scale": t.scale,
-    })
-}
-
-fn registration_json(reg: &Registration) -> Value {
-    let mut out = transform_json(&reg.transform);
-    let c = &reg.conditioning;
-    let extra = json!({
-        "det": reg.det,
-        "reflection_corrected": reg.reflection_corrected,
-        "rms": reg.rms,
-        "max_residual": reg.max_residual,
-        "sigma0": reg.sigma0,
-        "dof": reg.dof,
-        "residuals": reg.residuals.iter().map(|r| json!({
-            "id": r.id, "residual": v3(&r.residual), "norm": r.norm, "inlier": r.inlier,
-        })).collect::<Vec<_>>(),
-        "rejected": reg.rejected.iter().map(|r| r.id.clone()).collect::<Vec<_>>(),
-        "rejected_reasons": reg.rejected.iter().map(|r| json!({
-            "id": r.id, "residual": r.residual, "threshold": r.threshold, "reason": r.reason,
-        })).collect::<Vec<_>>(),
-        "singular_values": reg.singular_values,
-        "conditioning": {
-            "verdict": match c.verdict { Verdict::Good => "good", Verdict::WeakRoll => "weak_roll" },
-            "principal_axis": v3(&c.principal_axis),
-            "ratio": c.ratio,
-            "perpendicular_spread": c.perpendicular_spread,
-            "roll_std_dev": c.roll_std_dev,
-        },
-        "centroids": { "scan": p3(&reg.source_centroid), "bim": p3(&reg.target_centroid) },
-        "warnings": reg.warnings,
-    });
-    if let (Value::Object(o), Value::Object(e)) = (&mut out, extra) {
-        o.extend(e);
-    }
-    out
-}
-
-fn icp_json(icp: &IcpReport, scan_points: usize) -> Value {
-    let mut out = transform_json(&icp.transform);
-    let extra = json!({
-        "iterations": icp.iterations,
-        "scan_points": scan_points,
-        "correspondences": icp.correspondences,
-        "initial_rms": icp.initial_rms,
-        "rms": icp.rms,
-        "increment": transform_json(&icp.increment),
-        "eigenvalues": icp.eigenvalues,
-        "lever_arm": icp.lever_arm,
-        "unobservable": icp.unobservable.iter().map(|u| json!({
-            "kind": match u.kind {
-                DirectionKind::Translation => "translation",
-                DirectionKind::Rotation => "rotation",
-                DirectionKind::Screw => "screw",
-            },
-            "rotation": v3(&u.rotation),
-            "translation": v3(&u.translation),
-            "centre": p3(&u.centre),
-            "relative_eigenvalue": u.relative_eigenvalue,
-            "description": u.describe(),
-        })).collect::<Vec<_>>(),
-        "warnings": icp.warnings,
-    });
-    if let (Value::Object(o), Value::Object(e)) = (&mut out, extra) {
-        o.extend(e);
-    }
-    out
-}
