@@ -640,7 +640,7 @@ tunnelscan_status tunnelscan_registration_apply_f(const struct tunnelscan_regist
 // `tunnelscan_plane`). `profile` may be NULL: points are then located only
 // (deviation NaN). Points that cannot be located, and points farther than
 // `max_distance` metres from `C(station)` (`INFINITY`: no limit; must be
-// > 0), get NaN in all four fields and are counted in `*out_flagged` (may be
+// positive), get NaN in all four fields and are counted in `*out_flagged` (may be
 // NULL). The results do not depend on the order of the points (to 1e-9 m),
 // but scan order is fastest: each point's search starts from the previous
 // point's station. Batches of more than 16384 points are processed in
@@ -770,6 +770,30 @@ tunnelscan_status tunnelscan_cutter_route_f(const struct tunnelscan_cutter *cutt
                                             size_t stride,
                                             int64_t *out_section,
                                             struct tunnelscan_section_point *out_points);
+
+// Cuts the cutter's sections from the scan file at `path` (LAS, LAZ or
+// COPC) in one pass of the library's scan reader, as the CLI's `section`
+// does: of a COPC file only the octree nodes that meet the slabs are read. `out_slabs[k]` (the array holds `capacity` handles, at least the
+// cutter's count) receives the slab of section `k`: the 0-based index of
+// each of its points among the file's records (ascending) and its section
+// coordinates, with its deviation when the cutter has a profile. Release
+// each with `tunnelscan_slab_free`. `*out_decoded` (may be NULL) receives
+// the number of point records decoded: all of a LAS or LAZ file, those of
+// the nodes read of a COPC file.
+//
+// Fails with `TUNNELSCAN_STATUS_IO_ERROR` for a file that cannot be read and
+// `TUNNELSCAN_STATUS_LAS_ERROR` for one that is not a valid LAS/LAZ/COPC
+// file, both naming it; nothing is written then.
+//
+// # Safety
+// `cutter` a live handle; `path` NULL or a NUL-terminated string;
+// `out_slabs` NULL or valid for `capacity` handles; `out_decoded` NULL or
+// valid.
+tunnelscan_status tunnelscan_cutter_scan_file(const struct tunnelscan_cutter *cutter,
+                                              const char *path,
+                                              struct tunnelscan_slab **out_slabs,
+                                              size_t capacity,
+                                              uint64_t *out_decoded);
 
 // Releases a cutter. NULL is ignored.
 //

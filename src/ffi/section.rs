@@ -10,18 +10,21 @@
 //! mode), the slab over [`slab_points`] and the routing over
 //! [`SectionCutter`] (a point is in the slab at `s` when `|w| ≤ thickness/2`
 //! and `√(u² + v²) ≤ extent`; DESIGN.md, "What a section holds"), stations
-//! from a [`StationList`].
+//! from a [`StationList`], and the cutting of a scan file over the library's
+//! pass ([`crate::scan::run`]; a COPC file is read by octree node).
 
 use super::{
-    boundary, copy_to_buffer, free_box, null, read_points, slice_arg, to_boxed_ptr, try_ref, write_out, Castable, Coord,
-    Failure, FfiResult, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status,
+    boundary, copy_to_buffer, free_box, invalid, null, path_arg, read_points, slice_arg, to_boxed_ptr, try_ref, write_out,
+    Castable, Coord, Failure, FfiResult, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status,
 };
 use super::alignment::plane_arg;
 use crate::alignment::Alignment;
 use crate::math::{Point2, Point3};
 use crate::profile::ProfileTable;
-use crate::section::{slab_points, Design, Deviator, PointResult, SectionCutter, SliceOptions, StationList};
+use crate::scan::Stages;
+use crate::section::{slab_points, Design, Deviator, PointResult, SectionCutter, SectionPoint, SliceOptions, StationList};
 use rayon::prelude::*;
+use std::ffi::c_char;
 
 /// Where a scan point sits against the design. All four fields are NaN for a
 /// point that could not be located (outside the alignment's station range, or
@@ -92,6 +95,20 @@ pub(crate) struct Slab {
 
 impl Castable for tunnelscan_slab {
     type Rust = Slab;
+}
+
+impl Slab {
+    /// The slab of the section at `station`: its points' record indices and
+    /// section coordinates, each with its deviation from `design`.
+    fn from_points(points: &[SectionPoint], station: f64, design: &Design) -> Slab {
+        Slab {
+            indices: points.iter().map(|p| p.index as usize).collect(),
+            points: points
+                .iter()
+                .map(|p| tunnelscan_section_point { u: p.u, v: p.v, w: p.w, deviation: design.deviation(station, &Point2::new(p.u, p.v)) })
+                .collect(),
+        }
+    }
 }
 
 impl From<&PointResult> for tunnelscan_point_deviation {
@@ -181,7 +198,7 @@ unsafe fn deviation_strided<T: Coord>(
 /// `tunnelscan_plane`). `profile` may be NULL: points are then located only
 /// (deviation NaN). Points that cannot be located, and points farther than
 /// `max_distance` metres from `C(station)` (`INFINITY`: no limit; must be
-/// > 0), get NaN in all four fields and are counted in `*out_flagged` (may be
+/// positive), get NaN in all four fields and are counted in `*out_flagged` (may be
 /// NULL). The results do not depend on the order of the points (to 1e-9 m),
 /// but scan order is fastest: each point's search starts from the previous
 /// point's station. Batches of more than 16384 points are processed in
@@ -451,7 +468,7 @@ pub unsafe extern "C" fn tunnelscan_cutter_station(
             return Err(null("out"));
         }
         let s = c.stations.get(index).ok_or_else(|| {
-            super::invalid(format!("section index {index} is out of range: the cutter has {} sections", c.stations.len()))
+            invalid(format!("section index {index} is out of range: the cutter has {} sections", c.stations.len()))
         })?;
         write_out(out, *s);
         Ok(())
@@ -532,6 +549,55 @@ pub unsafe extern "C" fn tunnelscan_cutter_route_f(
     route_strided(cutter, xyz, count, stride, out_section, out_points)
 }
 
+/// Cuts the cutter's sections from the scan file at `path` (LAS, LAZ or
+/// COPC) in one pass of the library's scan reader, as the CLI's `section`
+/// does: of a COPC file only the octree nodes that meet the slabs are read. `out_slabs[k]` (the array holds `capacity` handles, at least the
+/// cutter's count) receives the slab of section `k`: the 0-based index of
+/// each of its points among the file's records (ascending) and its section
+/// coordinates, with its deviation when the cutter has a profile. Release
+/// each with `tunnelscan_slab_free`. `*out_decoded` (may be NULL) receives
+/// the number of point records decoded: all of a LAS or LAZ file, those of
+/// the nodes read of a COPC file.
+///
+/// Fails with `TUNNELSCAN_STATUS_IO_ERROR` for a file that cannot be read and
+/// `TUNNELSCAN_STATUS_LAS_ERROR` for one that is not a valid LAS/LAZ/COPC
+/// file, both naming it; nothing is written then.
+///
+/// # Safety
+/// `cutter` a live handle; `path` NULL or a NUL-terminated string;
+/// `out_slabs` NULL or valid for `capacity` handles; `out_decoded` NULL or
+/// valid.
+#[no_mangle]
+pub unsafe extern "C" fn tunnelscan_cutter_scan_file(
+    cutter: *const tunnelscan_cutter,
+    path: *const c_char,
+    out_slabs: *mut *mut tunnelscan_slab,
+    capacity: usize,
+    out_decoded: *mut u64,
+) -> tunnelscan_status {
+    boundary(|| {
+        let c = try_ref(cutter, "cutter")?;
+        let path = path_arg(path, "path")?;
+        if out_slabs.is_null() {
+            return Err(null("out_slabs"));
+        }
+        let n = c.stations.len();
+        if capacity < n {
+            return Err(invalid(format!("out_slabs holds {capacity} handles but the cutter has {n} sections")));
+        }
+        let stages = Stages { sections: Some(&c.cutter), ..Stages::default() };
+        let pass = crate::scan::run(&path, &stages, None, &|_| ())?;
+        let buckets = pass.slabs.unwrap_or_else(|| c.cutter.buckets());
+        for (k, (points, station)) in buckets.points.iter().zip(&c.stations).enumerate() {
+            write_out(out_slabs.add(k), to_boxed_ptr::<tunnelscan_slab>(Slab::from_points(points, *station, &c.design)));
+        }
+        if !out_decoded.is_null() {
+            write_out(out_decoded, pass.decoded);
+        }
+        Ok(())
+    })
+}
+
 /// Releases a cutter. NULL is ignored.
 ///
 /// # Safety
@@ -548,11 +614,7 @@ fn cut_slab(a: &Alignment, table: Option<&ProfileTable>, params: &tunnelscan_sla
     let plane = plane_arg(params.plane)?;
     let kept = slab_points(a, params.station, plane, params.thickness, params.extent, points)?;
     let design = table.map_or(Design::Absent, |t| Design::from_profile(t.at(params.station)));
-    let deviation = |u, v| design.deviation(params.station, &Point2::new(u, v));
-    Ok(Slab {
-        indices: kept.iter().map(|p| p.index as usize).collect(),
-        points: kept.iter().map(|p| tunnelscan_section_point { u: p.u, v: p.v, w: p.w, deviation: deviation(p.u, p.v) }).collect(),
-    })
+    Ok(Slab::from_points(&kept, params.station, &design))
 }
 
 unsafe fn slab_of<T: Coord>(

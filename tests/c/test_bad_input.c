@@ -413,6 +413,43 @@ static tunnelscan_status cutter_nan_station(void) {
   tunnelscan_cutter *c = NULL;
   return cutter_result(tunnelscan_cutter_new(line, arch, &list, 0.1, 50, TUNNELSCAN_PLANE_NORMAL, &c), c);
 }
+/* Scan files: one section at station 50 of `line`. */
+static tunnelscan_status scan_file_call(const char *path, size_t capacity) {
+  const double at[1] = {50};
+  tunnelscan_station_list list = {at, 1, 0, NAN, NAN};
+  tunnelscan_cutter *c = NULL;
+  tunnelscan_slab *slabs[1] = {NULL};
+  tunnelscan_status s = tunnelscan_cutter_new(line, arch, &list, 0.1, 50, TUNNELSCAN_PLANE_NORMAL, &c);
+  if (s != TUNNELSCAN_STATUS_OK) return TUNNELSCAN_STATUS_OK;
+  s = tunnelscan_cutter_scan_file(c, path, slabs, capacity, NULL);
+  tunnelscan_cutter_free(c);
+  if (slabs[0]) {
+    fprintf(stderr, "a slab was made on failure\n");
+    tunnelscan_slab_free(slabs[0]);
+    return TUNNELSCAN_STATUS_OK;
+  }
+  return s;
+}
+static tunnelscan_status scan_file_null_path(void) { return scan_file_call(NULL, 1); }
+static tunnelscan_status scan_file_missing(void) { return scan_file_call(scratch("no-such-scan.las", NULL, 0), 1); }
+static tunnelscan_status scan_file_not_las(void) { return scan_file_call(FILE_OF("not-a-scan.las", "station,x,y,z\n0,0,0,0\n"), 1); }
+static tunnelscan_status scan_file_empty(void) { return scan_file_call(FILE_OF("empty-scan.laz", ""), 1); }
+static tunnelscan_status scan_file_no_room(void) { return scan_file_call(FILE_OF("not-read.las", "x"), 0); }
+static tunnelscan_status scan_file_null_slabs(void) {
+  tunnelscan_slab **none = NULL;
+  const double at[1] = {50};
+  tunnelscan_station_list list = {at, 1, 0, NAN, NAN};
+  tunnelscan_cutter *c = NULL;
+  tunnelscan_status s = tunnelscan_cutter_new(line, arch, &list, 0.1, 50, TUNNELSCAN_PLANE_NORMAL, &c);
+  if (s != TUNNELSCAN_STATUS_OK) return TUNNELSCAN_STATUS_OK;
+  s = tunnelscan_cutter_scan_file(c, FILE_OF("unused.las", "x"), none, 1, NULL);
+  tunnelscan_cutter_free(c);
+  return s;
+}
+static tunnelscan_status scan_file_null_cutter(void) {
+  tunnelscan_slab *slabs[1] = {NULL};
+  return tunnelscan_cutter_scan_file(NULL, FILE_OF("unused.las", "x"), slabs, 1, NULL);
+}
 static tunnelscan_status cutter_nan_thickness(void) {
   const double at[1] = {10};
   tunnelscan_station_list list = {at, 1, 0, NAN, NAN};
@@ -519,6 +556,13 @@ static const bad_case cases[] = {
     CASE(cutter_tiny_grid, INVALID_PARAMETER, "every"),
     CASE(cutter_nan_station, INVALID_PARAMETER, "NaN"),
     CASE(cutter_nan_thickness, INVALID_PARAMETER, "thickness"),
+    CASE(scan_file_null_path, NULL_ARGUMENT, "path"),
+    CASE(scan_file_missing, IO_ERROR, "no-such-scan.las"),
+    CASE(scan_file_not_las, LAS_ERROR, "not-a-scan.las"),
+    CASE(scan_file_empty, LAS_ERROR, "empty-scan.laz"),
+    CASE(scan_file_no_room, INVALID_PARAMETER, "out_slabs"),
+    CASE(scan_file_null_slabs, NULL_ARGUMENT, "out_slabs"),
+    CASE(scan_file_null_cutter, NULL_ARGUMENT, "cutter"),
     CASE(slab_zero_thickness, INVALID_PARAMETER, "thickness"),
     CASE(slab_station_outside, OUT_OF_RANGE, "-5"),
     CASE(slab_null_params, NULL_ARGUMENT, "params"),
