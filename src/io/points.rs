@@ -36,10 +36,30 @@ use std::fs::File;
 use std::io::{BufReader, Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
-/// [`RawLasWriter`] syncs its data to disk every this many bytes, so the final
-/// sync of a multi-gigabyte output is short and the disk works while points
-/// are computed.
+/// [`RawLasWriter`] starts writing its data to disk every this many bytes
+/// ([`start_writeback`]), so the disk works while points are computed and
+/// the final sync of a multi-gigabyte output is short.
 pub const SYNC_EVERY: u64 = 128 << 20;
+
+/// Starts writing `file`'s dirty pages to disk without waiting for them
+/// (Linux `sync_file_range(2)` with `SYNC_FILE_RANGE_WRITE` over the whole
+/// file): the pass goes on computing while the disk writes, and the sync in
+/// [`RawLasWriter::finish`] waits only for the rest. Elsewhere, a full data
+/// sync.
+fn start_writeback(file: &File) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: a valid open descriptor; offset 0 and length 0 mean the
+        // whole file; the call only schedules I/O on it.
+        let rc = unsafe { libc::sync_file_range(file.as_raw_fd(), 0, 0, libc::SYNC_FILE_RANGE_WRITE) };
+        if rc == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        file.sync_data()
+    }
+}
 
 /// Reads an uncompressed LAS file's point records as raw bytes.
 #[derive(Debug)]
@@ -379,7 +399,7 @@ impl RawLasWriter {
         self.unsynced += bytes.len() as u64;
         if self.unsynced >= SYNC_EVERY {
             f.flush().map_err(|e| Error::io(&self.path, e))?;
-            f.get_ref().sync_data().map_err(|e| Error::io(&self.path, e))?;
+            start_writeback(f.get_ref()).map_err(|e| Error::io(&self.path, e))?;
             self.unsynced = 0;
         }
         Ok(())
