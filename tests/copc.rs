@@ -1,14 +1,16 @@
 //! COPC input (issue 15): a simulated tunnel scan (LAS) is turned into COPC
-//! by PDAL's `writers.copc` with the LAS's own scale and offset, so both files
-//! hold the same integer coordinates. The truth is the LAS read in full by
+//! by PDAL's `writers.copc` or by the `copc-rs` crate (two independent
+//! writers; copc-rs's nodes can be small) with the LAS's own scale and
+//! offset, so both files hold the same integer coordinates. The truth is the LAS read in full by
 //! the raw path: sections cut from the COPC file, which reads only the octree
 //! nodes the slabs meet, must hold exactly the same points (as sets: the
 //! orders differ) and equal statistics to 1e-9 (only summation order
 //! differs). PDAL's layout is checked against the reader's node cubes, and a
 //! damaged hierarchy is refused with the file named.
 //!
-//! PDAL is a prerequisite (`tests/support`): missing, the tests skip with a
-//! note, and fail under `TUNNELSCAN_TEST_DATA=required`.
+//! PDAL is a prerequisite of the PDAL tests (`tests/support`): missing, they
+//! skip with a note, and fail under `TUNNELSCAN_TEST_DATA=required`; the
+//! copc-rs tests need nothing installed.
 
 mod support;
 
@@ -70,12 +72,42 @@ fn to_copc(pdal: &Path, las: &Path, copc: &Path) {
     assert!(out.status.success(), "pdal translate failed: {}", String::from_utf8_lossy(&out.stderr));
 }
 
+/// A WKT coordinate system for copc-rs, which requires one (the simulated
+/// LAS has none; the readers ignore it).
+const WKT: &str = "PROJCS[\"WGS 84 / UTM zone 33N\",GEOGCS[\"WGS 84\",DATUM[\"WGS_1984\",SPHEROID[\"WGS 84\",6378137,298.257223563]],\
+PRIMEM[\"Greenwich\",0],UNIT[\"degree\",0.0174532925199433]],PROJECTION[\"Transverse_Mercator\"],PARAMETER[\"latitude_of_origin\",0],\
+PARAMETER[\"central_meridian\",15],PARAMETER[\"scale_factor\",0.9996],PARAMETER[\"false_easting\",500000],PARAMETER[\"false_northing\",0],\
+UNIT[\"metre\",1],AUTHORITY[\"EPSG\",\"32633\"]]";
+
+/// Writes `las` as COPC with the `copc-rs` crate (an independent writer:
+/// its own octree, LASzip 0.9 and point format 6), nodes of at most
+/// `max_node` points, the LAS's scale and offset. The points are spread over
+/// the levels at random (copc-rs's stochastic filling), seeded so that runs
+/// write the same file.
+fn to_copc_rs(las: &Path, copc: &Path, max_node: i32) {
+    let mut reader = las09::Reader::from_path(las).unwrap();
+    let mut builder = las09::Builder::from(reader.header().clone());
+    builder.vlrs.push(las09::Vlr { user_id: "LASF_Projection".into(), record_id: 2112, description: "OGC WKT".into(), data: WKT.as_bytes().to_vec() });
+    let mut header = builder.into_header().unwrap();
+    let n = i32::try_from(header.number_of_points()).unwrap();
+    // copc-rs centres its root cube on the header's bounds, and rounding can
+    // put the cube's lower face past the lowest point (which it then refuses
+    // as out of bounds): the bounds are grown by a metre. (copc-rs resets
+    // the point counts.)
+    let (b, pad) = (header.bounds(), 1.0);
+    for (x, y, z) in [(b.min.x - pad, b.min.y - pad, b.min.z - pad), (b.max.x + pad, b.max.y + pad, b.max.z + pad)] {
+        header.add_point(&las09::Point { x, y, z, ..Default::default() });
+    }
+    let mut writer = copc_rs::CopcWriter::from_path(copc, header, max_node / 8, max_node).unwrap();
+    fastrand::seed(15);
+    writer.write(reader.points().map(|p| p.unwrap()), n).unwrap();
+}
+
 /// Simulates a scan of a tunnel `length` metres long (`transform`:
-/// `identity` or `random`) and converts it to COPC; `None` without PDAL.
-fn make_scan(name: &str, length: Real, step_deg: &str, transform: &str) -> Option<Scan> {
-    let pdal = support::pdal()?;
-    // In the target directory under a fixed name, replaced by each run, so
-    // runs do not pile up copies of the files.
+/// `identity` or `random`) into `copc-{name}` in the target directory,
+/// replaced by each run so that runs do not pile up copies of the files;
+/// `copc` is named, not written.
+fn simulate(name: &str, length: Real, step_deg: &str, transform: &str) -> Scan {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("copc-{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -97,8 +129,15 @@ fn make_scan(name: &str, length: Real, step_deg: &str, transform: &str) -> Optio
         transform,
     ]);
     assert!(out.status.success(), "simulate failed: {}", String::from_utf8_lossy(&out.stderr));
-    to_copc(&pdal, &las, &copc);
-    Some(Scan { piles, las, copc, truth })
+    Scan { piles, las, copc, truth }
+}
+
+/// A simulated scan converted to COPC by PDAL; `None` without PDAL.
+fn make_scan(name: &str, length: Real, step_deg: &str, transform: &str) -> Option<Scan> {
+    let pdal = support::pdal()?;
+    let scan = simulate(name, length, step_deg, transform);
+    to_copc(&pdal, &scan.las, &scan.copc);
+    Some(scan)
 }
 
 /// A 1.2 km tunnel in the piles' frame (3.2 M points: PDAL writes nodes of
@@ -168,33 +207,117 @@ fn sections(cutter: &SectionCutter, pass: PassSummary) -> Vec<Section> {
     cutter.sections(pass.slabs.unwrap(), &profiles())
 }
 
-/// The bench's case (benches/copc.sh): `TUNNELSCAN_COPC_BENCH` names a
-/// directory with `piles.csv`, `scan.las` and `scan.copc.laz` (10 M points);
-/// the ten sections from both files hold the same points, and the share of
-/// the COPC file decoded is printed.
+/// Most points of a node in the bench's copc-rs file (the crate's default is
+/// 16 384): ten sections of a 10 M-point tunnel then decode under 5 % of it.
+const BENCH_NODE: i32 = 2048;
+
+/// Nodes of `copc` whose points include one of a slab of `cutter`: the
+/// nodes a reader that knew the points would have to read (a node's cube
+/// meeting a slab is necessary, not sufficient, for this).
+fn nodes_holding_slab_points(copc: &Path, cutter: &SectionCutter) -> usize {
+    let mut r = CopcReader::open(copc, None).unwrap().expect("a COPC file");
+    let dec = tunnelscan::io::points::XyzDecoder::for_header(r.header());
+    let (half, extent) = (cutter.half_thickness(), cutter.extent());
+    let in_slab = |p: &Point3| {
+        cutter.frames().iter().any(|f| {
+            let d = p - f.origin;
+            let w = f.normal.dot(&d);
+            w.abs() <= half && d.norm_squared() - w * w <= extent * extent
+        })
+    };
+    let mut buf = Vec::new();
+    let mut holding = 0;
+    while r.read_chunk(1, &mut buf).unwrap() > 0 {
+        holding += usize::from(buf.chunks_exact(dec.record_len()).any(|rec| in_slab(&dec.xyz(rec))));
+    }
+    holding
+}
+
+/// Whether the closed box `b` meets the oriented box of a slab of `frame`
+/// (the square `|u|, |v| ≤ extent`, `|w| ≤ half`, which holds the slab's
+/// disc): no separating axis among the 15 of two boxes (the faces of each,
+/// the cross products of their edges).
+fn meets_slab_box(f: &tunnelscan::alignment::Frame, half: Real, extent: Real, b: &tunnelscan::section::Aabb) -> bool {
+    use tunnelscan::math::Vector3;
+    let (c, e) = ((b.min.coords + b.max.coords) / 2.0, (b.max - b.min) / 2.0);
+    let d = c - f.origin.coords;
+    let frame_axes = [(f.lateral, extent), (f.up, extent), (f.normal, half)];
+    let world = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let mut axes: Vec<Vector3> = world.to_vec();
+    axes.extend(frame_axes.iter().map(|(a, _)| *a));
+    for w in &world {
+        axes.extend(frame_axes.iter().map(|(a, _)| w.cross(a)).filter(|x| x.norm() > 1e-9));
+    }
+    axes.iter().all(|l| {
+        let r = e.dot(&l.abs()) + frame_axes.iter().map(|(a, h)| h * a.dot(l).abs()).sum::<Real>();
+        d.dot(l).abs() <= r
+    })
+}
+
+/// Nodes of `copc` whose cube meets a slab box of `cutter`
+/// ([`meets_slab_box`]): what a selection by the slabs' oriented boxes
+/// would read.
+fn nodes_meeting_slab_boxes(copc: &Path, cutter: &SectionCutter) -> usize {
+    let r = CopcReader::open(copc, None).unwrap().expect("a COPC file");
+    let (cube, t) = (r.cube(), r.header().transforms());
+    let quantum = t.x.scale.max(t.y.scale).max(t.z.scale);
+    let (half, extent) = (cutter.half_thickness(), cutter.extent());
+    r.nodes()
+        .filter(|n| {
+            let b = cube.node(n.key).grown(quantum);
+            cutter.frames().iter().any(|f| meets_slab_box(f, half, extent, &b))
+        })
+        .count()
+}
+
+/// The bench's case (benches/copc.sh): `TUNNELSCAN_COPC_BENCH` names one or
+/// more directories (`:`-separated, e.g. a 2 km and a 4 km tunnel of the
+/// same density), each with `piles.csv`, `scan.las` and PDAL's
+/// `scan.copc.laz` (when PDAL is installed); the test writes `scan-rs.copc.laz` beside them with
+/// copc-rs (nodes of at most [`BENCH_NODE`] points) unless it is there. For
+/// each tunnel, COPC file and slab shape, the ten sections hold the points
+/// of the LAS full pass (statistics to 1e-9), and a table row gives the
+/// points decoded and the nodes read against those whose cube meets a
+/// slab's oriented box and those holding a slab point.
 #[test]
 #[ignore = "run by benches/copc.sh on its 10 M-point files"]
 fn ten_sections_of_the_bench_files() {
-    let dir = PathBuf::from(std::env::var("TUNNELSCAN_COPC_BENCH").expect("TUNNELSCAN_COPC_BENCH names the bench directory"));
-    let scan = Scan { piles: dir.join("piles.csv"), las: dir.join("scan.las"), copc: dir.join("scan.copc.laz"), truth: PathBuf::new() };
-    let a = alignment(&scan);
-    let stations = ten_stations(&a);
-    for (thickness, extent) in [(0.05, 50.0), (0.5, 50.0), (0.5, 12.0)] {
-        let cutter = SectionCutter::new(&a, &stations, &SliceOptions { plane: Plane::Normal, thickness, extent }).unwrap();
-        let stages = Stages { sections: Some(&cutter), ..Stages::default() };
-        let (full, part) = (cut(&scan.las, &stages), cut(&scan.copc, &stages));
-        let (read, nodes) = part.copc_nodes.unwrap();
-        println!(
-            "| {thickness} | {extent} | {} | {} | {:.1} % | {read} / {nodes} |",
-            part.file_points,
-            part.decoded,
-            100.0 * part.decoded as Real / part.file_points as Real
-        );
-        let opts = StatsOptions::default();
-        for (l, c) in sections(&cutter, full).iter().zip(&sections(&cutter, part)) {
-            assert_eq!(point_set(&l.points), point_set(&c.points), "station {}", l.station());
-            let (ls, cs) = (serde_json::to_value(l.stats(&opts)).unwrap(), serde_json::to_value(c.stats(&opts)).unwrap());
-            assert_close(&ls, &cs, 1e-9, &format!("station {}", l.station()));
+    let dirs = std::env::var_os("TUNNELSCAN_COPC_BENCH").expect("TUNNELSCAN_COPC_BENCH names the bench directories");
+    for dir in std::env::split_paths(&dirs) {
+        let scan = Scan { piles: dir.join("piles.csv"), las: dir.join("scan.las"), copc: dir.join("scan.copc.laz"), truth: PathBuf::new() };
+        let rs = dir.join("scan-rs.copc.laz");
+        if !rs.exists() {
+            to_copc_rs(&scan.las, &rs, BENCH_NODE);
+        }
+        let a = alignment(&scan);
+        let stations = ten_stations(&a);
+        // PDAL's file is absent when the bench runs without PDAL.
+        let writers: Vec<(&str, &PathBuf)> =
+            [("PDAL writers.copc", &scan.copc), ("copc-rs, nodes ≤ 2 048", &rs)].into_iter().filter(|(_, p)| p.exists()).collect();
+        for (thickness, extent) in [(0.05, 50.0), (0.5, 50.0), (0.5, 12.0)] {
+            let cutter = SectionCutter::new(&a, &stations, &SliceOptions { plane: Plane::Normal, thickness, extent }).unwrap();
+            let stages = Stages { sections: Some(&cutter), ..Stages::default() };
+            let las_sections = sections(&cutter, cut(&scan.las, &stages));
+            for &(writer, copc) in &writers {
+                let part = cut(copc, &stages);
+                let (read, nodes) = part.copc_nodes.unwrap();
+                println!(
+                    "| {:.0} | {writer} | {thickness} | {extent} | {} | {} | {:.2} % | {read} / {nodes} | {} | {} |",
+                    a.end() - a.start(),
+                    part.file_points,
+                    part.decoded,
+                    100.0 * part.decoded as Real / part.file_points as Real,
+                    nodes_meeting_slab_boxes(copc, &cutter),
+                    nodes_holding_slab_points(copc, &cutter),
+                );
+                let opts = StatsOptions::default();
+                for (l, c) in las_sections.iter().zip(&sections(&cutter, part)) {
+                    assert!(!l.points.is_empty(), "station {}", l.station());
+                    assert_eq!(point_set(&l.points), point_set(&c.points), "{writer}, station {}", l.station());
+                    let (ls, cs) = (serde_json::to_value(l.stats(&opts)).unwrap(), serde_json::to_value(c.stats(&opts)).unwrap());
+                    assert_close(&ls, &cs, 1e-9, &format!("{writer}, station {}", l.station()));
+                }
+            }
         }
     }
 }
@@ -236,6 +359,60 @@ fn copc_sections_hold_exactly_the_points_of_the_las_full_pass() {
         let (ls, cs) = (serde_json::to_value(l.stats(&opts)).unwrap(), serde_json::to_value(c.stats(&opts)).unwrap());
         assert_close(&ls, &cs, 1e-9, &format!("station {}", l.station()));
     }
+}
+
+/// A 300 m tunnel (about 130 k points) written by copc-rs with nodes of at
+/// most 2 000 points, made once: a second writer, independent of PDAL and
+/// needing nothing installed.
+fn copc_rs_scan() -> &'static Scan {
+    static SCAN: OnceLock<Scan> = OnceLock::new();
+    SCAN.get_or_init(|| {
+        let mut scan = simulate("copc-rs", 300.0, "2.5", "identity");
+        scan.copc = scan.copc.with_file_name("scan-rs.copc.laz");
+        to_copc_rs(&scan.las, &scan.copc, 2000);
+        scan
+    })
+}
+
+#[test]
+fn sections_of_a_copc_rs_file_hold_exactly_the_points_of_the_las_full_pass() {
+    let scan = copc_rs_scan();
+    let a = alignment(scan);
+    // Three sections: on a file this small copc-rs puts a third of the
+    // points in the nodes of levels 0 to 3 (cubes of 32 m or more), which
+    // ten sections 30 m apart would all meet.
+    let cutter = cutter(&a, &[a.start() + 40.3, a.start() + 150.2, a.start() + 260.7]);
+    let stages = Stages { sections: Some(&cutter), ..Stages::default() };
+    let (full, part) = (cut(&scan.las, &stages), cut(&scan.copc, &stages));
+    assert_eq!(part.file_points, full.file_points);
+    let (read, nodes) = part.copc_nodes.unwrap();
+    assert!(nodes > 50 && read < nodes / 2 && part.decoded < part.file_points * 3 / 5, "{read} of {nodes} nodes, {} points", part.decoded);
+    let opts = StatsOptions::default();
+    for (l, c) in sections(&cutter, full).iter().zip(&sections(&cutter, part)) {
+        assert!(l.points.len() > 20, "station {}: {} points", l.station(), l.points.len());
+        assert_eq!(point_set(&l.points), point_set(&c.points), "station {}", l.station());
+        let (ls, cs) = (serde_json::to_value(l.stats(&opts)).unwrap(), serde_json::to_value(c.stats(&opts)).unwrap());
+        assert_close(&ls, &cs, 1e-9, &format!("station {}", l.station()));
+    }
+}
+
+#[test]
+fn every_copc_rs_node_holds_only_points_of_its_cube_and_the_nodes_hold_every_point() {
+    check_nodes(copc_rs_scan());
+}
+
+/// Writes the C ABI test's files (tests/c/test_scan_file.c) into
+/// `tests/data/copc/`: a simulated 100 m tunnel (about 11 000 points) as LAS
+/// and as COPC by copc-rs (nodes of at most 256 points), and its piles.
+#[test]
+#[ignore = "rewrites tests/data/copc; run by hand when the files must change"]
+fn the_c_abi_test_files() {
+    let scan = simulate("c-abi", 100.0, "5", "identity");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/copc");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(&scan.piles, dir.join("piles.csv")).unwrap();
+    std::fs::copy(&scan.las, dir.join("tunnel.las")).unwrap();
+    to_copc_rs(&scan.las, &dir.join("tunnel.copc.laz"), 256);
 }
 
 #[test]
@@ -288,6 +465,12 @@ fn through_a_transform_the_slabs_map_back_to_the_scanner_frame() {
 #[test]
 fn every_pdal_node_holds_only_points_of_its_cube_and_the_nodes_hold_every_point() {
     let Some(scan) = scanner_frame_scan() else { return };
+    check_nodes(scan);
+}
+
+/// Every node of `scan`'s COPC file holds only points of its cube, and the
+/// nodes hold the LAS's points.
+fn check_nodes(scan: &Scan) {
     let mut r = CopcReader::open(&scan.copc, None).unwrap().expect("a COPC file");
     let nodes: Vec<_> = r.nodes().copied().collect();
     let (cube, header) = (r.cube(), r.header().clone());
