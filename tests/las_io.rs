@@ -12,14 +12,6 @@ use tunnelscan::io::las::LasReader;
 use tunnelscan::math::{Point3, Real, Vector3};
 use tunnelscan::registration::Transform;
 
-/// Compares `input` and `output` with laspy. argv: input, output, the 16
-/// row-major matrix numbers. Every field of the point records except X, Y, Z
-/// must be byte-identical; x, y, z of the output must equal the matrix applied
-/// to the input's scaled coordinates within half the output scale; the output
-/// scale is the input's or 0.1 mm, whichever is finer; the header keeps its
-/// identity and VLRs (the WKT bit aside, which LAS 1.4 requires with point
-/// formats 6–10), and its bounds enclose the points.
-
 /// What applying a transform wrote: points, output scale and offset.
 #[derive(Debug)]
 struct Applied {
@@ -36,6 +28,13 @@ fn transform_las(input: &Path, output: &Path, t: &Transform) -> tunnelscan::Resu
     Ok(Applied { points: s.written, scale: [o.x.scale, o.y.scale, o.z.scale], offset: [o.x.offset, o.y.offset, o.z.offset] })
 }
 
+/// Compares `input` and `output` with laspy. argv: input, output, the 16
+/// row-major matrix numbers. Every field of the point records except X, Y, Z
+/// must be byte-identical; x, y, z of the output must equal the matrix applied
+/// to the input's scaled coordinates within half the output scale; the output
+/// scale is the input's or 0.1 mm, whichever is finer; the header keeps its
+/// identity and VLRs (the WKT bit aside, which LAS 1.4 requires with point
+/// formats 6–10), and its bounds enclose the points.
 const LASPY_CHECK: &str = r#"
 import sys, json
 import numpy as np
