@@ -133,21 +133,25 @@ impl Seg {
                 let t = if l2 > 0.0 { ((p - a).dot(&ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
                 (a + ab * t, t)
             }
-            Seg::Arc { center, start, sweep, .. } => {
+            Seg::Arc { center, radius, start, sweep } => {
                 let d = p - center;
                 let th = d.y.atan2(d.x);
                 // Parameter of the point's angle, unwrapped into the sweep's direction.
                 let mut rel = (th - start) * sweep.signum();
                 rel = rel.rem_euclid(2.0 * PI);
                 let span = sweep.abs();
-                let t = if rel <= span {
-                    rel / span
+                if rel <= span {
+                    // Within the angular range: the radial projection (no
+                    // sine or cosine needed), except from the centre itself.
+                    let t = rel / span;
+                    let n = d.norm();
+                    let q = if n > 0.0 { center + d * (radius / n) } else { self.point_at(t) };
+                    (q, t)
                 } else {
                     // Outside the arc's angular range: the nearer endpoint.
                     let (e0, e1) = (self.point_at(0.0), self.point_at(1.0));
-                    if (p - e0).norm_squared() <= (p - e1).norm_squared() { 0.0 } else { 1.0 }
-                };
-                (self.point_at(t), t)
+                    if (p - e0).norm_squared() <= (p - e1).norm_squared() { (e0, 0.0) } else { (e1, 1.0) }
+                }
             }
         }
     }
@@ -211,6 +215,14 @@ impl Contour {
     pub fn closest(&self, p: &Point2) -> (usize, Real, Point2) {
         let mut best = (Real::INFINITY, 0usize, 0.0, Point2::origin());
         for (i, s) in self.segments.iter().enumerate() {
+            // No point of an arc is nearer than `| |p − c| − r |`: skip the
+            // arcs that cannot win (the same answer, without their angle).
+            if let Seg::Arc { center, radius, .. } = *s {
+                let gap = (p - center).norm() - radius;
+                if gap * gap >= best.0 {
+                    continue;
+                }
+            }
             let (q, t) = s.closest(p);
             let d2 = (p - q).norm_squared();
             if d2 < best.0 {
@@ -268,10 +280,30 @@ impl Contour {
     /// Arc length along the contour from its first point to the foot of `p`
     /// (the closest contour point), metres, in `[0, length)`.
     pub fn arc_position(&self, p: &Point2) -> Real {
+        self.arc_position_along(p, &self.arc_starts())
+    }
+
+    /// The arc length from the contour's first point to the start of each
+    /// piece, then the perimeter: what [`Contour::arc_position_along`] needs,
+    /// computed once for many queries.
+    pub fn arc_starts(&self) -> Vec<Real> {
+        let mut starts = Vec::with_capacity(self.segments.len() + 1);
+        let mut at = 0.0;
+        starts.push(at);
+        for s in &self.segments {
+            at += s.length();
+            starts.push(at);
+        }
+        starts
+    }
+
+    /// [`Contour::arc_position`] with the contour's [`Contour::arc_starts`].
+    pub fn arc_position_along(&self, p: &Point2, starts: &[Real]) -> Real {
         let (i, t, _) = self.closest(p);
-        let before: Real = self.segments[..i].iter().map(Seg::length).sum();
         // Lines and arcs are both parameterised proportionally to arc length.
-        (before + t * self.segments[i].length()).rem_euclid(self.length())
+        let x = starts[i] + t * (starts[i + 1] - starts[i]);
+        let total = starts[self.segments.len()];
+        if x >= total { x - total } else { x }
     }
 
     /// The first point where the ray `origin + λ dir` (`λ > 0`) crosses the
@@ -538,7 +570,7 @@ impl PolylineProfile {
             if !(p.x.is_finite() && p.y.is_finite()) {
                 return Err(Error::invalid(format!("profile vertex {}", i + 1), format!("({}, {})", p.x, p.y), "must be finite"));
             }
-            if ring.last().is_none_or(|q| (p - q).norm() > 1e-9) {
+            if ring.last().map_or(true, |q| (p - q).norm() > 1e-9) {
                 ring.push(p);
             }
         }
@@ -824,15 +856,21 @@ impl Radial {
     }
 }
 
-/// The median of `v` (sorted in place; the mean of the middle two for an even
-/// count), `None` when empty.
+/// The median of `v` (reordered in place; the mean of the middle two for an
+/// even count), `None` when empty.
 pub fn median(v: &mut [Real]) -> Option<Real> {
     if v.is_empty() {
         return None;
     }
-    v.sort_by(Real::total_cmp);
+    // Selection, not a sort (O(n)): the upper middle, then for an even count
+    // the largest of the values below it.
     let n = v.len();
-    Some(if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
+    let (below, &mut upper, _) = v.select_nth_unstable_by(n / 2, Real::total_cmp);
+    let lower = below.iter().copied().max_by(Real::total_cmp);
+    Some(match lower {
+        Some(lower) if n % 2 == 0 => 0.5 * (lower + upper),
+        _ => upper,
+    })
 }
 
 /// The intrados unrolled (developed) from the left wall foot over the crown to
@@ -843,9 +881,11 @@ pub fn median(v: &mut [Real]) -> Option<Real> {
 /// (the section frame's origin height) left and right of the centre: the
 /// template's `(±a, 0)`. Points whose foot lies on the floor between the
 /// right and the left foot have no position.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Developed {
     intrados: Contour,
+    /// The intrados' [`Contour::arc_starts`].
+    starts: Vec<Real>,
     start: Real,
     length: Real,
 }
@@ -869,10 +909,11 @@ impl Developed {
             })
         };
         let (left, right) = (foot(1.0)?, foot(-1.0)?);
-        let total = intrados.length();
-        let start = intrados.arc_position(&left);
-        let length = (intrados.arc_position(&right) - start).rem_euclid(total);
-        Ok(Developed { intrados, start, length })
+        let starts = intrados.arc_starts();
+        let total = starts[starts.len() - 1];
+        let start = intrados.arc_position_along(&left, &starts);
+        let length = (intrados.arc_position_along(&right, &starts) - start).rem_euclid(total);
+        Ok(Developed { intrados, starts, start, length })
     }
 
     /// Arc length from the left wall foot over the crown to the right wall
@@ -895,8 +936,10 @@ impl Developed {
     /// assert!(d.position(&Point2::new(1.0, 0.1)).is_none());
     /// ```
     pub fn position(&self, p: &Point2) -> Option<Real> {
-        let total = self.intrados.length();
-        let x = (self.intrados.arc_position(p) - self.start).rem_euclid(total);
+        let total = self.starts[self.starts.len() - 1];
+        // The difference lies in (−total, total): one add replaces rem_euclid.
+        let x = self.intrados.arc_position_along(p, &self.starts) - self.start;
+        let x = if x < 0.0 { x + total } else { x };
         if x <= self.length + 1e-9 {
             Some(x.min(self.length))
         } else if total - x <= 1e-9 {

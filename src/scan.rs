@@ -31,7 +31,13 @@
 //! 3. [`Stages::range`] — with a deviation stage, keeps only the points of a
 //!    [`StationRange`] (module doc, "Station partitions");
 //! 4. [`Stages::sections`] — routing to the slabs of any number of sections
-//!    ([`SectionCutter`]); every point read is routed, whatever the range.
+//!    ([`SectionCutter`]); every point read is routed, whatever the range;
+//! 5. [`Stages::map`] — with a deviation stage, each located point's
+//!    deviation counted in the cell of an [`UnrolledMap`] at its own station
+//!    and `(u, v)`, whatever the range (a map column, like a section, is
+//!    the same in every partition): the blocks locate the cells against the
+//!    shared grid and the sums are added in order, so the map costs its
+//!    cells' memory, not the points'.
 //!
 //! A reader thread reads the next chunk while one is computed, and a writer
 //! thread writes the previous one.
@@ -81,6 +87,7 @@ use crate::io::copc::{CopcReader, IndexMap};
 use crate::io::las::{header_bounds, output_transforms, quantize, unrepresentable, ExtraDimension, LasReader, LasWriter, LasWriterOptions};
 use crate::io::points::{RawLasReader, RawLasWriter, XyzDecoder};
 use crate::math::{Point3, Real};
+use crate::monitor::{Sample, UnrolledMap};
 use crate::registration::Transform;
 use crate::section::{Aabb, Deviator, PointResult, Region, SectionCutter, SlabBuckets};
 use crate::{Error, Result};
@@ -90,7 +97,7 @@ use std::path::Path;
 use std::sync::mpsc::sync_channel;
 
 /// Points read per chunk.
-pub const CHUNK_POINTS: usize = 1 << 18;
+pub const CHUNK_POINTS: usize = 1 << 16;
 /// Points per parallel block within a chunk.
 pub const BLOCK_POINTS: usize = 1 << 14;
 
@@ -226,12 +233,15 @@ pub struct Stages<'a> {
     /// Keep only the points of this station range (needs the deviation
     /// stage; module doc, "Station partitions").
     pub range: Option<&'a StationRange>,
+    /// The (empty) grid of an unrolled map to fill (needs the deviation
+    /// stage); the filled map is [`PassSummary::map`].
+    pub map: Option<&'a UnrolledMap>,
 }
 
 impl Default for Stages<'_> {
     /// No stage: the pass only reads (and copies, given an output).
     fn default() -> Self {
-        Stages { transform: None, deviation: None, band: 0.5, sections: None, range: None }
+        Stages { transform: None, deviation: None, band: 0.5, sections: None, range: None, map: None }
     }
 }
 
@@ -347,6 +357,8 @@ pub struct PassSummary {
     pub deviation: Option<DeviationSummary>,
     /// The sections' slab points, in scan order per section.
     pub slabs: Option<SlabBuckets>,
+    /// The map stage's grid with every located point of the scan counted.
+    pub map: Option<UnrolledMap>,
     /// Whether records were read raw from the file.
     pub raw_read: bool,
     /// Whether the output records were copied byte for byte (raw writer).
@@ -538,6 +550,8 @@ enum Job {
 struct BlockOut {
     acc: Acc,
     slabs: Option<SlabBuckets>,
+    /// The map stage's `(cell, deviation)` of each located point.
+    cells: Vec<(usize, Real)>,
     xyz: Vec<Point3>,
     results: Vec<PointResult>,
     /// With a station range, the input records of the points kept.
@@ -579,6 +593,9 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
     if stages.range.is_some() && stages.deviation.is_none() {
         return Err(Error::invalid("station range", "given", "needs the deviation stage (the points' stations)"));
     }
+    if stages.map.is_some() && stages.deviation.is_none() {
+        return Err(Error::invalid("unrolled map", "given", "needs the deviation stage (the points' stations and offsets)"));
+    }
     if let Some(out) = output {
         if same_file(input, out) {
             return Err(Error::invalid("output", out.display(), "is the input file; choose another name"));
@@ -592,6 +609,7 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
     let (free_tx, free_rx) = sync_channel::<Vec<u8>>(2);
     let mut acc = Acc::EMPTY;
     let mut slabs = stages.sections.map(|c| c.buckets());
+    let mut map = stages.map.cloned();
     let mut done = 0u64;
     let mut raw_read = false;
     let mut raw_write = false;
@@ -704,6 +722,11 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
                     if let (Some(all), Some(part)) = (slabs.as_mut(), b.slabs) {
                         all.append(part);
                     }
+                    if let Some(map) = map.as_mut() {
+                        for &(cell, deviation) in &b.cells {
+                            map.add(cell, deviation);
+                        }
+                    }
                     if keep_points {
                         xyz.extend(b.xyz);
                         results.extend(b.results);
@@ -744,6 +767,7 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
         written,
         deviation: stages.deviation.map(|_| acc.summary(done, raw_read)),
         slabs,
+        map,
         raw_read,
         raw_write,
         bytes_read: end.bytes_read,
@@ -807,6 +831,16 @@ fn block(
         cutter.route(&xyz, first, &mut b);
         b
     });
+    let cells = match stages.map {
+        Some(map) => results
+            .iter()
+            .filter_map(|r| {
+                let s = Sample { station: r.station, u: r.lateral, v: r.vertical, deviation: r.deviation };
+                map.locate(&s).map(|cell| (cell, r.deviation))
+            })
+            .collect(),
+        None => Vec::new(),
+    };
     // The range filter (module doc, "Station partitions"); the raw writer,
     // which `out` feeds, is never used with a range.
     let records = match stages.range {
@@ -843,7 +877,7 @@ fn block(
         xyz = Vec::new();
         results = Vec::new();
     }
-    Ok(BlockOut { acc, slabs, xyz, results, records })
+    Ok(BlockOut { acc, slabs, cells, xyz, results, records })
 }
 
 /// A strided sample of a scan's points (for ICP): every `k`-th point with

@@ -3,12 +3,14 @@
 //! per-point values equal `Deviator` on the transformed points, its slabs
 //! equal `cut_scan` on them, its output holds the transformed coordinates,
 //! and LAS and LAZ inputs give the same results; the raw writer with a
-//! transform changes only X, Y, Z and the header bounds.
+//! transform changes only X, Y, Z and the header bounds; the map stage fills
+//! the unrolled map as the in-memory deviator would.
 
 use nalgebra::{Rotation3, Unit};
 use std::path::{Path, PathBuf};
 use tunnelscan::alignment::{Alignment, Pile, Plane};
 use tunnelscan::math::{Point3, Real, Vector3};
+use tunnelscan::monitor::{Sample, UnrolledMap};
 use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
 use tunnelscan::registration::Transform;
 use tunnelscan::scan::{self, Stages};
@@ -249,4 +251,37 @@ fn with_a_transform_the_raw_writer_rewrites_only_xyz_and_the_header_bounds_hold_
     for k in 0..n {
         assert_eq!(&bi[oi + k * li + 12..oi + (k + 1) * li], &bo[oo + k * lo_len + 12..oo + k * lo_len + li], "record {k}");
     }
+}
+
+#[test]
+fn the_map_stage_counts_every_located_point_at_its_own_station_and_needs_the_deviation_stage() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, t) = (alignment(), scanner_to_bim());
+    let (las_path, bim) = write_scan(dir.path(), "scan.las", &a, &t);
+    let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
+    let deviator = Deviator::new(&a, &table, Plane::Normal).with_max_distance(20.0).unwrap();
+    let empty = UnrolledMap::new(&table, 0.0, 120.0, 2.0, 0.5, 0.5).unwrap();
+    let stages = Stages { transform: Some(&t), deviation: Some(&deviator), map: Some(&empty), ..Stages::default() };
+    let got = scan::run(&las_path, &stages, None, &|_| ()).unwrap().map.unwrap();
+
+    // The same map filled point by point from the in-memory deviator (whose
+    // warm starts differ from the pass's blocks, hence the tolerance).
+    let mut results: Vec<PointResult> = Vec::new();
+    deviator.batch(&bim, &mut results);
+    let mut want = empty.clone();
+    for r in &results {
+        want.push(&Sample { station: r.station, u: r.lateral, v: r.vertical, deviation: r.deviation });
+    }
+    for (g, w) in got.cells().iter().zip(want.cells()) {
+        assert_eq!((g.station, g.arc, g.count), (w.station, w.arc, w.count));
+        assert!(g.value.zip(w.value).map_or(g.value == w.value, |(x, y)| (x - y).abs() < 1e-9), "{g:?} vs {w:?}");
+    }
+    // Every point is on the arch or the walls within ±6 cm of the intrados
+    // (module `write_scan`), so each is counted but the flagged one.
+    let counted: u64 = got.cells().iter().map(|c| c.count).sum();
+    assert_eq!(counted, bim.len() as u64 - 1);
+
+    let alone = Stages { map: Some(&empty), ..Stages::default() };
+    let e = scan::run(&las_path, &alone, None, &|_| ()).unwrap_err().to_string();
+    assert!(e.contains("unrolled map") && e.contains("deviation stage"), "{e}");
 }

@@ -4,7 +4,7 @@
 //! [`super::monitoring::read_sections`] only, the files written by
 //! [`super::monitoring`] (shared with `run`).
 
-use super::monitoring::{map_scale, read_sections, write_comparison, write_gauge, write_map, COMPARISON_FILES, GAUGE_FILES};
+use super::monitoring::{map_scale, write_comparison, write_gauge, write_map, COMPARISON_FILES, GAUGE_FILES, Reading};
 use anyhow::Context;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -13,7 +13,7 @@ use tunnelscan::io;
 use tunnelscan::math::Real;
 use tunnelscan::monitor::{check_gauge, compare_epochs, CompareOptions, Gauge, GaugeOptions, StationSamples, UnrolledMap, DEFAULT_BAND};
 use tunnelscan::profile::ProfileTable;
-use tunnelscan::section::SliceOptions;
+use tunnelscan::section::{Deviator, SliceOptions};
 
 /// Where the sections are and how thick their slabs are.
 #[derive(Debug, clap::Args)]
@@ -52,7 +52,8 @@ impl Stations {
 
     /// The lining samples of `scan` at `stations`.
     fn samples(&self, alignment: &Alignment, profiles: &ProfileTable, stations: &[Real], scan: &Path, quiet: bool) -> anyhow::Result<StationSamples> {
-        let sections = read_sections(alignment, profiles, stations, &self.slice()?, scan, None, quiet)?;
+        let slice = self.slice()?;
+        let (sections, _) = Reading { alignment, profiles, stations, slice: &slice, map: None, quiet }.read(scan, None)?;
         Ok(StationSamples::from_sections(&sections, self.band)?)
     }
 }
@@ -241,10 +242,13 @@ pub fn gauge(a: GaugeArgs) -> anyhow::Result<()> {
 /// outward, saturating at ±--scale-mm (default: the largest |value|), and a
 /// colour bar labelled in mm below the map. Road points are not mapped.
 ///
-/// With --range only the columns whose middle station is in the range are
-/// cut and written (the parts' CSV rows concatenate to the one-run CSV; the
-/// map keeps --from/--to, give --scale-mm for one colour scale across the
-/// parts' PNGs).
+/// Every point is counted at its own station and (u, v) (the foot of its
+/// perpendicular on the centreline, --plane), in one pass over the scan that
+/// keeps only the cells in memory; points farther than --extent from the
+/// centreline are left out. With --range only the columns whose middle
+/// station is in the range are written, each with all its points (the parts'
+/// CSV rows concatenate to the one-run CSV; the map keeps --from/--to, give
+/// --scale-mm for one colour scale across the parts' PNGs).
 ///
 /// Prints JSON {"columns", "rows", "cells_with_data", "scale_mm",
 /// "pixels_per_cell", "png", "csv"}; writes the CSV `station,arc,value,count`
@@ -313,16 +317,12 @@ pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
     let (from, to) = (a.from.unwrap_or(alignment.start()), a.to.unwrap_or(alignment.end()));
     let range = a.range.resolve(&alignment)?;
     let in_range = |s: Real| range.as_ref().map_or(true, |r| r.contains(s));
-    let map_of = |scan: &Path| -> anyhow::Result<UnrolledMap> {
-        let mut map = UnrolledMap::new(&profiles, from, to, a.cell_station, a.cell_arc, a.band)?;
-        // One section per station column, its slab as thick as the column.
-        let stations: Vec<Real> = map.column_stations().into_iter().filter(|&s| in_range(s)).collect();
-        let slice = SliceOptions { plane: a.plane.parse::<Plane>()?, thickness: a.cell_station, extent: a.extent };
-        for s in read_sections(&alignment, &profiles, &stations, &slice, scan, None, a.quiet)? {
-            map.push_section(&s);
-        }
-        Ok(map)
-    };
+    let empty = UnrolledMap::new(&profiles, from, to, a.cell_station, a.cell_arc, a.band)?;
+    // No sections: the slice only carries the plane.
+    let slice = SliceOptions { plane: a.plane.parse::<Plane>()?, ..SliceOptions::default() };
+    let deviator = Deviator::new(&alignment, &profiles, slice.plane).with_max_distance(a.extent).context("--extent")?;
+    let reading = Reading { alignment: &alignment, profiles: &profiles, stations: &[], slice: &slice, map: Some((&empty, &deviator)), quiet: a.quiet };
+    let map_of = |scan: &Path| -> anyhow::Result<UnrolledMap> { reading.read(scan, None)?.1.context("the pass filled no map") };
     let map = map_of(&a.scan)?;
     let mut cells = match &a.base {
         Some(b) => map.displacement(&map_of(b)?)?,

@@ -12,26 +12,43 @@ use tunnelscan::monitor::{Cell, ColourScale, EpochComparison, GaugeCheck, Unroll
 use tunnelscan::profile::ProfileTable;
 use tunnelscan::registration::Transform;
 use tunnelscan::scan::{self, Stages};
-use tunnelscan::section::{Section, SectionCutter, SliceOptions};
+use tunnelscan::section::{Deviator, Section, SectionCutter, SliceOptions};
 
-/// The one way these commands read a scan: the slabs at `stations` (one pass
-/// over the file, each point first moved by `transform` when given), with
-/// every point's deviation.
-pub(super) fn read_sections(
-    alignment: &Alignment,
-    profiles: &ProfileTable,
-    stations: &[Real],
-    slice: &SliceOptions,
-    scan: &Path,
-    transform: Option<&Transform>,
-    quiet: bool,
-) -> anyhow::Result<Vec<Section>> {
-    let cutter = SectionCutter::new(alignment, stations, slice)?;
-    let bar = super::section::progress_bar(scan, quiet)?;
-    let pass = scan::run(scan, &Stages { transform, sections: Some(&cutter), ..Stages::default() }, None, &|n| bar.set_position(n))
-        .with_context(|| format!("reading {}", scan.display()))?;
-    bar.finish_and_clear();
-    Ok(cutter.sections(pass.slabs.unwrap_or_else(|| cutter.buckets()), profiles))
+/// What the monitoring commands read from one scan: the sections at
+/// `stations` and, given an empty map, that map filled.
+pub(super) struct Reading<'a> {
+    pub alignment: &'a Alignment,
+    pub profiles: &'a ProfileTable,
+    /// Section stations (may be empty).
+    pub stations: &'a [Real],
+    /// The sections' slabs.
+    pub slice: &'a SliceOptions,
+    /// The empty unrolled map to fill, and the deviator that locates its
+    /// points.
+    pub map: Option<(&'a UnrolledMap, &'a Deviator<'a>)>,
+    pub quiet: bool,
+}
+
+impl Reading<'_> {
+    /// The one way these commands read a scan: one pass over the file (each
+    /// point first moved by `transform` when given) that cuts the slabs and,
+    /// with a map, counts every located point in it at its own station.
+    pub(super) fn read(&self, scan: &Path, transform: Option<&Transform>) -> anyhow::Result<(Vec<Section>, Option<UnrolledMap>)> {
+        let cutter = match self.stations {
+            [] => None,
+            stations => Some(SectionCutter::new(self.alignment, stations, self.slice)?),
+        };
+        let (map, deviation) = self.map.unzip();
+        let stages = Stages { transform, sections: cutter.as_ref(), deviation, map, ..Stages::default() };
+        let bar = super::section::progress_bar(scan, self.quiet)?;
+        let pass = scan::run(scan, &stages, None, &|n| bar.set_position(n)).with_context(|| format!("reading {}", scan.display()))?;
+        bar.finish_and_clear();
+        let sections = match (&cutter, pass.slabs) {
+            (Some(c), Some(slabs)) => c.sections(slabs, self.profiles),
+            _ => Vec::new(),
+        };
+        Ok((sections, pass.map))
+    }
 }
 
 /// A CSV field: the value, or empty for none.

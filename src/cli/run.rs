@@ -5,7 +5,7 @@
 //! library call.
 
 use super::load_profiles;
-use super::monitoring::{map_scale, read_sections, write_comparison, write_gauge, write_map};
+use super::monitoring::{map_scale, write_comparison, write_gauge, write_map, Reading};
 use super::section::{progress_bar, render_section, Bim, SectionRender};
 use anyhow::Context;
 use rayon::prelude::*;
@@ -171,9 +171,8 @@ struct Inputs {
     truth: Option<Truth>,
     /// The section stations.
     stations: Vec<Real>,
-    /// The section stations, then the map's columns.
-    cut_at: Vec<Real>,
-    /// The slab holding every cut (the thickest).
+    /// The slab holding every cut (the thicker of the sections' and the
+    /// monitored stations').
     slice: SliceOptions,
     cutter: SectionCutter,
     epochs: Vec<EpochInput>,
@@ -222,21 +221,14 @@ fn load(path: &Path) -> anyhow::Result<Inputs> {
                 .with_context(|| format!("{}: [unroll]", path.display()))?,
         ),
     };
-    // One cutter for the sections, the monitored stations (the same) and the
-    // map's columns, at the thickest of their slabs; each is thinned to its own.
+    // One cutter for the sections and the monitored stations (the same), at
+    // the thicker of their slabs; each is thinned to its own. The map is a
+    // stage of the pass, not a cut.
     let monitored = !epochs.is_empty() || gauge.is_some();
-    let columns = map.as_ref().map(UnrolledMap::column_stations).unwrap_or_default();
-    let thickness = [
-        project.sections.thickness,
-        if monitored { project.monitoring.thickness } else { 0.0 },
-        project.unroll.map_or(0.0, |u| u.cell_station),
-    ]
-    .into_iter()
-    .fold(0.0, Real::max);
+    let thickness = if monitored { project.sections.thickness.max(project.monitoring.thickness) } else { project.sections.thickness };
     let slice = SliceOptions { plane: project.sections.plane, thickness, ..SliceOptions::default() };
-    let cut_at: Vec<Real> = stations.iter().copied().chain(columns).collect();
-    let cutter = SectionCutter::new(&alignment, &cut_at, &slice)?;
-    Ok(Inputs { project, alignment, profiles, pairs, terrain, truth, stations, cut_at, slice, cutter, epochs, gauge, map })
+    let cutter = SectionCutter::new(&alignment, &stations, &slice)?;
+    Ok(Inputs { project, alignment, profiles, pairs, terrain, truth, stations, slice, cutter, epochs, gauge, map })
 }
 
 /// Bytes this process has read through `read(2)` and friends so far (Linux
@@ -422,23 +414,13 @@ struct EpochData {
     map: Option<UnrolledMap>,
 }
 
-/// Splits the cut of an epoch (`inp.cut_at`, the thickest slab) into its
-/// sections (thinned to `[sections] thickness`) and its monitoring data.
-fn split(inp: &Inputs, sections: &[Section]) -> anyhow::Result<(Vec<Section>, EpochData)> {
-    let (at, cols) = sections.split_at(inp.stations.len());
-    let report: Vec<Section> = at.iter().map(|s| thinned(s, inp.project.sections.thickness)).collect();
-    let monitored: Vec<Section> = at.iter().map(|s| thinned(s, inp.project.monitoring.thickness)).collect();
+/// Splits the cut of an epoch (the thicker slab, `inp.slice`) into its
+/// sections (thinned to `[sections] thickness`) and, with its map, its
+/// monitoring data.
+fn split(inp: &Inputs, sections: &[Section], map: Option<UnrolledMap>) -> anyhow::Result<(Vec<Section>, EpochData)> {
+    let report: Vec<Section> = sections.iter().map(|s| thinned(s, inp.project.sections.thickness)).collect();
+    let monitored: Vec<Section> = sections.iter().map(|s| thinned(s, inp.project.monitoring.thickness)).collect();
     let samples = StationSamples::from_sections(&monitored, DEFAULT_BAND)?;
-    let map = match (&inp.map, inp.project.unroll) {
-        (Some(empty), Some(u)) => {
-            let mut map = empty.clone();
-            for s in cols {
-                map.push_section(&thinned(s, u.cell_station));
-            }
-            Some(map)
-        }
-        _ => None,
-    };
     Ok((report, EpochData { samples, map }))
 }
 
@@ -476,7 +458,13 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     say(quiet, &format!("[3/{steps}] one pass over the scan: BIM frame, per-point deviation, {} sections", inp.stations.len()));
     let deviation_path = out.join("deviation.las");
     let deviator = Deviator::new(&inp.alignment, &inp.profiles, plane);
-    let stages = Stages { transform: Some(&transform), deviation: Some(&deviator), sections: Some(&inp.cutter), ..Stages::default() };
+    let stages = Stages {
+        transform: Some(&transform),
+        deviation: Some(&deviator),
+        sections: Some(&inp.cutter),
+        map: inp.map.as_ref(),
+        ..Stages::default()
+    };
     let bar = progress_bar(&p.scan, quiet)?;
     let mut pass = scan::run(&p.scan, &stages, Some(&deviation_path), &|n| bar.set_position(n))
         .with_context(|| format!("the pass over {}", p.scan.display()))?;
@@ -487,16 +475,24 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
         let stages = Stages { transform: Some(&transform), ..Stages::default() };
         scan::run(&p.scan, &stages, Some(&registered), &|_| ()).with_context(|| format!("writing {}", registered.display()))?;
     }
-    let (sections, first) = split(inp, &inp.cutter.sections(pass.slabs.take().unwrap_or_else(|| inp.cutter.buckets()), &inp.profiles))?;
+    let (sections, first) = split(inp, &inp.cutter.sections(pass.slabs.take().unwrap_or_else(|| inp.cutter.buckets()), &inp.profiles), pass.map.take())?;
 
     let mut monitor_json = serde_json::Map::new();
     let mut report_monitor = report::Monitoring::default();
     if monitoring {
         say(quiet, &format!("[4/{steps}] monitoring: {} later epoch(s), one pass over each", inp.epochs.len()));
         let mut data = vec![first];
+        let reading = Reading {
+            alignment: &inp.alignment,
+            profiles: &inp.profiles,
+            stations: &inp.stations,
+            slice: &inp.slice,
+            map: inp.map.as_ref().map(|m| (m, &deviator)),
+            quiet,
+        };
         for (e, r) in inp.epochs.iter().zip(&epoch_regs) {
-            let cut = read_sections(&inp.alignment, &inp.profiles, &inp.cut_at, &inp.slice, &e.scan, r.as_ref().map(|r| &r.1), quiet)?;
-            data.push(split(inp, &cut)?.1);
+            let (cut, map) = reading.read(&e.scan, r.as_ref().map(|r| &r.1))?;
+            data.push(split(inp, &cut, map)?.1);
         }
         let labels: Vec<String> = std::iter::once(p.label.clone()).chain(inp.epochs.iter().map(|e| e.label.clone())).collect();
         if !inp.epochs.is_empty() {

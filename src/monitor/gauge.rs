@@ -35,6 +35,7 @@ use super::samples::StationSamples;
 use crate::math::{Point2, Real};
 use crate::profile::{is_simple_polygon, median, Contour, Developed, ProfileTable};
 use crate::{Error, Result};
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// A closed gauge polygon, counter-clockwise.
@@ -150,22 +151,46 @@ impl Default for GaugeOptions {
     }
 }
 
-/// The median deviation of the points `pts` (sorted by angle) with angles in
-/// `[phi − w, phi + w]`, if at least `min` of them; `lo..hi` is the window of
-/// the previous, smaller `phi` and moves on.
-fn window_median(pts: &[(Real, Point2, Real)], phi: Real, w: Real, min: usize, lo: &mut usize, hi: &mut usize, buf: &mut Vec<Real>) -> Option<Real> {
-    while *lo < pts.len() && pts[*lo].0 < phi - w {
-        *lo += 1;
+/// The running median over a window of angles moving forward over points
+/// sorted by angle: [`Window::median`] at increasing `phi`.
+#[derive(Default)]
+struct Window {
+    /// The points in the window are `lo..hi`.
+    lo: usize,
+    hi: usize,
+    buf: Vec<Real>,
+    /// The last window computed and its median: on the fine grid of angles
+    /// most steps move no point in or out.
+    last: Option<(usize, usize, Option<Real>)>,
+}
+
+impl Window {
+    /// The median deviation of the points `pts` (sorted by angle) with angles
+    /// in `[phi − w, phi + w]`, if at least `min` of them; `phi` must not
+    /// decrease from one call to the next.
+    fn median(&mut self, pts: &[(Real, Point2, Real)], phi: Real, w: Real, min: usize) -> Option<Real> {
+        while self.lo < pts.len() && pts[self.lo].0 < phi - w {
+            self.lo += 1;
+        }
+        while self.hi < pts.len() && pts[self.hi].0 <= phi + w {
+            self.hi += 1;
+        }
+        let (lo, hi) = (self.lo, self.hi);
+        if let Some((l, h, m)) = self.last {
+            if (l, h) == (lo, hi) {
+                return m;
+            }
+        }
+        let m = if hi <= lo || hi - lo < min.max(1) {
+            None
+        } else {
+            self.buf.clear();
+            self.buf.extend(pts[lo..hi].iter().map(|x| x.2));
+            median(&mut self.buf)
+        };
+        self.last = Some((lo, hi, m));
+        m
     }
-    while *hi < pts.len() && pts[*hi].0 <= phi + w {
-        *hi += 1;
-    }
-    if *hi <= *lo || *hi - *lo < min.max(1) {
-        return None;
-    }
-    buf.clear();
-    buf.extend(pts[*lo..*hi].iter().map(|x| x.2));
-    median(buf)
 }
 
 /// A lining point inside the gauge.
@@ -207,9 +232,10 @@ pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamp
     if !(opts.step_deg.is_finite() && opts.step_deg >= 1e-4 && opts.step_deg <= 10.0) {
         return Err(Error::invalid("gauge step", opts.step_deg, "must be within [0.0001, 10] degrees"));
     }
+    // Stations are independent: one per thread.
     samples
         .stations()
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(k, &station)| {
             let profile = profiles.at(station);
@@ -223,15 +249,14 @@ pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamp
                 .collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let (w, min) = (opts.window_deg, opts.min_points);
-            let mut buf = Vec::new();
             // The smoothed lining on the fine grid of angles.
             let (mut min_clearance, mut at_deg) = (None::<Real>, None);
             if let (Some(first), Some(last)) = (pts.first(), pts.last()) {
-                let (mut lo, mut hi) = (0usize, 0usize);
+                let mut window = Window::default();
                 let n = ((last.0 - first.0) / opts.step_deg).floor() as usize;
                 for g in 0..=n {
                     let phi = first.0 + g as Real * opts.step_deg;
-                    let Some(m) = window_median(&pts, phi, w, min, &mut lo, &mut hi, &mut buf) else { continue };
+                    let Some(m) = window.median(&pts, phi, w, min) else { continue };
                     let Some(d) = radial.design_point(phi) else { continue };
                     let c = gauge.clearance(&(d + intrados.foot(&d).normal * m));
                     if min_clearance.map_or(true, |x| c < x) {
@@ -241,10 +266,10 @@ pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamp
                 }
             }
             // The points whose smoothed position is inside the gauge.
-            let (mut lo, mut hi) = (0usize, 0usize);
+            let mut window = Window::default();
             let mut intrusions = Vec::new();
             for &(phi, uv, _) in &pts {
-                let Some(m) = window_median(&pts, phi, w, min, &mut lo, &mut hi, &mut buf) else { continue };
+                let Some(m) = window.median(&pts, phi, w, min) else { continue };
                 let foot = intrados.foot(&uv);
                 let c = gauge.clearance(&(foot.point + foot.normal * m));
                 if c < 0.0 {

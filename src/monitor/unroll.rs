@@ -7,9 +7,10 @@
 //! A cell's value is the **mean** deviation of the lining samples that fall
 //! in it (within the band around the intrados, [`UnrolledMap::new`]), with
 //! their count; a cell without samples has no value (blank). The mean rather
-//! than the median because the map is fed the whole scan point by point and
-//! a running sum per cell keeps the memory to the cells, however many points;
-//! the band already keeps clutter out. An epoch displacement map is the
+//! than the median because the map is fed the whole scan point by point (a
+//! stage of the scan pass, `scan::Stages::map`, each point at its own
+//! station and `(u, v)`) and a running sum per cell keeps the memory to the
+//! cells, however many points; the band already keeps clutter out. An epoch displacement map is the
 //! cell-by-cell difference of two epochs' maps on the same grid
 //! ([`UnrolledMap::displacement`]): the later mean minus the first, blank
 //! where either is blank.
@@ -35,7 +36,7 @@ use crate::{Error, Result};
 use serde::Serialize;
 
 /// The unrolled map of one scan (module doc).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct UnrolledMap {
     from: Real,
     cell_station: Real,
@@ -128,14 +129,27 @@ impl UnrolledMap {
         Some((i, j))
     }
 
+    /// The index of the cell a sample counts in ([`UnrolledMap::add`]):
+    /// `None` outside the band, off the map or NaN. Reads the map only, so
+    /// the threads of a pass locate their points against one shared grid.
+    pub fn locate(&self, s: &Sample) -> Option<usize> {
+        if s.deviation.is_nan() || s.deviation.abs() > self.band {
+            return None;
+        }
+        self.cell_of(s).map(|(i, j)| j * self.columns + i)
+    }
+
+    /// Counts `deviation` in the cell of index `cell` (from
+    /// [`UnrolledMap::locate`] on this map or one of the same grid).
+    pub fn add(&mut self, cell: usize, deviation: Real) {
+        self.sum[cell] += deviation;
+        self.count[cell] += 1;
+    }
+
     /// Adds one sample (ignored outside the band, off the map or NaN).
     pub fn push(&mut self, s: &Sample) {
-        if s.deviation.is_nan() || s.deviation.abs() > self.band {
-            return;
-        }
-        if let Some((i, j)) = self.cell_of(s) {
-            self.sum[j * self.columns + i] += s.deviation;
-            self.count[j * self.columns + i] += 1;
+        if let Some(cell) = self.locate(s) {
+            self.add(cell, s.deviation);
         }
     }
 
@@ -143,14 +157,6 @@ impl UnrolledMap {
     pub fn extend(&mut self, samples: &[Sample]) {
         for s in samples {
             self.push(s);
-        }
-    }
-
-    /// Adds every slab point of `section` at the section's station.
-    pub fn push_section(&mut self, section: &crate::section::Section) {
-        let station = section.station();
-        for (p, &deviation) in section.points.iter().zip(&section.deviations) {
-            self.push(&Sample { station, u: p.u, v: p.v, deviation });
         }
     }
 
