@@ -883,11 +883,23 @@ pub fn median(v: &mut [Real]) -> Option<Real> {
 /// right and the left foot have no position.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Developed {
-    intrados: Contour,
-    /// The intrados' [`Contour::arc_starts`].
-    starts: Vec<Real>,
-    start: Real,
+    how: Development,
     length: Real,
+}
+
+/// How [`Developed::position`] finds a point's foot.
+#[derive(Debug, Clone, PartialEq)]
+enum Development {
+    /// The template in closed form (inner radius `a`, wall height `h`).
+    Arch { a: Real, h: Real },
+    /// Any intrados: the closest point of its contour.
+    Contour {
+        intrados: Contour,
+        /// The intrados' [`Contour::arc_starts`].
+        starts: Vec<Real>,
+        /// The left wall foot's arc position along the contour.
+        start: Real,
+    },
 }
 
 impl Developed {
@@ -897,6 +909,16 @@ impl Developed {
     /// [`Error::Degenerate`] if the intrados does not meet the road level on
     /// both sides of the centre.
     pub fn new(profile: &Profile) -> Result<Developed> {
+        if let Profile::Arch(p) = profile {
+            let (a, h) = (p.inner_radius(), p.wall_height);
+            return Ok(Developed { how: Development::Arch { a, h }, length: 2.0 * h + PI * a });
+        }
+        Developed::along_contour(profile)
+    }
+
+    /// The development by the closest point of `profile`'s intrados contour
+    /// (any profile; [`Developed::new`] takes it for all but the template).
+    fn along_contour(profile: &Profile) -> Result<Developed> {
         let intrados = profile.intrados();
         let c = profile.centre();
         let foot = |side: Real| {
@@ -913,7 +935,7 @@ impl Developed {
         let total = starts[starts.len() - 1];
         let start = intrados.arc_position_along(&left, &starts);
         let length = (intrados.arc_position_along(&right, &starts) - start).rem_euclid(total);
-        Ok(Developed { intrados, starts, start, length })
+        Ok(Developed { how: Development::Contour { intrados, starts, start }, length })
     }
 
     /// Arc length from the left wall foot over the crown to the right wall
@@ -936,17 +958,53 @@ impl Developed {
     /// assert!(d.position(&Point2::new(1.0, 0.1)).is_none());
     /// ```
     pub fn position(&self, p: &Point2) -> Option<Real> {
-        let total = self.starts[self.starts.len() - 1];
-        // The difference lies in (−total, total): one add replaces rem_euclid.
-        let x = self.intrados.arc_position_along(p, &self.starts) - self.start;
-        let x = if x < 0.0 { x + total } else { x };
-        if x <= self.length + 1e-9 {
-            Some(x.min(self.length))
-        } else if total - x <= 1e-9 {
-            Some(0.0)
+        match &self.how {
+            Development::Arch { a, h } => arch_position(*a, *h, p),
+            Development::Contour { intrados, starts, start } => {
+                let total = starts[starts.len() - 1];
+                // The difference lies in (−total, total): one add replaces rem_euclid.
+                let x = intrados.arc_position_along(p, starts) - start;
+                let x = if x < 0.0 { x + total } else { x };
+                if x <= self.length + 1e-9 {
+                    Some(x.min(self.length))
+                } else if total - x <= 1e-9 {
+                    Some(0.0)
+                } else {
+                    None
+                }
+            }
+        }
+    }
+}
+
+/// The template's [`Developed::position`] in closed form: the piece holding
+/// `q`'s closest intrados point (the regions of [`arch_signed_distance`];
+/// on a tie a wall or the arch wins over the floor, as the contour's order
+/// gives), then the arc length to it from the left foot `(a, 0)`: up the
+/// `+u` wall (`v`), over the arch (`h + aφ`, `φ` the angle from `+u` about
+/// `(0, h)`), down the `−u` wall (`2h + πa − v`).
+fn arch_position(a: Real, h: Real, q: &Point2) -> Option<Real> {
+    let (u, v) = (q.x, q.y);
+    let wall = |v: Real| if u >= 0.0 { v.clamp(0.0, h) } else { 2.0 * h + PI * a - v.clamp(0.0, h) };
+    if v >= h {
+        let (du, dv) = (u, v - h);
+        let rho = (du * du + dv * dv).sqrt();
+        // Inside the half-disc, the floor is nearer only below `a − ρ`.
+        if rho < a && v < a - rho {
+            return None;
+        }
+        Some(h + a * dv.atan2(du))
+    } else if u.abs() <= a {
+        // Inside the rectangle (or below the floor under it): the wall when
+        // no farther than the floor.
+        if v >= 0.0 && a - u.abs() <= v || u.abs() == a {
+            Some(wall(v))
         } else {
             None
         }
+    } else {
+        // Beside the walls: the wall's point at that height, or its foot.
+        Some(wall(v))
     }
 }
 
@@ -1164,6 +1222,25 @@ mod tests {
         assert!((r.radius(180.0).unwrap() - h).abs() < 1e-12);
         assert_eq!(r.crown().unwrap(), Point2::new(0.0, h + a));
         assert!((r.clear_width().unwrap() - 2.0 * a).abs() < 1e-12);
+    }
+
+    proptest::proptest! {
+        /// The template's closed-form development is the contour's: the same
+        /// piece (floor or not) and arc position, for points anywhere in and
+        /// around templates of any proportions.
+        #[test]
+        fn the_template_development_equals_the_contours(
+            h in 0.0..4.0f64, a in 0.5..8.0f64, x in -1.5..1.5f64, y in -0.3..1.5f64,
+        ) {
+            let p = Profile::Arch(ArchParams { wall_height: h, arch_radius: a + 0.3, road_width: 1.5 * a, lining_thickness: 0.3 });
+            let (fast, slow) = (Developed::new(&p).unwrap(), Developed::along_contour(&p).unwrap());
+            proptest::prop_assert!((fast.length() - slow.length()).abs() < 1e-9);
+            let q = Point2::new(x * a * 1.2, y * (h + a));
+            match (fast.position(&q), slow.position(&q)) {
+                (Some(f), Some(s)) => proptest::prop_assert!((f - s).abs() < 1e-9, "{q:?}: {f} vs {s}"),
+                (f, s) => proptest::prop_assert_eq!(f.is_some(), s.is_some(), "{:?}: {:?} vs {:?}", q, f, s),
+            }
+        }
     }
 
     #[test]
