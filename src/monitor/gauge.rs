@@ -33,7 +33,7 @@
 
 use super::samples::StationSamples;
 use crate::math::{Point2, Real};
-use crate::profile::{is_simple_polygon, median, Contour, Developed, ProfileTable};
+use crate::profile::{is_simple_polygon, Contour, Developed, ProfileTable};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -152,44 +152,41 @@ impl Default for GaugeOptions {
 }
 
 /// The running median over a window of angles moving forward over points
-/// sorted by angle: [`Window::median`] at increasing `phi`.
+/// sorted by angle: [`Window::median`] at increasing `phi`. The window's
+/// deviations are kept sorted as points enter and leave it, so a step costs
+/// a binary search and a shift, not a selection over the whole window.
 #[derive(Default)]
 struct Window {
     /// The points in the window are `lo..hi`.
     lo: usize,
     hi: usize,
-    buf: Vec<Real>,
-    /// The last window computed and its median: on the fine grid of angles
-    /// most steps move no point in or out.
-    last: Option<(usize, usize, Option<Real>)>,
+    /// Their deviations, in `total_cmp` order.
+    sorted: Vec<Real>,
 }
 
 impl Window {
     /// The median deviation of the points `pts` (sorted by angle) with angles
     /// in `[phi − w, phi + w]`, if at least `min` of them; `phi` must not
-    /// decrease from one call to the next.
+    /// decrease from one call to the next. The same value as
+    /// [`crate::profile::median`] of the window's deviations.
     fn median(&mut self, pts: &[(Real, Point2, Real)], phi: Real, w: Real, min: usize) -> Option<Real> {
-        while self.lo < pts.len() && pts[self.lo].0 < phi - w {
-            self.lo += 1;
-        }
         while self.hi < pts.len() && pts[self.hi].0 <= phi + w {
+            let d = pts[self.hi].2;
+            let at = self.sorted.partition_point(|x| x.total_cmp(&d).is_lt());
+            self.sorted.insert(at, d);
             self.hi += 1;
         }
-        let (lo, hi) = (self.lo, self.hi);
-        if let Some((l, h, m)) = self.last {
-            if (l, h) == (lo, hi) {
-                return m;
-            }
+        while self.lo < self.hi && pts[self.lo].0 < phi - w {
+            let d = pts[self.lo].2;
+            let at = self.sorted.partition_point(|x| x.total_cmp(&d).is_lt());
+            self.sorted.remove(at);
+            self.lo += 1;
         }
-        let m = if hi <= lo || hi - lo < min.max(1) {
-            None
-        } else {
-            self.buf.clear();
-            self.buf.extend(pts[lo..hi].iter().map(|x| x.2));
-            median(&mut self.buf)
-        };
-        self.last = Some((lo, hi, m));
-        m
+        let n = self.sorted.len();
+        if n == 0 || n < min {
+            return None;
+        }
+        Some(if n % 2 == 0 { 0.5 * (self.sorted[n / 2 - 1] + self.sorted[n / 2]) } else { self.sorted[n / 2] })
     }
 }
 
@@ -286,6 +283,31 @@ mod tests {
     use super::*;
     use crate::monitor::Sample;
     use crate::profile::{ArchParams, Profile};
+
+    proptest::proptest! {
+        /// The running median is the median of the window's deviations at
+        /// every step, whatever the angles (ties included) and step sizes.
+        #[test]
+        fn the_running_median_is_the_windows_median(
+            angles in proptest::collection::vec(0u16..400, 0..300),
+            devs in proptest::collection::vec(-20i8..20, 300),
+            steps in proptest::collection::vec(0u16..30, 1..80),
+            w10 in 1u16..60, min in 0usize..8,
+        ) {
+            let mut pts: Vec<(Real, Point2, Real)> =
+                angles.iter().zip(&devs).map(|(&a, &d)| (a as Real * 0.1, Point2::origin(), d as Real * 1e-3)).collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let w = w10 as Real * 0.1;
+            let mut window = Window::default();
+            let mut phi = -3.0;
+            for s in steps {
+                phi += s as Real * 0.1;
+                let mut inside: Vec<Real> = pts.iter().filter(|p| p.0 >= phi - w && p.0 <= phi + w).map(|p| p.2).collect();
+                let expected = if inside.len() < min.max(1) { None } else { crate::profile::median(&mut inside) };
+                proptest::prop_assert_eq!(window.median(&pts, phi, w, min), expected);
+            }
+        }
+    }
 
     #[test]
     fn gauge_validation_names_the_problem() {
