@@ -5,7 +5,7 @@
 //! library call.
 
 use super::load_profiles;
-use super::monitoring::{map_scale, write_comparison, write_gauge, write_map, Reading};
+use super::monitoring::{map_scale, write_comparison, write_gauge, write_map, Reading, COMPARISON_FILES, GAUGE_FILES};
 use super::section::{progress_bar, render_section, Bim, SectionRender};
 use anyhow::Context;
 use rayon::prelude::*;
@@ -238,23 +238,19 @@ fn process_read_bytes() -> Option<u64> {
     text.lines().find_map(|l| l.strip_prefix("rchar:")).and_then(|v| v.trim().parse().ok())
 }
 
-/// The outputs of `run` in DIR (files; `sections/` is a directory).
-const OUTPUTS: &[&str] = &[
-    "model.ply",
-    "deviation.las",
-    "registered.las",
-    "sections.csv",
-    "summary.json",
-    "report.html",
-    "compare_sectors.csv",
-    "compare_stations.csv",
-    "gauge.csv",
-    "intrusions.csv",
-    "unrolled.png",
-    "unrolled.csv",
-    "unrolled_displacement.png",
-    "unrolled_displacement.csv",
-];
+/// The outputs of `run` in DIR besides the monitoring writers' files
+/// (`sections/` is a directory).
+const OUTPUTS: &[&str] = &["model.ply", "deviation.las", "registered.las", "sections.csv", "summary.json", "report.html"];
+
+/// The unrolled maps' names: `NAME.png` and `NAME.csv` each.
+const MAPS: [&str; 2] = ["unrolled", "unrolled_displacement"];
+
+/// Every file `run` may write in DIR.
+fn outputs() -> Vec<String> {
+    let monitoring = COMPARISON_FILES.iter().chain(&GAUGE_FILES).map(|n| n.to_string());
+    let maps = MAPS.iter().flat_map(|m| [format!("{m}.png"), format!("{m}.csv")]);
+    OUTPUTS.iter().map(|n| n.to_string()).chain(monitoring).chain(maps).collect()
+}
 
 /// A directory beside the output directory where a run writes everything;
 /// [`Staging::commit`] moves its files into the output directory at the end,
@@ -344,7 +340,7 @@ fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> 
     inputs.extend(inp.project.epochs.iter().filter_map(|e| e.pairs.as_deref().map(|p| ("epochs.pairs", p))));
     inputs.extend([("profile", inp.project.profile.as_deref()), ("terrain", inp.project.terrain.as_deref()), ("truth", inp.project.truth.as_deref())].into_iter().filter_map(|(k, p)| p.map(|p| (k, p))));
     if out.is_dir() {
-        let outputs: Vec<PathBuf> = OUTPUTS.iter().map(|n| out.join(n)).collect();
+        let outputs: Vec<PathBuf> = outputs().iter().map(|n| out.join(n)).collect();
         let named: Vec<(&str, &Path)> = outputs.iter().map(|p| ("--out", p.as_path())).collect();
         io::output::check_outputs(&inputs, &named)?;
         for (name, p) in &inputs {
@@ -531,9 +527,9 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
             report_monitor.gauge = Some(report::GaugeTable { epoch: labels.last().cloned().unwrap_or_default(), checks });
         }
         if let (Some(u), Some(first)) = (p.unroll, data[0].map.as_ref()) {
-            let mut maps = vec![("unrolled", format!("deviation, {}", labels[0]), first.cells())];
+            let mut maps = vec![(MAPS[0], format!("deviation, {}", labels[0]), first.cells())];
             if let Some(last) = data.last().and_then(|d| d.map.as_ref()).filter(|_| data.len() > 1) {
-                maps.push(("unrolled_displacement", format!("displacement, {} relative to {}", labels[labels.len() - 1], labels[0]), last.displacement(first)?));
+                maps.push((MAPS[1], format!("displacement, {} relative to {}", labels[labels.len() - 1], labels[0]), last.displacement(first)?));
             }
             let mut files = Vec::new();
             for (name, what, cells) in maps {
