@@ -37,6 +37,26 @@ pub mod region;
 pub mod stations;
 pub mod stats;
 
+/// Alignments the section modules' tests share.
+#[cfg(test)]
+pub(crate) mod test_alignments {
+    use crate::alignment::{Alignment, Pile};
+    use crate::math::{Point3, Real};
+
+    /// A circular curve of radius `r` from the origin along `+x`, turning
+    /// left, `length` metres long, rising `grade` metres a metre: piles
+    /// every 10 m.
+    pub(crate) fn arc(r: Real, length: Real, grade: Real) -> Alignment {
+        let piles = (0..=(length / 10.0) as usize)
+            .map(|i| {
+                let s = i as Real * 10.0;
+                Pile { station: s, point: Point3::new(r * (s / r).sin(), r * (1.0 - (s / r).cos()), grade * s) }
+            })
+            .collect();
+        Alignment::new(piles).unwrap()
+    }
+}
+
 pub use cut::{cut_mesh, cut_mesh_within, cut_model, Polyline2};
 pub use multi::{cut_scan, SectionCutter, SlabBuckets};
 pub use region::{Aabb, Region};

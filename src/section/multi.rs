@@ -281,22 +281,13 @@ pub fn cut_scan(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::alignment::{Pile, Plane};
+    use crate::section::test_alignments::arc;
+    use crate::alignment::Plane;
     use crate::profile::{ArchParams, Profile};
-
-    fn arc(r: Real, length: Real) -> Alignment {
-        let piles = (0..=(length / 10.0) as usize)
-            .map(|i| {
-                let s = i as Real * 10.0;
-                Pile { station: s, point: Point3::new(r * (s / r).sin(), r * (1.0 - (s / r).cos()), 0.0) }
-            })
-            .collect();
-        Alignment::new(piles).unwrap()
-    }
 
     #[test]
     fn routing_equals_brute_force_plane_tests() {
-        let a = arc(200.0, 200.0);
+        let a = arc(200.0, 200.0, 0.0);
         let stations: Vec<Real> = (0..40).map(|k| 3.0 + k as Real * 4.9).collect();
         let opts = SliceOptions { plane: Plane::Normal, thickness: 0.3, extent: 20.0 };
         let mut pts = Vec::new();
@@ -335,7 +326,7 @@ mod tests {
     #[test]
     fn routing_a_curve_turning_more_than_90_degrees_equals_brute_force() {
         let (r, length) = (100.0, 340.0);
-        let a = arc(r, length);
+        let a = arc(r, length, 0.0);
         let stations: Vec<Real> = (0..17).map(|k| 2.5 + k as Real * 20.0).collect();
         let opts = SliceOptions { plane: Plane::Normal, thickness: 0.5, extent: 30.0 };
         let cutter = SectionCutter::new(&a, &stations, &opts).unwrap();

@@ -253,18 +253,9 @@ impl Region {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::section::test_alignments::arc;
     use crate::alignment::{Pile, Plane};
     use crate::section::SliceOptions;
-
-    fn arc(r: Real, length: Real) -> Alignment {
-        let piles = (0..=(length / 10.0) as usize)
-            .map(|i| {
-                let s = i as Real * 10.0;
-                Pile { station: s, point: Point3::new(r * (s / r).sin(), r * (1.0 - (s / r).cos()), 0.02 * s) }
-            })
-            .collect();
-        Alignment::new(piles).unwrap()
-    }
 
     struct Lcg(u64);
     impl Lcg {
@@ -276,7 +267,7 @@ mod tests {
 
     #[test]
     fn slab_box_holds_the_slab_and_touches_its_extreme_points() {
-        let a = arc(150.0, 200.0);
+        let a = arc(150.0, 200.0, 0.02);
         for plane in [Plane::Normal, Plane::Vertical] {
             let f = a.frame(77.0, plane).unwrap();
             let (half, extent) = (0.25, 12.0);
@@ -338,7 +329,7 @@ mod tests {
 
     #[test]
     fn station_range_region_holds_every_located_point_in_the_range() {
-        let a = arc(120.0, 300.0);
+        let a = arc(120.0, 300.0, 0.02);
         let r = Region::from_station_range(&a, 40.0, 230.0, 8.0).unwrap();
         let mut rng = Lcg(3);
         for _ in 0..20000 {
@@ -357,7 +348,7 @@ mod tests {
 
     #[test]
     fn transformed_region_holds_the_preimage_of_the_slabs() {
-        let a = arc(200.0, 200.0);
+        let a = arc(200.0, 200.0, 0.02);
         let cutter = SectionCutter::new(&a, &[30.0, 120.0], &SliceOptions { thickness: 0.5, extent: 15.0, ..SliceOptions::default() }).unwrap();
         let bim = Region::from_slabs(&cutter);
         let rot = nalgebra::Rotation3::from_euler_angles(0.1, -0.2, 2.3);
