@@ -20,8 +20,19 @@
 # m), LAS 1.4 point format 6, scale 1 mm; the sorted copy is filters.sort on X
 # (the alignment's direction), i.e. scan order along the tunnel.
 #
+# PDAL's `pipeline` streams by default whenever every stage can (PDAL 2.8
+# kernels/PipelineKernel.cpp: ExecMode::PreferStream), so the standard-mode
+# rows pass --nostream and the stream rows --stream.
+#
+# Floors, in the same run: `durable copy` writes deviation's output again
+# (dd conv=fdatasync: what the durable write alone costs, since the CLI syncs
+# its output before renaming it into place), and `ferry` is translate plus the
+# four new double dimensions the tunnelstation stage writes, filled by nobody
+# (filters.ferry "=>Station, ...": what PDAL itself spends on them).
+#
 # Ratios printed (issue 12 targets):
 #   straighten / deviation        CLI speed-up over filters.straighten (≥ 20)
+#   straighten / durable copy     the most that speed-up can be with a durable write
 #   stage adds to translate       (stage − translate) / translate, same mode (≤ 10 %)
 #   deviation 2 threads / 1       wall time with both cores over RAYON_NUM_THREADS=1 (≤ 0.6)
 #   LAZ in                        points/s of `deviation` reading LAZ (≥ 3 M/s)
@@ -113,15 +124,20 @@ for order in random sorted; do
     '"offset_x": "auto", "offset_y": "auto", "offset_z": "auto"'
   pipeline "station_$order" "$order.las" out.las \
     "{\"type\": \"filters.tunnelstation\", \"piles\": \"$piles\", \"profile\": \"$profile\"}"
+  pipeline "ferry_$order" "$order.las" out.las \
+    '{"type": "filters.ferry", "dimensions": "=>Station, =>Lateral, =>Vertical, =>Deviation"}'
   dev="$ts deviation --piles $piles --profile $profile --scan $order.las --out dev.las --quiet"
   cmds+=(-n "cat $order" "cat $order.las > /dev/null"
          -n "deviation $order" "$dev > /dev/null"
          -n "deviation 1-thread $order" "RAYON_NUM_THREADS=1 $dev > /dev/null"
-         -n "translate $order" "$pdal pipeline translate_$order.json"
+         -n "durable copy $order" "dd if=dev.las of=copy.las bs=4M conv=fdatasync status=none"
+         -n "translate $order" "$pdal pipeline translate_$order.json --nostream"
          -n "translate --stream $order" "$pdal pipeline translate_$order.json --stream"
-         -n "straighten $order" "$pdal pipeline straighten_$order.json"
-         -n "tunnelstation $order" "$pdal pipeline station_$order.json"
-         -n "tunnelstation --stream $order" "$pdal pipeline station_$order.json --stream")
+         -n "straighten $order" "$pdal pipeline straighten_$order.json --nostream"
+         -n "tunnelstation $order" "$pdal pipeline station_$order.json --nostream"
+         -n "tunnelstation --stream $order" "$pdal pipeline station_$order.json --stream"
+         -n "ferry $order" "$pdal pipeline ferry_$order.json --nostream"
+         -n "ferry --stream $order" "$pdal pipeline ferry_$order.json --stream")
 done
 pipeline transformation random.las out.las "{\"type\": \"filters.transformation\", \"matrix\": \"1 0 0 10 0 1 0 2 0 0 1 1 0 0 0 1\"}"
 pipeline register random.las out.las "{\"type\": \"filters.tunnelregister\", \"pairs\": \"$pairs\"}"
@@ -150,16 +166,18 @@ print(f"# benches/compare.sh, {datetime.datetime.now(datetime.timezone.utc):%Y-%
       f"{os.cpu_count()} cores ({cpu}), {n} points, median of hyperfine runs\n")
 print("| job | random order | sorted along the alignment |")
 print("|---|---|---|")
-for job in ["cat", "deviation", "deviation 1-thread", "translate", "translate --stream", "straighten",
-            "tunnelstation", "tunnelstation --stream"]:
+for job in ["cat", "deviation", "deviation 1-thread", "durable copy", "translate", "translate --stream",
+            "straighten", "tunnelstation", "tunnelstation --stream", "ferry", "ferry --stream"]:
     print(f"| {job} | {t[job + ' random']:.2f} s | {t[job + ' sorted']:.2f} s |")
 print("\n| ratio (target) | random | sorted |")
 print("|---|---|---|")
 def row(name, f):
     print(f"| {name} | {f('random')} | {f('sorted')} |")
 row("straighten / deviation (≥ 20×)", lambda o: f"{t['straighten ' + o] / t['deviation ' + o]:.1f}×")
+row("bound: straighten / durable copy of deviation's output", lambda o: f"{t['straighten ' + o] / t['durable copy ' + o]:.1f}×")
 for stage, base in [("straighten", "translate"), ("tunnelstation", "translate"),
-                    ("tunnelstation --stream", "translate --stream")]:
+                    ("tunnelstation --stream", "translate --stream"),
+                    ("ferry", "translate"), ("ferry --stream", "translate --stream")]:
     row(f"{stage} adds to {base} (≤ +10 %)",
         lambda o: f"{100 * (t[stage + ' ' + o] - t[base + ' ' + o]) / t[base + ' ' + o]:+.0f} %")
 row("deviation 2 threads / 1 thread (≤ 0.6)", lambda o: f"{t['deviation ' + o] / t['deviation 1-thread ' + o]:.2f}")
