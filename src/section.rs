@@ -37,9 +37,9 @@ pub mod region;
 pub mod stations;
 pub mod stats;
 
-/// Alignments the section modules' tests share.
+/// What the section modules' tests share: an alignment and a random source.
 #[cfg(test)]
-pub(crate) mod test_alignments {
+pub(crate) mod test_support {
     use crate::alignment::{Alignment, Pile};
     use crate::math::{Point3, Real};
 
@@ -54,6 +54,17 @@ pub(crate) mod test_alignments {
             })
             .collect();
         Alignment::new(piles).unwrap()
+    }
+
+    /// A 64-bit linear congruential generator (Knuth's MMIX constants):
+    /// reproducible uniform numbers in `[0, 1)` from a seed.
+    pub(crate) struct Lcg(pub(crate) u64);
+
+    impl Lcg {
+        pub(crate) fn next(&mut self) -> Real {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (self.0 >> 11) as Real / (1u64 << 53) as Real
+        }
     }
 }
 

@@ -281,7 +281,7 @@ pub fn cut_scan(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::section::test_alignments::arc;
+    use crate::section::test_support::{arc, Lcg};
     use crate::alignment::Plane;
     use crate::profile::{ArchParams, Profile};
 
@@ -291,15 +291,11 @@ mod tests {
         let stations: Vec<Real> = (0..40).map(|k| 3.0 + k as Real * 4.9).collect();
         let opts = SliceOptions { plane: Plane::Normal, thickness: 0.3, extent: 20.0 };
         let mut pts = Vec::new();
-        let mut seed = 12345u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as Real / (1u64 << 53) as Real
-        };
+        let mut rng = Lcg(12345);
         for _ in 0..20000 {
-            let s = rnd() * 200.0;
+            let s = rng.next() * 200.0;
             let f = a.frame(s, Plane::Normal).unwrap();
-            pts.push(f.to_world(rnd() * 30.0 - 15.0, rnd() * 12.0 - 2.0));
+            pts.push(f.to_world(rng.next() * 30.0 - 15.0, rng.next() * 12.0 - 2.0));
         }
         let t = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
         let secs = cut_scan(&a, &t, &stations, &opts, &pts).unwrap();
@@ -331,15 +327,11 @@ mod tests {
         let opts = SliceOptions { plane: Plane::Normal, thickness: 0.5, extent: 30.0 };
         let cutter = SectionCutter::new(&a, &stations, &opts).unwrap();
         assert!(cutter.runs.len() >= 5, "{} runs", cutter.runs.len());
-        let mut seed = 99u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as Real / (1u64 << 53) as Real
-        };
+        let mut rng = Lcg(99);
         let pts: Vec<Point3> = (0..40000)
             .map(|_| {
-                let f = a.frame(rnd() * length, Plane::Normal).unwrap();
-                f.to_world(rnd() * 20.0 - 10.0, rnd() * 10.0 - 2.0)
+                let f = a.frame(rng.next() * length, Plane::Normal).unwrap();
+                f.to_world(rng.next() * 20.0 - 10.0, rng.next() * 10.0 - 2.0)
             })
             .collect();
         let t = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));

@@ -253,17 +253,9 @@ impl Region {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::section::test_alignments::arc;
+    use crate::section::test_support::{arc, Lcg};
     use crate::alignment::{Pile, Plane};
     use crate::section::SliceOptions;
-
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> Real {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (self.0 >> 11) as Real / (1u64 << 53) as Real
-        }
-    }
 
     #[test]
     fn slab_box_holds_the_slab_and_touches_its_extreme_points() {
