@@ -1,7 +1,7 @@
 //! `tunnelscan compare | gauge | unroll`: monitoring over time — epoch
 //! displacements, the clearance gauge and the unrolled deviation map. Glue
 //! over [`tunnelscan::monitor`]; the scans are read by
-//! [`super::monitoring::read_sections`] only, the files written by
+//! [`super::monitoring::Reading`] only, the files written by
 //! [`super::monitoring`] (shared with `run`).
 
 use super::monitoring::{map_scale, write_comparison, write_gauge, write_map, COMPARISON_FILES, GAUGE_FILES, Reading};

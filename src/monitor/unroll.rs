@@ -106,12 +106,6 @@ impl UnrolledMap {
         self.columns
     }
 
-    /// The middle station of every column, in order: where a section whose
-    /// slab is one column thick fills that column.
-    pub fn column_stations(&self) -> Vec<Real> {
-        (0..self.columns).map(|i| self.from + (i as Real + 0.5) * self.cell_station).collect()
-    }
-
     /// Arc rows.
     pub fn rows(&self) -> usize {
         self.rows
