@@ -773,7 +773,8 @@ tunnelscan_status tunnelscan_cutter_route_f(const struct tunnelscan_cutter *cutt
 
 // Cuts the cutter's sections from the scan file at `path` (LAS, LAZ or
 // COPC) in one pass of the library's scan reader, as the CLI's `section`
-// does: of a COPC file only the octree nodes that meet the slabs are read. `out_slabs[k]` (the array holds `capacity` handles, at least the
+// does: of a COPC file only the octree nodes that meet the slabs are read.
+// `out_slabs[k]` (the array holds `capacity` handles, at least the
 // cutter's count) receives the slab of section `k`: the 0-based index of
 // each of its points among the file's records (ascending) and its section
 // coordinates, with its deviation when the cutter has a profile. Release

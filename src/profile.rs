@@ -997,7 +997,7 @@ fn arch_position(a: Real, h: Real, q: &Point2) -> Option<Real> {
     } else if u.abs() <= a {
         // Inside the rectangle (or below the floor under it): the wall when
         // no farther than the floor.
-        if v >= 0.0 && a - u.abs() <= v || u.abs() == a {
+        if (v >= 0.0 && a - u.abs() <= v) || u.abs() == a {
             Some(wall(v))
         } else {
             None

@@ -165,6 +165,12 @@ struct Window {
 }
 
 impl Window {
+    /// Where `d` goes in [`Window::sorted`]: before the values above it, at
+    /// the first equal one.
+    fn rank(&self, d: Real) -> usize {
+        self.sorted.partition_point(|x| x.total_cmp(&d).is_lt())
+    }
+
     /// The median deviation of the points `pts` (sorted by angle) with angles
     /// in `[phi − w, phi + w]`, if at least `min` of them; `phi` must not
     /// decrease from one call to the next. The same value as
@@ -172,13 +178,11 @@ impl Window {
     fn median(&mut self, pts: &[(Real, Point2, Real)], phi: Real, w: Real, min: usize) -> Option<Real> {
         while self.hi < pts.len() && pts[self.hi].0 <= phi + w {
             let d = pts[self.hi].2;
-            let at = self.sorted.partition_point(|x| x.total_cmp(&d).is_lt());
-            self.sorted.insert(at, d);
+            self.sorted.insert(self.rank(d), d);
             self.hi += 1;
         }
         while self.lo < self.hi && pts[self.lo].0 < phi - w {
-            let d = pts[self.lo].2;
-            let at = self.sorted.partition_point(|x| x.total_cmp(&d).is_lt());
+            let at = self.rank(pts[self.lo].2);
             self.sorted.remove(at);
             self.lo += 1;
         }
