@@ -24,16 +24,26 @@
 //! station's **minimum clearance** is the least clearance of the smoothed
 //! lining `d(φ) + m(φ) n̂(φ)` (`d(φ)` the design intrados point at angle `φ`,
 //! [`Radial::design_point`](crate::profile::Radial::design_point)) sampled
-//! every [`GaugeOptions::step_deg`] (default 0.01°) over the angles that
-//! were scanned; the **intruding points** are the points whose smoothed
+//! at the multiples of [`GaugeOptions::step_deg`] (default 0.01°) within the
+//! angles that were scanned (the same angles at every station and epoch);
+//! the **intruding points** are the points whose smoothed
 //! position `f + m n̂` is inside the gauge, reported with their measured
 //! `(u, v)` and that clearance. A window holding fewer than
 //! [`GaugeOptions::min_points`] points gives nothing. The windows do not wrap
 //! past ±180° (the floor, never checked).
+//!
+//! # Cost
+//! `d(φ)`, `n̂(φ)` and the clearance of `d(φ)` depend on the profile only, so
+//! they are computed once per distinct profile on its stations' angles
+//! (a lattice), not once per station. A sample is evaluated only when it
+//! can lower the station's minimum: the clearance is a signed distance, so
+//! 1-Lipschitz, and `d + m n̂` is `|m|` from `d`, hence clearance ≥
+//! clearance(`d`) − `|m|`.
 
 use super::samples::StationSamples;
-use crate::math::{Point2, Real};
-use crate::profile::{is_simple_polygon, Contour, Developed, ProfileTable};
+use crate::math::{Point2, Real, Vector2};
+use crate::profile::{is_simple_polygon, Contour, Developed, Profile, ProfileTable};
+use std::ops::RangeInclusive;
 use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -221,6 +231,36 @@ pub struct GaugeCheck {
     pub intrusions: Vec<Intrusion>,
 }
 
+/// The design lining at the angles `k · step` of one profile (module doc,
+/// "Cost"): for each, the design intrados point `d(φ)`, the outward normal
+/// `n̂(φ)` at its foot, and the clearance of `d(φ)`; `None` where the ray
+/// misses the intrados.
+struct Lattice {
+    /// The `k` of `rows[0]`.
+    first: i64,
+    rows: Vec<Option<(Point2, Vector2, Real)>>,
+}
+
+impl Lattice {
+    fn new(profile: &Profile, gauge: &Gauge, step: Real, ks: RangeInclusive<i64>) -> Lattice {
+        let (radial, intrados) = (profile.radial(), profile.intrados());
+        let first = *ks.start();
+        let rows = ks
+            .map(|k| radial.design_point(k as Real * step).map(|d| (d, intrados.foot(&d).normal, gauge.clearance(&d))))
+            .collect();
+        Lattice { first, rows }
+    }
+
+    fn at(&self, k: i64) -> Option<(Point2, Vector2, Real)> {
+        usize::try_from(k - self.first).ok().and_then(|i| self.rows.get(i).copied().flatten())
+    }
+}
+
+/// The multiples `k · step` within `[first, last]` degrees.
+fn lattice_range(first: Real, last: Real, step: Real) -> RangeInclusive<i64> {
+    (first / step).ceil() as i64..=(last / step).floor() as i64
+}
+
 /// Checks `gauge` at every station of `samples` (module doc).
 ///
 /// # Errors
@@ -233,15 +273,17 @@ pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamp
     if !(opts.step_deg.is_finite() && opts.step_deg >= 1e-4 && opts.step_deg <= 10.0) {
         return Err(Error::invalid("gauge step", opts.step_deg, "must be within [0.0001, 10] degrees"));
     }
-    // Stations are independent: one per thread.
-    samples
+    let (w, min, step) = (opts.window_deg, opts.min_points, opts.step_deg);
+    // Each station's profile and its (angle, measured point, deviation) of
+    // the wall and arch points, by angle. Stations are independent: one per
+    // thread.
+    let stations: Vec<(Profile, Vec<(Real, Point2, Real)>)> = samples
         .stations()
         .par_iter()
         .enumerate()
         .map(|(k, &station)| {
             let profile = profiles.at(station);
-            let (developed, radial, intrados) = (Developed::new(&profile)?, profile.radial(), profile.intrados());
-            // (angle, measured point, deviation) of the wall and arch points, by angle.
+            let (developed, radial) = (Developed::new(&profile)?, profile.radial());
             let mut pts: Vec<(Real, Point2, Real)> = samples
                 .points(k)
                 .iter()
@@ -249,35 +291,63 @@ pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamp
                 .map(|p| (radial.angle_deg(&p.uv), p.uv, p.deviation))
                 .collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let (w, min) = (opts.window_deg, opts.min_points);
-            // The smoothed lining on the fine grid of angles.
-            let (mut min_clearance, mut at_deg) = (None::<Real>, None);
+            Ok((profile, pts))
+        })
+        .collect::<Result<_>>()?;
+    // One lattice per distinct profile, over the angles of all its stations.
+    let mut distinct: Vec<(&Profile, i64, i64)> = Vec::new();
+    let mut lattice_of = Vec::with_capacity(stations.len());
+    for (profile, pts) in &stations {
+        let i = distinct.iter().position(|d| d.0 == profile).unwrap_or_else(|| {
+            distinct.push((profile, i64::MAX, i64::MIN));
+            distinct.len() - 1
+        });
+        if let (Some(first), Some(last)) = (pts.first(), pts.last()) {
+            let ks = lattice_range(first.0, last.0, step);
+            distinct[i].1 = distinct[i].1.min(*ks.start());
+            distinct[i].2 = distinct[i].2.max(*ks.end());
+        }
+        lattice_of.push(i);
+    }
+    let lattices: Vec<Lattice> = distinct.par_iter().map(|&(p, k0, k1)| Lattice::new(p, gauge, step, k0..=k1)).collect();
+    stations
+        .par_iter()
+        .zip(samples.stations())
+        .zip(lattice_of)
+        .map(|(((profile, pts), &station), l)| {
+            let lattice = &lattices[l];
+            // The smoothed lining on the lattice of angles.
+            let mut best: Option<(Real, Real)> = None;
             if let (Some(first), Some(last)) = (pts.first(), pts.last()) {
                 let mut window = Window::default();
-                let n = ((last.0 - first.0) / opts.step_deg).floor() as usize;
-                for g in 0..=n {
-                    let phi = first.0 + g as Real * opts.step_deg;
-                    let Some(m) = window.median(&pts, phi, w, min) else { continue };
-                    let Some(d) = radial.design_point(phi) else { continue };
-                    let c = gauge.clearance(&(d + intrados.foot(&d).normal * m));
-                    if min_clearance.map_or(true, |x| c < x) {
-                        min_clearance = Some(c);
-                        at_deg = Some(phi);
+                for k in lattice_range(first.0, last.0, step) {
+                    let phi = k as Real * step;
+                    let Some(m) = window.median(pts, phi, w, min) else { continue };
+                    let Some((d, normal, design)) = lattice.at(k) else { continue };
+                    // The bound of the module doc, with a nanometre to spare
+                    // for rounding: this sample cannot be the least.
+                    if best.is_some_and(|(c, _)| design - m.abs() > c + 1e-9) {
+                        continue;
+                    }
+                    let c = gauge.clearance(&(d + normal * m));
+                    if best.map_or(true, |(x, _)| c < x) {
+                        best = Some((c, phi));
                     }
                 }
             }
             // The points whose smoothed position is inside the gauge.
+            let intrados = profile.intrados();
             let mut window = Window::default();
             let mut intrusions = Vec::new();
-            for &(phi, uv, _) in &pts {
-                let Some(m) = window.median(&pts, phi, w, min) else { continue };
+            for &(phi, uv, _) in pts {
+                let Some(m) = window.median(pts, phi, w, min) else { continue };
                 let foot = intrados.foot(&uv);
                 let c = gauge.clearance(&(foot.point + foot.normal * m));
                 if c < 0.0 {
                     intrusions.push(Intrusion { u: uv.x, v: uv.y, clearance: c });
                 }
             }
-            Ok(GaugeCheck { station, points: pts.len(), min_clearance, at_deg, intrusions })
+            Ok(GaugeCheck { station, points: pts.len(), min_clearance: best.map(|b| b.0), at_deg: best.map(|b| b.1), intrusions })
         })
         .collect()
 }
@@ -314,6 +384,29 @@ mod tests {
     }
 
     #[test]
+    fn each_station_is_checked_against_its_own_profile() {
+        // Two stations, two templates (one lattice each): each station's
+        // result is that of a table holding only its profile.
+        let wide = ArchParams { arch_radius: 4.6, road_width: 8.6, ..ArchParams::PAPER };
+        let keyed = ProfileTable::keyed(vec![(0.0, Profile::Arch(ArchParams::PAPER)), (10.0, Profile::Arch(wide))]).unwrap();
+        let mut acc = StationSamples::new(vec![0.0, 20.0], 0.5, 0.5).unwrap();
+        for (station, a) in [(0.0, 4.0), (20.0, 4.3)] {
+            for k in 0..1800 {
+                let t = (-89.95 + k as Real * 0.1).to_radians();
+                let d = 0.002 * (7.0 * t).sin();
+                acc.push(&Sample { station, u: (a + d) * t.sin(), v: 1.56 + (a + d) * t.cos(), deviation: d });
+            }
+        }
+        let g = Gauge::rectangle(6.4, 4.9, 1.2, 0.0).unwrap();
+        let both = check_gauge(&g, &keyed, &acc, &GaugeOptions::default()).unwrap();
+        for (k, profile) in [Profile::Arch(ArchParams::PAPER), Profile::Arch(wide)].into_iter().enumerate() {
+            let alone = check_gauge(&g, &ProfileTable::constant(profile), &acc, &GaugeOptions::default()).unwrap();
+            assert_eq!(both[k], alone[k]);
+        }
+        assert!(both[1].min_clearance.unwrap() > both[0].min_clearance.unwrap() + 0.2);
+    }
+
+    #[test]
     fn gauge_validation_names_the_problem() {
         assert!(Gauge::rectangle(6.0, 4.0, 3.0, 0.0).unwrap_err().to_string().contains("chamfer"));
         assert!(Gauge::rectangle(-1.0, 4.0, 0.0, 0.0).unwrap_err().to_string().contains("width"));
@@ -340,8 +433,9 @@ mod tests {
         }
         let g = Gauge::rectangle(6.4, 4.9, 1.2, 0.0).unwrap();
         let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
-        // A window of ±0.52° holds 11 samples, its edges between sample angles.
-        let opts = GaugeOptions { window_deg: 0.52, ..GaugeOptions::default() };
+        // A window of ±0.515° holds 11 samples, its edges (odd thousandths)
+        // never on a sample angle (x.x5°) nor on a lattice one (0.01°).
+        let opts = GaugeOptions { window_deg: 0.515, ..GaugeOptions::default() };
         let c = &check_gauge(&g, &table, &acc, &opts).unwrap()[0];
         assert_eq!(c.points, 1800);
         // Closed form: the chamfer edge from (3.2, 3.7) to (2, 4.9) is the line
@@ -349,7 +443,7 @@ mod tests {
         // 3.7 and angle φ is (u + v − 6.9)/√2 from it, least at the dent's
         // edges (u + v is largest at 45°). The running median is −0.3 m
         // where the window holds more dented than design points: on the
-        // smoothed curve from 40.04° (window 39.52°–40.56°: 6 of 11 dented)
+        // smoothed curve from 40.04° (window 39.525°–40.555°: 6 of 11 dented)
         // to 49.96°; at the points, from 40.05° to 49.95°.
         let r: Real = 3.7;
         let at = |phi: Real| (r * phi.to_radians().sin() + 1.56 + r * phi.to_radians().cos() - 6.9) / 2f64.sqrt();
