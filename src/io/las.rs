@@ -170,11 +170,21 @@ impl LasReader {
     }
 }
 
-/// The 32-bit integer of coordinate `v` under `t`, or `None` when it is not
-/// finite or out of range.
+/// The 32-bit integer of coordinate `v` under `t` (`((v − offset) / scale)`
+/// rounded half away from zero, as the `las` crate's `Transform::inverse`),
+/// or `None` when it is not finite or out of range.
 pub(crate) fn quantize(v: Real, t: &las::Transform) -> Option<i32> {
-    let n = ((v - t.offset) / t.scale).round();
-    (n.is_finite() && n.abs() < Real::from(i32::MAX)).then_some(n as i32)
+    let x = (v - t.offset) / t.scale;
+    // `f64::round` is a libm call on baseline x86-64 (no SSE4.1), once per
+    // coordinate of a transformed scan: truncate and correct instead, exact
+    // below 2³¹ (the cast truncates, the remainder is exact).
+    if !(x.abs() < Real::from(i32::MAX)) {
+        return None;
+    }
+    let t = x as i64;
+    let r = x - t as Real;
+    let n = t + i64::from(r >= 0.5) - i64::from(r <= -0.5);
+    (n.abs() < i64::from(i32::MAX)).then_some(n as i32)
 }
 
 /// One described extra-bytes field of a point record.
@@ -802,6 +812,34 @@ pub fn header_bounds(header: &las::Header) -> Option<(Point3, Point3)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The old definition, by libm's `round`.
+    fn quantize_by_round(v: Real, t: &las::Transform) -> Option<i32> {
+        let n = ((v - t.offset) / t.scale).round();
+        (n.is_finite() && n.abs() < Real::from(i32::MAX)).then_some(n as i32)
+    }
+
+    proptest::proptest! {
+        /// Truncate-and-correct is `f64::round` everywhere: halves (both
+        /// signs), the largest values below a half, the edges of the i32
+        /// range, non-finite input.
+        #[test]
+        fn quantize_rounds_as_f64_round(n in -2_200_000_000i64..2_200_000_000, frac in 0usize..7, scale in 0usize..3) {
+            let t = las::Transform { scale: [1.0, 0.001, 0.25][scale], offset: 0.0 };
+            let half_below = 0.5 - Real::EPSILON / 4.0;
+            let f = [0.0, 0.5, -0.5, half_below, -half_below, 0.25, 0.999_999_9][frac];
+            let v = (n as Real + f) * t.scale;
+            proptest::prop_assert_eq!(quantize(v, &t), quantize_by_round(v, &t));
+        }
+    }
+
+    #[test]
+    fn quantize_at_the_edges() {
+        let t = las::Transform { scale: 1.0, offset: 0.0 };
+        for v in [0.49999999999999994, -0.49999999999999994, 2147483646.5, -2147483646.5, 2147483646.4, 2147483647.0, Real::NAN, Real::INFINITY, -0.0] {
+            assert_eq!(quantize(v, &t), quantize_by_round(v, &t), "{v}");
+        }
+    }
 
     #[test]
     fn policy_refines_coarse_scales_and_centres_offsets() {
