@@ -90,8 +90,10 @@ impl Canvas {
             return;
         }
         let mut d = String::with_capacity(pts.len() * 24);
+        // The square's sides, formatted once.
+        let square = format!("h{size_px}v{size_px}h-{size_px}z");
         for p in pts {
-            let _ = write!(d, "M{:.1},{:.1}h{size_px}v{size_px}h-{size_px}z", self.x(p.x) - size_px / 2.0, self.y(p.y) - size_px / 2.0);
+            let _ = write!(d, "M{:.1},{:.1}{square}", self.x(p.x) - size_px / 2.0, self.y(p.y) - size_px / 2.0);
         }
         let _ = writeln!(self.body, r#"<path d="{d}" fill="{fill}" stroke="none"/>"#);
     }
