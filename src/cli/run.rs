@@ -253,11 +253,13 @@ fn outputs() -> Vec<String> {
 }
 
 /// A directory beside the output directory where a run writes everything;
-/// [`Staging::commit`] moves its files into the output directory at the end,
-/// and a run that fails drops it (removing only what it wrote there), so the
-/// output directory is left as it was found.
+/// [`Staging::commit`] syncs its files together ([`io::SyncBatch`]) and moves
+/// them into the output directory at the end, and a run that fails drops it
+/// (removing only what it wrote there), so the output directory is left as
+/// it was found.
 struct Staging {
     dir: PathBuf,
+    batch: Option<io::SyncBatch>,
     committed: bool,
 }
 
@@ -274,11 +276,13 @@ impl Staging {
         let name = out.file_name().map_or("out".into(), |n| n.to_string_lossy().into_owned());
         let dir = base.join(format!(".{name}.tunnelscan-{}", std::process::id()));
         std::fs::create_dir(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        Ok(Staging { dir, committed: false })
+        let batch = io::SyncBatch::open(&dir)?;
+        Ok(Staging { dir, batch: Some(batch), committed: false })
     }
 
-    /// Moves every staged file into `out` (created if missing), replacing
-    /// files of the same name, then removes the staging directory.
+    /// Syncs every staged file, then moves them into `out` (created if
+    /// missing), replacing files of the same name, and removes the staging
+    /// directory.
     fn commit(mut self, out: &Path) -> anyhow::Result<()> {
         fn move_into(from: &Path, to: &Path) -> anyhow::Result<()> {
             std::fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
@@ -293,6 +297,9 @@ impl Staging {
                 }
             }
             Ok(())
+        }
+        if let Some(batch) = self.batch.take() {
+            batch.finish()?;
         }
         move_into(&self.dir, out)?;
         std::fs::remove_dir(&self.dir).with_context(|| format!("removing {}", self.dir.display()))?;

@@ -3,7 +3,8 @@
 //!
 //! Every writer goes through [`write_atomic`]: output is written to a temporary
 //! file beside the target and renamed into place only when complete, so a
-//! failed run never leaves a half-written file.
+//! failed run never leaves a half-written file. A workflow staging many
+//! outputs syncs them together ([`SyncBatch`]).
 
 pub mod alignment;
 pub mod copc;
@@ -21,6 +22,9 @@ pub mod png;
 pub mod points;
 pub mod profile;
 pub mod step;
+pub mod sync_batch;
+
+pub use sync_batch::SyncBatch;
 
 use crate::{Error, Result};
 use std::io::{BufWriter, Write};
@@ -29,6 +33,7 @@ use std::path::{Path, PathBuf};
 /// Writes `path` atomically: `write` fills a buffered temporary file in the same
 /// directory, which is flushed, synced and renamed over `path` only if `write`
 /// succeeds. On any error the temporary file is removed and `path` is untouched.
+/// Under an open [`SyncBatch`] the sync is left to the batch.
 /// An existing `path` that is not a regular file (a FIFO, a device) is
 /// refused, never replaced ([`output`]).
 pub fn write_atomic<F>(path: &Path, write: F) -> Result<()>
@@ -43,7 +48,9 @@ where
         write(&mut w)?;
         w.flush().map_err(|e| Error::io(&tmp, e))?;
         let file = w.into_inner().map_err(|e| Error::io(&tmp, e.into_error()))?;
-        file.sync_all().map_err(|e| Error::io(&tmp, e))?;
+        if !sync_batch::defer(path) {
+            file.sync_all().map_err(|e| Error::io(&tmp, e))?;
+        }
         std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
     })();
     if result.is_err() {
