@@ -730,8 +730,9 @@ impl LasWriter {
         Ok(())
     }
 
-    /// Closes the file, syncs it and renames it over the target; returns the
-    /// number of points written.
+    /// Closes the file, syncs it (or leaves that to an open
+    /// [`SyncBatch`](super::SyncBatch)) and renames it over the target;
+    /// returns the number of points written.
     ///
     /// # Errors
     /// [`Error::Las`]/[`Error::Io`]; the temporary file is removed on error.
@@ -750,7 +751,8 @@ impl LasWriter {
         let result = (|| {
             let target = self.take_target();
             let mut target = target.ok_or_else(|| Error::invalid("LAS writer", self.path.display(), "lost its file"))?;
-            target.sync().map_err(|e| Error::io(&self.path, e))?;
+            // Under a batch only flushed: the batch syncs it (`SyncBatch`).
+            if super::sync_batch::defer(&self.path) { target.flush() } else { target.sync() }.map_err(|e| Error::io(&self.path, e))?;
             drop(target);
             std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
         })();

@@ -405,7 +405,9 @@ impl RawLasWriter {
         Ok(())
     }
 
-    /// Flushes, syncs and renames into place; returns the points written.
+    /// Flushes, syncs (or leaves that to an open
+    /// [`SyncBatch`](super::SyncBatch)) and renames into place; returns the
+    /// points written.
     ///
     /// # Errors
     /// [`Error::Io`]; [`Error::InvalidParameter`] if the count differs from
@@ -421,7 +423,9 @@ impl RawLasWriter {
                 file.seek(std::io::SeekFrom::Start(BOUNDS_OFFSET)).map_err(|e| Error::io(&self.path, e))?;
                 file.write_all(&bounds_bytes(r)).map_err(|e| Error::io(&self.path, e))?;
             }
-            file.sync_all().map_err(|e| Error::io(&self.path, e))?;
+            if !super::sync_batch::defer(&self.path) {
+                file.sync_all().map_err(|e| Error::io(&self.path, e))?;
+            }
             std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
         })();
         if result.is_err() {

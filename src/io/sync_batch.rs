@@ -1,7 +1,10 @@
 //! Outputs made durable together: a [`SyncBatch`] open over a directory takes
-//! the per-file sync out of [`write_atomic`](super::write_atomic) for the
-//! files written under it and syncs them all at once, concurrently, in
-//! [`SyncBatch::finish`].
+//! the per-file sync out of [`write_atomic`](super::write_atomic) and of the
+//! point-cloud writers ([`RawLasWriter`](super::points::RawLasWriter),
+//! [`LasWriter`](super::las::LasWriter)) for the files written under it and
+//! syncs them all at once, concurrently, in [`SyncBatch::finish`]. (The raw
+//! writer starts the disk writing as it goes, so little of a scan-sized
+//! output is left to sync by then.)
 //!
 //! A workflow that writes a hundred small files (27 sections × SVG, CSV and
 //! DXF, the report, the tables) otherwise waits for the disk a hundred times
@@ -51,7 +54,7 @@ impl SyncBatch {
     }
 
     /// Syncs every file written under the directory since [`SyncBatch::open`]
-    /// (by [`write_atomic`](super::write_atomic)), from up to 16 threads at
+    /// (module doc), from up to 16 threads at
     /// once, and closes the batch; returns how many files it synced.
     ///
     /// # Errors
@@ -89,8 +92,8 @@ impl Drop for SyncBatch {
     }
 }
 
-/// Called by [`write_atomic`](super::write_atomic) once `path` is complete:
-/// `true` if a batch takes over its sync (the caller then skips it).
+/// Called by the writers (module doc) once `path` is complete: `true` if a
+/// batch takes over its sync (the caller then skips it).
 pub(super) fn defer(path: &Path) -> bool {
     let mut open = OPEN.lock().unwrap_or_else(|e| e.into_inner());
     match open.iter_mut().find(|(d, _)| path.starts_with(d)) {
@@ -131,6 +134,23 @@ mod tests {
         write(&staged.join("d.csv"));
         assert_eq!(SyncBatch::open(&staged).unwrap().finish().unwrap(), 0);
         assert_eq!(std::fs::read(staged.join("sections").join("b.svg")).unwrap(), b"x");
+    }
+
+    #[test]
+    fn the_point_writers_leave_their_sync_to_the_batch() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("staged");
+        std::fs::create_dir(&dir).unwrap();
+        let header = las::Builder::from((1, 4)).into_header().unwrap();
+        let batch = SyncBatch::open(&dir).unwrap();
+        let raw = super::super::points::RawLasWriter::create(&dir.join("raw.las"), &header, &[("Station", "m")], None).unwrap().unwrap();
+        assert_eq!(raw.finish().unwrap(), 0);
+        let general = super::super::las::LasWriter::create(&dir.join("general.las"), &header, &Default::default()).unwrap();
+        assert_eq!(general.finish().unwrap(), 0);
+        assert_eq!(batch.finish().unwrap(), 2);
+        for name in ["raw.las", "general.las"] {
+            assert_eq!(las::Reader::from_path(dir.join(name)).unwrap().header().number_of_points(), 0);
+        }
     }
 
     #[test]
