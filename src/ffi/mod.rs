@@ -5,7 +5,7 @@
 //! - Every export is `tunnelscan_<object>_<verb>`; the object comes first,
 //!   outputs last. A `const` handle pointer means the call does not mutate it.
 //! - Handles are opaque. `*_new` / `*_from_*` create them and the matching
-//!   `*_free` releases them; `*_free(NULL)` does nothing. The [`Castable`]
+//!   `*_free` releases them; `*_free(NULL)` does nothing. The `Castable`
 //!   trait ties each handle to its Rust type and fixes that C owns it as a
 //!   `Box`.
 //! - Every fallible call returns a [`tunnelscan_status`]; out-parameters are

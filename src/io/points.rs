@@ -37,7 +37,7 @@ use std::io::{BufReader, Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
 /// [`RawLasWriter`] starts writing its data to disk every this many bytes
-/// ([`start_writeback`]), so the disk works while points are computed and
+/// (`start_writeback`), so the disk works while points are computed and
 /// the final sync of a multi-gigabyte output is short.
 pub const SYNC_EVERY: u64 = 128 << 20;
 
