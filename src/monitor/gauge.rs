@@ -274,10 +274,11 @@ pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamp
         return Err(Error::invalid("gauge step", opts.step_deg, "must be within [0.0001, 10] degrees"));
     }
     let (w, min, step) = (opts.window_deg, opts.min_points, opts.step_deg);
-    // Each station's profile and its (angle, measured point, deviation) of
-    // the wall and arch points, by angle. Stations are independent: one per
-    // thread.
-    let stations: Vec<(Profile, Vec<(Real, Point2, Real)>)> = samples
+    // Each station's profile, its (angle, measured point, deviation) of the
+    // wall and arch points, by angle, and the lattice angles `k` they span
+    // (none without points). Stations are independent: one per thread.
+    type Station = (Profile, Vec<(Real, Point2, Real)>, Option<RangeInclusive<i64>>);
+    let stations: Vec<Station> = samples
         .stations()
         .par_iter()
         .enumerate()
@@ -291,19 +292,19 @@ pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamp
                 .map(|p| (radial.angle_deg(&p.uv), p.uv, p.deviation))
                 .collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            Ok((profile, pts))
+            let ks = pts.first().zip(pts.last()).map(|(first, last)| lattice_range(first.0, last.0, step));
+            Ok((profile, pts, ks))
         })
         .collect::<Result<_>>()?;
     // One lattice per distinct profile, over the angles of all its stations.
     let mut distinct: Vec<(&Profile, i64, i64)> = Vec::new();
     let mut lattice_of = Vec::with_capacity(stations.len());
-    for (profile, pts) in &stations {
+    for (profile, _, ks) in &stations {
         let i = distinct.iter().position(|d| d.0 == profile).unwrap_or_else(|| {
             distinct.push((profile, i64::MAX, i64::MIN));
             distinct.len() - 1
         });
-        if let (Some(first), Some(last)) = (pts.first(), pts.last()) {
-            let ks = lattice_range(first.0, last.0, step);
+        if let Some(ks) = ks {
             distinct[i].1 = distinct[i].1.min(*ks.start());
             distinct[i].2 = distinct[i].2.max(*ks.end());
         }
@@ -314,13 +315,13 @@ pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamp
         .par_iter()
         .zip(samples.stations())
         .zip(lattice_of)
-        .map(|(((profile, pts), &station), l)| {
+        .map(|(((profile, pts, ks), &station), l)| {
             let lattice = &lattices[l];
             // The smoothed lining on the lattice of angles.
             let mut best: Option<(Real, Real)> = None;
-            if let (Some(first), Some(last)) = (pts.first(), pts.last()) {
+            if let Some(ks) = ks {
                 let mut window = Window::default();
-                for k in lattice_range(first.0, last.0, step) {
+                for k in ks.clone() {
                     let phi = k as Real * step;
                     let Some(m) = window.median(pts, phi, w, min) else { continue };
                     let Some((d, normal, design)) = lattice.at(k) else { continue };
