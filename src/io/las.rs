@@ -181,9 +181,9 @@ pub(crate) fn quantize(v: Real, t: &las::Transform) -> Option<i32> {
     if !(x.abs() < Real::from(i32::MAX)) {
         return None;
     }
-    let t = x as i64;
-    let r = x - t as Real;
-    let n = t + i64::from(r >= 0.5) - i64::from(r <= -0.5);
+    let whole = x as i64;
+    let r = x - whole as Real;
+    let n = whole + i64::from(r >= 0.5) - i64::from(r <= -0.5);
     (n.abs() < i64::from(i32::MAX)).then_some(n as i32)
 }
 
