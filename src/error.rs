@@ -97,3 +97,18 @@ impl Error {
         Error::Io { path: path.into(), cause: source }
     }
 }
+
+/// A vector of `n` copies of `value`, allocated fallibly: when the memory is
+/// not there, an error naming `what` and the size instead of an abort. For
+/// the large buffers whose size comes from input (after its bound is checked).
+///
+/// # Errors
+/// [`Error::InvalidParameter`] naming `what`, the count and the bytes.
+pub(crate) fn filled_vec<T: Clone>(n: usize, value: T, what: &str) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|e| {
+        Error::invalid(what, n, format!("cannot allocate {} bytes ({e})", n.saturating_mul(std::mem::size_of::<T>())))
+    })?;
+    v.resize(n, value);
+    Ok(v)
+}

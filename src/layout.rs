@@ -766,6 +766,10 @@ impl Layout {
     }
 }
 
+/// The most vertices of a [`polyline`]: 10⁷ (some 300 MB of WKT text) is a
+/// millimetre's tolerance on thousands of kilometres of curves.
+pub const MAX_POLYLINE_VERTICES: usize = 10_000_000;
+
 /// Vertices `(station, point)` of a polyline through `alignment` that stays
 /// within `tolerance` metres of it (e.g. for a WKT export): at every pile (knot)
 /// and, between two, `n ≥ √(h Δθ / 8 tol)` equal steps, since a chord of length
@@ -773,20 +777,29 @@ impl Layout {
 /// the piece's turning, bounded through its midpoint tangent).
 ///
 /// # Errors
-/// A tolerance that is not positive and finite.
+/// A tolerance that is not positive and finite, or so fine that the polyline
+/// would have more than [`MAX_POLYLINE_VERTICES`] vertices.
 pub fn polyline(alignment: &Alignment, tolerance: Real) -> Result<Vec<(Real, Point3)>> {
     if !(tolerance.is_finite() && tolerance > 0.0) {
         return Err(Error::invalid("polyline tolerance", tolerance, "must be positive"));
     }
     let piles = alignment.piles();
     let angle = |a: Vector3, b: Vector3| a.angle(&b);
-    let mut out = Vec::new();
+    let mut steps = Vec::with_capacity(piles.len());
     for w in piles.windows(2) {
         let (s0, s1) = (w[0].station, w[1].station);
         let h = s1 - s0;
         let (t0, tm, t1) = (alignment.derivative(s0)?, alignment.derivative(0.5 * (s0 + s1))?, alignment.derivative(s1)?);
         let turn = angle(t0, tm) + angle(tm, t1);
-        let n = (h * turn / (8.0 * tolerance)).sqrt().ceil().max(1.0) as usize;
+        steps.push((s0, h, (h * turn / (8.0 * tolerance)).sqrt().ceil().max(1.0)));
+    }
+    let total: Real = steps.iter().map(|s| s.2).sum::<Real>() + 1.0;
+    if !(total <= MAX_POLYLINE_VERTICES as Real) {
+        return Err(Error::invalid("polyline tolerance", tolerance, format!("gives {total:.3e} vertices, more than the limit of {MAX_POLYLINE_VERTICES}")));
+    }
+    let mut out = Vec::with_capacity(total as usize);
+    for (s0, h, n) in steps {
+        let n = n as usize;
         for k in 0..n {
             let s = s0 + h * k as Real / n as Real;
             out.push((s, alignment.position(s)?));

@@ -274,7 +274,7 @@ impl Project {
     /// [`Error::Io`] if the file cannot be read; [`Error::Parse`] naming the
     /// file (and line) for TOML syntax, an unknown or missing key, a value out
     /// of range (named `sections.every` etc.), or an input file that does not
-    /// exist (named by its key).
+    /// exist or is a directory (named by its key, [`crate::io::check_input`]).
     ///
     /// # Examples
     /// ```
@@ -298,11 +298,8 @@ impl Project {
         let dir = path.parent().unwrap_or(Path::new(""));
         let input = |key: &str, rel: &Path| -> Result<PathBuf> {
             let p = dir.join(rel);
-            if p.is_file() {
-                Ok(p)
-            } else {
-                Err(bad(key, format!("file {} does not exist", p.display())))
-            }
+            crate::io::check_input(&p).map_err(|e| bad(key, e.to_string()))?;
+            Ok(p)
         };
         let positive = |key: &str, v: Real| -> Result<Real> {
             if v.is_finite() && v > 0.0 {

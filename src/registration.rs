@@ -70,7 +70,7 @@ mod robust;
 mod surface;
 
 pub use icp::{refine_icp, refine_icp_on, DirectionKind, IcpOptions, IcpReport, UnobservableDirection};
-pub use robust::{register_robust, RobustOptions};
+pub use robust::{register_robust, RobustOptions, MAX_CONSENSUS_RESIDUALS};
 pub use surface::{MeshSurface, SurfacePoint};
 
 use crate::math::{Iso3, Matrix3, Matrix4, Point3, Real, Vector3};

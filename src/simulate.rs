@@ -140,6 +140,15 @@ impl Default for ScanOptions {
 /// The most rays one setup may cast (a 0.06° grid), a bound on memory
 /// checked before anything is allocated.
 pub const MAX_RAYS_PER_SETUP: usize = 10_000_000;
+/// The most rays one simulation may cast over all its setups
+/// (`rays per setup × setups`), a bound on time checked before any is cast:
+/// 10⁹ is the paper's 515 m tunnel scanned every 10 m on a 0.06° grid, and
+/// some tens of minutes.
+pub const MAX_RAYS: usize = 1_000_000_000;
+/// The most points of the simulated lining (`rings × points per ring`, 24
+/// bytes each, held with their ray-cast triangles): 2·10⁷ is some 160 km of
+/// tunnel at the default ring spacing and edge length.
+pub const MAX_LINING_POINTS: usize = 20_000_000;
 
 impl ScanOptions {
     /// Checks every value, naming the first bad one.
@@ -465,6 +474,17 @@ impl Simulator {
         if setups.len() > usize::from(u16::MAX) {
             return Err(Error::invalid("setup_every", o.setup_every, "gives more than 65535 setups"));
         }
+        let rays = (o.columns() as u128).saturating_mul(o.rows() as u128).saturating_mul(setups.len() as u128);
+        if rays > MAX_RAYS as u128 {
+            return Err(Error::invalid(
+                "setup_every × step_h_deg × step_v_deg",
+                format!("{} × {} × {}", o.setup_every, o.step_h_deg, o.step_v_deg),
+                format!("{} setups × {} rays per setup = {rays} rays, more than the limit of {MAX_RAYS}", setups.len(), o.columns() * o.rows()),
+            ));
+        }
+        for setup in &setups {
+            check_setup_inside(alignment, profiles, setup, o.setup_height)?;
+        }
         let origin = positions[0];
         let bvh = lining_bvh(&rings, &origin);
         let features = match &options.features {
@@ -675,19 +695,27 @@ fn lining_bvh(rings: &[Ring], origin: &Point3) -> Bvh {
 /// The as-built lining rings (module doc, step 2).
 fn build_rings(alignment: &Alignment, profiles: &ProfileTable, o: &ScanOptions, deformations: &[Deformation]) -> Result<Vec<Ring>> {
     let units = unit_stations(alignment.start(), alignment.end(), o.unit_length)?;
-    let mut stations = Vec::new();
-    for w in units.windows(2) {
-        let parts = ((w[1] - w[0]) / o.ring_spacing).ceil().max(1.0) as usize;
-        stations.extend((0..parts).map(|k| w[0] + (w[1] - w[0]) * k as Real / parts as Real));
-    }
-    stations.push(alignment.end());
     let arc_segments = profiles.arc_segments(o.chord_tolerance);
     // The subdivision of each ring edge, fixed by the first section so every
     // ring has the same vertex count (profiles share their topology).
-    let first = profiles.at(stations[0]).rings(arc_segments).0;
-    let pieces: Vec<usize> = (0..first.len())
-        .map(|j| ((first[(j + 1) % first.len()] - first[j]).norm() / o.edge_length).ceil().max(1.0) as usize)
-        .collect();
+    let first = profiles.at(alignment.start()).rings(arc_segments).0;
+    let pieces: Vec<Real> = (0..first.len()).map(|j| ((first[(j + 1) % first.len()] - first[j]).norm() / o.edge_length).ceil().max(1.0)).collect();
+    let parts: Vec<Real> = units.windows(2).map(|w| ((w[1] - w[0]) / o.ring_spacing).ceil().max(1.0)).collect();
+    let (per_ring, rings) = (pieces.iter().sum::<Real>(), parts.iter().sum::<Real>() + 1.0);
+    if !(per_ring * rings <= MAX_LINING_POINTS as Real) {
+        return Err(Error::invalid(
+            "ring_spacing × edge_length",
+            format!("{} × {}", o.ring_spacing, o.edge_length),
+            format!("give {rings} rings × {per_ring} points = {} lining points over {} m, more than the limit of {MAX_LINING_POINTS}", rings * per_ring, alignment.end() - alignment.start()),
+        ));
+    }
+    let pieces: Vec<usize> = pieces.iter().map(|&k| k as usize).collect();
+    let mut stations = Vec::new();
+    for (w, &parts) in units.windows(2).zip(&parts) {
+        let parts = parts as usize;
+        stations.extend((0..parts).map(|k| w[0] + (w[1] - w[0]) * k as Real / parts as Real));
+    }
+    stations.push(alignment.end());
     stations
         .par_iter()
         .map(|&s| {
@@ -714,6 +742,23 @@ fn build_rings(alignment: &Alignment, profiles: &ProfileTable, o: &ScanOptions, 
             Ok(Ring { points })
         })
         .collect()
+}
+
+/// Refuses a setup outside the design intrados at its station (in the rock
+/// or the air): its rays would meet no lining from inside, and its scan would
+/// be empty.
+fn check_setup_inside(alignment: &Alignment, profiles: &ProfileTable, setup: &Setup, height: Real) -> Result<()> {
+    let frame = alignment.frame(setup.station, Plane::Normal)?;
+    let (u, v, _) = frame.to_section(&Point3::from(setup.bim));
+    let outside = profiles.at(setup.station).deviation(&Point2::new(u, v));
+    if outside >= 0.0 {
+        return Err(Error::invalid(
+            format!("setup {} at station {:.3}", setup.index + 1, setup.station),
+            format!("(u, v) = ({u:.3}, {v:.3}) m"),
+            format!("the scanner, setup_height {height} m above the centreline, is {outside:.3} m outside the design intrados (in the rock): its scan would be empty; lower the setup height or check the profile against the alignment"),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -185,6 +185,8 @@ fn cases() -> Vec<Case> {
         // messages
         case("missing input names its cause once", &[], "model --piles nothere.csv --out m.ply", &["nothere.csv", "No such file"]),
     ];
+    rows.extend(size_cases());
+    rows.extend(directory_cases());
     let mut polyline = case(
         "self-intersecting polyline",
         &[("p.toml", b"kind = \"polyline\"\nfile = \"v.txt\"\norder = \"as-is\"\n"), ("v.txt", b"0 0\n4 0\n4 4\n2 -1\n0 4\n")],
@@ -193,6 +195,142 @@ fn cases() -> Vec<Case> {
     );
     polyline.refuse = vec!["lining_thickness"];
     rows.push(polyline);
+    rows
+}
+
+/// A curved centreline: a 100 m straight, then a bend.
+const BEND: &str = "station,x,y,z\n0,0,0,0\n100,100,0,0\n200,195,30,0\n";
+
+/// A pairs CSV of `n` pairs on a helix (no three collinear), the BIM frame shifted.
+fn many_pairs(n: usize) -> Vec<u8> {
+    let mut t = String::from("id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z\n");
+    for k in 0..n {
+        let a = k as f64 * 0.37;
+        let (x, y, z) = (10.0 * a.cos(), 10.0 * a.sin(), k as f64 * 0.01);
+        t.push_str(&format!("P{k},{x},{y},{z},{},{},{}\n", x + 100.0, y + 200.0, z + 3.0));
+    }
+    t.into_bytes()
+}
+
+/// A project whose piles, pairs and scans are valid and whose `extra` TOML
+/// (tables) asks for too much.
+fn project(extra: &str) -> Vec<u8> {
+    format!("piles = \"piles.csv\"\nscan = \"scan.las\"\npairs = \"pairs.csv\"\n{extra}").into_bytes()
+}
+
+/// Issue 26, class 1: every size the user types that multiplies into memory
+/// or time is refused before anything is allocated, naming the parameter,
+/// the product and the limit.
+fn size_cases() -> Vec<Case> {
+    let piles: &[u8] = PILES.as_bytes();
+    let scan = las_file((1, 2));
+    let pairs: &[u8] = PAIRS.as_bytes();
+    let epoch = "[[epochs]]\nscan = \"scan.las\"\n";
+    let with_run = |name: &'static str, toml: String, expect: &[&'static str]| Case {
+        name,
+        files: vec![("piles.csv", piles.to_vec()), ("pairs.csv", pairs.to_vec()), ("scan.las", scan.clone()), ("tunnel.toml", project(&toml))],
+        args: "run tunnel.toml --out out --quiet".split_whitespace().collect(),
+        expect: expect.to_vec(),
+        refuse: Vec::new(),
+    };
+    let scan_files = [("piles.csv", piles), ("scan.las", &scan[..])];
+    vec![
+        case("sector 1e-12 degrees (aborted on petabytes)", &scan_files, "section --piles piles.csv --scan scan.las --at 50 --sector 1e-12 --out s", &["--sector", "sector = 0.000000000001", "3600"]),
+        case("sector 0.01 degrees", &scan_files, "section --piles piles.csv --scan scan.las --at 50 --sector 0.01 --out s", &["sector", "36000 bins", "3600"]),
+        case("sectors × sections", &scan_files, "section --piles piles.csv --scan scan.las --every 0.05 --sector 0.1 --out s", &["sector", "3600 sectors × 2001 sections", "1000000"]),
+        case("sections drawn as files", &scan_files, "section --piles piles.csv --scan scan.las --every 0.001 --out s --dxf", &["sections", "100001 sections × 3 files", "10000"]),
+        case(
+            "comparison sector 1e-9 degrees",
+            &scan_files,
+            "compare --piles piles.csv --epoch scan.las --epoch scan.las --every 10 --sector 1e-9 --out c",
+            &["--sector", "sector", "3600"],
+        ),
+        case(
+            "comparison sectors × stations × epochs",
+            &scan_files,
+            "compare --piles piles.csv --epoch scan.las --epoch scan.las --every 0.1 --sector 0.5 --out c",
+            &["--sector", "720 sectors × 1001 stations × 2 epochs", "1000000"],
+        ),
+        case(
+            "unrolled map cell station 1e-12 m",
+            &scan_files,
+            "unroll --piles piles.csv --scan scan.las --cell-station 1e-12 --cell-arc 0.25 --png m.png --csv m.csv",
+            &["cell station", "columns", "10000000"],
+        ),
+        case(
+            "unrolled map cells",
+            &scan_files,
+            "unroll --piles piles.csv --scan scan.las --cell-station 0.01 --cell-arc 0.001 --png m.png --csv m.csv",
+            &["cells", "cell station 0.01 m × cell arc 0.001 m", "10000000"],
+        ),
+        case(
+            "unrolled map pixels per cell",
+            &scan_files,
+            "unroll --piles piles.csv --scan scan.las --cell-station 1 --cell-arc 0.25 --pixels 18446744073709551615 --png m.png --csv m.csv",
+            &["--pixels", "image size", "50000000"],
+        ),
+        case(
+            "robust pairs × triples",
+            &[("pairs.csv", &many_pairs(10_001))],
+            "register --pairs pairs.csv --robust",
+            &["number of pairs", "10001 pairs × 1000 triples", "10000000"],
+        ),
+        case(
+            "simulated rays over all setups",
+            &[("piles.csv", piles)],
+            "simulate --piles piles.csv --step-deg 0.1 --setup-every 0.5 --out s.las --pairs p.csv --truth t.json",
+            &["setup_every", "200 setups", "1000000000"],
+        ),
+        case(
+            "WKT tolerance 1e-300",
+            &[("bend.csv", BEND.as_bytes())],
+            "alignment bend.csv --wkt --wkt-tolerance 1e-300",
+            &["--wkt-tolerance", "polyline tolerance", "10000000"],
+        ),
+        with_run("run: sections drawn as files", "[sections]\nevery = 0.001\n".into(), &["tunnel.toml", "[sections]", "100001 sections", "10000"]),
+        with_run(
+            "run: monitoring sectors × stations × epochs",
+            format!("{epoch}[sections]\nevery = 0.25\n[monitoring]\nsector_deg = 0.2\n"),
+            &["tunnel.toml", "[monitoring]", "1800 sectors × 401 stations × 2 epochs", "1000000"],
+        ),
+        with_run("run: unrolled map cells", "[sections]\nevery = 10\n[unroll]\ncell_station = 1e-9\n".into(), &["tunnel.toml", "[unroll]", "cell station", "10000000"]),
+        with_run("run: unrolled map pixels", "[sections]\nevery = 10\n[unroll]\npixels = 100000\n".into(), &["tunnel.toml", "[unroll]", "image size"]),
+        // Issue 26, class 3: nonsense accepted.
+        case(
+            "simulated scanner in the rock",
+            &[("piles.csv", piles)],
+            "simulate --piles piles.csv --step-deg 5 --setup-height 40 --out s.las --pairs p.csv --truth t.json",
+            &["setup 1 at station", "outside the design intrados", "setup_height 40"],
+        ),
+    ]
+}
+
+/// Issue 26, class 4: an input that is a directory says so, wherever it is named.
+fn directory_cases() -> Vec<Case> {
+    let piles: &[u8] = PILES.as_bytes();
+    let pairs: &[u8] = PAIRS.as_bytes();
+    let dir: (&'static str, &[u8]) = ("d.csv/keep", b"x");
+    let toml = |key: &str| -> String {
+        [("piles", "piles.csv"), ("scan", "scan.las"), ("pairs", "pairs.csv")].iter().map(|(k, f)| format!("{k} = \"{}\"\n", if *k == key { "d.csv" } else { f })).collect()
+    };
+    let run_files = |key: &'static str| -> Vec<(&'static str, Vec<u8>)> {
+        vec![("piles.csv", piles.to_vec()), ("pairs.csv", pairs.to_vec()), ("scan.las", las_file((1, 2))), ("d.csv/keep", b"x".to_vec()), ("tunnel.toml", toml(key).into_bytes())]
+    };
+    let mut rows = vec![
+        case("piles a directory", &[dir], "model --piles d.csv --out m.ply", &["d.csv", "is a directory"]),
+        case("pairs a directory", &[dir], "register --pairs d.csv", &["d.csv", "is a directory"]),
+        case("scan a directory", &[("piles.csv", piles), dir], "deviation --piles piles.csv --scan d.csv --out o.las", &["d.csv", "is a directory"]),
+        case("profile a directory", &[dir], "profile --profile d.csv --svg p.svg", &["d.csv", "is a directory"]),
+    ];
+    for key in ["piles", "scan", "pairs"] {
+        rows.push(Case {
+            name: "project input a directory",
+            files: run_files(key),
+            args: "run tunnel.toml --out out --quiet".split_whitespace().collect(),
+            expect: vec!["tunnel.toml", key, "d.csv", "is a directory"],
+            refuse: vec!["does not exist"],
+        });
+    }
     rows
 }
 

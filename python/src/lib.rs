@@ -265,6 +265,7 @@ fn sections(
     let st = stations.as_array().to_vec();
     let (sl, so) = (slice(plane, thickness, extent)?, stats_opts(band, sector)?);
     py.allow_threads(|| -> tunnelscan::Result<String> {
+        so.check_sections(st.len())?;
         let secs = tunnelscan::section::cut_scan(&alignment.0, &profile.0, &st, &sl, &pts)?;
         Ok(stats_json(&secs, &so))
     })
@@ -305,6 +306,7 @@ fn scan_pass(
     let (sl, so) = (slice(plane, thickness, extent)?, stats_opts(band, sector)?);
     py.allow_threads(|| -> tunnelscan::Result<String> {
         let st: Vec<Real> = stations.unwrap_or_default().into_iter().filter(|&s| range.contains(s)).collect();
+        so.check_sections(st.len())?;
         let cutter = if st.is_empty() { None } else { Some(SectionCutter::new(a, &st, &sl)?) };
         let stages = Stages { deviation: Some(&d), band, range: Some(&range), sections: cutter.as_ref(), ..Stages::default() };
         let pass = tunnelscan::scan::run(&path, &stages, out.as_deref(), &|_| ())?;

@@ -1,6 +1,7 @@
 //! `tunnelscan alignment`: what a centreline file holds (JSON), or the
 //! centreline as the WKT `LINESTRING ZM` that PDAL's `filters.straighten` takes.
 
+use anyhow::Context;
 use serde_json::{json, Value};
 use std::path::PathBuf;
 use tunnelscan::io::alignment::{read_alignment, ZSource};
@@ -95,9 +96,9 @@ pub fn run(a: AlignmentArgs) -> anyhow::Result<()> {
     let imported = read_alignment(&a.file, a.alignment_name.as_deref(), a.elevation)?;
     let al = &imported.alignment;
     if a.wkt {
-        let points = polyline(al, a.wkt_tolerance)?;
+        let points = polyline(al, a.wkt_tolerance).context("--wkt-tolerance")?;
         let coords: Vec<String> = points.iter().map(|(_, p)| format!("{} {} {} 0", p.x, p.y, p.z)).collect();
-        println!("LINESTRING ZM ({})", coords.join(", "));
+        super::print_line(&format!("LINESTRING ZM ({})", coords.join(", ")))?;
         eprintln!(
             "tunnelscan: {} vertices; for filters.straighten use offset={} so X is the station",
             points.len(),

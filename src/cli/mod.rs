@@ -224,11 +224,27 @@ fn check_dir_outputs(inputs: &[(&str, Option<&std::path::PathBuf>)], dir: &std::
     check_outputs(inputs, &named)
 }
 
-/// Prints one JSON value on stdout, followed by a newline.
+/// Prints one JSON value on stdout, followed by a newline ([`write_stdout`]).
 fn print_json(value: &serde_json::Value) -> anyhow::Result<()> {
+    write_stdout(|out| Ok(serde_json::to_writer(out, value)?))
+}
+
+/// Prints one line of text on stdout ([`write_stdout`]).
+fn print_line(text: &str) -> anyhow::Result<()> {
+    write_stdout(|out| Ok(out.write_all(text.as_bytes())?))
+}
+
+/// Writes to stdout with `write`, then a newline, and flushes. Every failure
+/// is the command's error, exit 1 (a full disk behind `> file`,
+/// `>/dev/full`), but a closed pipe ([`is_broken_pipe`]). (A stdout closed
+/// before the start, `>&-`, is reopened on `/dev/null` by the Rust runtime,
+/// as if the user had sent the output there.)
+fn write_stdout(write: impl FnOnce(&mut dyn std::io::Write) -> anyhow::Result<()>) -> anyhow::Result<()> {
+    use anyhow::Context;
     use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    serde_json::to_writer(&mut out, value)?;
-    writeln!(out)?;
-    Ok(())
+    let what = "writing the result to stdout";
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    write(&mut out).context(what)?;
+    writeln!(out).context(what)?;
+    out.flush().context(what)
 }

@@ -133,6 +133,7 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let stations = a.stations.list(&alignment)?;
     let opts = CompareOptions { sector_deg: a.sector, min_points: a.min_points, strip: a.strip, times: (!a.times.is_empty()).then(|| a.times.clone()) };
+    opts.check_size(stations.len(), a.epochs.len()).context("--sector")?;
     let epochs = a
         .epochs
         .iter()
@@ -318,6 +319,7 @@ pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
     let range = a.range.resolve(&alignment)?;
     let in_range = |s: Real| range.as_ref().map_or(true, |r| r.contains(s));
     let empty = UnrolledMap::new(&profiles, from, to, a.cell_station, a.cell_arc, a.band)?;
+    empty.image_size(a.pixels).context("--pixels")?;
     // No sections: the slice only carries the plane.
     let slice = SliceOptions { plane: a.plane.parse::<Plane>()?, ..SliceOptions::default() };
     let deviator = Deviator::new(&alignment, &profiles, slice.plane).with_max_distance(a.extent).context("--extent")?;

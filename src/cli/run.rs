@@ -197,6 +197,12 @@ fn load(path: &Path) -> anyhow::Result<Inputs> {
         .resolve(alignment.start(), alignment.end())
         .with_context(|| format!("{}: [sections]", path.display()))?;
     anyhow::ensure!(!stations.is_empty(), "{}: [sections] gives no station", path.display());
+    tunnelscan::section::stations::check_drawn(stations.len(), 3).with_context(|| format!("{}: [sections]", path.display()))?;
+    StatsOptions::default().check_sections(stations.len()).with_context(|| format!("{}: [sections]", path.display()))?;
+    if !project.epochs.is_empty() {
+        let opts = CompareOptions { sector_deg: project.monitoring.sector_deg, ..CompareOptions::default() };
+        opts.check_size(stations.len(), project.epochs.len() + 1).with_context(|| format!("{}: [monitoring]", path.display()))?;
+    }
     scan::Source::open(&project.scan)?;
     let epochs = project
         .epochs
@@ -218,6 +224,7 @@ fn load(path: &Path) -> anyhow::Result<Inputs> {
         None => None,
         Some(u) => Some(
             UnrolledMap::new(&profiles, alignment.start(), alignment.end(), u.cell_station, u.cell_arc, DEFAULT_BAND)
+                .and_then(|m| m.image_size(u.pixels).map(|_| m))
                 .with_context(|| format!("{}: [unroll]", path.display()))?,
         ),
     };

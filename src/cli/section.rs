@@ -265,10 +265,13 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     let plane: Plane = a.plane.parse()?;
     let range = a.range.resolve(&alignment)?;
     let stations = a.stations.list(&alignment, range.as_ref()).context("the section stations")?;
+    let kinds: &[&str] = if a.dxf { &["svg", "csv", "dxf"] } else { &["svg", "csv"] };
+    section::stations::check_drawn(stations.len(), kinds.len()).context("--every/--at")?;
+    let stats_opts = StatsOptions { band: a.band, sector_deg: a.sector, ..StatsOptions::default() };
+    stats_opts.validate().context("--sector/--band")?;
+    stats_opts.check_sections(stations.len()).context("--sector")?;
     let slice = SliceOptions { plane, thickness: a.thickness, extent: a.extent };
     let cutter = SectionCutter::new(&alignment, &stations, &slice)?;
-    let stats_opts = StatsOptions { band: a.band, sector_deg: a.sector, ..StatsOptions::default() };
-    stats_opts.validate()?;
     let bim = match &a.model {
         Some(p) => Bim::Mesh(io::mesh::read_mesh(p)?),
         None => Bim::Swept(sweep(&alignment, &profiles, &SweepOptions { unit_length: a.unit_length, ..SweepOptions::default() })?),
@@ -278,7 +281,6 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
         None => None,
     };
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let kinds: &[&str] = if a.dxf { &["svg", "csv", "dxf"] } else { &["svg", "csv"] };
     let out = a.out.as_path();
     let outputs: Vec<PathBuf> = stations.iter().flat_map(|&s| kinds.iter().map(move |k| out.join(format!("section_{}.{k}", station_name(s))))).collect();
     let named: Vec<(&str, &Path)> = outputs.iter().map(|p| ("--out", p.as_path())).collect();

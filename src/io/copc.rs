@@ -138,7 +138,7 @@ impl CopcReader {
     /// invalid voxel key, a node of more than [`MAX_NODE_POINTS`], or node
     /// point counts that do not add up to the header's.
     pub fn open(path: &Path, region: Option<&Region>) -> Result<Option<CopcReader>> {
-        let mut file = BufReader::with_capacity(1 << 20, File::open(path).map_err(|e| Error::io(path, e))?);
+        let mut file = BufReader::with_capacity(1 << 20, crate::io::open_input(path)?);
         let raw = las::raw::Header::read_from(&mut file).map_err(|e| bad(path, e.to_string()))?;
         crate::io::points::check_point_count(&raw, path)?;
         let first_point = u64::from(raw.offset_to_point_data);

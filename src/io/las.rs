@@ -100,7 +100,7 @@ impl LasReader {
     /// [`Error::Io`] if the file cannot be opened, [`Error::Las`] if its header
     /// is invalid.
     pub fn open(path: &Path) -> Result<LasReader> {
-        let file = File::open(path).map_err(|e| Error::io(path, e))?;
+        let file = crate::io::open_input(path)?;
         let reader = las::Reader::new(std::io::BufReader::with_capacity(1 << 20, file)).map_err(|e| las_error(path, e))?;
         let buffer = las::PointDataBuilder::new().for_header(reader.header()).build();
         let window = las::PointDataBuilder::new().for_header(reader.header()).build();
@@ -435,14 +435,16 @@ impl Seek for Sink {
 }
 
 /// A LAS/LAZ writer that writes to a hidden temporary sibling of the target
-/// ([`crate::io::temp_path`]) and renames it into place in [`LasWriter::finish`].
+/// ([`crate::io::temp_path`]) and renames it into place in [`LasWriter::finish`]
+/// (a character device such as `/dev/null` is written in place,
+/// [`Staged`](crate::io::output::Staged)).
 /// Dropped without `finish` (or after an error), it removes the temporary file
 /// and leaves the target untouched.
 pub struct LasWriter {
     writer: Option<las::Writer<Sink>>,
     /// The temporary file under the writer's [`Sink`].
     target: Arc<Mutex<Option<Box<dyn Target>>>>,
-    tmp: PathBuf,
+    staged: crate::io::output::Staged,
     path: PathBuf,
     transforms: las::Vector<las::Transform>,
     /// The output's point format, uncompressed (the record layout).
@@ -477,8 +479,8 @@ impl LasWriter {
     /// input with a type other than `double`, or too many extra bytes;
     /// [`Error::Io`]/[`Error::Las`] if the file cannot be created.
     pub fn create(path: &Path, template: &las::Header, options: &LasWriterOptions) -> Result<LasWriter> {
-        LasWriter::create_on(path, template, options, |tmp| {
-            let file = File::create(tmp)?;
+        LasWriter::create_on(path, template, options, |staged| {
+            let file = staged.create()?;
             Ok(Box::new(BufWriter::with_capacity(1 << 20, file)))
         })
     }
@@ -489,7 +491,7 @@ impl LasWriter {
         path: &Path,
         template: &las::Header,
         options: &LasWriterOptions,
-        open: impl FnOnce(&Path) -> std::io::Result<Box<dyn Target>>,
+        open: impl FnOnce(&crate::io::output::Staged) -> std::io::Result<Box<dyn Target>>,
     ) -> Result<LasWriter> {
         let transforms = output_transforms(template.transforms(), options.bounds.or_else(|| header_bounds(template)), options.finest_scale)?;
         let existing = parse_descriptors(template, path)?;
@@ -556,8 +558,8 @@ impl LasWriter {
         let mut format = *header.point_format();
         format.is_compressed = false;
         let batch = if compress { LAZ_BATCH_POINTS } else { CHUNK_POINTS };
-        let tmp = crate::io::temp_path(path);
-        let target = open(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let staged = crate::io::output::Staged::new(path);
+        let target = open(&staged).map_err(|e| Error::io(&staged.file, e))?;
         let target = Arc::new(Mutex::new(Some(target)));
         let sink = Sink { target: Arc::clone(&target), pos: 0, end: 0 };
         let writer = match las::Writer::new(sink, header) {
@@ -565,14 +567,14 @@ impl LasWriter {
             Err(e) => {
                 // The `las` writer was never built, so nothing can panic: close and remove.
                 drop(target.lock().unwrap_or_else(std::sync::PoisonError::into_inner).take());
-                let _ = std::fs::remove_file(&tmp);
+                staged.discard();
                 return Err(las_error(path, e));
             }
         };
         Ok(LasWriter {
             writer: Some(writer),
             target,
-            tmp,
+            staged,
             path: path.to_path_buf(),
             transforms,
             format,
@@ -752,14 +754,14 @@ impl LasWriter {
             let target = self.take_target();
             let mut target = target.ok_or_else(|| Error::invalid("LAS writer", self.path.display(), "lost its file"))?;
             // Under a batch only flushed: the batch syncs it (`SyncBatch`).
-            if super::sync_batch::defer(&self.path) { target.flush() } else { target.sync() }.map_err(|e| Error::io(&self.path, e))?;
+            if self.staged.sync_here() { target.sync() } else { target.flush() }.map_err(|e| Error::io(&self.path, e))?;
             drop(target);
-            std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+            self.staged.commit()
         })();
         match result {
             Ok(()) => Ok(self.written),
             Err(e) => {
-                let _ = std::fs::remove_file(&self.tmp);
+                self.staged.discard();
                 Err(e)
             }
         }
@@ -783,7 +785,7 @@ impl LasWriter {
                 std::mem::forget(w);
             }
         }
-        let _ = std::fs::remove_file(&self.tmp);
+        self.staged.discard();
     }
 }
 
@@ -921,8 +923,8 @@ mod tests {
             bounds: Some((Point3::new(0.0, 0.0, 0.0), Point3::new(100.0, 100.0, 100.0))),
             ..LasWriterOptions::default()
         };
-        let mut w = LasWriter::create_on(&path, &template, &options, |tmp| {
-            Ok(Box::new(FullDisk { file: BufWriter::with_capacity(1 << 16, File::create(tmp)?), budget }))
+        let mut w = LasWriter::create_on(&path, &template, &options, |staged| {
+            Ok(Box::new(FullDisk { file: BufWriter::with_capacity(1 << 16, staged.create()?), budget }))
         })?;
         let len = usize::from(template.point_format().len());
         for i in 0..n {

@@ -130,7 +130,7 @@ fn write_ply(path: &Path, mesh: &TriMesh, face_unit: Option<&[u32]>) -> Result<(
 pub fn read_mesh(path: &Path) -> Result<TriMesh> {
     let mesh = match MeshFormat::from_path(path)? {
         MeshFormat::Obj => parse_obj(&super::read_text(path)?, path)?,
-        MeshFormat::Ply => parse_ply(&std::fs::read(path).map_err(|e| Error::io(path, e))?, path)?,
+        MeshFormat::Ply => parse_ply(&super::read_input(path)?, path)?,
     };
     if mesh.triangles.is_empty() {
         return Err(Error::parse(path, None, "the mesh has no faces"));

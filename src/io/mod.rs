@@ -34,27 +34,29 @@ use std::path::{Path, PathBuf};
 /// directory, which is flushed, synced and renamed over `path` only if `write`
 /// succeeds. On any error the temporary file is removed and `path` is untouched.
 /// Under an open [`SyncBatch`] the sync is left to the batch.
-/// An existing `path` that is not a regular file (a FIFO, a device) is
-/// refused, never replaced ([`output`]).
+/// An existing `path` that is not a regular file (a FIFO, a directory) is
+/// refused, never replaced; a character device (`/dev/null`) is written in
+/// place, without staging ([`output::Staged`]).
 pub fn write_atomic<F>(path: &Path, write: F) -> Result<()>
 where
     F: FnOnce(&mut BufWriter<std::fs::File>) -> Result<()>,
 {
     output::check_target("output", path)?;
-    let tmp = temp_path(path);
+    let staged = output::Staged::new(path);
+    let tmp = &staged.file;
     let result = (|| {
-        let file = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let file = staged.create().map_err(|e| Error::io(tmp, e))?;
         let mut w = BufWriter::with_capacity(1 << 20, file);
         write(&mut w)?;
-        w.flush().map_err(|e| Error::io(&tmp, e))?;
-        let file = w.into_inner().map_err(|e| Error::io(&tmp, e.into_error()))?;
-        if !sync_batch::defer(path) {
-            file.sync_all().map_err(|e| Error::io(&tmp, e))?;
+        w.flush().map_err(|e| Error::io(tmp, e))?;
+        let file = w.into_inner().map_err(|e| Error::io(tmp, e.into_error()))?;
+        if staged.sync_here() {
+            file.sync_all().map_err(|e| Error::io(tmp, e))?;
         }
-        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+        staged.commit()
     })();
     if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+        staged.discard();
     }
     result
 }
@@ -103,10 +105,46 @@ pub fn coordinate(cell: &str, name: &str) -> std::result::Result<f64, String> {
     }
 }
 
+/// Checks that an input path names something to read: it exists and is not a
+/// directory (which Unix opens for reading; only the first read fails, with a
+/// bare "Is a directory"). Every input is opened through this check
+/// ([`open_input`], [`read_input`], [`read_text`], the project's inputs).
+///
+/// # Errors
+/// [`Error::Io`] naming `path`: its cause (not found, permission), or that it
+/// is a directory.
+pub fn check_input(path: &Path) -> Result<()> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => {
+            Err(Error::io(path, std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory, not a file (name the file inside it)")))
+        }
+        Ok(_) => Ok(()),
+        Err(e) => Err(Error::io(path, e)),
+    }
+}
+
+/// Opens an input file for reading ([`check_input`]).
+///
+/// # Errors
+/// As [`check_input`], or the open's failure, naming `path`.
+pub fn open_input(path: &Path) -> Result<std::fs::File> {
+    check_input(path)?;
+    std::fs::File::open(path).map_err(|e| Error::io(path, e))
+}
+
+/// Reads a whole input file ([`check_input`]).
+///
+/// # Errors
+/// As [`open_input`], or the read's failure, naming `path`.
+pub fn read_input(path: &Path) -> Result<Vec<u8>> {
+    check_input(path)?;
+    std::fs::read(path).map_err(|e| Error::io(path, e))
+}
+
 /// Reads a whole text file, mapping failure to an error naming the file. Bytes
 /// that are not UTF-8 (e.g. comments in a legacy encoding) are replaced, not fatal.
 pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = read_input(path)?;
     Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
 

@@ -83,7 +83,7 @@ impl RawLasReader {
     /// [`Error::Io`] if it cannot be opened, [`Error::Las`] for an invalid
     /// header or a file shorter than its header's point count says.
     pub fn open(path: &Path) -> Result<Option<RawLasReader>> {
-        let file = File::open(path).map_err(|e| Error::io(path, e))?;
+        let file = crate::io::open_input(path)?;
         let mut buffered = BufReader::new(file);
         // The las crate computes the end of the points without overflow checks.
         let raw = las::raw::Header::read_from(&mut buffered).map_err(|e| las_error(path, e))?;
@@ -256,11 +256,13 @@ impl XyzDecoder {
 
 /// Writes raw point records of an input file with `f64` extra bytes appended
 /// (module doc), to a temporary sibling renamed into place by
-/// [`RawLasWriter::finish`]; dropped unfinished, it removes the temporary.
+/// [`RawLasWriter::finish`] (a character device is written in place,
+/// [`Staged`](crate::io::output::Staged)); dropped unfinished, it removes the
+/// temporary.
 #[derive(Debug)]
 pub struct RawLasWriter {
     file: Option<std::io::BufWriter<File>>,
-    tmp: PathBuf,
+    staged: crate::io::output::Staged,
     path: PathBuf,
     record_len: usize,
     expected: u64,
@@ -343,18 +345,18 @@ impl RawLasWriter {
             header = with_transforms(header, &t).map_err(|e| las_error(path, e))?;
         }
         let record_len = usize::from(header.point_format().len());
-        let tmp = crate::io::temp_path(path);
-        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        let staged = crate::io::output::Staged::new(path);
+        let file = staged.create().map_err(|e| Error::io(&staged.file, e))?;
         let mut file = std::io::BufWriter::with_capacity(1 << 22, file);
         if let Err(e) = header.write_to(&mut file) {
             drop(file);
-            let _ = std::fs::remove_file(&tmp);
+            staged.discard();
             return Err(las_error(path, e));
         }
         let requantized = transforms.map(|transforms| Requantized { transforms, lo: [i32::MAX; 3], hi: [i32::MIN; 3] });
         Ok(Some(RawLasWriter {
             file: Some(file),
-            tmp,
+            staged,
             path: path.to_path_buf(),
             record_len,
             expected: input.number_of_points(),
@@ -397,7 +399,7 @@ impl RawLasWriter {
         f.write_all(bytes).map_err(|e| Error::io(&self.path, e))?;
         self.written += (bytes.len() / self.record_len) as u64;
         self.unsynced += bytes.len() as u64;
-        if self.unsynced >= SYNC_EVERY {
+        if self.unsynced >= SYNC_EVERY && !self.staged.device {
             f.flush().map_err(|e| Error::io(&self.path, e))?;
             start_writeback(f.get_ref()).map_err(|e| Error::io(&self.path, e))?;
             self.unsynced = 0;
@@ -423,13 +425,13 @@ impl RawLasWriter {
                 file.seek(std::io::SeekFrom::Start(BOUNDS_OFFSET)).map_err(|e| Error::io(&self.path, e))?;
                 file.write_all(&bounds_bytes(r)).map_err(|e| Error::io(&self.path, e))?;
             }
-            if !super::sync_batch::defer(&self.path) {
+            if self.staged.sync_here() {
                 file.sync_all().map_err(|e| Error::io(&self.path, e))?;
             }
-            std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+            self.staged.commit()
         })();
         if result.is_err() {
-            let _ = std::fs::remove_file(&self.tmp);
+            self.staged.discard();
         }
         result.map(|()| self.written)
     }
@@ -461,7 +463,7 @@ fn bounds_bytes(r: &Requantized) -> Vec<u8> {
 impl Drop for RawLasWriter {
     fn drop(&mut self) {
         if self.file.take().is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
+            self.staged.discard();
         }
     }
 }

@@ -50,6 +50,41 @@ impl Default for CompareOptions {
     }
 }
 
+/// The most comparison cells (`sectors × stations × epochs`) one comparison
+/// holds: each is a median, a count and a reason in memory and a line of
+/// `compare_sectors.csv`, so 10⁶ cells (36 sectors at 13 888 stations in two
+/// epochs) is some hundred megabytes.
+pub const MAX_COMPARISON_CELLS: usize = 1_000_000;
+
+impl CompareOptions {
+    /// Checks the sector width (within `(0, 360]` degrees, at most
+    /// [`MAX_SECTORS`](crate::section::stats::MAX_SECTORS) sectors) and that
+    /// `stations` stations of `epochs` epochs stay within
+    /// [`MAX_COMPARISON_CELLS`]; call it before reading the epochs.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the sector width, the product and the limit.
+    pub fn check_size(&self, stations: usize, epochs: usize) -> Result<()> {
+        if !(self.sector_deg.is_finite() && self.sector_deg > 0.0 && self.sector_deg <= 360.0) {
+            return Err(Error::invalid("sector", self.sector_deg, "must be within (0, 360] degrees"));
+        }
+        let most = crate::section::stats::MAX_SECTORS;
+        let sectors = (360.0 / self.sector_deg).ceil();
+        if sectors > most as Real {
+            return Err(Error::invalid("sector", self.sector_deg, format!("gives {sectors} sectors, more than the limit of {most} (at least {}°)", 360.0 / most as Real)));
+        }
+        let cells = (sectors as usize).saturating_mul(stations).saturating_mul(epochs);
+        if cells > MAX_COMPARISON_CELLS {
+            return Err(Error::invalid(
+                "sector",
+                self.sector_deg,
+                format!("{sectors} sectors × {stations} stations × {epochs} epochs = {cells} cells, more than the limit of {MAX_COMPARISON_CELLS} (use wider sectors or fewer stations)"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A change of a later epoch relative to the first: a number of metres, or
 /// none with the reason.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -183,7 +218,7 @@ fn changes(values: &[(Option<Real>, usize)], labels: &[String], min_points: usiz
 /// # Errors
 /// Fewer than two epochs, a label count that differs from the epochs', epochs
 /// monitoring different stations, invalid options (sector width outside
-/// `(0, 360]`, a non-positive strip, times not one per epoch or not
+/// `(0, 360]` or too many cells, [`CompareOptions::check_size`], a non-positive strip, times not one per epoch or not
 /// increasing).
 pub fn compare_epochs(profiles: &ProfileTable, epochs: &[StationSamples], labels: &[String], opts: &CompareOptions) -> Result<EpochComparison> {
     if epochs.len() < 2 {
@@ -196,9 +231,7 @@ pub fn compare_epochs(profiles: &ProfileTable, epochs: &[StationSamples], labels
     if let Some((i, _)) = epochs.iter().enumerate().find(|(_, e)| e.stations() != stations) {
         return Err(Error::invalid(format!("epoch {}", labels[i]), "stations", "every epoch must be cut at the same stations"));
     }
-    if !(opts.sector_deg.is_finite() && opts.sector_deg > 0.0 && opts.sector_deg <= 360.0) {
-        return Err(Error::invalid("sector", opts.sector_deg, "must be within (0, 360] degrees"));
-    }
+    opts.check_size(stations.len(), epochs.len())?;
     if !(opts.strip.is_finite() && opts.strip > 0.0) {
         return Err(Error::invalid("strip", opts.strip, "must be > 0 metres"));
     }

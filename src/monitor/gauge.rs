@@ -231,6 +231,11 @@ pub struct GaugeCheck {
     pub intrusions: Vec<Intrusion>,
 }
 
+/// The most lattice samples of one check over all its distinct profiles
+/// (48 bytes each, held together): 10⁷ is 480 MB, some 280 profiles keyed
+/// along one tunnel at the default 0.01°.
+pub const MAX_LATTICE_SAMPLES: usize = 10_000_000;
+
 /// The design lining at the angles `k · step` of one profile (module doc,
 /// "Cost"): for each, the design intrados point `d(φ)`, the outward normal
 /// `n̂(φ)` at its foot, and the clearance of `d(φ)`; `None` where the ray
@@ -309,6 +314,14 @@ pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamp
             distinct[i].2 = distinct[i].2.max(*ks.end());
         }
         lattice_of.push(i);
+    }
+    let lattice_samples = distinct.iter().map(|&(_, k0, k1)| k1.saturating_sub(k0).saturating_add(1).max(0)).fold(0i64, i64::saturating_add);
+    if lattice_samples > MAX_LATTICE_SAMPLES as i64 {
+        return Err(Error::invalid(
+            "gauge step",
+            step,
+            format!("{} distinct profiles give {lattice_samples} lattice samples, more than the limit of {MAX_LATTICE_SAMPLES} (use a coarser step or fewer profiles)", distinct.len()),
+        ));
     }
     let lattices: Vec<Lattice> = distinct.par_iter().map(|&(p, k0, k1)| Lattice::new(p, gauge, step, k0..=k1)).collect();
     stations

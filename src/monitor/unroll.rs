@@ -35,6 +35,17 @@ use crate::profile::{Developed, ProfileTable};
 use crate::{Error, Result};
 use serde::Serialize;
 
+/// The most cells a map may have: each holds a sum and a count, and is a
+/// [`Cell`] and a CSV line when written, some 60 bytes in all, so 10⁷ cells
+/// (a 25 km tunnel in 1 m × 0.1 m cells) is about 600 MB per epoch. Checked
+/// on the columns before anything per column is made, then on the product.
+pub const MAX_CELLS: usize = 10_000_000;
+/// The most pixels of a map's image (4 bytes each before PNG encoding):
+/// 5·10⁷ is 200 MB, beside the 20 000 pixels a side ([`MAX_IMAGE_SIDE`]).
+pub const MAX_IMAGE_PIXELS: usize = 50_000_000;
+/// The longest side of a map's image, pixels.
+pub const MAX_IMAGE_SIDE: usize = 20_000;
+
 /// The unrolled map of one scan (module doc).
 #[derive(Debug, Clone, PartialEq)]
 pub struct UnrolledMap {
@@ -70,7 +81,7 @@ impl UnrolledMap {
     ///
     /// # Errors
     /// A non-finite or empty range, a non-positive cell size or band, more
-    /// than 10⁸ cells, a profile whose intrados does not meet the road level.
+    /// than [`MAX_CELLS`] cells, a profile whose intrados does not meet the road level.
     pub fn new(profiles: &ProfileTable, from: Real, to: Real, cell_station: Real, cell_arc: Real, band: Real) -> Result<UnrolledMap> {
         for (name, v) in [("cell station", cell_station), ("cell arc", cell_arc), ("band", band)] {
             if !(v.is_finite() && v > 0.0) {
@@ -80,14 +91,23 @@ impl UnrolledMap {
         if !(from.is_finite() && to.is_finite() && to > from) {
             return Err(Error::invalid("station range", format!("{from} .. {to}"), "FROM must be less than TO, both finite"));
         }
-        let columns = ((to - from) / cell_station - 1e-9).ceil().max(1.0) as usize;
+        let columns = ((to - from) / cell_station - 1e-9).ceil().max(1.0);
+        if columns > MAX_CELLS as Real {
+            return Err(Error::invalid("cell station", cell_station, format!("gives {columns} columns over {from} .. {to}, more than the limit of {MAX_CELLS} cells: use larger cells")));
+        }
+        let columns = columns as usize;
         let developed =
             (0..columns).map(|i| Developed::new(&profiles.at(from + (i as Real + 0.5) * cell_station))).collect::<Result<Vec<_>>>()?;
         let longest = developed.iter().map(Developed::length).fold(0.0, Real::max);
-        let rows = ((longest / cell_arc - 1e-9).ceil().max(1.0)) as usize;
-        if columns.saturating_mul(rows) > 100_000_000 {
-            return Err(Error::invalid("cells", columns * rows, "more than 10⁸ cells: use larger cells"));
+        let rows = (longest / cell_arc - 1e-9).ceil().max(1.0);
+        if columns as Real * rows > MAX_CELLS as Real {
+            return Err(Error::invalid(
+                "cells",
+                format!("{columns} × {rows}"),
+                format!("cell station {cell_station} m × cell arc {cell_arc} m give {} cells, more than the limit of {MAX_CELLS}: use larger cells", columns as Real * rows),
+            ));
         }
+        let rows = rows as usize;
         Ok(UnrolledMap {
             from,
             cell_station,
@@ -96,8 +116,8 @@ impl UnrolledMap {
             columns,
             rows,
             developed,
-            sum: vec![0.0; columns * rows],
-            count: vec![0; columns * rows],
+            sum: crate::error::filled_vec(columns * rows, 0.0, "unrolled map cells")?,
+            count: crate::error::filled_vec(columns * rows, 0, "unrolled map cells")?,
         })
     }
 
@@ -214,23 +234,39 @@ impl UnrolledMap {
         Ok(self.cells_with(|i, j| Some(self.value(i, j)? - first.value(i, j)?)))
     }
 
+    /// The image's width and height with `pixels` per cell side, checked as
+    /// [`UnrolledMap::render`] does (call it before the pass that fills the map).
+    ///
+    /// # Errors
+    /// As [`UnrolledMap::render`].
+    pub fn image_size(&self, pixels: usize) -> Result<(usize, usize)> {
+        if pixels == 0 {
+            return Err(Error::invalid("pixels per cell", pixels, "must be ≥ 1"));
+        }
+        let (map_w, map_h) = (self.columns.saturating_mul(pixels), self.rows.saturating_mul(pixels));
+        let width = map_w.max(LEGEND_WIDTH + 2 * MARGIN);
+        let height = map_h.saturating_add(LEGEND_HEIGHT);
+        if width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE || width * height > MAX_IMAGE_PIXELS {
+            return Err(Error::invalid(
+                "image size",
+                format!("{width} × {height}"),
+                format!("{pixels} pixels per cell give more than {MAX_IMAGE_SIDE} pixels a side or {MAX_IMAGE_PIXELS} pixels: use larger cells or fewer pixels per cell"),
+            ));
+        }
+        Ok((width, height))
+    }
+
     /// The image of `cells` (from [`UnrolledMap::cells`] or
     /// [`UnrolledMap::displacement`] of this map) with `pixels` per cell side
     /// and the colour `scale` (module doc).
     ///
     /// # Errors
-    /// `pixels` zero or an image over 20 000 pixels a side.
+    /// `pixels` zero or an image over [`MAX_IMAGE_SIDE`] pixels a side or
+    /// [`MAX_IMAGE_PIXELS`] pixels.
     pub fn render(&self, cells: &[Cell], pixels: usize, scale: &ColourScale) -> Result<Raster> {
-        if pixels == 0 {
-            return Err(Error::invalid("pixels per cell", pixels, "must be ≥ 1"));
-        }
-        let (map_w, map_h) = (self.columns * pixels, self.rows * pixels);
-        let width = map_w.max(LEGEND_WIDTH + 2 * MARGIN);
-        let height = map_h + LEGEND_HEIGHT;
-        if width > 20_000 || height > 20_000 {
-            return Err(Error::invalid("image size", format!("{width} × {height}"), "over 20 000 pixels: use larger cells or fewer pixels per cell"));
-        }
-        let mut r = Raster { width, height, rgba: vec![0; width * height * 4] };
+        let (width, height) = self.image_size(pixels)?;
+        let map_h = self.rows * pixels;
+        let mut r = Raster { width, height, rgba: crate::error::filled_vec(width * height * 4, 0, "image size")? };
         for (n, c) in cells.iter().enumerate() {
             let (i, j) = (n / self.rows, n % self.rows);
             if let Some(v) = c.value {

@@ -19,6 +19,12 @@ use super::{order_statistic, report, robust_sigma, solve, validate_pairs, Contro
 use crate::math::{Point3, Real};
 use crate::{Error, Result};
 
+/// The most residuals the consensus may evaluate (`pairs × triples`: every
+/// triple's transform is scored on every pair). 10⁷ is a second or so and,
+/// with the default 1000 random triples, 10 000 pairs, far more than any
+/// survey's control points; memory is `O(pairs)` whatever the count.
+pub const MAX_CONSENSUS_RESIDUALS: usize = 10_000_000;
+
 /// Options of [`register_robust`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobustOptions {
@@ -61,6 +67,26 @@ impl RobustOptions {
         }
         Ok(())
     }
+
+    /// Checks that the consensus over `pairs` pairs stays within
+    /// [`MAX_CONSENSUS_RESIDUALS`].
+    fn check_size(&self, pairs: usize) -> Result<()> {
+        let triples = if pairs <= self.exhaustive_max_pairs {
+            let n = pairs as u128;
+            n.saturating_mul(n.saturating_sub(1)).saturating_mul(n.saturating_sub(2)) / 6
+        } else {
+            self.ransac_iterations as u128
+        };
+        let residuals = triples.saturating_mul(pairs as u128);
+        if residuals > MAX_CONSENSUS_RESIDUALS as u128 {
+            return Err(Error::invalid(
+                "number of pairs",
+                pairs,
+                format!("{pairs} pairs × {triples} triples = {residuals} residuals in the robust consensus, more than the limit of {MAX_CONSENSUS_RESIDUALS} (use fewer control pairs, or the plain fit)"),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Like [`register`](super::register), but rejects gross outliers first and
@@ -72,7 +98,7 @@ impl RobustOptions {
 ///
 /// # Errors
 /// As [`register`](super::register), plus [`Error::InvalidParameter`] for a bad
-/// [`RobustOptions`] value, [`Error::Degenerate`] when no triple spans a plane or
+/// [`RobustOptions`] value or more pairs than [`MAX_CONSENSUS_RESIDUALS`] allows, [`Error::Degenerate`] when no triple spans a plane or
 /// fewer than 3 pairs agree, and [`Error::NoConvergence`] if the inlier set
 /// keeps changing for [`RobustOptions::max_refits`] rounds.
 pub fn register_robust(
@@ -83,6 +109,7 @@ pub fn register_robust(
     options.validate()?;
     robust.validate()?;
     validate_pairs(pairs)?;
+    robust.check_size(pairs.len())?;
     let n = pairs.len();
     if n == 3 {
         let mut reg = report(pairs, &[true; 3], options)?;

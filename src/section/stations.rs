@@ -15,6 +15,8 @@
 //!   previous one are dropped (sections are named by station to the mm).
 //! - At most [`MAX_SECTIONS`] stations: a larger count is an error before
 //!   anything is allocated.
+//! - A command that draws each section into files (`section`, `run`) draws
+//!   at most [`MAX_DRAWN_SECTIONS`] ([`check_drawn`]).
 
 use crate::math::Real;
 use crate::{Error, Result};
@@ -26,6 +28,30 @@ pub const END_TOLERANCE: Real = 1e-6;
 pub const MERGE_DISTANCE: Real = 1e-3;
 /// The most sections one station list may give.
 pub const MAX_SECTIONS: usize = 1_000_000;
+/// The most sections one command draws into files: each is two or three
+/// files (SVG, CSV, DXF) and is held with its points until drawn, so 10 000
+/// (a 50 km tunnel every 5 m) is some 30 000 files in one directory. A
+/// longer job is cut more coarsely or split into station ranges.
+pub const MAX_DRAWN_SECTIONS: usize = 10_000;
+
+/// Checks that `count` sections, drawn into `files_each` files each, stay
+/// within [`MAX_DRAWN_SECTIONS`]; call it before cutting them.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] naming the count, the files it gives and the limit.
+pub fn check_drawn(count: usize, files_each: usize) -> Result<()> {
+    if count > MAX_DRAWN_SECTIONS {
+        return Err(Error::invalid(
+            "sections",
+            count,
+            format!(
+                "{count} sections × {files_each} files = {} files, more than the limit of {MAX_DRAWN_SECTIONS} sections drawn at once (choose a larger spacing, or split the job into station ranges)",
+                count.saturating_mul(files_each)
+            ),
+        ));
+    }
+    Ok(())
+}
 
 /// Stations to cut (module doc).
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -34,11 +34,33 @@
 //! `coverage` is the share of the design intrados, by arc length, with at
 //! least one counted point in each [`StatsOptions::coverage_cell`] of it, and
 //! `largest_gap` the longest stretch without data ([`super::coverage`]).
+//!
+//! # Sizes
+//! Every option that multiplies into memory is bounded before anything is
+//! allocated ([`StatsOptions::validate`], [`StatsOptions::check_sections`]):
+//! at most [`MAX_SECTORS`] sectors and [`MAX_AREA_BINS`] area bins a
+//! section, coverage cells of at least [`MIN_COVERAGE_CELL`], and at most
+//! [`MAX_SECTOR_ROWS`] sectors over all the sections of one call.
 
 use super::Section;
 use crate::math::{Point2, Real};
 use crate::profile::{median, Radial};
 use serde::Serialize;
+
+/// The most sectors a section is split into (sectors of at least 0.1°):
+/// finer than any lining inspection reads, and `sectors × sections` stays
+/// within [`MAX_SECTOR_ROWS`] for thousands of sections.
+pub const MAX_SECTORS: usize = 3600;
+/// The most area bins a section is integrated over (bins of at least
+/// 0.01°); the bins are per section and thread, freed after it.
+pub const MAX_AREA_BINS: usize = 36_000;
+/// The finest coverage cell, metres: a millimetre, the order of a scan's
+/// noise; a 6 km contour (the largest plausible profile) is then 6·10⁶ cells.
+pub const MIN_COVERAGE_CELL: Real = 1e-3;
+/// The most sector rows (`sectors × sections`) the statistics of one call may
+/// hold: every row is a JSON object and a CSV line of the summary, so 10⁶
+/// rows (36 sectors at 27 777 stations) is some hundred megabytes.
+pub const MAX_SECTOR_ROWS: usize = 1_000_000;
 
 /// Options of the statistics.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,21 +87,56 @@ impl Default for StatsOptions {
 }
 
 impl StatsOptions {
-    /// Checks every option is finite and positive.
+    /// Checks every option is finite and positive, and the sizes they give
+    /// within their bounds (module doc).
     ///
     /// # Errors
-    /// [`crate::Error::InvalidParameter`] naming the option.
+    /// [`crate::Error::InvalidParameter`] naming the option (and, for a
+    /// width, the count it gives and the limit).
     pub fn validate(&self) -> crate::Result<()> {
         for (name, v) in [("band", self.band), ("sector", self.sector_deg), ("area bin", self.area_bin_deg), ("strip", self.strip), ("coverage cell", self.coverage_cell)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(crate::Error::invalid(name, v, "must be > 0"));
             }
         }
-        if self.sector_deg > 360.0 || self.area_bin_deg > 360.0 {
-            return Err(crate::Error::invalid("sector", self.sector_deg.max(self.area_bin_deg), "must be ≤ 360 degrees"));
+        for (name, v, most) in [("sector", self.sector_deg, MAX_SECTORS), ("area bin", self.area_bin_deg, MAX_AREA_BINS)] {
+            if v > 360.0 {
+                return Err(crate::Error::invalid(name, v, "must be ≤ 360 degrees"));
+            }
+            if bins(v) > most {
+                return Err(crate::Error::invalid(name, v, format!("gives {} bins of 360°, more than the limit of {most} (at least {}°)", bins(v), 360.0 / most as Real)));
+            }
+        }
+        if self.coverage_cell < MIN_COVERAGE_CELL {
+            return Err(crate::Error::invalid("coverage cell", self.coverage_cell, format!("is finer than the limit of {MIN_COVERAGE_CELL} m")));
         }
         Ok(())
     }
+
+    /// Checks that `sections` sections' sectors stay within
+    /// [`MAX_SECTOR_ROWS`] (module doc); call it before cutting them.
+    ///
+    /// # Errors
+    /// [`crate::Error::InvalidParameter`] naming the sector width, the
+    /// product and the limit.
+    pub fn check_sections(&self, sections: usize) -> crate::Result<()> {
+        let rows = bins(self.sector_deg).saturating_mul(sections);
+        if rows > MAX_SECTOR_ROWS {
+            return Err(crate::Error::invalid(
+                "sector",
+                self.sector_deg,
+                format!("{} sectors × {sections} sections = {rows} sector rows, more than the limit of {MAX_SECTOR_ROWS} (use wider sectors or fewer sections)", bins(self.sector_deg)),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The number of bins of `width` degrees in the full circle (saturating for
+/// widths too small to count).
+fn bins(width: Real) -> usize {
+    let n = (360.0 / width).ceil();
+    if n < usize::MAX as Real { (n as usize).max(1) } else { usize::MAX }
 }
 
 /// Deviation statistics of one angular sector.
@@ -168,7 +225,8 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
     let turn = |p: &Point2| (radial.angle_deg(p) + 180.0).rem_euclid(360.0);
 
     // Sectors.
-    let n_sec = (360.0 / opts.sector_deg).ceil().max(1.0) as usize;
+    // Clamped for options that skipped `validate`: never a runaway allocation.
+    let n_sec = bins(opts.sector_deg).min(MAX_SECTORS);
     let mut sec: Vec<Vec<Real>> = vec![Vec::new(); n_sec];
     for (p, d) in &counted {
         let k = ((turn(p) / opts.sector_deg) as usize).min(n_sec - 1);
@@ -188,7 +246,7 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
         .collect();
 
     // Areas by polar integration.
-    let n_bins = (360.0 / opts.area_bin_deg).ceil().max(1.0) as usize;
+    let n_bins = bins(opts.area_bin_deg).min(MAX_AREA_BINS);
     let dtheta = 360.0 / n_bins as Real;
     let mut bins: Vec<Vec<Real>> = vec![Vec::new(); n_bins];
     for (p, _) in &counted {
@@ -216,7 +274,7 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
     // Clear width at springing height and crown height.
     let lining = || counted.iter().map(|(p, _)| *p);
     let arc = super::coverage::ContourArc::new(&section.profile.intrados());
-    let cover = super::coverage::coverage(&arc, counted.iter().map(|(p, _)| arc.position(p)), opts.coverage_cell);
+    let cover = super::coverage::coverage(&arc, counted.iter().map(|(p, _)| arc.position(p)), opts.coverage_cell.max(MIN_COVERAGE_CELL));
     SectionStats {
         station: section.station(),
         slab_points: section.points.len(),
