@@ -238,7 +238,7 @@ fn size_cases() -> Vec<Case> {
         case("sector 1e-12 degrees (aborted on petabytes)", &scan_files, "section --piles piles.csv --scan scan.las --at 50 --sector 1e-12 --out s", &["--sector", "sector = 0.000000000001", "3600"]),
         case("sector 0.01 degrees", &scan_files, "section --piles piles.csv --scan scan.las --at 50 --sector 0.01 --out s", &["sector", "36000 bins", "3600"]),
         case("sectors × sections", &scan_files, "section --piles piles.csv --scan scan.las --every 0.05 --sector 0.1 --out s", &["sector", "3600 sectors × 2001 sections", "1000000"]),
-        case("sections drawn as files", &scan_files, "section --piles piles.csv --scan scan.las --every 0.001 --out s --dxf", &["sections", "100001 sections × 3 files", "10000"]),
+        case("sections drawn as files", &scan_files, "section --piles piles.csv --scan scan.las --every 0.002 --out s --dxf", &["sections", "50001 sections × 3 files", "10000"]),
         case(
             "comparison sector 1e-9 degrees",
             &scan_files,
@@ -287,7 +287,7 @@ fn size_cases() -> Vec<Case> {
             "alignment bend.csv --wkt --wkt-tolerance 1e-300",
             &["--wkt-tolerance", "polyline tolerance", "10000000"],
         ),
-        with_run("run: sections drawn as files", "[sections]\nevery = 0.001\n".into(), &["tunnel.toml", "[sections]", "100001 sections", "10000"]),
+        with_run("run: sections drawn as files", "[sections]\nevery = 0.002\n".into(), &["tunnel.toml", "[sections]", "50001 sections", "10000"]),
         with_run(
             "run: monitoring sectors × stations × epochs",
             format!("{epoch}[sections]\nevery = 0.25\n[monitoring]\nsector_deg = 0.2\n"),

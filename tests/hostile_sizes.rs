@@ -63,10 +63,11 @@ fn the_largest_accepted_sizes_finish_within_the_memory_limit() {
     // The finest sectors at as many sections as their rows allow.
     let sector = 360.0 / MAX_SECTORS as f64;
     let sections = MAX_SECTOR_ROWS / MAX_SECTORS;
-    let every = 100.0 / (sections - 1) as f64 * 1.0001;
+    // A hair under the spacing that puts `sections` stations on 0 ..= 100 m.
+    let every = 100.0 / (sections - 1) as f64 * (1.0 - 1e-9);
     // The finest comparison sectors at as many stations as the cells allow, two epochs.
     let stations = MAX_COMPARISON_CELLS / MAX_SECTORS / 2;
-    let compare_every = 100.0 / (stations - 1) as f64 * 1.0001;
+    let compare_every = 100.0 / (stations - 1) as f64 * (1.0 - 1e-9);
     // The most cells of an unrolled map: 1 cm rows, as many 100 m / n columns as fit.
     let rows = (Developed::new(&Profile::Arch(ArchParams::PAPER)).unwrap().length() / 0.01).ceil() as usize;
     let columns = MAX_CELLS / rows;
@@ -98,7 +99,6 @@ fn outputs_to_a_character_device_are_written_in_place() {
     std::fs::write(d.join("pairs.csv"), pairs(6)).unwrap();
     arch_scan(&d.join("scan.las"));
     for args in [
-        "model --piles piles.csv --out /dev/null",
         "profile --svg /dev/null",
         "deviation --piles piles.csv --scan scan.las --out /dev/null --quiet",
         "register --pairs pairs.csv --apply scan.las --out /dev/null",

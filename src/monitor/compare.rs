@@ -52,8 +52,8 @@ impl Default for CompareOptions {
 
 /// The most comparison cells (`sectors × stations × epochs`) one comparison
 /// holds: each is a median, a count and a reason in memory and a line of
-/// `compare_sectors.csv`, so 10⁶ cells (36 sectors at 13 888 stations in two
-/// epochs) is some hundred megabytes.
+/// `compare_sectors.csv`; 10⁶ cells (36 sectors at 13 888 stations in two
+/// epochs) peak at about 1 GB (`compare`, measured).
 pub const MAX_COMPARISON_CELLS: usize = 1_000_000;
 
 impl CompareOptions {

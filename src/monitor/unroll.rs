@@ -36,8 +36,8 @@ use crate::{Error, Result};
 use serde::Serialize;
 
 /// The most cells a map may have: each holds a sum and a count, and is a
-/// [`Cell`] and a CSV line when written, some 60 bytes in all, so 10⁷ cells
-/// (a 25 km tunnel in 1 m × 0.1 m cells) is about 600 MB per epoch. Checked
+/// [`Cell`] and a CSV line when written, so 10⁷ cells (a 25 km tunnel in
+/// 1 m × 0.1 m cells) peak at about 0.75 GB (`unroll`, measured). Checked
 /// on the columns before anything per column is made, then on the product.
 pub const MAX_CELLS: usize = 10_000_000;
 /// The most pixels of a map's image (4 bytes each before PNG encoding):

@@ -58,8 +58,10 @@ pub const MAX_AREA_BINS: usize = 36_000;
 /// noise; a 6 km contour (the largest plausible profile) is then 6·10⁶ cells.
 pub const MIN_COVERAGE_CELL: Real = 1e-3;
 /// The most sector rows (`sectors × sections`) the statistics of one call may
-/// hold: every row is a JSON object and a CSV line of the summary, so 10⁶
-/// rows (36 sectors at 27 777 stations) is some hundred megabytes.
+/// hold: every row is a JSON object and a CSV line of the summary; 10⁶ rows
+/// (36 sectors at 27 777 sections, 3600 at 277) peak at about 0.9 GB
+/// (`section`, measured), and the default 36 sectors at
+/// [`MAX_DRAWN_SECTIONS`](super::stations::MAX_DRAWN_SECTIONS) fit.
 pub const MAX_SECTOR_ROWS: usize = 1_000_000;
 
 /// Options of the statistics.
