@@ -88,6 +88,15 @@ fn the_largest_accepted_sizes_finish_within_the_memory_limit() {
     assert_eq!(written, 2 * sections, "one SVG and one CSV per section");
 }
 
+/// A character device of its own for the outputs: a copy of `/dev/null`'s
+/// node in `dir` when this user may make one (so a writer that replaced its
+/// output could not harm the system's), else `/dev/null` itself.
+fn null_device(dir: &Path) -> std::path::PathBuf {
+    let node = dir.join("null");
+    let made = Command::new("mknod").arg("-m").arg("666").arg(&node).args(["c", "1", "3"]).stderr(Stdio::null()).status().is_ok_and(|s| s.success());
+    if made { node } else { "/dev/null".into() }
+}
+
 /// `--out /dev/null` (what a timing run does) writes in place: the command
 /// succeeds and the device stays a device; a directory output is refused.
 #[test]
@@ -98,20 +107,23 @@ fn outputs_to_a_character_device_are_written_in_place() {
     std::fs::write(d.join("piles.csv"), PILES).unwrap();
     std::fs::write(d.join("pairs.csv"), pairs(6)).unwrap();
     arch_scan(&d.join("scan.las"));
+    let null = null_device(d);
+    let null = null.to_str().unwrap();
+    let before: Vec<_> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name()).collect();
     for args in [
-        "profile --svg /dev/null",
-        "deviation --piles piles.csv --scan scan.las --out /dev/null --quiet",
-        "register --pairs pairs.csv --apply scan.las --out /dev/null",
-        "simulate --piles piles.csv --step-deg 5 --out /dev/null --pairs /dev/null --truth /dev/null",
+        format!("profile --svg {null}"),
+        format!("deviation --piles piles.csv --scan scan.las --out {null} --quiet"),
+        format!("register --pairs pairs.csv --apply scan.las --out {null}"),
+        format!("simulate --piles piles.csv --step-deg 5 --out {null} --pairs {null} --truth {null}"),
     ] {
         let out = Command::new(bin()).args(args.split_whitespace()).current_dir(d).output().unwrap();
         assert_eq!(out.status.code(), Some(0), "{args}: {}", String::from_utf8_lossy(&out.stderr));
-        assert!(std::fs::metadata("/dev/null").unwrap().file_type().is_char_device(), "{args}");
+        assert!(std::fs::metadata(null).unwrap().file_type().is_char_device(), "{args} replaced the device");
     }
-    let out = Command::new(bin()).args(words("section --piles piles.csv --scan scan.las --at 50 --out /dev/null --quiet")).current_dir(d).output().unwrap();
+    let out = Command::new(bin()).args(words(&format!("section --piles piles.csv --scan scan.las --at 50 --out {null} --quiet"))).current_dir(d).output().unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
-    let names: Vec<_> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(names.len(), 3, "nothing written beside the inputs: {names:?}");
+    let after: Vec<_> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(after, before, "nothing written beside the inputs");
 }
 
 /// A full stdout (`> /dev/full`) is an error exit with a message on stderr,

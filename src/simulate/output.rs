@@ -120,12 +120,14 @@ pub fn write_outputs(sim: &Simulator, paths: &OutputPaths) -> Result<SimulationS
     let all = [("scan", paths.scan.as_path()), ("pairs", paths.pairs.as_path()), ("truth", paths.truth.as_path())];
     crate::io::output::check_outputs(&[], &all)?;
     let pairs = sim.pairs()?;
-    let staged = all.map(|(_, p)| staged_path(p));
+    // A character device (`/dev/null`) is written in place, never staged,
+    // renamed over or removed (crate::io::output).
+    let staged = all.map(|(_, p)| if crate::io::output::is_char_device(p) { p.to_path_buf() } else { staged_path(p) });
     let result = (|| {
         let points = write_scan(&staged[0], sim)?;
         write_pairs_csv(&staged[1], &pairs)?;
         write_truth(&staged[2], &sim.truth(points)?)?;
-        for (tmp, (_, path)) in staged.iter().zip(all) {
+        for (tmp, (_, path)) in staged.iter().zip(all).filter(|(tmp, (_, path))| tmp.as_path() != *path) {
             std::fs::rename(tmp, path).map_err(|e| Error::io(path, e))?;
         }
         Ok(points)
@@ -134,7 +136,7 @@ pub fn write_outputs(sim: &Simulator, paths: &OutputPaths) -> Result<SimulationS
         Ok(points) => points,
         Err(e) => {
             // Only the staged files are this call's; the targets were never touched.
-            for tmp in &staged {
+            for (tmp, _) in staged.iter().zip(all).filter(|(tmp, (_, path))| tmp.as_path() != *path) {
                 let _ = std::fs::remove_file(tmp);
             }
             return Err(e);
