@@ -41,17 +41,32 @@
 //! # Validation ([`Layout::new`])
 //! Every length must be finite and positive, every coordinate, direction and
 //! height finite, radii non-zero (`±∞` allowed where straight) and consistent with
-//! the kind (a line has no radius, an arc one). Consecutive horizontal segments
-//! must meet: the previous segment's evaluated end within [`POSITION_TOLERANCE`]
-//! (1 mm) of the next start point, its end direction within
-//! [`DIRECTION_TOLERANCE`] (1e-4 rad, i.e. 0.1 mm lateral per metre) of the next
-//! start direction. At a boundary where either side is a clothoid, the end
-//! curvature of the one must equal the start curvature of the other within
-//! `1e-7 m⁻¹ + 1e-4·max|k|` (a radius rounded to 0.01 % in the file passes; a
-//! spiral ending at R = 300 m before an arc of 350 m does not). Consecutive
+//! the kind (a line has no radius, an arc one). Consecutive
 //! vertical segments must meet in station and height within 1 mm; a grade break
 //! between them is allowed (a PVI without a curve). Errors name the segment by
 //! 1-based index and by the file's name or id of the element.
+//!
+//! # Discontinuities
+//! Each horizontal segment is evaluated from its **own** given start point and
+//! direction (as IfcOpenShell does), and its station is the file's chainage
+//! (the start station plus the lengths before it), whether or not it meets the
+//! previous segment. A boundary is a [`Discontinuity`] when the previous
+//! segment's evaluated end is more than [`POSITION_TOLERANCE`] (1 mm) from the
+//! given start point (a gap), its end direction more than
+//! [`DIRECTION_TOLERANCE`] (1e-4 rad, i.e. 0.1 mm lateral per metre) from the
+//! given start direction (a kink), or, where either side is a clothoid, its end
+//! curvature differs from the other's start curvature by more than
+//! `1e-7 m⁻¹ + 1e-4·max|k|` (a radius rounded to 0.01 % in the file passes; a
+//! spiral ending at R = 300 m before an arc of 350 m does not). Design software
+//! writes such files (a Civil 3D `<Spiral>` turned 3.4e-4 rad from the line
+//! before it; an IFC segment starting 0.53 m from the previous end):
+//! [`Layout::new`] accepts them and lists the discontinuities
+//! ([`Layout::discontinuities`]); [`Layout::require_continuous`] is the strict
+//! reading that refuses the first. Beyond a sanity limit a boundary is no
+//! small discontinuity and [`Layout::new`] refuses it: a gap longer than the
+//! segment that starts there, or a kink above [`MAX_KINK`] (0.5 rad, 29°: no
+//! road or rail alignment turns that much at a point; such a file has a wrong
+//! angle unit or a reversed element).
 //!
 //! # As an [`Alignment`] ([`Layout::to_alignment`])
 //! A dense cubic Hermite fit with exact positions and exact tangents
@@ -70,7 +85,11 @@
 //! 1e-6 rad**. At a grade break the knot takes the following segment's tangent
 //! and the piece before it is shortened to `h ≤ 27ε/(4Δ)` (`Δ` the tangent jump,
 //! `ε` = 5e-6 m), since a Hermite piece whose end tangent is off by `Δ` moves at
-//! most `4hΔ/27`.
+//! most `4hΔ/27`. At a position gap (a [`Discontinuity`] of more than 1 mm)
+//! the piece before the knot is a bridge of [`GAP_BRIDGE`] (1 mm of station)
+//! from the previous segment's end to the next one's start: outside the
+//! bridges the fit is within the budgets above of each segment's own
+//! evaluation; inside one it is between the two ends.
 //!
 //! Where the vertical layout covers only part of the horizontal one, the
 //! alignment spans the stations where both exist. A layout without a vertical
@@ -80,14 +99,21 @@ use crate::alignment::{Alignment, Pile};
 use crate::math::{Point3, Real, Vector3};
 use crate::{Error, Result};
 
-/// Largest gap allowed between a segment's end and the next one's start, metres.
+/// Largest gap between a segment's end and the next one's start that is no
+/// [`Discontinuity`] (for vertical segments, the largest allowed), metres.
 pub const POSITION_TOLERANCE: Real = 1e-3;
-/// Largest direction change allowed where two horizontal segments meet, radians.
+/// Largest direction change where two horizontal segments meet that is no
+/// [`Discontinuity`], radians.
 pub const DIRECTION_TOLERANCE: Real = 1e-4;
 /// Absolute part of the curvature agreement required at a clothoid's ends, 1/m.
 pub const CURVATURE_TOLERANCE: Real = 1e-7;
 /// Relative part of the curvature agreement required at a clothoid's ends.
 pub const CURVATURE_RELATIVE_TOLERANCE: Real = 1e-4;
+/// Largest direction kink read past (module doc, "Discontinuities"), radians.
+pub const MAX_KINK: Real = 0.5;
+/// Station length of the bridge the fit spans a position gap with, metres
+/// (module doc, "As an Alignment").
+pub const GAP_BRIDGE: Real = 1e-3;
 
 /// Longest horizontal segment accepted, metres (beyond any real element; the
 /// coordinate bound of text inputs is 1e8 m).
@@ -209,6 +235,88 @@ pub struct ProfilePoint {
     pub gradient: Real,
 }
 
+/// Where a horizontal segment does not start exactly where the one before it
+/// ends (module doc, "Discontinuities"): a position gap, a direction kink or,
+/// where a clothoid is involved, a curvature jump beyond the tolerances.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Discontinuity {
+    /// Station where the segment starts (the file's chainage), metres.
+    pub station: Real,
+    /// 1-based index of the segment starting there.
+    pub segment: usize,
+    /// The file's name or id of that segment (may be empty).
+    pub label: String,
+    /// The file's name or id of the segment before it (may be empty).
+    pub previous_label: String,
+    /// Distance from the previous segment's evaluated end to the given start
+    /// point, metres.
+    pub gap: Real,
+    /// Given start direction minus the previous segment's end direction,
+    /// wrapped to `(−π, π]`, radians (+ turns left).
+    pub kink: Real,
+    /// Start curvature minus the previous segment's end curvature, 1/m.
+    pub curvature_jump: Real,
+    /// Whether the curvature jump breaks the clothoid rule (a clothoid meets
+    /// the other segment; a line meeting an arc jumps by design).
+    pub curvature_break: bool,
+    /// The previous segment's evaluated end.
+    pub end: PlanPoint,
+}
+
+impl Discontinuity {
+    /// The boundary before horizontal segment `i` (≥ 1) at `station`.
+    fn between(horizontal: &[HorizontalSegment], i: usize, station: Real) -> Discontinuity {
+        let (prev, seg) = (&horizontal[i - 1], &horizontal[i]);
+        let end = prev.eval(prev.length);
+        let k0 = seg.curvatures().0;
+        let clothoid = seg.kind == HorizontalKind::Clothoid || prev.kind == HorizontalKind::Clothoid;
+        Discontinuity {
+            station,
+            segment: i + 1,
+            label: seg.label.clone(),
+            previous_label: prev.label.clone(),
+            gap: (end.x - seg.start[0]).hypot(end.y - seg.start[1]),
+            kink: angle_difference(seg.direction, end.direction),
+            curvature_jump: k0 - end.curvature,
+            curvature_break: clothoid && !curvatures_agree(end.curvature, k0),
+            end,
+        }
+    }
+
+    /// True when the boundary breaks a tolerance of the module doc.
+    fn exceeds_tolerance(&self) -> bool {
+        self.gap > POSITION_TOLERANCE || self.kink.abs() > DIRECTION_TOLERANCE || self.curvature_break
+    }
+}
+
+impl std::fmt::Display for Discontinuity {
+    /// `horizontal segment 3 (label) at station 1140: gap 0.5300 m, kink
+    /// 3.400e-4 rad from the end of segment 2 (label)`, naming only what
+    /// breaks a tolerance.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut parts = Vec::new();
+        if self.gap > POSITION_TOLERANCE {
+            parts.push(format!("gap {:.4} m", self.gap));
+        }
+        if self.kink.abs() > DIRECTION_TOLERANCE {
+            parts.push(format!("kink {:.3e} rad", self.kink));
+        }
+        if self.curvature_break {
+            parts.push(format!("curvature jump {:.3e} 1/m", self.curvature_jump));
+        }
+        write!(
+            f,
+            "horizontal segment {}{} at station {}: {} from the end of segment {}{}",
+            self.segment,
+            labelled(&self.label),
+            self.station,
+            parts.join(", "),
+            self.segment - 1,
+            labelled(&self.previous_label)
+        )
+    }
+}
+
 /// A validated design layout (module doc).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
@@ -218,6 +326,8 @@ pub struct Layout {
     vertical: Vec<VerticalSegment>,
     /// Station where each horizontal segment starts, then the end station.
     stations: Vec<Real>,
+    /// The boundaries that break a tolerance, in station order.
+    discontinuities: Vec<Discontinuity>,
 }
 
 /// Which segment to evaluate at a boundary station.
@@ -447,51 +557,32 @@ impl Layout {
                 _ => {}
             }
             if i > 0 {
-                let prev = &horizontal[i - 1];
-                let end = prev.eval(prev.length);
-                let gap = (end.x - seg.start[0]).hypot(end.y - seg.start[1]);
-                if gap > POSITION_TOLERANCE {
+                let d = Discontinuity::between(&horizontal, i, 0.0);
+                if d.gap > seg.length {
                     return Err(Error::invalid(
                         field("start"),
                         format!("({}, {})", seg.start[0], seg.start[1]),
                         format!(
-                            "does not meet the end of segment {}{} at ({:.4}, {:.4}): gap {gap:.4} m > {POSITION_TOLERANCE} m",
+                            "is {:.4} m from the end of segment {}{} at ({:.4}, {:.4}): more than the segment's own length {} m, so not a gap to read past",
+                            d.gap,
                             i,
-                            labelled(&prev.label),
-                            end.x,
-                            end.y
+                            labelled(&horizontal[i - 1].label),
+                            d.end.x,
+                            d.end.y,
+                            seg.length
                         ),
                     ));
                 }
-                let turn = angle_difference(seg.direction, end.direction);
-                if turn.abs() > DIRECTION_TOLERANCE {
+                if d.kink.abs() > MAX_KINK {
                     return Err(Error::invalid(
                         field("start direction"),
                         seg.direction,
                         format!(
-                            "differs from the end direction {} of segment {}{} by {turn:.3e} rad > {DIRECTION_TOLERANCE} rad",
-                            end.direction,
+                            "differs from the end direction {} of segment {}{} by {:.3e} rad > {MAX_KINK} rad, so not a kink to read past (a wrong angle unit or a reversed element?)",
+                            d.end.direction,
                             i,
-                            labelled(&prev.label)
-                        ),
-                    ));
-                }
-                let clothoid = seg.kind == HorizontalKind::Clothoid || prev.kind == HorizontalKind::Clothoid;
-                if clothoid && !curvatures_agree(end.curvature, k0) {
-                    let (spiral, other, r_spiral, r_other) = if seg.kind == HorizontalKind::Clothoid {
-                        (i, i - 1, seg.start_radius, prev.end_radius)
-                    } else {
-                        (i - 1, i, prev.end_radius, seg.start_radius)
-                    };
-                    let label = |k: usize| labelled(&horizontal[k].label);
-                    return Err(Error::invalid(
-                        what("horizontal", spiral, &horizontal[spiral].label, "radius"),
-                        show_radius(r_spiral),
-                        format!(
-                            "the clothoid's radius where it meets segment {}{} must equal that segment's radius {}",
-                            other + 1,
-                            label(other),
-                            show_radius(r_other)
+                            labelled(&horizontal[i - 1].label),
+                            d.kink
                         ),
                     ));
                 }
@@ -552,7 +643,9 @@ impl Layout {
             s += seg.length;
         }
         stations.push(s);
-        let layout = Layout { name, start_station, horizontal, vertical, stations };
+        let discontinuities =
+            (1..horizontal.len()).map(|i| Discontinuity::between(&horizontal, i, stations[i])).filter(Discontinuity::exceeds_tolerance).collect();
+        let layout = Layout { name, start_station, horizontal, vertical, stations, discontinuities };
         if layout.has_profile() && layout.range().is_none() {
             return Err(Error::invalid(
                 format!("alignment `{}` vertical layout", layout.name),
@@ -601,6 +694,66 @@ impl Layout {
     /// True when the layout has a vertical layout.
     pub fn has_profile(&self) -> bool {
         !self.vertical.is_empty()
+    }
+
+    /// The horizontal boundaries that break a tolerance (module doc,
+    /// "Discontinuities"), in station order; empty for a continuous layout.
+    pub fn discontinuities(&self) -> &[Discontinuity] {
+        &self.discontinuities
+    }
+
+    /// The strict reading: an error for the first discontinuity, if any
+    /// (module doc, "Validation").
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the segment (1-based index and
+    /// label), the previous one and the gap, kink or radius at fault.
+    pub fn require_continuous(&self) -> Result<()> {
+        let Some(d) = self.discontinuities.first() else { return Ok(()) };
+        let i = d.segment - 1;
+        let (prev, seg) = (&self.horizontal[i - 1], &self.horizontal[i]);
+        let what = |k: usize, field: &str| {
+            format!("alignment `{}` horizontal segment {}{} {field}", self.name, k + 1, labelled(&self.horizontal[k].label))
+        };
+        if d.gap > POSITION_TOLERANCE {
+            return Err(Error::invalid(
+                what(i, "start"),
+                format!("({}, {})", seg.start[0], seg.start[1]),
+                format!(
+                    "does not meet the end of segment {}{} at ({:.4}, {:.4}): gap {:.4} m > {POSITION_TOLERANCE} m",
+                    i,
+                    labelled(&prev.label),
+                    d.end.x,
+                    d.end.y,
+                    d.gap
+                ),
+            ));
+        }
+        if d.kink.abs() > DIRECTION_TOLERANCE {
+            return Err(Error::invalid(
+                what(i, "start direction"),
+                seg.direction,
+                format!(
+                    "differs from the end direction {} of segment {}{} by {:.3e} rad > {DIRECTION_TOLERANCE} rad",
+                    d.end.direction,
+                    i,
+                    labelled(&prev.label),
+                    d.kink
+                ),
+            ));
+        }
+        let (spiral, other, r_spiral, r_other) =
+            if seg.kind == HorizontalKind::Clothoid { (i, i - 1, seg.start_radius, prev.end_radius) } else { (i - 1, i, prev.end_radius, seg.start_radius) };
+        Err(Error::invalid(
+            what(spiral, "radius"),
+            show_radius(r_spiral),
+            format!(
+                "the clothoid's radius where it meets segment {}{} must equal that segment's radius {}",
+                other + 1,
+                labelled(&self.horizontal[other].label),
+                show_radius(r_other)
+            ),
+        ))
     }
 
     /// The stations where the 3D alignment exists: the horizontal range, cut to
@@ -742,15 +895,17 @@ impl Layout {
         };
         for w in bounds.windows(2) {
             let (a, b) = (w[0], w[1]);
-            // Tangent jump at `b` (a grade break or a direction kink within
-            // tolerance): shorten the piece before it (module doc).
-            let jump = if b < end {
-                (self.point_on(b, Side::Before, z).1 - self.point_on(b, Side::After, z).1).norm()
+            // Tangent jump at `b` (a grade break or a direction kink): shorten
+            // the piece before it; a position gap: bridge it in GAP_BRIDGE
+            // (module doc).
+            let (gap, jump) = if b < end {
+                let (before, after) = (self.point_on(b, Side::Before, z), self.point_on(b, Side::After, z));
+                ((before.0 - after.0).norm(), (before.1 - after.1).norm())
             } else {
-                0.0
+                (0.0, 0.0)
             };
             let h = self.piece_length(a, b);
-            let allowed = 27.0 * FIT_POSITION / (4.0 * jump);
+            let allowed = if gap > POSITION_TOLERANCE { GAP_BRIDGE } else { 27.0 * FIT_POSITION / (4.0 * jump) };
             let short = if allowed < h.min(b - a) { allowed.min(0.5 * (b - a)) } else { 0.0 };
             let body_end = b - short;
             let n = ((body_end - a) / h).ceil().max(1.0) as usize;
@@ -956,11 +1111,12 @@ mod tests {
         let mut h = reference();
         h[3].start_radius = 300.0;
         h[3].label = "SP2".into();
-        let e = Layout::new("A", 0.0, h, vec![]).unwrap_err().to_string();
+        let strict = |h: Vec<HorizontalSegment>| Layout::new("A", 0.0, h, vec![]).unwrap().require_continuous().unwrap_err().to_string();
+        let e = strict(h);
         assert!(e.contains("horizontal segment 4 (SP2) radius") && e.contains("250"), "{e}");
         let mut h = reference();
         h[2].start[0] += 0.01;
-        let e = Layout::new("A", 0.0, h, vec![]).unwrap_err().to_string();
+        let e = strict(h);
         assert!(e.contains("segment 3 start") && e.contains("gap"), "{e}");
         let mut h = reference();
         h[1].length = 0.0;
@@ -968,7 +1124,59 @@ mod tests {
         assert!(e.contains("segment 2 length"), "{e}");
         let mut h = reference();
         h[2].direction += 1e-3;
-        let e = Layout::new("A", 0.0, h, vec![]).unwrap_err().to_string();
+        let e = strict(h);
         assert!(e.contains("segment 3 start direction"), "{e}");
+        assert!(Layout::new("A", 0.0, reference(), vec![]).unwrap().require_continuous().is_ok());
+    }
+
+    #[test]
+    fn discontinuities_are_listed_and_beyond_the_sanity_limits_refused() {
+        let mut h = reference();
+        h[1].direction += 3.4e-4;
+        h[2].start[1] += 0.53;
+        h[3].start_radius = 260.0;
+        let layout = Layout::new("A", 0.0, h.clone(), vec![]).unwrap();
+        let d = layout.discontinuities();
+        assert_eq!(d.len(), 3, "{d:?}");
+        assert_eq!((d[0].segment, d[0].station), (2, 50.0));
+        assert!((d[0].kink - 3.4e-4).abs() < 1e-12 && d[0].gap < 1e-9 && !d[0].curvature_break);
+        assert_eq!((d[1].segment, d[1].station), (3, 110.0));
+        // The kinked spiral ends 60·3.4e-4 m (to first order) off the arc's
+        // start on top of the planted 0.53 m.
+        assert!((d[1].gap - 0.53).abs() < 0.03 && d[1].kink.abs() > 3e-4, "{}", d[1]);
+        // The arc moved with its start: the line after it is 0.53 m off too.
+        assert!((d[2].gap - 0.53).abs() < 1e-9 && d[2].kink.abs() < 1e-12);
+        assert!(d[2].curvature_break && (d[2].curvature_jump - (1.0 / 260.0 - 1.0 / 250.0)).abs() < 1e-12);
+        assert!(d[2].to_string().contains("horizontal segment 4 at station 210: ") && d[2].to_string().contains("curvature jump"), "{}", d[2]);
+        let mut far = h.clone();
+        far[2].start[1] += 101.0;
+        let e = Layout::new("A", 0.0, far, vec![]).unwrap_err().to_string();
+        assert!(e.contains("segment 3 start") && e.contains("own length 100"), "{e}");
+        let mut turned = h;
+        turned[1].direction += 0.6;
+        let e = Layout::new("A", 0.0, turned, vec![]).unwrap_err().to_string();
+        assert!(e.contains("segment 2 start direction") && e.contains("> 0.5 rad"), "{e}");
+    }
+
+    #[test]
+    fn fit_follows_each_segment_from_its_own_start_outside_the_bridges() {
+        let mut h = reference();
+        h[1].direction += 3.4e-4;
+        h[2].start[0] -= 0.3;
+        h[2].start[1] += 0.53;
+        let layout = Layout::new("A", 0.0, h.clone(), vec![]).unwrap();
+        let al = layout.to_alignment(Some(5.0)).unwrap();
+        let mut worst = 0.0f64;
+        for i in 0..=27_000 {
+            let s = i as Real * 0.01;
+            // The bridges before the gaps at stations 110 and 210.
+            if [110.0, 210.0].iter().any(|&b| s > b - GAP_BRIDGE && s < b) {
+                continue;
+            }
+            let k = [0.0, 50.0, 110.0, 210.0].iter().rposition(|&b| s >= b).unwrap();
+            let p = h[k].eval(s - [0.0, 50.0, 110.0, 210.0][k]);
+            worst = worst.max((al.position(s).unwrap() - Point3::new(p.x, p.y, 5.0)).norm());
+        }
+        assert!(worst < 1e-5, "{worst}");
     }
 }

@@ -5,6 +5,8 @@
 //! piles = "piles.csv"          # centreline, `station,x,y,z`; or
 //!                              # alignment = "design.xml" (LandXML / IFC 4.3)
 //! alignment_name = "Main"      # which alignment of a design file (optional)
+//! strict_alignment = false     # refuse a design file whose elements do not
+//!                              # meet exactly (default: warn, read past)
 //! profile = "profile.toml"     # design profile (optional: the paper's arch)
 //! unit_length = 5.0            # BIM unit length S, metres (default 5)
 //! scan = "scan.laz"            # the scan, LAS/LAZ, in the scanner's frame
@@ -67,6 +69,8 @@ struct ProjectFile {
     #[serde(alias = "alignment")]
     piles: PathBuf,
     alignment_name: Option<String>,
+    #[serde(default)]
+    strict_alignment: bool,
     profile: Option<PathBuf>,
     unit_length: Option<Real>,
     scan: PathBuf,
@@ -231,6 +235,9 @@ pub struct Project {
     pub piles: PathBuf,
     /// The alignment to use in a design file holding several (`alignment_name`).
     pub alignment_name: Option<String>,
+    /// Refuse a design file's discontinuities (`strict_alignment`, default
+    /// false: `crate::layout`, "Discontinuities").
+    pub strict_alignment: bool,
     /// Profile TOML (`None`: the paper's straight-wall arch).
     pub profile: Option<PathBuf>,
     /// BIM unit length, metres.
@@ -395,6 +402,7 @@ impl Project {
             path: path.to_path_buf(),
             piles: input("piles", &file.piles)?,
             alignment_name: file.alignment_name.clone(),
+            strict_alignment: file.strict_alignment,
             profile: file.profile.as_deref().map(|p| input("profile", p)).transpose()?,
             unit_length: positive("unit_length", file.unit_length.unwrap_or(5.0))?,
             scan: input("scan", &file.scan)?,

@@ -376,9 +376,16 @@ fn several_alignments_need_a_name_and_a_plan_only_file_is_level() {
 
 /// A bad file: exit 1, the message names `needles`, and `model` writes nothing.
 fn rejected(dir: &Path, name: &str, text: &str, needles: &[&str]) {
+    rejected_with(dir, name, text, &[], needles)
+}
+
+/// As [`rejected`], `model` run with `extra` arguments.
+fn rejected_with(dir: &Path, name: &str, text: &str, extra: &[&str], needles: &[&str]) {
     let p = write(dir, name, text);
     let m = dir.join(format!("{name}.ply"));
-    let out = tunnelscan(&["model", "--alignment", p.to_str().unwrap(), "--out", m.to_str().unwrap()]);
+    let mut args = vec!["model", "--alignment", p.to_str().unwrap(), "--out", m.to_str().unwrap()];
+    args.extend(extra);
+    let out = tunnelscan(&args);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{name}: {err}");
     for n in needles {
@@ -398,9 +405,13 @@ fn bad_input_is_named_and_writes_nothing() {
     let start = format!("{:.9} {:.9}", s[0].1, s[0].0);
     let end = format!("{:.9} {:.9}", s[1].1, s[1].0);
     rejected(d.path(), "zero.xml", &good.replacen(&format!("<End>{end}</End>"), &format!("<End>{start}</End>"), 1), &["segment 1", "<Line>", "length"]);
-    // The arc's radius changed: the first spiral ends at 350 m, the arc has 300 m.
+    // The arc's radius changed: the first spiral ends at 350 m, the arc has
+    // 300 m; read past with a warning, refused with --strict.
     let arc = good.replacen("radius=\"350.000000000\"", "radius=\"300.000000000\"", 1);
-    rejected(d.path(), "radii.xml", &arc, &["segment 2", "<Spiral>", "radius", "-300"]);
+    rejected_with(d.path(), "radii.xml", &arc, &["--strict"], &["segment 2", "<Spiral>", "radius", "-300"]);
+    let lenient = tunnelscan(&["alignment", d.path().join("radii.xml").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&lenient.stderr);
+    assert!(lenient.status.success() && err.contains("warning") && err.contains("segment 3") && err.contains("curvature jump"), "{err}");
     let units = good.replacen("<Metric linearUnit=\"meter\"", "<Metric linearUnit=\"foot\"", 1);
     rejected(d.path(), "units.xml", &units, &["inconsistent units", "foot"]);
     let ifc_text = ifc(METRIC);
@@ -433,9 +444,17 @@ fn real_landxml_files_read_or_are_rejected_precisely() {
     assert!((end.x - 5157.791250255709).abs() < 1e-3 && (end.y - 5399.792997353741).abs() < 1e-3, "{end}");
     assert_eq!(end.z, 0.0);
     // A real Civil 3D export (feet, five parabolic curves) whose first curve is
-    // not tangent to the line before it (its own dir/dirStart differ by 6.4°).
+    // not tangent to the line before it (its own dir/dirStart differ by 6.4°):
+    // read, each element from its own start, with a warning; refused with
+    // --strict.
     let p = data("landxml_road_sample.xml");
     let out = tunnelscan(&["alignment", p.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("warning") && err.contains("segment 2 (<Curve>, line 15) at station") && err.contains("kink") && err.contains("1.110e-1 rad"), "{err}");
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!((v["discontinuities"][0]["kink"].as_f64().unwrap().abs() - 0.111).abs() < 5e-4, "{v}");
+    let out = tunnelscan(&["alignment", p.to_str().unwrap(), "--strict"]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("segment 2 (<Curve>, line 15) start direction") && err.contains("1.110e-1 rad"), "{err}");

@@ -71,11 +71,22 @@ impl Alignment {
     }
 
     /// From a file recognised by its content: piles CSV, LandXML 1.2 or IFC 4.3
-    /// (`tunnelscan::io::alignment::read_alignment`).
+    /// (`tunnelscan::io::alignment::read_alignment_with`). A design file whose
+    /// consecutive elements do not meet exactly is read, each element from its
+    /// own start, with a `UserWarning` per discontinuity; `strict=True`
+    /// refuses it instead.
     #[staticmethod]
-    #[pyo3(signature = (path, name=None, elevation=None))]
-    fn from_file(py: Python<'_>, path: PathBuf, name: Option<String>, elevation: Option<f64>) -> PyResult<Alignment> {
-        py.allow_threads(|| tunnelscan::io::alignment::read_alignment(&path, name.as_deref(), elevation)).map(|a| Alignment(a.alignment)).map_err(err)
+    #[pyo3(signature = (path, name=None, elevation=None, strict=false))]
+    fn from_file(py: Python<'_>, path: PathBuf, name: Option<String>, elevation: Option<f64>, strict: bool) -> PyResult<Alignment> {
+        use tunnelscan::io::alignment::{read_alignment_with, Continuity};
+        let continuity = if strict { Continuity::Strict } else { Continuity::Lenient };
+        let a = py.allow_threads(|| read_alignment_with(&path, name.as_deref(), elevation, continuity)).map_err(err)?;
+        for d in a.layout.iter().flat_map(|l| l.discontinuities()) {
+            let message = format!("{}: alignment `{}` {d}; each element is evaluated from its own start", path.display(), a.info.name);
+            let message = std::ffi::CString::new(message).map_err(|e| PyValueError::new_err(e.to_string()))?;
+            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &message, 1)?;
+        }
+        Ok(Alignment(a.alignment))
     }
 
     /// First station, metres.

@@ -3,7 +3,7 @@
 
 use serde_json::{json, Value};
 use std::path::PathBuf;
-use tunnelscan::io::alignment::{read_alignment, ZSource};
+use tunnelscan::io::alignment::ZSource;
 use tunnelscan::layout::{polyline, Layout};
 
 /// Describe a centreline file: a piles CSV, a LandXML 1.2 or an IFC 4.3 file
@@ -19,7 +19,12 @@ use tunnelscan::layout::{polyline, Layout};
 /// counter-clockwise from east) and signed radii (+ left, null = straight);
 /// each vertical one kind (constant_gradient, parabolic_arc, circular_arc),
 /// start station, length, start height, start/end gradient and radius
-/// (+ sag, − crest).
+/// (+ sag, − crest). `discontinuities` lists where an element does not start
+/// where the previous one ends (a gap over 1 mm, a kink over 1e-4 rad, a
+/// clothoid's curvature jump): station, segment (1-based), element, gap
+/// (metres), kink (radians, + left), curvature_jump (1/m); each element is
+/// evaluated from its own start and a warning goes to stderr, or with
+/// --strict the file is refused.
 ///
 /// With --wkt, prints instead `LINESTRING ZM (x y z m, …)` through the
 /// centreline, with M = 0 (roll/cant in radians: none), dense enough to stay
@@ -38,6 +43,10 @@ pub struct AlignmentArgs {
     /// Height, metres, of an alignment without a vertical profile (default 0).
     #[arg(long, value_name = "Z", allow_hyphen_values = true)]
     elevation: Option<f64>,
+    /// Refuse a design file whose consecutive elements do not meet exactly
+    /// instead of reading each element from its own start with a warning.
+    #[arg(long)]
+    strict: bool,
     /// Print the centreline as a WKT LINESTRING ZM instead of the JSON.
     #[arg(long)]
     wkt: bool,
@@ -91,8 +100,26 @@ fn segments(layout: &Layout) -> (Vec<Value>, Vec<Value>) {
     (h, v)
 }
 
+fn discontinuities(layout: &Layout) -> Vec<Value> {
+    layout
+        .discontinuities()
+        .iter()
+        .map(|d| {
+            json!({
+                "station": d.station,
+                "segment": d.segment,
+                "element": d.label,
+                "previous_element": d.previous_label,
+                "gap": d.gap,
+                "kink": d.kink,
+                "curvature_jump": d.curvature_jump,
+            })
+        })
+        .collect()
+}
+
 pub fn run(a: AlignmentArgs) -> anyhow::Result<()> {
-    let imported = read_alignment(&a.file, a.alignment_name.as_deref(), a.elevation)?;
+    let imported = super::load_alignment(&a.file, a.alignment_name.as_deref(), a.elevation, a.strict)?;
     let al = &imported.alignment;
     if a.wkt {
         let points = polyline(al, a.wkt_tolerance)?;
@@ -123,6 +150,7 @@ pub fn run(a: AlignmentArgs) -> anyhow::Result<()> {
         "z_source": info.z_source.name(),
         "horizontal": horizontal,
         "vertical": vertical,
+        "discontinuities": imported.layout.as_ref().map(discontinuities).unwrap_or_default(),
     });
     if let ZSource::Elevation(z) = info.z_source {
         out["elevation"] = json!(z);

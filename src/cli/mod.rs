@@ -116,18 +116,47 @@ pub struct CentrelineArgs {
     /// (default 0); not used when the file has one, nor for piles.
     #[arg(long, value_name = "Z", allow_hyphen_values = true)]
     elevation: Option<f64>,
+    /// Refuse a design file whose consecutive elements do not meet exactly
+    /// (a gap over 1 mm, a kink over 1e-4 rad, a clothoid's curvature jump)
+    /// instead of reading each element from its own start with a warning.
+    #[arg(long)]
+    strict: bool,
 }
 
 impl CentrelineArgs {
-    /// Reads the centreline file (`tunnelscan::io::alignment::read_alignment`).
+    /// Reads the centreline file (`tunnelscan::io::alignment::read_alignment_with`),
+    /// warning about its discontinuities.
     fn load(&self) -> anyhow::Result<tunnelscan::io::alignment::ImportedAlignment> {
-        Ok(tunnelscan::io::alignment::read_alignment(&self.alignment, self.alignment_name.as_deref(), self.elevation)?)
+        load_alignment(&self.alignment, self.alignment_name.as_deref(), self.elevation, self.strict)
     }
 
     /// The centreline every command works on.
     fn alignment(&self) -> anyhow::Result<tunnelscan::alignment::Alignment> {
         Ok(self.load()?.alignment)
     }
+}
+
+/// Reads a centreline file, strictly or not, and warns on stderr about each
+/// discontinuity it read past (`tunnelscan::layout::Discontinuity`).
+fn load_alignment(
+    path: &std::path::Path,
+    name: Option<&str>,
+    elevation: Option<f64>,
+    strict: bool,
+) -> anyhow::Result<tunnelscan::io::alignment::ImportedAlignment> {
+    use tunnelscan::io::alignment::{read_alignment_with, Continuity};
+    let continuity = if strict { Continuity::Strict } else { Continuity::Lenient };
+    let imported = read_alignment_with(path, name, elevation, continuity)?;
+    if let Some(layout) = &imported.layout {
+        for d in layout.discontinuities() {
+            eprintln!(
+                "tunnelscan: warning: {}: alignment `{}` {d}; each element is evaluated from its own start (--strict refuses such a file)",
+                path.display(),
+                layout.name()
+            );
+        }
+    }
+    Ok(imported)
 }
 
 /// The profile table of `--profile PROFILE.toml`, or the paper's

@@ -183,7 +183,7 @@ struct Inputs {
 
 fn load(path: &Path) -> anyhow::Result<Inputs> {
     let project = Project::load(path)?;
-    let alignment = io::alignment::read_alignment(&project.piles, project.alignment_name.as_deref(), None)?.alignment;
+    let alignment = super::load_alignment(&project.piles, project.alignment_name.as_deref(), None, project.strict_alignment)?.alignment;
     let profiles = load_profiles(project.profile.as_deref())?;
     let pairs = io::pairs::read_pairs(&project.pairs)?;
     let terrain = match &project.terrain {

@@ -8,6 +8,12 @@
 //! file with several and no name is an error listing them. A design alignment
 //! without a vertical layout is level at the given elevation (default 0), and
 //! [`AlignmentInfo::z_source`] says which.
+//!
+//! Consecutive elements that do not meet exactly (a position gap, a direction
+//! kink, a curvature jump: `crate::layout`, "Discontinuities") are read past
+//! by default, each element evaluated from its own start, and listed in
+//! [`Layout::discontinuities`] for the caller to warn about;
+//! [`Continuity::Strict`] refuses them instead.
 
 use crate::alignment::Alignment;
 use crate::layout::Layout;
@@ -116,15 +122,34 @@ pub struct ImportedAlignment {
     pub info: AlignmentInfo,
 }
 
-/// Reads the centreline in `path` (module doc). `name` picks an alignment of a
-/// design file; `elevation` is the height of one without a vertical layout
-/// (ignored when there is one, and for piles).
+/// How a design file's discontinuities are treated (module doc).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Continuity {
+    /// Read past them, each element from its own start (the default).
+    #[default]
+    Lenient,
+    /// Refuse the first ([`Layout::require_continuous`]).
+    Strict,
+}
+
+/// Reads the centreline in `path` (module doc) with [`Continuity::Lenient`].
+/// `name` picks an alignment of a design file; `elevation` is the height of
+/// one without a vertical layout (ignored when there is one, and for piles).
 ///
 /// # Errors
 /// The file cannot be read or parsed; `name` matches no alignment, or the
 /// file holds several and no `name` was given (the message lists them); the
 /// chosen alignment is invalid (the message names the element).
 pub fn read_alignment(path: &Path, name: Option<&str>, elevation: Option<f64>) -> Result<ImportedAlignment> {
+    read_alignment_with(path, name, elevation, Continuity::Lenient)
+}
+
+/// [`read_alignment`] with the given treatment of discontinuities.
+///
+/// # Errors
+/// As [`read_alignment`]; with [`Continuity::Strict`], also the first
+/// discontinuity (the message names the file and the element).
+pub fn read_alignment_with(path: &Path, name: Option<&str>, elevation: Option<f64>, continuity: Continuity) -> Result<ImportedAlignment> {
     let text = super::read_text(path)?;
     let format = Format::detect(&text);
     if format == Format::Piles {
@@ -161,6 +186,12 @@ pub fn read_alignment(path: &Path, name: Option<&str>, elevation: Option<f64>) -
     let FileAlignments { unit, metres_per_unit, crs, mut alignments } = file;
     let (name, layout) = alignments.swap_remove(index);
     let layout = layout?;
+    if continuity == Continuity::Strict {
+        layout.require_continuous().map_err(|e| match e {
+            Error::InvalidParameter { name, value, reason } => Error::parse(path, None, format!("invalid {name} = {value}: {reason}")),
+            other => other,
+        })?;
+    }
     let z_source = match (layout.has_profile(), elevation) {
         (true, _) => ZSource::Profile,
         (false, Some(z)) => ZSource::Elevation(z),

@@ -298,27 +298,25 @@ fn read_alignment(file: &StepFile, alignment: &Instance, units: &Units) -> Resul
             });
         }
     }
-    let directions: Vec<f64> = h.iter().map(|s| s.direction).collect();
-    Layout::new(name.clone(), start_station, h.clone(), v.clone()).map_err(|e| {
-        // A file declaring degrees whose directions only join up as radians
-        // (seen in the wild) is named as what it is.
-        if units.angle == 1.0 {
-            return e;
+    let declared = Layout::new(name.clone(), start_station, h.clone(), v.clone());
+    // A file declaring degrees whose directions only join up as radians (seen
+    // in the wild) is named as what it is.
+    let broken = declared.as_ref().map_or(true, |l| !l.discontinuities().is_empty());
+    if units.angle != 1.0 && broken {
+        for seg in &mut h {
+            seg.direction /= units.angle;
         }
-        for (seg, d) in h.iter_mut().zip(&directions) {
-            seg.direction = d / units.angle;
-        }
-        match Layout::new(name.clone(), start_station, h, v) {
-            Ok(_) => file.error(
+        if Layout::new(name.clone(), start_station, h, v).is_ok_and(|l| l.discontinuities().is_empty()) {
+            return Err(file.error(
                 alignment,
                 format!(
                     "inconsistent units: the file declares plane angles in {} but alignment `{name}`'s directions join up only as radians",
                     units.angle_name
                 ),
-            ),
-            Err(_) => e,
+            ));
         }
-    })
+    }
+    declared
 }
 
 /// `#id` of the design parameters, with the segment's name when it has one.
