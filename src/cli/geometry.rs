@@ -28,7 +28,7 @@ pub struct ModelArgs {
     #[command(flatten)]
     centreline: super::CentrelineArgs,
     /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2;
-    /// arch dimensions at most 1000 m, polylines at most 20000 vertices).
+    /// arch dimensions at most 1000 m, polylines at most 250000 vertices).
     #[arg(long, value_name = "PROFILE.toml")]
     profile: Option<PathBuf>,
     /// Unit length S along the stations, metres (at most 100000 units per model).
@@ -85,7 +85,7 @@ pub struct FrameArgs {
 #[command(after_help = "Example:\n  tunnelscan profile --profile profile.toml --svg profile.svg")]
 pub struct ProfileArgs {
     /// Profile TOML (default: the paper's straight-wall arch; arch dimensions
-    /// at most 1000 m, polylines at most 20000 vertices).
+    /// at most 1000 m, polylines at most 250000 vertices).
     #[arg(long, value_name = "PROFILE.toml")]
     profile: Option<PathBuf>,
     /// Station whose profile to draw, when the profile varies along the tunnel.

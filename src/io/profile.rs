@@ -21,6 +21,10 @@
 //! origin = [10.99, 0.52]        # file coordinates of the road centre (subtracted)
 //! order = "auto"                # "as-is", "angle" (sort about the centroid) or "auto"
 //! ```
+//!
+//! Every profile read must surround the centreline (`surrounds_centreline`):
+//! the section origin (0, 0) and the profile's centre inside the intrados or
+//! within [`CENTRELINE_TOLERANCE`] of it.
 
 use crate::math::{Point2, Real};
 use crate::profile::{ArchParams, PolylineProfile, Profile, ProfileTable};
@@ -64,12 +68,60 @@ pub enum VertexOrder {
     Auto,
 }
 
-/// Reads a profile TOML file into a table of profiles by station.
+/// Reads a profile TOML file into a table of profiles by station, each of
+/// which must surround the centreline ([`CENTRELINE_TOLERANCE`]).
 ///
 /// # Errors
 /// Unreadable file, TOML syntax, an unknown key or kind, invalid parameters
-/// (named, with the `[[at]]` entry when it is one), or a bad vertex file.
+/// (named, with the `[[at]]` entry when it is one), a bad vertex file, or a
+/// profile lying beside the centreline (the message says how far and where).
 pub fn read_profile(path: &Path) -> Result<ProfileTable> {
+    let table = parse_profile(path)?;
+    for p in table.profiles() {
+        surrounds_centreline(p).map_err(|m| Error::parse(path, None, m))?;
+    }
+    Ok(table)
+}
+
+/// How far outside the intrados the centreline point (0, 0) and the
+/// profile's centre may lie, metres: the section origin is the road centre
+/// on the road surface, which for the arch (and a drawn profile whose
+/// `origin` is its road centre) is on the intrados floor, so "on it" must
+/// pass, with room for a digitised floor.
+pub const CENTRELINE_TOLERANCE: Real = 1e-3;
+
+/// The rule that a design profile surrounds the centreline: the section
+/// origin (0, 0) — the centreline point — and the profile's centre (the
+/// point angles are measured about: the arch's `(0, h)`, a drawn profile's
+/// centroid) both lie inside the intrados or within
+/// [`CENTRELINE_TOLERANCE`] of it. A profile failing it lies beside the
+/// alignment (typically a drawn profile whose `origin` was not set to the
+/// road centre, or was set in other units); `Err` says which point is how
+/// far outside and where the intrados is.
+fn surrounds_centreline(p: &Profile) -> std::result::Result<(), String> {
+    let intrados = p.intrados();
+    let centre = p.centre();
+    for (what, q) in [("the centreline point (0, 0) of the section", Point2::origin()), ("the profile's centre", centre)] {
+        let d = p.deviation(&q);
+        if !(d <= CENTRELINE_TOLERANCE) {
+            let (mut lo, mut hi) = (Point2::new(Real::INFINITY, Real::INFINITY), Point2::new(Real::NEG_INFINITY, Real::NEG_INFINITY));
+            for v in intrados.points(0.01) {
+                lo = lo.inf(&v);
+                hi = hi.sup(&v);
+            }
+            return Err(format!(
+                "the design intrados does not surround the centreline: {what}, ({:.3}, {:.3}), is {d:.3} m outside it \
+                 (the intrados spans u {:.3} .. {:.3}, v {:.3} .. {:.3}); a drawn profile's `origin` must be the file \
+                 coordinates of the road centre",
+                q.x, q.y, lo.x, hi.x, lo.y, hi.y
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// [`read_profile`] without the centreline rule.
+fn parse_profile(path: &Path) -> Result<ProfileTable> {
     let text = super::read_text(path)?;
     let file: ProfileFile = toml::from_str(&text).map_err(|e| Error::parse(path, line_of(&text, e.span()), e.message().to_string()))?;
     let named = |e: Error| Error::parse(path, None, e.to_string());
@@ -161,8 +213,11 @@ fn plausible(p: &ArchParams) -> std::result::Result<(), String> {
     }
 }
 
-/// The most vertices a profile polyline may have: its checks are O(n²).
-pub const MAX_VERTICES: usize = 20_000;
+/// The most vertices a profile polyline may have: 2.5 times a 100 000-vertex
+/// CAD export. Its checks are O(n log n), but each deviation query is O(n),
+/// and `tunnelscan profile` at 100 000 takes 0.7 s of CPU and 190 MB (its
+/// JSON and SVG list every vertex).
+pub const MAX_VERTICES: usize = 250_000;
 
 /// Reads `u v` vertices (whitespace- or comma-separated), skipping blank lines
 /// and `#` comments (which may be in any encoding).
