@@ -172,9 +172,12 @@ pub fn sweep(alignment: &Alignment, profiles: &ProfileTable, opts: &SweepOptions
         .iter()
         .map(|&s| {
             let profile = profiles.at(s);
-            if let Profile::Arch(p) = &profile {
-                p.validate().map_err(|e| Error::invalid(format!("profile at station {s}"), "", e.to_string()))?;
-            }
+            let valid = match &profile {
+                Profile::Arch(p) => p.validate(),
+                Profile::Circle(p) => p.validate(),
+                Profile::Polyline(_) => Ok(()),
+            };
+            valid.map_err(|e| Error::invalid(format!("profile at station {s}"), "", e.to_string()))?;
             let frame = alignment.frame(s, Plane::Normal)?;
             let (inner, outer) = profile.rings(arc_segments);
             let place = |ring: &[Point2]| ring.iter().map(|q| frame.to_world(q.x, q.y)).collect::<Vec<_>>();

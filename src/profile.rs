@@ -543,6 +543,172 @@ impl ArchParams {
     }
 }
 
+/// A circular lining (a shield tunnel's segment rings, DESIGN.md "Shield
+/// tunnels"), metres, in section coordinates: intrados radius `R`, segment
+/// thickness `d`, centre `(0, centre_height)`, and an optional flat track bed
+/// at `v = invert`.
+///
+/// The lining is the full annulus `R ≤ |p − c| ≤ R + d`; the track bed is
+/// fill laid inside it, drawn but no part of the intrados contour (the
+/// deviation is the distance from the circle everywhere, in closed form
+/// `|p − c| − R`). Points of the bed zone ([`CircleParams::in_track_bed`])
+/// are left out of lining statistics and ring fits.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct CircleParams {
+    /// Intrados radius `R` (the design diameter is `D = 2R`).
+    pub radius: Real,
+    /// Lining (segment) thickness `d`; the extrados radius is `R + d`.
+    pub lining_thickness: Real,
+    /// Height `v` of the circle's centre above the alignment (0: the design
+    /// alignment is the tunnel axis, as usual for a shield tunnel).
+    pub centre_height: Real,
+    /// Height `v` of a flat track bed inside the circle, if any: strictly
+    /// between the invert of the circle (`centre_height − R`) and its centre.
+    pub invert: Option<Real>,
+}
+
+/// Height above the track bed, metres, within which a point of a circle
+/// profile belongs to the bed zone ([`CircleParams::in_track_bed`]): the bed
+/// surface, rails, sleepers and the walkway edges standing on it.
+pub const TRACK_BED_MARGIN: Real = 0.25;
+
+impl CircleParams {
+    /// All finite, `R > 0`, `d > 0`, and a track bed strictly inside the lower
+    /// half of the circle: `centre_height − R < invert < centre_height`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the first parameter that breaks a rule.
+    ///
+    /// # Examples
+    /// ```
+    /// use tunnelscan::profile::CircleParams;
+    /// let c = CircleParams { radius: 2.75, lining_thickness: 0.3, centre_height: 0.0, invert: Some(-2.0) };
+    /// assert!(c.validate().is_ok());
+    /// let bad = CircleParams { radius: 0.0, ..c };
+    /// assert!(bad.validate().unwrap_err().to_string().contains("radius"));
+    /// ```
+    pub fn validate(&self) -> Result<()> {
+        let CircleParams { radius: r, lining_thickness: d, centre_height: c, invert } = *self;
+        for (name, v) in [("radius", Some(r)), ("lining_thickness", Some(d)), ("centre_height", Some(c)), ("invert", invert)] {
+            if let Some(v) = v.filter(|v| !v.is_finite()) {
+                return Err(Error::invalid(name, v, "must be a finite number of metres"));
+            }
+        }
+        if r <= 0.0 {
+            return Err(Error::invalid("radius", r, "must be > 0"));
+        }
+        if d <= 0.0 {
+            return Err(Error::invalid("lining_thickness", d, "must be > 0"));
+        }
+        if let Some(i) = invert.filter(|&i| !(c - r < i && i < c)) {
+            return Err(Error::invalid(
+                "invert",
+                i,
+                format!("the track bed must lie strictly inside the lower half of the circle: {} < invert < centre_height = {c}", c - r),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The centre `(0, centre_height)`.
+    pub fn centre(&self) -> Point2 {
+        Point2::new(0.0, self.centre_height)
+    }
+
+    /// Extrados radius `R + d`.
+    pub fn outer_radius(&self) -> Real {
+        self.radius + self.lining_thickness
+    }
+
+    /// The circle of radius `rad` about the centre as one counter-clockwise
+    /// arc from its lowest point, up the `+u` side first.
+    fn contour(&self, rad: Real) -> Contour {
+        Contour { segments: vec![Seg::Arc { center: self.centre(), radius: rad, start: -PI / 2.0, sweep: TAU }] }
+    }
+
+    /// The intrados contour (the circle of radius `R`; the track bed is not
+    /// part of it).
+    pub fn intrados(&self) -> Contour {
+        self.contour(self.radius)
+    }
+
+    /// The extrados contour (radius `R + d`).
+    pub fn extrados(&self) -> Contour {
+        self.contour(self.outer_radius())
+    }
+
+    /// Exact lining area `π((R + d)² − R²)`.
+    pub fn lining_area(&self) -> Real {
+        PI * (self.outer_radius().powi(2) - self.radius.powi(2))
+    }
+
+    /// Exact signed distance from the intrados, `|p − c| − R` (positive outside).
+    pub fn signed_distance(&self, p: &Point2) -> Real {
+        let (du, dv) = (p.x, p.y - self.centre_height);
+        (du * du + dv * dv).sqrt() - self.radius
+    }
+
+    /// The ends of the track bed, where the line `v = invert` meets the
+    /// intrados: left (`+u`) then right; `None` without a bed.
+    pub fn track_bed(&self) -> Option<(Point2, Point2)> {
+        let i = self.invert?;
+        let dv = i - self.centre_height;
+        let w = (self.radius * self.radius - dv * dv).max(0.0).sqrt();
+        Some((Point2::new(w, i), Point2::new(-w, i)))
+    }
+
+    /// Whether `p` lies in the track bed zone: below `invert + margin` (the bed
+    /// surface and what stands on it, [`TRACK_BED_MARGIN`] by default), at any
+    /// `u`. Always false without a bed. Lining statistics and ring fits leave
+    /// these points out.
+    pub fn in_track_bed(&self, p: &Point2, margin: Real) -> bool {
+        self.invert.is_some_and(|i| p.y < i + margin)
+    }
+
+    /// The adaptive points: the centre, the intrados and extrados crown and
+    /// springlines (upper part), their lowest points and, with a bed, its
+    /// ends and centre (lower part).
+    pub fn adaptive_points(&self) -> Vec<AdaptivePoint> {
+        let (c, r, o) = (self.centre_height, self.radius, self.outer_radius());
+        let pt = |name: &str, part, u, v| AdaptivePoint { name: name.to_string(), part, u, v };
+        let mut out = vec![
+            pt("centre", "upper", 0.0, c),
+            pt("intrados crown", "upper", 0.0, c + r),
+            pt("intrados springline left", "upper", r, c),
+            pt("intrados springline right", "upper", -r, c),
+            pt("extrados crown", "upper", 0.0, c + o),
+            pt("extrados springline left", "upper", o, c),
+            pt("extrados springline right", "upper", -o, c),
+            pt("intrados invert", "lower", 0.0, c - r),
+            pt("extrados invert", "lower", 0.0, c - o),
+        ];
+        if let (Some(i), Some((left, right))) = (self.invert, self.track_bed()) {
+            out.extend([
+                pt("track bed left", "lower", left.x, i),
+                pt("track bed centre", "lower", 0.0, i),
+                pt("track bed right", "lower", right.x, i),
+            ]);
+        }
+        out
+    }
+
+    /// Linear interpolation `self + (other − self)·t` of every parameter (the
+    /// track bed only when both have one; else `self`'s). Valid circles give
+    /// valid circles: each rule is linear in the parameters.
+    pub fn lerp(&self, other: &CircleParams, t: Real) -> CircleParams {
+        let f = |x: Real, y: Real| x + (y - x) * t;
+        CircleParams {
+            radius: f(self.radius, other.radius),
+            lining_thickness: f(self.lining_thickness, other.lining_thickness),
+            centre_height: f(self.centre_height, other.centre_height),
+            invert: match (self.invert, other.invert) {
+                (Some(a), Some(b)) => Some(f(a, b)),
+                _ => self.invert,
+            },
+        }
+    }
+}
+
 /// A user-drawn profile: an intrados polygon and an extrados with one vertex
 /// per intrados vertex (the intrados offset outward by the lining thickness).
 #[derive(Debug, Clone, PartialEq)]
@@ -662,6 +828,8 @@ pub enum Profile {
     Arch(ArchParams),
     /// A user-drawn polygon.
     Polyline(PolylineProfile),
+    /// A circular (shield tunnel) lining.
+    Circle(CircleParams),
 }
 
 impl Profile {
@@ -670,6 +838,7 @@ impl Profile {
         match self {
             Profile::Arch(p) => p.intrados(),
             Profile::Polyline(p) => Contour::polygon(&p.intrados),
+            Profile::Circle(c) => c.intrados(),
         }
     }
 
@@ -678,6 +847,7 @@ impl Profile {
         match self {
             Profile::Arch(p) => p.extrados(),
             Profile::Polyline(p) => Contour::polygon(&p.extrados),
+            Profile::Circle(c) => c.extrados(),
         }
     }
 
@@ -686,16 +856,41 @@ impl Profile {
         match self {
             Profile::Arch(a) => arch_signed_distance(a, p),
             Profile::Polyline(_) => self.intrados().signed_distance(p),
+            Profile::Circle(c) => c.signed_distance(p),
         }
     }
 
-    /// Lining cross-section area (extrados area − intrados area).
+    /// Lining cross-section area (extrados area − intrados area; closed form
+    /// for a circle).
     pub fn lining_area(&self) -> Real {
-        self.extrados().area() - self.intrados().area()
+        match self {
+            Profile::Circle(c) => c.lining_area(),
+            _ => self.extrados().area() - self.intrados().area(),
+        }
     }
 
-    /// The control points: the template's adaptive points, or a polyline's
-    /// vertices.
+    /// The ends of a circle profile's track bed on the intrados, left (`+u`)
+    /// then right ([`CircleParams::track_bed`]); `None` for every other
+    /// profile and a circle without a bed.
+    pub fn track_bed(&self) -> Option<(Point2, Point2)> {
+        match self {
+            Profile::Circle(c) => c.track_bed(),
+            _ => None,
+        }
+    }
+
+    /// Whether `p` lies in a circle profile's track bed zone
+    /// ([`CircleParams::in_track_bed`] with [`TRACK_BED_MARGIN`]); false for
+    /// every other profile.
+    pub fn in_track_bed(&self, p: &Point2) -> bool {
+        match self {
+            Profile::Circle(c) => c.in_track_bed(p, TRACK_BED_MARGIN),
+            _ => false,
+        }
+    }
+
+    /// The control points: the template's or the circle's adaptive points, or
+    /// a polyline's vertices.
     pub fn adaptive_points(&self) -> Vec<AdaptivePoint> {
         match self {
             Profile::Arch(p) => p.adaptive_points(),
@@ -705,12 +900,14 @@ impl Profile {
                 .enumerate()
                 .map(|(i, q)| AdaptivePoint { name: format!("vertex {}", i + 1), part: "intrados", u: q.x, v: q.y })
                 .collect(),
+            Profile::Circle(c) => c.adaptive_points(),
         }
     }
 
     /// Corresponding intrados and extrados rings for lofting: same length,
     /// vertex `k` of one facing vertex `k` of the other, counter-clockwise.
-    /// `arc_segments` chords are used on the template's arch.
+    /// `arc_segments` chords are used on the template's arch and around the
+    /// circle.
     pub fn rings(&self, arc_segments: usize) -> (Vec<Point2>, Vec<Point2>) {
         match self {
             Profile::Arch(p) => {
@@ -725,17 +922,30 @@ impl Profile {
                 (ring(p.intrados()), ring(p.extrados()))
             }
             Profile::Polyline(p) => (p.intrados.clone(), p.extrados.clone()),
+            Profile::Circle(c) => {
+                let n = arc_segments.max(1);
+                let ring = |c: Contour| {
+                    let mut out = Vec::with_capacity(n);
+                    for s in &c.segments {
+                        s.push_points(n, &mut out);
+                    }
+                    out
+                };
+                (ring(c.intrados()), ring(c.extrados()))
+            }
         }
     }
 }
 
 impl Profile {
     /// The centre angles around the profile are measured at (module doc): the
-    /// template's arch centre `(0, h)`, a drawn intrados' area centroid.
+    /// template's arch centre `(0, h)`, a drawn intrados' area centroid, a
+    /// circle's centre `(0, centre_height)`.
     pub fn centre(&self) -> Point2 {
         match self {
             Profile::Arch(a) => Point2::new(0.0, a.wall_height),
             Profile::Polyline(_) => self.intrados().centroid(),
+            Profile::Circle(c) => c.centre(),
         }
     }
 
@@ -881,6 +1091,16 @@ pub fn median(v: &mut [Real]) -> Option<Real> {
 /// (the section frame's origin height) left and right of the centre: the
 /// template's `(±a, 0)`. Points whose foot lies on the floor between the
 /// right and the left foot have no position.
+///
+/// A circle's feet are the ends of its track bed (`v = invert`): the
+/// development runs from the left end over the crown to the right end, and
+/// points whose foot is on the circle below the bed have none. Without a bed
+/// it runs around the whole circle, from its lowest point (±180°) up the
+/// left (`+u`) side first, over the crown and back down to the lowest point,
+/// and every point has a position. In closed form, with `θ` the angle of a
+/// point around the profile (radians) and `θ_e` that of the left bed end (π
+/// without a bed), the position is `R (θ_e − θ)` for `|θ| ≤ θ_e`, of a
+/// development `2 R θ_e` long.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Developed {
     how: Development,
@@ -892,6 +1112,9 @@ pub struct Developed {
 enum Development {
     /// The template in closed form (inner radius `a`, wall height `h`).
     Arch { a: Real, h: Real },
+    /// A circle in closed form: centre height `c`, radius `r`, angle `end` of
+    /// the left foot around the profile (radians; π without a track bed).
+    Circle { c: Real, r: Real, end: Real },
     /// Any intrados: the closest point of its contour.
     Contour {
         intrados: Contour,
@@ -909,32 +1132,47 @@ impl Developed {
     /// [`Error::Degenerate`] if the intrados does not meet the road level on
     /// both sides of the centre.
     pub fn new(profile: &Profile) -> Result<Developed> {
-        if let Profile::Arch(p) = profile {
-            let (a, h) = (p.inner_radius(), p.wall_height);
-            return Ok(Developed { how: Development::Arch { a, h }, length: 2.0 * h + PI * a });
+        match profile {
+            Profile::Arch(p) => {
+                let (a, h) = (p.inner_radius(), p.wall_height);
+                Ok(Developed { how: Development::Arch { a, h }, length: 2.0 * h + PI * a })
+            }
+            Profile::Circle(p) => {
+                let (c, r) = (p.centre_height, p.radius);
+                let end = p.track_bed().map_or(PI, |(left, _)| left.x.atan2(left.y - c));
+                Ok(Developed { how: Development::Circle { c, r, end }, length: 2.0 * r * end })
+            }
+            Profile::Polyline(_) => Developed::along_contour(profile),
         }
-        Developed::along_contour(profile)
     }
 
     /// The development by the closest point of `profile`'s intrados contour
-    /// (any profile; [`Developed::new`] takes it for all but the template).
+    /// (any profile; [`Developed::new`] takes it for the drawn ones). The feet
+    /// are where the intrados meets the road level (a circle's track bed),
+    /// both the intrados' lowest point below the centre for a circle without
+    /// a bed (the development is then the whole contour).
     fn along_contour(profile: &Profile) -> Result<Developed> {
         let intrados = profile.intrados();
         let c = profile.centre();
-        let foot = |side: Real| {
-            intrados.ray_exit(&Point2::new(c.x, 0.0), &Vector2::new(side, 0.0)).ok_or_else(|| {
+        let level = match profile {
+            Profile::Circle(p) => p.invert,
+            _ => Some(0.0),
+        };
+        let foot = |side: Real| match level {
+            Some(level) => intrados.ray_exit(&Point2::new(c.x, level), &Vector2::new(side, 0.0)).ok_or_else(|| {
                 Error::Degenerate(format!(
-                    "the intrados does not meet the road level v = 0 {} of its centre u = {}",
+                    "the intrados does not meet the road level v = {level} {} of its centre u = {}",
                     if side > 0.0 { "left" } else { "right" },
                     c.x
                 ))
-            })
+            }),
+            None => intrados.ray_exit(&c, &Vector2::new(0.0, -1.0)).ok_or_else(|| Error::Degenerate("the intrados has no point below its centre".into())),
         };
         let (left, right) = (foot(1.0)?, foot(-1.0)?);
         let starts = intrados.arc_starts();
         let total = starts[starts.len() - 1];
         let start = intrados.arc_position_along(&left, &starts);
-        let length = (intrados.arc_position_along(&right, &starts) - start).rem_euclid(total);
+        let length = if level.is_none() { total } else { (intrados.arc_position_along(&right, &starts) - start).rem_euclid(total) };
         Ok(Developed { how: Development::Contour { intrados, starts, start }, length })
     }
 
@@ -960,6 +1198,10 @@ impl Developed {
     pub fn position(&self, p: &Point2) -> Option<Real> {
         match &self.how {
             Development::Arch { a, h } => arch_position(*a, *h, p),
+            Development::Circle { c, r, end } => {
+                let theta = p.x.atan2(p.y - c);
+                (theta.abs() <= *end).then(|| (r * (end - theta)).clamp(0.0, self.length))
+            }
             Development::Contour { intrados, starts, start } => {
                 let total = starts[starts.len() - 1];
                 // The difference lies in (−total, total): one add replaces rem_euclid.
@@ -1049,9 +1291,12 @@ impl ProfileTable {
 
     /// Profiles at stations. Interpolation needs the same kind at adjacent keys;
     /// polyline profiles do not interpolate (each holds from its station on).
+    /// Adjacent circles interpolate every parameter, so both or neither must
+    /// have a track bed.
     ///
     /// # Errors
-    /// No keys, a non-finite or non-increasing station.
+    /// No keys, a non-finite or non-increasing station, adjacent circles of
+    /// which only one has a track bed.
     pub fn keyed(keys: Vec<(Real, Profile)>) -> Result<Self> {
         if keys.is_empty() {
             return Err(Error::invalid("profile", "no sections", "at least one profile is needed"));
@@ -1062,6 +1307,15 @@ impl ProfileTable {
             }
             if i > 0 && *s <= keys[i - 1].0 {
                 return Err(Error::invalid(format!("at[{}].station", i + 1), s, "stations must be strictly increasing"));
+            }
+            if let (Some((_, Profile::Circle(a))), (_, Profile::Circle(b))) = (i.checked_sub(1).and_then(|j| keys.get(j)), &keys[i]) {
+                if a.invert.is_some() != b.invert.is_some() {
+                    return Err(Error::invalid(
+                        format!("at[{}].invert", i + 1),
+                        b.invert.map_or("none".to_string(), |v| v.to_string()),
+                        "adjacent circle profiles must both have a track bed or both have none",
+                    ));
+                }
             }
         }
         Ok(ProfileTable { keys })
@@ -1079,6 +1333,7 @@ impl ProfileTable {
         let ((s0, p0), (s1, p1)) = (&self.keys[i - 1], &self.keys[i]);
         match (p0, p1) {
             (Profile::Arch(a), Profile::Arch(b)) => Profile::Arch(a.lerp(b, (s - s0) / (s1 - s0))),
+            (Profile::Circle(a), Profile::Circle(b)) => Profile::Circle(a.lerp(b, (s - s0) / (s1 - s0))),
             _ => p0.clone(),
         }
     }
@@ -1095,6 +1350,7 @@ impl ProfileTable {
             .map(|p| match p {
                 Profile::Arch(a) => arc_segments(a.arch_radius, PI, tolerance),
                 Profile::Polyline(_) => 1,
+                Profile::Circle(c) => arc_segments(c.outer_radius(), TAU, tolerance),
             })
             .max()
             .unwrap_or(1)
@@ -1322,5 +1578,131 @@ mod tests {
         assert!((r.clear_width().unwrap() - 4.0).abs() < 1e-12);
         let outside = Point2::new(10.0, 2.0);
         assert!(prof.intrados().ray_exit(&outside, &Vector2::new(1.0, 0.0)).is_none());
+    }
+
+    const METRO: CircleParams = CircleParams { radius: 2.75, lining_thickness: 0.3, centre_height: 0.4, invert: Some(-1.6) };
+
+    #[test]
+    fn circle_validation_names_the_parameter() {
+        let cases = [
+            (CircleParams { radius: 0.0, ..METRO }, "radius"),
+            (CircleParams { radius: Real::NAN, ..METRO }, "radius"),
+            (CircleParams { lining_thickness: 0.0, ..METRO }, "lining_thickness"),
+            (CircleParams { centre_height: Real::INFINITY, ..METRO }, "centre_height"),
+            (CircleParams { invert: Some(0.4), ..METRO }, "invert"),
+            (CircleParams { invert: Some(-2.35), ..METRO }, "invert"),
+            (CircleParams { invert: Some(Real::NAN), ..METRO }, "invert"),
+        ];
+        for (p, name) in cases {
+            let e = p.validate().unwrap_err().to_string();
+            assert!(e.contains(name), "{e}");
+        }
+        assert!(METRO.validate().is_ok());
+        assert!(CircleParams { invert: None, ..METRO }.validate().is_ok());
+        assert!(CircleParams { invert: Some(-2.3499), ..METRO }.validate().is_ok());
+    }
+
+    #[test]
+    fn circle_deviation_area_and_rays_are_closed_form() {
+        let (r, d, c) = (2.75, 0.3, 0.4);
+        let prof = Profile::Circle(METRO);
+        let contour = prof.intrados();
+        for i in -40..=40 {
+            for j in -40..=40 {
+                let q = Point2::new(i as Real * 0.1 + 0.003, j as Real * 0.1 + 0.007);
+                let exact = (q.x * q.x + (q.y - c) * (q.y - c)).sqrt() - r;
+                assert!((prof.deviation(&q) - exact).abs() < 1e-12, "{q:?}");
+                assert!((contour.signed_distance(&q) - exact).abs() < 1e-12, "{q:?}");
+            }
+        }
+        // The bed is not part of the intrados: a point on it is R − (c − invert) inside.
+        assert!((prof.deviation(&Point2::new(0.0, -1.6)) + (r - 2.0)).abs() < 1e-12);
+        assert!((prof.lining_area() - PI * ((r + d) * (r + d) - r * r)).abs() < 1e-12);
+        assert!((prof.extrados().area() - prof.intrados().area() - prof.lining_area()).abs() < 1e-9);
+        assert!((contour.length() - TAU * r).abs() < 1e-12);
+        let radial = prof.radial();
+        assert_eq!(radial.centre(), Point2::new(0.0, c));
+        for deg in [0.0, 33.0, 90.0, -90.0, 135.0, 180.0, -179.0] {
+            assert!((radial.radius(deg).unwrap() - r).abs() < 1e-12, "{deg}");
+        }
+        assert!((radial.crown().unwrap() - Point2::new(0.0, c + r)).norm() < 1e-12);
+        assert!((radial.clear_width().unwrap() - 2.0 * r).abs() < 1e-12);
+        assert!((radial.angle_deg(&Point2::new(r, c)) - 90.0).abs() < 1e-12);
+        // The rings correspond: one vertex per chord, `d` apart radially.
+        let (i, e) = prof.rings(64);
+        assert_eq!((i.len(), e.len()), (64, 64));
+        assert!(i.iter().zip(&e).all(|(a, b)| ((b - a).norm() - d).abs() < 1e-12));
+    }
+
+    #[test]
+    fn track_bed_ends_zone_and_adaptive_points() {
+        let (r, c, inv): (Real, Real, Real) = (2.75, 0.4, -1.6);
+        let w = (r * r - (inv - c) * (inv - c)).sqrt();
+        let (left, right) = METRO.track_bed().unwrap();
+        assert!((left - Point2::new(w, inv)).norm() < 1e-12 && (right - Point2::new(-w, inv)).norm() < 1e-12);
+        let prof = Profile::Circle(METRO);
+        assert!(prof.in_track_bed(&Point2::new(0.5, inv + TRACK_BED_MARGIN - 0.01)));
+        assert!(!prof.in_track_bed(&Point2::new(0.5, inv + TRACK_BED_MARGIN + 0.01)));
+        assert!(!Profile::Circle(CircleParams { invert: None, ..METRO }).in_track_bed(&Point2::new(0.0, -2.7)));
+        assert!(!Profile::Arch(ArchParams::PAPER).in_track_bed(&Point2::new(0.0, 0.0)));
+        let names: Vec<String> = prof.adaptive_points().into_iter().map(|a| a.name).collect();
+        assert!(names.contains(&"track bed left".to_string()) && names.contains(&"intrados crown".to_string()), "{names:?}");
+        for ap in prof.adaptive_points() {
+            let q = Point2::new(ap.u, ap.v);
+            if ap.name.starts_with("intrados") || ap.name == "track bed left" || ap.name == "track bed right" {
+                assert!(prof.deviation(&q).abs() < 1e-12, "{}", ap.name);
+            }
+        }
+    }
+
+    #[test]
+    fn circle_development_runs_from_the_bed_over_the_crown() {
+        let (r, c, inv): (Real, Real, Real) = (2.75, 0.4, -1.6);
+        let end = PI - ((c - inv) / r).acos();
+        let d = Developed::new(&Profile::Circle(METRO)).unwrap();
+        assert!((d.length() - 2.0 * r * end).abs() < 1e-12);
+        // The left springline is R(θ_e − π/2) from the left bed end, the crown R θ_e.
+        assert!((d.position(&Point2::new(r + 0.1, c)).unwrap() - r * (end - PI / 2.0)).abs() < 1e-12);
+        assert!((d.position(&Point2::new(0.0, c + r - 0.2)).unwrap() - r * end).abs() < 1e-12);
+        assert!(d.position(&Point2::new(0.3, inv)).is_none());
+        // Without a bed, the whole circle from its lowest point, up the left side first.
+        let full = Developed::new(&Profile::Circle(CircleParams { invert: None, ..METRO })).unwrap();
+        assert!((full.length() - TAU * r).abs() < 1e-12);
+        assert!((full.position(&Point2::new(1e-9, c - r)).unwrap()).abs() < 1e-6);
+        assert!((full.position(&Point2::new(r, c)).unwrap() - PI * r / 2.0).abs() < 1e-12);
+        assert!((full.position(&Point2::new(-r, c)).unwrap() - 1.5 * PI * r).abs() < 1e-12);
+    }
+
+    proptest::proptest! {
+        /// The circle's closed-form development is the contour's, with a
+        /// track bed at any height and without one.
+        #[test]
+        fn the_circle_development_equals_the_contours(
+            r in 0.5..8.0f64, c in -2.0..2.0f64, bed in 0.02..0.98f64, has_bed: bool, x in -1.5..1.5f64, y in -1.5..1.5f64,
+        ) {
+            let p = Profile::Circle(CircleParams { radius: r, lining_thickness: 0.3, centre_height: c, invert: has_bed.then_some(c - bed * r) });
+            let (fast, slow) = (Developed::new(&p).unwrap(), Developed::along_contour(&p).unwrap());
+            proptest::prop_assert!((fast.length() - slow.length()).abs() < 1e-9);
+            let q = Point2::new(x * r, c + y * r);
+            // The lowest point is both ends of a bed-less development.
+            proptest::prop_assume!(has_bed || x.abs() > 1e-6 || y > 0.0);
+            match (fast.position(&q), slow.position(&q)) {
+                (Some(f), Some(s)) => proptest::prop_assert!((f - s).abs() < 1e-9, "{q:?}: {f} vs {s}"),
+                (f, s) => proptest::prop_assert_eq!(f.is_some(), s.is_some(), "{:?}: {:?} vs {:?}", q, f, s),
+            }
+        }
+    }
+
+    #[test]
+    fn circle_tables_interpolate_and_refuse_a_bed_on_one_side_only() {
+        let b = CircleParams { radius: 3.0, lining_thickness: 0.4, centre_height: 0.0, invert: Some(-2.0) };
+        let t = ProfileTable::keyed(vec![(0.0, Profile::Circle(METRO)), (100.0, Profile::Circle(b))]).unwrap();
+        let Profile::Circle(mid) = t.at(25.0) else { panic!() };
+        assert!((mid.radius - 2.8125).abs() < 1e-12 && (mid.lining_thickness - 0.325).abs() < 1e-12);
+        assert!((mid.centre_height - 0.3).abs() < 1e-12 && (mid.invert.unwrap() + 1.7).abs() < 1e-12);
+        assert!(mid.validate().is_ok());
+        assert_eq!(t.arc_segments(1e-3), arc_segments(3.4, TAU, 1e-3));
+        let e = ProfileTable::keyed(vec![(0.0, Profile::Circle(METRO)), (100.0, Profile::Circle(CircleParams { invert: None, ..b }))]).unwrap_err();
+        assert!(e.to_string().contains("at[2].invert"), "{e}");
     }
 }

@@ -236,8 +236,8 @@ pub enum PointOutcome {
 }
 
 /// The design intrados along the tunnel, prepared for many deviation queries:
-/// a constant drawn profile's contour is built once; the template's distance
-/// is closed-form ([`Profile::deviation`]); a varying table is evaluated at
+/// a constant drawn profile's contour is built once; the template's and the
+/// circle's distances are closed-form ([`Profile::deviation`]); a varying table is evaluated at
 /// each station.
 #[derive(Debug, Clone)]
 pub enum Design {
@@ -264,7 +264,7 @@ impl Design {
     /// A design with one profile everywhere.
     pub fn from_profile(profile: Profile) -> Design {
         match profile {
-            Profile::Arch(_) => Design::Template(profile),
+            Profile::Arch(_) | Profile::Circle(_) => Design::Template(profile),
             Profile::Polyline(_) => {
                 let c = profile.intrados();
                 Design::Drawn(profile, c)

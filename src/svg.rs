@@ -198,8 +198,9 @@ pub fn nice_step(span: Real) -> Real {
     [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag)
 }
 
-/// Draws a design profile: extrados and intrados, the lining filled, the road,
-/// the adaptive points numbered, and (for the template) its dimensions.
+/// Draws a design profile: extrados and intrados, the lining filled, the road
+/// or track bed, the adaptive points numbered, and (for the template and the
+/// circle) its dimensions.
 pub fn profile_drawing(p: &Profile) -> String {
     let intr = p.intrados().points(1e-3);
     let extr = p.extrados().points(1e-3);
@@ -245,6 +246,18 @@ pub fn profile_drawing(p: &Profile) -> String {
         }
         Profile::Polyline(pl) => {
             title = format!("Drawn profile: {} vertices, lining thickness {} m", pl.intrados_vertices().len(), pl.thickness());
+        }
+        Profile::Circle(cp) => {
+            let (r, d, h, o) = (cp.radius, cp.lining_thickness, cp.centre_height, cp.outer_radius());
+            let bed = cp.invert.map_or(String::new(), |i| format!(", track bed v = {i} m"));
+            title = format!("Circle: R = {r} m, d = {d} m, centre v = {h} m{bed}");
+            sub.push("red: intrados (inner surface), blue: extrados, black: track bed; dots: adaptive points (upper = crown and springlines, lower = invert, bed)".into());
+            if let Some((left, right)) = cp.track_bed() {
+                c.polyline(&[left, right], false, "#333", 4.0, r#"class="track-bed""#);
+            }
+            let th = std::f64::consts::FRAC_PI_4;
+            c.dimension(cp.centre(), Point2::new(r * th.cos(), h + r * th.sin()), &format!("R = {r}"));
+            c.dimension(Point2::new(0.0, h + r), Point2::new(0.0, h + o), &format!("d = {d}"));
         }
     }
     let points = p.adaptive_points();
@@ -550,7 +563,8 @@ pub fn section_sheet(l: &SectionLayers<'_>, notes: &SectionNotes) -> String {
         cov.largest_gap
     ));
     sub.push(format!(
-        "black: BIM cut; dashed red/blue: design intrados/extrados. Right: overview to scale, terrain brown{}",
+        "black: BIM cut{}; dashed red/blue: design intrados/extrados. Right: overview to scale, terrain brown{}",
+        if l.profile.track_bed().is_some() { ", track bed (its zone not counted)" } else { "" },
         cover.map_or(String::new(), |(c, vertical)| format!(", cover {c:.2} m{}", if vertical { "" } else { " along v" }))
     ));
     let body = format!(
@@ -601,6 +615,9 @@ fn detail_panel(
     }
     c.polyline(extr, true, "#1f3b70", 1.5, r#"stroke-dasharray="6 4""#);
     c.polyline(intr, true, "#b02020", 1.5, r#"stroke-dasharray="6 4""#);
+    if let Some((left, right)) = l.profile.track_bed() {
+        c.polyline(&[left, right], false, "#333", 2.0, r#"class="track-bed""#);
+    }
     for b in l.bim {
         c.polyline(b, true, "#000", 1.0, "");
     }
@@ -746,6 +763,9 @@ fn overview_panel(
         d.push('Z');
     }
     c.raw(&format!(r##"<path d="{d}" fill="#9fb4d4" fill-rule="evenodd" stroke="#1f3b70" stroke-width="1"/>"##));
+    if let Some((left, right)) = l.profile.track_bed() {
+        c.polyline(&[left, right], false, "#333", 1.5, r#"class="track-bed""#);
+    }
     for t in &terrain {
         c.polyline(t, false, "#8b5a2b", 2.0, r#"class="terrain""#);
     }

@@ -175,6 +175,7 @@ pub fn profile(a: ProfileArgs) -> anyhow::Result<()> {
     let params = match &p {
         Profile::Arch(ap) => serde_json::to_value(ap)?,
         Profile::Polyline(pl) => json!({"kind": "polyline", "vertices": pl.intrados_vertices().len(), "lining_thickness": pl.thickness()}),
+        Profile::Circle(cp) => json!({"kind": "circle", "radius": cp.radius, "lining_thickness": cp.lining_thickness, "centre_height": cp.centre_height, "invert": cp.invert}),
     };
     super::print_json(&json!({
         "station": a.at,

@@ -6,7 +6,8 @@
 //! | layer | entities |
 //! | --- | --- |
 //! | [`LAYER_SCAN`] | one `POINT` per scan point, in the section CSV's order |
-//! | [`LAYER_INTRADOS`], [`LAYER_EXTRADOS`] | one closed `LWPOLYLINE` each: the design contour exactly, its arcs as bulges (`tan(sweep/4)`), not chords |
+//! | [`LAYER_INTRADOS`], [`LAYER_EXTRADOS`] | one closed `LWPOLYLINE` each: the design contour exactly, its arcs as bulges (`tan(sweep/4)`), not chords; an arc of more than a half turn (a circle) is split into equal pieces of at most a half turn |
+//! | [`LAYER_TRACK_BED`] | a circle profile's track bed: one open two-vertex `LWPOLYLINE` at `v = invert` between its ends on the intrados (empty for other profiles) |
 //! | [`LAYER_BIM`] | one closed `LWPOLYLINE` per polyline of the BIM model's cut |
 //! | [`LAYER_TERRAIN`] | one open `LWPOLYLINE` per polyline of the terrain cut (not clipped) |
 //! | [`LAYER_TEXT`] | one `TEXT`: the drawing's title (station and plane) above the lining |
@@ -18,6 +19,7 @@
 
 use crate::math::Point2;
 use crate::profile::{Contour, Seg};
+use std::f64::consts::PI;
 use crate::svg::SectionLayers;
 use crate::{Error, Result};
 use dxf::entities::{Entity, EntityType, LwPolyline, ModelPoint, Text};
@@ -32,6 +34,8 @@ pub const LAYER_SCAN: &str = "SCAN";
 pub const LAYER_INTRADOS: &str = "DESIGN_INTRADOS";
 /// Layer of the design extrados.
 pub const LAYER_EXTRADOS: &str = "DESIGN_EXTRADOS";
+/// Layer of a circle profile's track bed.
+pub const LAYER_TRACK_BED: &str = "DESIGN_TRACK_BED";
 /// Layer of the BIM model's cut.
 pub const LAYER_BIM: &str = "BIM_CUT";
 /// Layer of the terrain line.
@@ -40,9 +44,17 @@ pub const LAYER_TERRAIN: &str = "TERRAIN";
 pub const LAYER_TEXT: &str = "TEXT";
 
 /// The layers with their AutoCAD colour index: scan green, intrados red,
-/// extrados blue, BIM cut white/black, terrain brown, text white/black.
-const LAYERS: [(&str, u8); 6] =
-    [(LAYER_SCAN, 3), (LAYER_INTRADOS, 1), (LAYER_EXTRADOS, 5), (LAYER_BIM, 7), (LAYER_TERRAIN, 32), (LAYER_TEXT, 7)];
+/// extrados blue, track bed grey, BIM cut white/black, terrain brown, text
+/// white/black.
+const LAYERS: [(&str, u8); 7] = [
+    (LAYER_SCAN, 3),
+    (LAYER_INTRADOS, 1),
+    (LAYER_EXTRADOS, 5),
+    (LAYER_TRACK_BED, 8),
+    (LAYER_BIM, 7),
+    (LAYER_TERRAIN, 32),
+    (LAYER_TEXT, 7),
+];
 
 /// Writes the section drawing `l` as DXF to `path`, atomically (module doc).
 ///
@@ -96,6 +108,9 @@ pub fn section_drawing(l: &SectionLayers<'_>) -> Result<Drawing> {
         }
         add(&mut d, layer, EntityType::LwPolyline(poly));
     }
+    if let Some((left, right)) = l.profile.track_bed() {
+        add(&mut d, LAYER_TRACK_BED, EntityType::LwPolyline(polyline(&[left, right], false)));
+    }
     for (layer, lines, closed) in [(LAYER_BIM, l.bim, true), (LAYER_TERRAIN, l.terrain, false)] {
         for line in lines {
             for p in line {
@@ -116,17 +131,24 @@ pub fn section_drawing(l: &SectionLayers<'_>) -> Result<Drawing> {
 
 /// A closed contour as one closed LWPOLYLINE: a vertex at the start of each
 /// piece, an arc's bulge `tan(sweep / 4)` on its start vertex (positive
-/// counter-clockwise, the DXF convention).
+/// counter-clockwise, the DXF convention). An arc sweeping more than a half
+/// turn becomes `⌈|sweep| / π⌉` equal arcs (a bulge grows without bound as
+/// the sweep nears a full turn; a circle is two half circles of bulge 1).
 fn contour_polyline(c: &Contour) -> LwPolyline {
     let mut poly = LwPolyline::default();
     poly.set_is_closed(true);
     for s in &c.segments {
-        let p = s.start_point();
-        let bulge = match *s {
-            Seg::Line { .. } => 0.0,
-            Seg::Arc { sweep, .. } => (sweep / 4.0).tan(),
+        let (pieces, bulge) = match *s {
+            Seg::Line { .. } => (1, 0.0),
+            Seg::Arc { sweep, .. } => {
+                let n = (sweep.abs() / PI).ceil().max(1.0) as usize;
+                (n, (sweep / n as f64 / 4.0).tan())
+            }
         };
-        poly.vertices.push(LwPolylineVertex { x: p.x, y: p.y, bulge, ..Default::default() });
+        for k in 0..pieces {
+            let p = s.point_at(k as f64 / pieces as f64);
+            poly.vertices.push(LwPolylineVertex { x: p.x, y: p.y, bulge, ..Default::default() });
+        }
     }
     poly
 }
@@ -141,7 +163,7 @@ fn polyline(points: &[Point2], closed: bool) -> LwPolyline {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::profile::{ArchParams, Profile};
+    use crate::profile::{ArchParams, CircleParams, Profile};
 
     #[test]
     fn template_contour_is_four_vertices_with_one_half_circle_bulge() {
@@ -154,6 +176,31 @@ mod tests {
         for (v, w) in poly.vertices.iter().zip(want) {
             assert!((v.x - w.0).abs() < 1e-12 && (v.y - w.1).abs() < 1e-12 && (v.bulge - w.2).abs() < 1e-12, "{v:?} vs {w:?}");
         }
+    }
+
+    #[test]
+    fn a_circle_is_two_half_circle_bulges_and_its_track_bed_a_line() {
+        let c = CircleParams { radius: 2.75, lining_thickness: 0.3, centre_height: 0.5, invert: Some(-1.5) };
+        let poly = contour_polyline(&c.intrados());
+        assert!(poly.is_closed());
+        let want = [(0.0, 0.5 - 2.75, 1.0), (0.0, 0.5 + 2.75, 1.0)];
+        assert_eq!(poly.vertices.len(), 2);
+        for (v, w) in poly.vertices.iter().zip(want) {
+            assert!((v.x - w.0).abs() < 1e-12 && (v.y - w.1).abs() < 1e-12 && (v.bulge - w.2).abs() < 1e-12, "{v:?} vs {w:?}");
+        }
+        let profile = Profile::Circle(c);
+        let l = SectionLayers { profile: &profile, points: &[], band: 0.5, bim: &[], terrain: &[], title: "t", subtitle: &[] };
+        let d = section_drawing(&l).unwrap();
+        let beds: Vec<&LwPolyline> = d
+            .entities()
+            .filter(|e| e.common.layer == LAYER_TRACK_BED)
+            .filter_map(|e| if let EntityType::LwPolyline(p) = &e.specific { Some(p) } else { None })
+            .collect();
+        assert_eq!(beds.len(), 1);
+        let w = (2.75f64 * 2.75 - 2.0 * 2.0).sqrt();
+        let xs: Vec<(f64, f64)> = beds[0].vertices.iter().map(|v| (v.x, v.y)).collect();
+        assert!(!beds[0].is_closed() && xs.len() == 2);
+        assert!((xs[0].0 - w).abs() < 1e-12 && (xs[1].0 + w).abs() < 1e-12 && xs.iter().all(|p| p.1 == -1.5), "{xs:?}");
     }
 
     #[test]

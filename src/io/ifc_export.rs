@@ -473,6 +473,17 @@ fn write_unit(
             ("VertexCount", Value::typed("IFCINTEGER", Value::Int(p.intrados_vertices().len() as i64))),
             ("LiningThickness", positive_length(p.thickness())),
         ]),
+        Profile::Circle(p) => {
+            props.extend([
+                ("ProfileKind", Value::typed("IFCLABEL", Value::str("Circle"))),
+                ("Radius", positive_length(p.radius)),
+                ("LiningThickness", positive_length(p.lining_thickness)),
+                ("CentreHeight", length(p.centre_height)),
+            ]);
+            if let Some(i) = p.invert {
+                props.push(("TrackBedHeight", length(i)));
+            }
+        }
     }
     props.push(("LiningArea", Value::typed("IFCAREAMEASURE", Value::Real(profile.lining_area()))));
     w.pset(&key, "Tunnelscan_LiningUnit", &[element], props)?;

@@ -21,9 +21,23 @@
 //! origin = [10.99, 0.52]        # file coordinates of the road centre (subtracted)
 //! order = "auto"                # "as-is", "angle" (sort about the centroid) or "auto"
 //! ```
+//!
+//! or a circular shield-tunnel lining (DESIGN.md "Shield tunnels"):
+//!
+//! ```toml
+//! kind = "circle"
+//! radius = 2.75                 # R, intrados radius, metres (required)
+//! lining_thickness = 0.3        # d, segment thickness (required)
+//! centre_height = 0.0           # v of the circle's centre above the alignment (default 0)
+//! invert = -2.0                 # optional: v of a flat track bed inside the circle
+//!
+//! [[at]]                        # optional, as for the arch: keyed by station,
+//! station = 250.0               # interpolated linearly; unnamed keys take the
+//! radius = 2.8                  # top-level values
+//! ```
 
 use crate::math::{Point2, Real};
-use crate::profile::{ArchParams, PolylineProfile, Profile, ProfileTable};
+use crate::profile::{ArchParams, CircleParams, PolylineProfile, Profile, ProfileTable};
 use crate::{Error, Result};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -36,6 +50,9 @@ struct ProfileFile {
     arch_radius: Option<Real>,
     road_width: Option<Real>,
     lining_thickness: Option<Real>,
+    radius: Option<Real>,
+    centre_height: Option<Real>,
+    invert: Option<Real>,
     file: Option<PathBuf>,
     origin: Option<[Real; 2]>,
     order: Option<String>,
@@ -51,6 +68,9 @@ struct AtTable {
     arch_radius: Option<Real>,
     road_width: Option<Real>,
     lining_thickness: Option<Real>,
+    radius: Option<Real>,
+    centre_height: Option<Real>,
+    invert: Option<Real>,
 }
 
 /// How the vertices of a drawn profile are ordered.
@@ -75,11 +95,7 @@ pub fn read_profile(path: &Path) -> Result<ProfileTable> {
     let named = |e: Error| Error::parse(path, None, e.to_string());
     match file.kind.as_deref().unwrap_or("straight-wall-arch") {
         "straight-wall-arch" => {
-            for key in [("file", file.file.is_some()), ("origin", file.origin.is_some()), ("order", file.order.is_some())] {
-                if key.1 {
-                    return Err(Error::parse(path, None, format!("`{}` is only for kind = \"polyline\"", key.0)));
-                }
-            }
+            only_for(path, &file, "straight-wall-arch")?;
             let d = ArchParams::PAPER;
             let base = ArchParams {
                 wall_height: file.wall_height.unwrap_or(d.wall_height),
@@ -112,16 +128,7 @@ pub fn read_profile(path: &Path) -> Result<ProfileTable> {
             ProfileTable::keyed(keys).map_err(named)
         }
         "polyline" => {
-            for (key, set) in [
-                ("wall_height", file.wall_height.is_some()),
-                ("arch_radius", file.arch_radius.is_some()),
-                ("road_width", file.road_width.is_some()),
-                ("[[at]]", !file.at.is_empty()),
-            ] {
-                if set {
-                    return Err(Error::parse(path, None, format!("`{key}` is only for kind = \"straight-wall-arch\"")));
-                }
-            }
+            only_for(path, &file, "polyline")?;
             let rel = file.file.ok_or_else(|| Error::parse(path, None, "kind = \"polyline\" needs `file = \"…\"` (u v vertices)"))?;
             let vertex_path = path.parent().map(|d| d.join(&rel)).unwrap_or(rel);
             let order = match file.order.as_deref().unwrap_or("auto") {
@@ -140,8 +147,72 @@ pub fn read_profile(path: &Path) -> Result<ProfileTable> {
             let p = PolylineProfile::new(vertices, thickness).map_err(|e| Error::parse(&vertex_path, None, e.to_string()))?;
             Ok(ProfileTable::constant(Profile::Polyline(p)))
         }
-        other => Err(Error::parse(path, None, format!("kind = \"{other}\": expected \"straight-wall-arch\" or \"polyline\""))),
+        "circle" => {
+            only_for(path, &file, "circle")?;
+            let need = |key: &str, v: Option<Real>| v.ok_or_else(|| Error::parse(path, None, format!("kind = \"circle\" needs `{key} = …` (metres)")));
+            let base = CircleParams {
+                radius: need("radius", file.radius)?,
+                lining_thickness: need("lining_thickness", file.lining_thickness)?,
+                centre_height: file.centre_height.unwrap_or(0.0),
+                invert: file.invert,
+            };
+            base.validate().map_err(named)?;
+            plausible_circle(&base).map_err(|m| Error::parse(path, None, m))?;
+            if file.at.is_empty() {
+                return Ok(ProfileTable::constant(Profile::Circle(base)));
+            }
+            let keys = file
+                .at
+                .iter()
+                .enumerate()
+                .map(|(i, at)| {
+                    let entry = |m: String| Error::parse(path, None, format!("[[at]] entry {} (station {}): {m}", i + 1, at.station));
+                    let p = CircleParams {
+                        radius: at.radius.unwrap_or(base.radius),
+                        lining_thickness: at.lining_thickness.unwrap_or(base.lining_thickness),
+                        centre_height: at.centre_height.unwrap_or(base.centre_height),
+                        invert: at.invert.or(base.invert),
+                    };
+                    p.validate().map_err(|e| e.to_string()).and_then(|()| plausible_circle(&p)).map_err(entry)?;
+                    Ok((at.station, Profile::Circle(p)))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            ProfileTable::keyed(keys).map_err(named)
+        }
+        other => Err(Error::parse(path, None, format!("kind = \"{other}\": expected \"straight-wall-arch\", \"polyline\" or \"circle\""))),
     }
+}
+
+/// Refuses the keys (top level and `[[at]]`) that belong to another kind
+/// than `kind`, naming the key and the kind it is for.
+fn only_for(path: &Path, f: &ProfileFile, kind: &str) -> Result<()> {
+    const ARCH: &str = "straight-wall-arch";
+    const CIRCLE: &str = "circle";
+    let at = |pick: fn(&AtTable) -> bool| f.at.iter().any(pick);
+    let keys = [
+        ("wall_height", f.wall_height.is_some(), ARCH),
+        ("arch_radius", f.arch_radius.is_some(), ARCH),
+        ("road_width", f.road_width.is_some(), ARCH),
+        ("radius", f.radius.is_some(), CIRCLE),
+        ("centre_height", f.centre_height.is_some(), CIRCLE),
+        ("invert", f.invert.is_some(), CIRCLE),
+        ("file", f.file.is_some(), "polyline"),
+        ("origin", f.origin.is_some(), "polyline"),
+        ("order", f.order.is_some(), "polyline"),
+        ("[[at]] wall_height", at(|a| a.wall_height.is_some()), ARCH),
+        ("[[at]] arch_radius", at(|a| a.arch_radius.is_some()), ARCH),
+        ("[[at]] road_width", at(|a| a.road_width.is_some()), ARCH),
+        ("[[at]] radius", at(|a| a.radius.is_some()), CIRCLE),
+        ("[[at]] centre_height", at(|a| a.centre_height.is_some()), CIRCLE),
+        ("[[at]] invert", at(|a| a.invert.is_some()), CIRCLE),
+    ];
+    if let Some((key, _, owner)) = keys.iter().find(|(_, set, owner)| *set && *owner != kind) {
+        return Err(Error::parse(path, None, format!("`{key}` is only for kind = \"{owner}\"")));
+    }
+    if kind == "polyline" && !f.at.is_empty() {
+        return Err(Error::parse(path, None, "`[[at]]` is only for kind = \"straight-wall-arch\" or \"circle\" (a drawn profile does not interpolate)"));
+    }
+    Ok(())
 }
 
 fn line_of(text: &str, span: Option<std::ops::Range<usize>>) -> Option<u64> {
@@ -155,6 +226,14 @@ pub const MAX_ARCH_DIMENSION: Real = 1000.0;
 
 fn plausible(p: &ArchParams) -> std::result::Result<(), String> {
     let dims = [("wall_height", p.wall_height), ("arch_radius", p.arch_radius), ("road_width", p.road_width), ("lining_thickness", p.lining_thickness)];
+    match dims.iter().find(|(_, v)| *v > MAX_ARCH_DIMENSION) {
+        Some((name, v)) => Err(format!("{name} = {v} m is more than {MAX_ARCH_DIMENSION} m (not a plausible tunnel dimension)")),
+        None => Ok(()),
+    }
+}
+
+fn plausible_circle(p: &CircleParams) -> std::result::Result<(), String> {
+    let dims = [("radius", p.radius), ("lining_thickness", p.lining_thickness), ("centre_height", p.centre_height.abs())];
     match dims.iter().find(|(_, v)| *v > MAX_ARCH_DIMENSION) {
         Some((name, v)) => Err(format!("{name} = {v} m is more than {MAX_ARCH_DIMENSION} m (not a plausible tunnel dimension)")),
         None => Ok(()),
@@ -250,8 +329,8 @@ mod tests {
         assert!(e.contains("a.toml") && e.contains("lining_thickness"), "{e}");
         let e = read_profile(&write(d.path(), "b.toml", "wall_hieght = 1\n")).unwrap_err().to_string();
         assert!(e.contains("b.toml") && e.contains("wall_hieght"), "{e}");
-        let e = read_profile(&write(d.path(), "c.toml", "kind = \"circle\"\n")).unwrap_err().to_string();
-        assert!(e.contains("circle"), "{e}");
+        let e = read_profile(&write(d.path(), "c.toml", "kind = \"ellipse\"\n")).unwrap_err().to_string();
+        assert!(e.contains("ellipse") && e.contains("circle"), "{e}");
         let e = read_profile(&write(d.path(), "e.toml", "road_width = 9\n")).unwrap_err().to_string();
         assert!(e.contains("road_width"), "{e}");
     }
@@ -267,5 +346,42 @@ mod tests {
         assert!((p.deviation(&Point2::new(0.0, 4.25)) - 0.25).abs() < 1e-12);
         let e = read_vertices(&write(d.path(), "bad.txt", "1 2\n3\n")).unwrap_err().to_string();
         assert!(e.contains("line 2"), "{e}");
+    }
+
+    #[test]
+    fn circle_profile_reads_defaults_and_interpolates_at_tables() {
+        let d = tempfile::tempdir().unwrap();
+        let t = read_profile(&write(d.path(), "c.toml", "kind = \"circle\"\nradius = 2.75\nlining_thickness = 0.3\n")).unwrap();
+        assert_eq!(t.at(0.0), Profile::Circle(CircleParams { radius: 2.75, lining_thickness: 0.3, centre_height: 0.0, invert: None }));
+        let text = "kind = \"circle\"\nradius = 2.75\nlining_thickness = 0.3\ncentre_height = 0.5\ninvert = -1.5\n\
+                    [[at]]\nstation = 0\n[[at]]\nstation = 100\nradius = 2.95\ninvert = -1.7\n";
+        let t = read_profile(&write(d.path(), "k.toml", text)).unwrap();
+        let Profile::Circle(p) = t.at(50.0) else { panic!() };
+        assert!((p.radius - 2.85).abs() < 1e-12 && p.lining_thickness == 0.3 && p.centre_height == 0.5);
+        assert!((p.invert.unwrap() + 1.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn circle_profile_errors_name_the_key() {
+        let d = tempfile::tempdir().unwrap();
+        let cases = [
+            ("kind = \"circle\"\nlining_thickness = 0.3\n", "radius"),
+            ("kind = \"circle\"\nradius = 2.75\n", "lining_thickness"),
+            ("kind = \"circle\"\nradius = 0\nlining_thickness = 0.3\n", "radius"),
+            ("kind = \"circle\"\nradius = 2.75\nlining_thickness = 0.3\ninvert = 0.1\n", "invert"),
+            ("kind = \"circle\"\nradius = 2.75\nlining_thickness = 0.3\nwall_height = 1\n", "wall_height"),
+            ("kind = \"circle\"\nradius = 2.75\nlining_thickness = 0.3\nfile = \"v.txt\"\n", "file"),
+            ("kind = \"circle\"\nradius = 2.75\nlining_thickness = 0.3\n[[at]]\nstation = 1\nroad_width = 5\n", "road_width"),
+            ("kind = \"circle\"\nradius = 2.75\nlining_thickness = 0.3\n[[at]]\nstation = 1\ninvert = -9\n", "entry 1"),
+            ("kind = \"circle\"\nradius = 2.75\nlining_thickness = 0.3\n[[at]]\nstation = 1\n[[at]]\nstation = 2\ninvert = -1\n", "invert"),
+            ("kind = \"circle\"\nradius = 2000\nlining_thickness = 0.3\n", "radius"),
+            ("radius = 2.75\n", "radius"),
+            ("kind = \"polyline\"\nfile = \"v.txt\"\ninvert = -1\n", "invert"),
+        ];
+        for (i, (text, key)) in cases.iter().enumerate() {
+            let name = format!("e{i}.toml");
+            let e = read_profile(&write(d.path(), &name, text)).unwrap_err().to_string();
+            assert!(e.contains(&name) && e.contains(key), "{text}: {e}");
+        }
     }
 }

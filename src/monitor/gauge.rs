@@ -8,7 +8,10 @@
 //! (room to spare), **negative inside it (an intrusion)**. Only points whose
 //! foot on the design intrados lies on the walls or the arch are checked
 //! ([`Developed::position`]): the road the gauge stands on is not an
-//! intrusion.
+//! intrusion. On a circle profile the gauge stands on the track bed
+//! (`invert`): the points whose foot is on the circle below the bed's ends
+//! are not checked. A circle without a track bed gives the gauge nothing to
+//! stand on (its development is the whole circle), and is refused.
 //!
 //! A single return can be off by the scanner's noise (the minimum over raw
 //! points is biased low by two to three noise σ), so clearances are taken on
@@ -265,7 +268,7 @@ fn lattice_range(first: Real, last: Real, step: Real) -> RangeInclusive<i64> {
 ///
 /// # Errors
 /// Invalid options; a profile whose intrados does not meet the road level
-/// ([`Developed::new`]).
+/// ([`Developed::new`]); a circle profile without a track bed.
 pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamples, opts: &GaugeOptions) -> Result<Vec<GaugeCheck>> {
     if !(opts.window_deg.is_finite() && opts.window_deg > 0.0 && opts.window_deg <= 180.0) {
         return Err(Error::invalid("gauge window", opts.window_deg, "must be within (0, 180] degrees"));
@@ -284,6 +287,15 @@ pub fn check_gauge(gauge: &Gauge, profiles: &ProfileTable, samples: &StationSamp
         .enumerate()
         .map(|(k, &station)| {
             let profile = profiles.at(station);
+            if let Profile::Circle(c) = &profile {
+                if c.invert.is_none() {
+                    return Err(Error::invalid(
+                        format!("profile at station {station}"),
+                        "circle without a track bed",
+                        "a gauge stands on the track bed: give the circle profile an `invert`",
+                    ));
+                }
+            }
             let (developed, radial) = (Developed::new(&profile)?, profile.radial());
             let mut pts: Vec<(Real, Point2, Real)> = samples
                 .points(k)

@@ -3,14 +3,18 @@
 //! Only points whose deviation lies within a band around the design intrados
 //! (`|deviation| ≤ band`, default 0.5 m) are counted, so the mountain surface
 //! and scanner clutter in the slab do not pollute the numbers; the count left
-//! out is reported.
+//! out is reported. For a circle profile with a track bed the points of the
+//! bed zone ([`Profile::in_track_bed`](crate::profile::Profile::in_track_bed):
+//! below the bed's height plus [`TRACK_BED_MARGIN`](crate::profile::TRACK_BED_MARGIN))
+//! are left out too, whatever their deviation: the bed, rails and sleepers
+//! are not lining (the lining below the bed is buried under it).
 //!
 //! # Angles and the centre
 //! Angles follow the one convention around the profile
 //! ([`crate::profile`]): about the profile's centre `c` (the template's arch
-//! centre `(0, h)`, a drawn profile's intrados centroid), degrees from the
-//! crown, positive to the left: 0° the crown, +90° the left springing, −90°
-//! the right one, ±180° the floor. Sectors are `[from_deg, to_deg)` bins
+//! centre `(0, h)`, a drawn profile's intrados centroid, a circle's centre),
+//! degrees from the crown, positive to the left: 0° the crown, +90° the left
+//! springing, −90° the right one, ±180° the floor. Sectors are `[from_deg, to_deg)` bins
 //! starting at −180°.
 //!
 //! # Over/underbreak areas
@@ -108,7 +112,8 @@ pub struct SectionStats {
     pub slab_points: usize,
     /// Points within the band: the ones counted.
     pub points: usize,
-    /// Points in the slab outside the band (mountain, clutter), not counted.
+    /// Points in the slab outside the band (mountain, clutter) or in a circle's
+    /// track bed zone, not counted.
     pub left_out: usize,
     /// Mean deviation, metres.
     pub mean: Option<Real>,
@@ -151,8 +156,8 @@ pub fn section_stats(section: &Section, opts: &StatsOptions) -> SectionStats {
         .points
         .iter()
         .zip(&section.deviations)
-        .filter(|(_, d)| d.abs() <= opts.band)
         .map(|(p, &d)| (Point2::new(p.u, p.v), d))
+        .filter(|(p, d)| d.abs() <= opts.band && !section.profile.in_track_bed(p))
         .collect();
     let n = counted.len();
     let (mean, rms, max_out, max_in) = if n == 0 {
