@@ -869,6 +869,16 @@ impl Profile {
         }
     }
 
+    /// The height `v` the tunnel's floor is at, where a scanner or a gauge
+    /// stands: the road level 0 of the template and of drawn profiles, a
+    /// circle's track bed, or the circle's lowest point without one.
+    pub fn floor_level(&self) -> Real {
+        match self {
+            Profile::Circle(c) => c.invert.unwrap_or(c.centre_height - c.radius),
+            _ => 0.0,
+        }
+    }
+
     /// The ends of a circle profile's track bed on the intrados, left (`+u`)
     /// then right ([`CircleParams::track_bed`]); `None` for every other
     /// profile and a circle without a bed.

@@ -4,15 +4,20 @@
 //! # What is simulated
 //! 1. **Setups** every [`ScanOptions::setup_every`] metres of station, the
 //!    first half a spacing after the start, the scanner
-//!    [`ScanOptions::setup_height`] above the road centreline (`C(s) + h ẑ`,
-//!    a levelled tripod).
+//!    [`ScanOptions::setup_height`] above the floor's centre (`F(s) + h ẑ`, a
+//!    levelled tripod; `F(s)` the section point `(0, floor)`,
+//!    [`Profile::floor_level`](crate::profile::Profile::floor_level): the road
+//!    centreline `C(s)` of a road tunnel, a circle's track bed or its lowest
+//!    point).
 //! 2. **The lining as built**: the design intrados swept along the centreline
 //!    in rings at every unit boundary (unit length `S`), subdivided to at most
 //!    [`ScanOptions::ring_spacing`] along the tunnel and
 //!    [`ScanOptions::edge_length`] around the section, arcs tessellated to
 //!    [`ScanOptions::chord_tolerance`] (0.1 mm: far below the range noise),
 //!    each ring vertex moved along its outward normal by the
-//!    [`Deformation`]s.
+//!    [`Deformation`]s. A circle profile's track bed is a flat strip between
+//!    its ends on the (undeformed) intrados at every ring, hiding the lining
+//!    below it as the fill of a real bed does.
 //! 3. **Rays** on a regular angular grid per setup: azimuth `j·Δh` over the
 //!    full circle (from world `+x`, counter-clockwise), elevation
 //!    `e_min + i·Δv` up to (not including) `e_max`; the first hit on the
@@ -89,7 +94,8 @@ fn xyz<S: serde::Serializer, T: std::ops::Index<usize, Output = Real>>(p: &T, s:
 pub struct ScanOptions {
     /// Station spacing of the setups, metres (default 20).
     pub setup_every: Real,
-    /// Height of the scanner above the road centreline, metres (default 1.5).
+    /// Height of the scanner above the floor's centre (the road centreline, a
+    /// circle's track bed; module doc), metres (default 1.5).
     pub setup_height: Real,
     /// Azimuth step, degrees (default 0.5).
     pub step_h_deg: Real,
@@ -434,14 +440,21 @@ impl Simulator {
         if !(options.pick_noise.is_finite() && options.pick_noise >= 0.0) {
             return Err(Error::invalid("pick_noise", options.pick_noise, "must be a finite number of metres ≥ 0"));
         }
-        let rings = build_rings(alignment, profiles, o, &options.deformations)?;
+        let (rings, beds) = build_rings(alignment, profiles, o, &options.deformations)?;
         let (s0, s1) = (alignment.start(), alignment.end());
         let mut stations: Vec<Real> = (0..).map(|k| s0 + o.setup_every * (k as Real + 0.5)).take_while(|&s| s <= s1).take(usize::from(u16::MAX) + 1).collect();
         if stations.is_empty() {
             stations.push(0.5 * (s0 + s1));
         }
-        let positions: Vec<Point3> =
-            stations.iter().map(|&s| alignment.position(s).map(|c| c + Vector3::z() * o.setup_height)).collect::<Result<_>>()?;
+        let floor = |s: Real| -> Result<Point3> {
+            let level = profiles.at(s).floor_level();
+            if level == 0.0 {
+                alignment.position(s)
+            } else {
+                Ok(alignment.frame(s, Plane::Normal)?.to_world(0.0, level))
+            }
+        };
+        let positions: Vec<Point3> = stations.iter().map(|&s| floor(s).map(|f| f + Vector3::z() * o.setup_height)).collect::<Result<_>>()?;
         let transform = match options.transform {
             TransformChoice::Identity => Transform::identity(),
             TransformChoice::Random => random_transform(options.seed, &positions[0]),
@@ -466,7 +479,7 @@ impl Simulator {
             return Err(Error::invalid("setup_every", o.setup_every, "gives more than 65535 setups"));
         }
         let origin = positions[0];
-        let bvh = lining_bvh(&rings, &origin);
+        let bvh = lining_bvh(&rings, &beds, &origin);
         let features = match &options.features {
             Some(f) => f.clone(),
             None => default_features(alignment, profiles)?,
@@ -655,25 +668,36 @@ pub fn random_transform(seed: u64, first_setup: &Point3) -> Transform {
     Transform { rotation, translation: first_setup.coords + offset, scale: 1.0 }
 }
 
-/// One hierarchy over the whole lining, coordinates relative to `origin`:
-/// two triangles per quad between consecutive rings, tagged with the ring.
-fn lining_bvh(rings: &[Ring], origin: &Point3) -> Bvh {
-    let mut triangles = Vec::with_capacity(rings.len() * rings.first().map_or(0, |r| 2 * r.points.len()));
+/// One hierarchy over the whole lining and track bed, coordinates relative
+/// to `origin`: two triangles per quad between consecutive rings (and bed
+/// lines, where both stations have a bed), tagged with the ring.
+fn lining_bvh(rings: &[Ring], beds: &[Option<[Point3; 2]>], origin: &Point3) -> Bvh {
+    let mut triangles = Vec::with_capacity(rings.len() * rings.first().map_or(0, |r| 2 * r.points.len() + 2));
+    let rel = |p: &Point3| p - origin;
     for (k, w) in rings.windows(2).enumerate() {
         let (a, b) = (&w[0].points, &w[1].points);
         let n = a.len();
-        let rel = |p: &Point3| p - origin;
         for j in 0..n {
             let j1 = (j + 1) % n;
             triangles.push(Triangle::new(rel(&a[j]), rel(&a[j1]), rel(&b[j1]), k as u32));
             triangles.push(Triangle::new(rel(&a[j]), rel(&b[j1]), rel(&b[j]), k as u32));
         }
     }
+    for (k, w) in beds.windows(2).enumerate() {
+        if let [Some([a0, a1]), Some([b0, b1])] = w {
+            triangles.push(Triangle::new(rel(a0), rel(a1), rel(b1), k as u32));
+            triangles.push(Triangle::new(rel(a0), rel(b1), rel(b0), k as u32));
+        }
+    }
     Bvh::new(triangles)
 }
 
-/// The as-built lining rings (module doc, step 2).
-fn build_rings(alignment: &Alignment, profiles: &ProfileTable, o: &ScanOptions, deformations: &[Deformation]) -> Result<Vec<Ring>> {
+/// What [`build_rings`] gives: the rings and the track bed's ends at each.
+type Rings = (Vec<Ring>, Vec<Option<[Point3; 2]>>);
+
+/// The as-built lining rings and, at each, the track bed's ends (module doc,
+/// step 2).
+fn build_rings(alignment: &Alignment, profiles: &ProfileTable, o: &ScanOptions, deformations: &[Deformation]) -> Result<Rings> {
     let units = unit_stations(alignment.start(), alignment.end(), o.unit_length)?;
     let mut stations = Vec::new();
     for w in units.windows(2) {
@@ -711,9 +735,11 @@ fn build_rings(alignment: &Alignment, profiles: &ProfileTable, o: &ScanOptions, 
                     points.push(frame.to_world(moved.x, moved.y));
                 }
             }
-            Ok(Ring { points })
+            let bed = profile.track_bed().map(|(left, right)| [frame.to_world(left.x, left.y), frame.to_world(right.x, right.y)]);
+            Ok((Ring { points }, bed))
         })
-        .collect()
+        .collect::<Result<Vec<_>>>()
+        .map(|v| v.into_iter().unzip())
 }
 
 #[cfg(test)]

@@ -66,7 +66,7 @@ pub struct SimulateArgs {
     /// Station spacing of the scanner setups, metres (the first half a spacing from the start).
     #[arg(long, value_name = "M", default_value_t = 20.0, allow_negative_numbers = true)]
     setup_every: f64,
-    /// Scanner height above the road centreline, metres.
+    /// Scanner height above the floor's centre (the road centreline; a circle profile's track bed or lowest point), metres.
     #[arg(long, value_name = "M", default_value_t = 1.5, allow_negative_numbers = true)]
     setup_height: f64,
     /// Angular step of the ray grid in azimuth and elevation, degrees (at most
