@@ -314,4 +314,29 @@ mod tests {
         let e = sweep(&a, &table, &SweepOptions::default()).unwrap_err().to_string();
         assert!(e.contains("station") && e.contains("road_width"), "{e}");
     }
+
+    #[test]
+    fn circle_tunnel_units_are_closed_annuli_of_the_closed_form_volume() {
+        use crate::profile::{arc_segments, CircleParams};
+        use std::f64::consts::{PI, TAU};
+        let c = CircleParams { radius: 2.75, lining_thickness: 0.3, centre_height: 0.2, invert: Some(-1.9) };
+        let (r, e, len, tol) = (c.radius, c.outer_radius(), 30.0, 1e-3);
+        let table = ProfileTable::constant(Profile::Circle(c));
+        let m = sweep(&straight(len), &table, &SweepOptions { unit_length: 5.0, chord_tolerance: tol }).unwrap();
+        assert_eq!(m.units.len(), 6);
+        assert!(m.mesh.is_watertight());
+        assert!(m.units.iter().all(|u| m.unit_mesh(u).is_watertight()));
+        // The rings are regular n-gons inscribed in both circles: each encloses
+        // (n/2) ρ² sin(2π/n), within 2πρ·tol of πρ² (the chord tolerance).
+        let n = arc_segments(e, TAU, tol);
+        assert_eq!(m.ring_len, n);
+        let polygons = 0.5 * n as Real * (2.0 * PI / n as Real).sin() * (e * e - r * r) * len;
+        assert!((m.mesh.volume() - polygons).abs() < 1e-9 * polygons, "{} vs {polygons}", m.mesh.volume());
+        let exact = c.lining_area() * len;
+        assert!((m.mesh.volume() - exact).abs() <= TAU * (r + e) * tol * len, "{} vs {exact}", m.mesh.volume());
+        assert!(m.mesh.volume() > 0.0, "outward orientation");
+        for v in &m.intrados_mesh().vertices {
+            assert!(Profile::Circle(c).deviation(&Point2::new(v.y, v.z)).abs() < 1e-12, "{v:?}");
+        }
+    }
 }

@@ -181,6 +181,36 @@ fn ifc_export_opens_in_ifcopenshell_with_one_closed_element_per_unit() {
 }
 
 #[test]
+fn circle_tunnel_exports_closed_annular_units_with_the_circle_properties() {
+    if !support::python("numpy, ifcopenshell, ifcopenshell.validate") {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let (piles, _) = curved_piles(d.path());
+    let profile = d.path().join("circle.toml");
+    std::fs::write(&profile, "kind = \"circle\"\nradius = 2.75\nlining_thickness = 0.3\ncentre_height = 0.1\ninvert = -1.9\n").unwrap();
+    let ifc = d.path().join("shield.ifc");
+    let v = json(&tunnelscan(&["model", "--piles", piles.to_str().unwrap(), "--profile", profile.to_str().unwrap(), "--out", ifc.to_str().unwrap()]));
+    let r = check(&ifc);
+    assert_eq!(r["elements"], 24);
+    assert_eq!(r["closed"], true, "every edge of every face set is shared by exactly two triangles");
+    let (ifc_volume, model_volume) = (r["volume"].as_f64().unwrap(), v["volume"].as_f64().unwrap());
+    assert!((ifc_volume - model_volume).abs() / model_volume < 1e-3, "IFC {ifc_volume} vs model {model_volume}");
+    // The annulus π((R + d)² − R²) × 120 m, to the chords and the gentle curve.
+    let area = std::f64::consts::PI * (3.05f64 * 3.05 - 2.75 * 2.75);
+    assert!((ifc_volume - area * 120.0).abs() / (area * 120.0) < 5e-3, "{ifc_volume} vs {}", area * 120.0);
+    for p in r["props"].as_array().unwrap() {
+        assert_eq!(p["ProfileKind"], "Circle");
+        assert_eq!(p["Radius"].as_f64(), Some(2.75));
+        assert_eq!(p["LiningThickness"].as_f64(), Some(0.3));
+        assert_eq!(p["CentreHeight"].as_f64(), Some(0.1));
+        assert_eq!(p["TrackBedHeight"].as_f64(), Some(-1.9));
+        assert!((p["LiningArea"].as_f64().unwrap() - area).abs() < 1e-12, "{p}");
+    }
+    assert_eq!(r["validation"], serde_json::json!([]), "ifcopenshell.validate");
+}
+
+#[test]
 fn failed_ifc_export_leaves_no_file() {
     let d = tempfile::tempdir().unwrap();
     let (piles, _) = curved_piles(d.path());
