@@ -16,7 +16,11 @@
 //! where either is blank.
 //!
 //! Points whose foot lies on the floor (between the wall feet below the road
-//! level) are not on the map.
+//! level) are not on the map. On a circle profile the map runs from the left
+//! end of the track bed over the crown to its right end, and the points whose
+//! foot is on the circle below the bed are not on it; without a bed, it runs
+//! around the whole circle from its lowest point, up the left side first
+//! ([`Developed`]).
 //!
 //! # Image
 //! [`UnrolledMap::render`] draws the map as an RGBA raster: cell `(i, j)` —
