@@ -105,10 +105,13 @@ impl Terrain {
 }
 
 /// The extrados crown in `(u, v)`: the highest extrados point above the
-/// profile's centre (`(0, h + r)` for the template).
+/// profile's centre (`(0, h + r)` for the template, `(0, c + R + d)` for a
+/// circle).
 pub fn extrados_crown(profile: &Profile) -> Point2 {
-    if let Profile::Arch(a) = profile {
-        return Point2::new(0.0, a.wall_height + a.arch_radius);
+    match profile {
+        Profile::Arch(a) => return Point2::new(0.0, a.wall_height + a.arch_radius),
+        Profile::Circle(c) => return Point2::new(0.0, c.centre_height + c.outer_radius()),
+        Profile::Polyline(_) => {}
     }
     let c = profile.centre();
     let ring = profile.extrados().points(1e-3);

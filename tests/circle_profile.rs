@@ -68,6 +68,8 @@ fn profile_command_reports_the_closed_forms_and_draws_the_track_bed() {
     }
     let bed = v["adaptive_points"].as_array().unwrap().iter().find(|a| a["name"] == "track bed left").unwrap();
     assert!((bed["u"].as_f64().unwrap() - bed_half_width()).abs() < 1e-12 && bed["v"] == -1.9);
+    // The cover is measured from the extrados crown, straight above the centre.
+    assert_eq!(tunnelscan::terrain::extrados_crown(&Profile::Circle(METRO)), Point2::new(0.0, 3.05));
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("Circle: R = 2.75 m") && text.contains("class=\"track-bed\""), "{text}");
 }
