@@ -694,6 +694,8 @@ pub fn is_simple_polygon(ring: &[Point2]) -> bool {
     // Lexicographic points; at one point removals (false) before insertions.
     events.sort_by(|a, b| a.0.x.total_cmp(&b.0.x).then(a.0.y.total_cmp(&b.0.y)).then(a.1.cmp(&b.1)));
     let sweep = Sweep { edges: &edges, n, touched: std::cell::Cell::new(false) };
+    // The keys' `Cell` is the touch flag, not part of their order.
+    #[allow(clippy::mutable_key_type)]
     let mut status = std::collections::BTreeSet::new();
     let neighbours = |status: &std::collections::BTreeSet<SweepKey>, key: SweepKey| {
         use std::ops::Bound::{Excluded, Unbounded};

@@ -103,7 +103,7 @@ fn surrounds_centreline(p: &Profile) -> std::result::Result<(), String> {
     let centre = p.centre();
     for (what, q) in [("the centreline point (0, 0) of the section", Point2::origin()), ("the profile's centre", centre)] {
         let d = p.deviation(&q);
-        if !(d <= CENTRELINE_TOLERANCE) {
+        if d.is_nan() || d > CENTRELINE_TOLERANCE {
             let (mut lo, mut hi) = (Point2::new(Real::INFINITY, Real::INFINITY), Point2::new(Real::NEG_INFINITY, Real::NEG_INFINITY));
             for v in intrados.points(0.01) {
                 lo = lo.inf(&v);
