@@ -453,6 +453,9 @@ mod tests {
         let p = Project::load(&toml).unwrap();
         assert_eq!(p.piles, dir.path().join("design.xml"));
         assert_eq!(p.alignment_name.as_deref(), Some("Main"));
+        assert!(!p.strict_alignment);
+        std::fs::write(&toml, "alignment = \"design.xml\"\nstrict_alignment = true\nscan = \"scan.laz\"\npairs = \"pairs.csv\"\n").unwrap();
+        assert!(Project::load(&toml).unwrap().strict_alignment);
     }
 
     #[test]

@@ -97,7 +97,10 @@ pub unsafe extern "C" fn tunnelscan_alignment_from_piles_csv(
 /// Reads a centreline file — piles CSV, LandXML 1.2 or IFC 4.3, recognised by
 /// content — into `*out`. `name` picks the alignment of a design file holding
 /// several (NULL: the file must hold one). A design alignment without a
-/// vertical profile is level at z = 0.
+/// vertical profile is level at z = 0. Consecutive elements that do not meet
+/// exactly (a gap, a kink, a clothoid's curvature jump) are read past, each
+/// element from its own start, as `tunnelscan alignment` does (which lists
+/// them); a gap longer than its element is still an error.
 ///
 /// # Safety
 /// `path` is a NUL-terminated UTF-8 path; `name` is NULL or one; `out` is
