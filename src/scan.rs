@@ -10,6 +10,15 @@
 //! (LAZ) through the `las` crate ([`LasReader::read_records`]). Either way a
 //! chunk is the file's own point records, decoded by an [`XyzDecoder`].
 //!
+//! A file that is not LAS (recognised by content: E57, PCD, PLY, text;
+//! [`crate::io::formats`]) is read by its format's reader and turned into LAS
+//! records chunk by chunk ([`Foreign`]: point format 0 or 2, intensity and
+//! colour in their LAS fields, other attributes as extra bytes, 0.1 mm
+//! quantum), so every stage and writer below works on it unchanged. Its
+//! header's point count is the file's declared one (or 0), so unless the
+//! count is exact (PLY) the output goes through the general writer; points
+//! the reader skipped as invalid are [`PassSummary::skipped`].
+//!
 //! # Reading part of a COPC file
 //! When the sections' slabs are the only stage and nothing is written, the
 //! pass needs only the points in the slabs: it opens a COPC file with the
@@ -84,6 +93,7 @@
 //! one-run output by the same writer (`.laz`).
 
 use crate::io::copc::{CopcReader, IndexMap};
+use crate::io::formats::{Foreign, Format, ReadOptions};
 use crate::io::las::{header_bounds, output_transforms, quantize, unrepresentable, ExtraDimension, LasReader, LasWriter, LasWriterOptions};
 use crate::io::points::{RawLasReader, RawLasWriter, XyzDecoder};
 use crate::math::{Point3, Real};
@@ -118,6 +128,8 @@ pub enum Source {
     Copc(CopcReader, XyzDecoder),
     /// Anything else, through the `las` crate.
     Las(LasReader, XyzDecoder),
+    /// A point cloud that is not LAS, as LAS records (module doc).
+    Foreign(Foreign),
 }
 
 impl Source {
@@ -137,6 +149,19 @@ impl Source {
     /// # Errors
     /// As [`Source::open`].
     pub fn open_within(path: &Path, region: Option<&Region>) -> Result<Source> {
+        Source::open_with(path, region, &ReadOptions::default())
+    }
+
+    /// [`Source::open_within`] with the options of the formats that are not
+    /// LAS (module doc).
+    ///
+    /// # Errors
+    /// As [`Source::open`], and the foreign format's reader's.
+    pub fn open_with(path: &Path, region: Option<&Region>, options: &ReadOptions) -> Result<Source> {
+        match crate::io::formats::sniff(path)? {
+            Format::Las => {}
+            format => return Ok(Source::Foreign(crate::io::formats::open(path, format, options)?)),
+        }
         if let Some(raw) = RawLasReader::open(path)? {
             return Ok(Source::Raw(raw));
         }
@@ -155,6 +180,7 @@ impl Source {
             Source::Raw(r) => r.header(),
             Source::Copc(r, _) => r.header(),
             Source::Las(r, _) => r.header(),
+            Source::Foreign(r) => r.header(),
         }
     }
 
@@ -163,12 +189,30 @@ impl Source {
         match self {
             Source::Raw(r) => r.decoder(),
             Source::Copc(_, d) | Source::Las(_, d) => *d,
+            Source::Foreign(r) => r.decoder(),
         }
     }
 
     /// Whether records are read raw from the file.
     pub fn is_raw(&self) -> bool {
         matches!(self, Source::Raw(_))
+    }
+
+    /// Whether the header's point count is the number of records that will
+    /// be read (a foreign format's may be an upper bound, or 0 when unknown).
+    pub fn count_is_exact(&self) -> bool {
+        match self {
+            Source::Foreign(r) => r.count_is_exact(),
+            _ => true,
+        }
+    }
+
+    /// Points skipped as invalid so far (a foreign format's reader).
+    pub fn skipped(&self) -> u64 {
+        match self {
+            Source::Foreign(r) => r.skipped(),
+            _ => 0,
+        }
     }
 
     /// Replaces `buf` with the next (up to) `max` records and returns how many
@@ -186,6 +230,7 @@ impl Source {
                 buf.extend_from_slice(records.raw_bytes());
                 Ok(buf.len() / d.record_len())
             }
+            Source::Foreign(r) => r.read_chunk(max, buf),
         }
     }
 
@@ -196,7 +241,7 @@ impl Source {
         match self {
             Source::Raw(r) => Some(r.bytes_read()),
             Source::Copc(r, _) => Some(r.bytes_read()),
-            Source::Las(..) => None,
+            Source::Las(..) | Source::Foreign(_) => None,
         }
     }
 
@@ -236,12 +281,15 @@ pub struct Stages<'a> {
     /// The (empty) grid of an unrolled map to fill (needs the deviation
     /// stage); the filled map is [`PassSummary::map`].
     pub map: Option<&'a UnrolledMap>,
+    /// How a scan that is not LAS is read (E57's setups; module doc,
+    /// "Reading").
+    pub read: ReadOptions,
 }
 
 impl Default for Stages<'_> {
     /// No stage: the pass only reads (and copies, given an output).
     fn default() -> Self {
-        Stages { transform: None, deviation: None, band: 0.5, sections: None, range: None, map: None }
+        Stages { transform: None, deviation: None, band: 0.5, sections: None, range: None, map: None, read: ReadOptions::default() }
     }
 }
 
@@ -372,6 +420,9 @@ pub struct PassSummary {
     pub file_points: u64,
     /// `(nodes read, nodes with points)` for a COPC file.
     pub copc_nodes: Option<(usize, usize)>,
+    /// Points a foreign format's reader skipped as invalid (E57's invalid
+    /// flags, PCD's NaN points; module doc, "Reading").
+    pub skipped: u64,
     /// The output's scale and offset per axis.
     pub output_transforms: Option<las::Vector<las::Transform>>,
 }
@@ -438,7 +489,7 @@ enum Sink {
 }
 
 impl Sink {
-    fn create(path: &Path, header: &las::Header, stages: &Stages) -> Result<Sink> {
+    fn create(path: &Path, header: &las::Header, counted: bool, stages: &Stages) -> Result<Sink> {
         let transform = stages.transform;
         let dims: &[(&str, &str)] = if stages.deviation.is_some() { &DIMENSIONS } else { &[] };
         let laz = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
@@ -454,8 +505,9 @@ impl Sink {
             bounds,
             ..LasWriterOptions::default()
         };
-        // The raw writer copies the input's point count: not for a range.
-        if stages.range.is_none() && !laz && !header.point_format().is_compressed {
+        // The raw writer copies the input's point count: not for a range,
+        // nor for a count that is not exact (module doc, "Reading").
+        if stages.range.is_none() && counted && !laz && !header.point_format().is_compressed {
             let transforms = match transform {
                 Some(_) => Some(output_transforms(header.transforms(), bounds, options.finest_scale)?),
                 None => None,
@@ -488,11 +540,12 @@ struct ReadEnd {
     bytes_read: Option<u64>,
     index: Option<IndexMap>,
     copc_nodes: Option<(usize, usize)>,
+    skipped: u64,
 }
 
 impl ReadEnd {
     fn of(source: &Source) -> ReadEnd {
-        ReadEnd { bytes_read: source.bytes_read(), index: source.index_map().cloned(), copc_nodes: source.copc_nodes() }
+        ReadEnd { bytes_read: source.bytes_read(), index: source.index_map().cloned(), copc_nodes: source.copc_nodes(), skipped: source.skipped() }
     }
 }
 
@@ -533,7 +586,7 @@ fn needed_region(stages: &Stages, output: Option<&Path>) -> Result<Option<Region
 
 /// What the reader thread sends: first what the file is, then its chunks.
 enum Read {
-    Opened { header: las::Header, decoder: XyzDecoder, raw: bool },
+    Opened { header: las::Header, decoder: XyzDecoder, raw: bool, counted: bool },
     Chunk(Vec<u8>),
 }
 
@@ -619,14 +672,14 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
     let region = needed_region(stages, output)?;
     let end = std::thread::scope(|scope| -> Result<ReadEnd> {
         let reader = scope.spawn(move || {
-            let mut source = match Source::open_within(input, region.as_ref()) {
+            let mut source = match Source::open_with(input, region.as_ref(), &stages.read) {
                 Ok(s) => s,
                 Err(e) => {
                     let _ = chunk_tx.send(Err(e));
                     return ReadEnd::default();
                 }
             };
-            let opened = Read::Opened { header: source.header().clone(), decoder: source.decoder(), raw: source.is_raw() };
+            let opened = Read::Opened { header: source.header().clone(), decoder: source.decoder(), raw: source.is_raw(), counted: source.count_is_exact() };
             if chunk_tx.send(Ok(opened)).is_err() {
                 return ReadEnd::of(&source);
             }
@@ -647,11 +700,11 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
             }
             ReadEnd::of(&source)
         });
-        let (header, dec) = match chunk_rx.recv() {
-            Ok(Ok(Read::Opened { header, decoder, raw })) => {
+        let (header, dec, counted) = match chunk_rx.recv() {
+            Ok(Ok(Read::Opened { header, decoder, raw, counted })) => {
                 raw_read = raw;
                 file_points = header.number_of_points();
-                (header, decoder)
+                (header, decoder, counted)
             }
             Ok(Err(e)) => {
                 let _ = reader.join();
@@ -660,7 +713,7 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
             _ => return Err(Error::Degenerate("the scan reader thread stopped before opening the file".into())),
         };
         if let Some(path) = output {
-            sink = Some(Sink::create(path, &header, stages)?);
+            sink = Some(Sink::create(path, &header, counted, stages)?);
         }
         raw_write = matches!(sink, Some(Sink::Raw(_)));
         output_transforms = sink.as_ref().map(|s| s.transforms(&header));
@@ -774,6 +827,7 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
         decoded: done,
         file_points,
         copc_nodes: end.copc_nodes,
+        skipped: end.skipped,
         output_transforms,
     })
 }
@@ -882,17 +936,21 @@ fn block(
 
 /// A strided sample of a scan's points (for ICP): every `k`-th point with
 /// `k = ⌈N / max_points⌉`, so at most `max_points`. On the raw path only the
-/// sampled records are read; otherwise the file is streamed once.
+/// sampled records are read; otherwise the file is streamed once. When the
+/// count is not known in advance (a text file without one: a header count of
+/// 0) the stride starts at 1 and doubles, every other point kept dropped,
+/// whenever `max_points` are held. `options` are those of a scan that is not
+/// LAS (module doc, "Reading").
 ///
 /// # Errors
 /// As [`Source::open`]; [`Error::InvalidParameter`] if `max_points` is 0.
-pub fn sample(path: &Path, max_points: usize) -> Result<Vec<Point3>> {
+pub fn sample(path: &Path, max_points: usize, options: &ReadOptions) -> Result<Vec<Point3>> {
     if max_points == 0 {
         return Err(Error::invalid("max_points", 0, "must be ≥ 1"));
     }
-    let mut source = Source::open(path)?;
+    let mut source = Source::open_with(path, None, options)?;
     let total = source.header().number_of_points();
-    let stride = total.div_ceil(max_points as u64).max(1);
+    let mut stride = total.div_ceil(max_points as u64).max(1);
     let dec = source.decoder();
     let mut out = Vec::with_capacity(total.min(max_points as u64) as usize);
     if let Source::Raw(raw) = &mut source {
@@ -908,7 +966,18 @@ pub fn sample(path: &Path, max_points: usize) -> Result<Vec<Point3>> {
     while source.read_chunk(CHUNK_POINTS, &mut buf)? > 0 {
         for rec in buf.chunks_exact(dec.record_len()) {
             if index % stride == 0 {
-                out.push(dec.xyz(rec));
+                if out.len() == max_points {
+                    // More points than the header said: keep every other, double the stride.
+                    let mut k = 0;
+                    out.retain(|_| {
+                        k += 1;
+                        k % 2 == 1
+                    });
+                    stride *= 2;
+                }
+                if index % stride == 0 {
+                    out.push(dec.xyz(rec));
+                }
             }
             index += 1;
         }

@@ -204,7 +204,7 @@ fn the_icp_sample_reads_every_kth_point() {
     let (las_path, stored) = write_scan(dir.path(), "scan.las", &a, &t);
     let (laz_path, _) = write_scan(dir.path(), "scan.laz", &a, &t);
     for path in [&las_path, &laz_path] {
-        let s = scan::sample(path, 1000).unwrap();
+        let s = scan::sample(path, 1000, &Default::default()).unwrap();
         let k = stored.len().div_ceil(1000);
         let want: Vec<Point3> = stored.iter().step_by(k).copied().collect();
         assert_eq!(s.len(), want.len());
@@ -212,7 +212,7 @@ fn the_icp_sample_reads_every_kth_point() {
             assert!((p - q).norm() < 1e-9);
         }
     }
-    assert!(scan::sample(&las_path, 0).is_err());
+    assert!(scan::sample(&las_path, 0, &Default::default()).is_err());
 }
 
 #[test]

@@ -131,7 +131,7 @@ pub fn run(args: RegisterArgs) -> anyhow::Result<()> {
     let mut source = "pairs";
     if let (true, Some(model), Some(scan)) = (args.icp, &args.model, &args.scan) {
         let mesh = tunnelscan::io::mesh::read_mesh(model)?;
-        let points = tunnelscan::scan::sample(scan, args.icp_max_points)?;
+        let points = tunnelscan::scan::sample(scan, args.icp_max_points, &tunnelscan::io::formats::ReadOptions::default())?;
         let icp_options = IcpOptions {
             max_iterations: args.icp_max_iterations,
             max_distance: args.icp_max_distance,

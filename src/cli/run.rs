@@ -383,7 +383,7 @@ fn register_scan(
         let t = reg.transform;
         return Ok((reg, t, Value::Null));
     };
-    let points = scan::sample(scan_path, ICP_SAMPLE)?;
+    let points = scan::sample(scan_path, ICP_SAMPLE, &tunnelscan::io::formats::ReadOptions::default())?;
     // Only motions the lining determines well are refined: on a gently
     // curved open tube the slide along the axis is observed only through
     // the curvature (eigenvalue ~1e-3 of the largest), where a lining

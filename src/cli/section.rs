@@ -132,7 +132,7 @@ pub(super) fn progress_bar(scan: &Path, quiet: bool) -> anyhow::Result<indicatif
     if quiet || !std::io::stderr().is_terminal() {
         return Ok(indicatif::ProgressBar::hidden());
     }
-    let total = io::las::LasReader::open(scan)?.header().number_of_points();
+    let total = tunnelscan::scan::Source::open(scan)?.header().number_of_points();
     let bar = indicatif::ProgressBar::new(total);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points {per_sec} eta {eta}")

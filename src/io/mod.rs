@@ -9,6 +9,7 @@
 pub mod alignment;
 pub mod copc;
 pub mod dxf;
+pub mod formats;
 pub mod ifc;
 pub mod ifc_export;
 pub mod landxml;
