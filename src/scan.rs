@@ -392,6 +392,8 @@ pub struct DeviationSummary {
     pub max_inward: Option<Real>,
     /// Whether records were read raw from the file.
     pub raw_path: bool,
+    /// Points the reader skipped as invalid ([`PassSummary::skipped`]).
+    pub skipped_invalid: u64,
 }
 
 /// What a pass read, computed and wrote.
@@ -478,6 +480,7 @@ impl Acc {
             max_outward: some(self.hi.max(0.0)),
             max_inward: some(self.lo.min(0.0)),
             raw_path,
+            skipped_invalid: 0,
         }
     }
 }
@@ -818,7 +821,7 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
     Ok(PassSummary {
         points: done,
         written,
-        deviation: stages.deviation.map(|_| acc.summary(done, raw_read)),
+        deviation: stages.deviation.map(|_| DeviationSummary { skipped_invalid: end.skipped, ..acc.summary(done, raw_read) }),
         slabs,
         map,
         raw_read,

@@ -205,6 +205,31 @@ impl RangeArgs {
     }
 }
 
+/// How a scan that is not LAS is read (`#[command(flatten)]`;
+/// [`tunnelscan::io::formats::ReadOptions`]).
+#[derive(Debug, clap::Args)]
+pub struct ReadArgs {
+    /// Of an E57 scan, only this setup (its Data3D index, from 0), pose applied.
+    #[arg(long, value_name = "N", conflicts_with = "e57_local")]
+    e57_setup: Option<usize>,
+    /// Of an E57 scan, every setup in its own frame (poses not applied).
+    #[arg(long)]
+    e57_local: bool,
+}
+
+impl ReadArgs {
+    /// The read options the flags give.
+    fn options(&self) -> tunnelscan::io::formats::ReadOptions {
+        use tunnelscan::io::formats::E57Setups;
+        let e57 = match (self.e57_setup, self.e57_local) {
+            (Some(n), _) => E57Setups::One(n),
+            (None, true) => E57Setups::Local,
+            (None, false) => E57Setups::All,
+        };
+        tunnelscan::io::formats::ReadOptions { e57 }
+    }
+}
+
 /// Refuses outputs that collide with an input or with each other
 /// ([`tunnelscan::io::output::check_outputs`]); inputs that are `None` (an
 /// optional flag not given) are left out.

@@ -121,6 +121,8 @@ pub struct DeviationArgs {
     band: f64,
     #[command(flatten)]
     range: super::RangeArgs,
+    #[command(flatten)]
+    read: super::ReadArgs,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -322,7 +324,7 @@ pub fn deviation(a: DeviationArgs) -> anyhow::Result<()> {
     let deviator = Deviator::new(&alignment, &profiles, a.plane.parse()?).with_max_distance(a.max_distance)?;
     let bar = progress_bar(&a.scan, a.quiet)?;
     let range = a.range.resolve(&alignment)?;
-    let stages = Stages { deviation: Some(&deviator), band: a.band, range: range.as_ref(), ..Stages::default() };
+    let stages = Stages { deviation: Some(&deviator), band: a.band, range: range.as_ref(), read: a.read.options(), ..Stages::default() };
     let pass = scan::run(&a.scan, &stages, Some(&a.out), &|n| bar.set_position(n))
         .with_context(|| format!("deviation of {}", a.scan.display()))?;
     bar.finish_and_clear();
