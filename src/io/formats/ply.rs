@@ -332,7 +332,7 @@ impl PointReader for PlyReader {
 
 /// A list count read as a number: a non-negative integer below 2¹⁶.
 fn list_len(v: Real) -> Option<usize> {
-    (v >= 0.0 && v < 65536.0 && v.fract() == 0.0).then_some(v as usize)
+    ((0.0..65536.0).contains(&v) && v.fract() == 0.0).then_some(v as usize)
 }
 
 /// Bytes per item of an element without lists.
