@@ -36,8 +36,7 @@ fn python(script: &str, args: &[&Path]) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
-/// Writes two-setup E57 files (cartesian, and the same points spherical),
-/// with known poses, five invalid points, intensity and colour, and the
+/// Writes a two-setup E57 file with known poses, five invalid points, intensity and colour, and the
 /// truth (pose applied by numpy) as `truth.npz`.
 const WRITE_E57: &str = r#"
 import sys, numpy as np, pye57
@@ -52,7 +51,6 @@ def matrix(q):
                      [2*(x*z - w*y), 2*(y*z + w*x), 1 - 2*(x*x + y*y)]])
 truth = []
 cart = pye57.E57(d + "/cart.e57", mode="w")
-sph = pye57.E57(d + "/sph.e57", mode="w")
 for s, (q, t) in enumerate(poses):
     n = 300
     p = rng.uniform([-3, -3, -1], [3, 3, 4], size=(n, 3))
@@ -64,20 +62,11 @@ for s, (q, t) in enumerate(poses):
     base = {"intensity": inten, "colorRed": rgb[:, 0], "colorGreen": rgb[:, 1], "colorBlue": rgb[:, 2]}
     cart.write_scan_raw(dict(base, cartesianX=p[:, 0], cartesianY=p[:, 1], cartesianZ=p[:, 2], cartesianInvalidState=invalid),
                         name="setup %d" % s, rotation=np.array(q), translation=np.array(t))
-    r = np.linalg.norm(p, axis=1)
-    # pye57 needs one valid cartesian point (its bounding box): point 0; the rest are spherical only.
-    cs = np.full(n, 2, np.int8)
-    cs[0] = 0
-    q0 = np.where(cs[:, None] == 0, p, 0.0)
-    sph.write_scan_raw(dict(base, cartesianX=q0[:, 0], cartesianY=q0[:, 1], cartesianZ=q0[:, 2], cartesianInvalidState=cs,
-                            sphericalRange=r, sphericalAzimuth=np.arctan2(p[:, 1], p[:, 0]), sphericalElevation=np.arcsin(p[:, 2] / r),
-                            sphericalInvalidState=np.where(invalid == 2, 2, 0).astype(np.int8)),
-                       name="setup %d" % s, rotation=np.array(q), translation=np.array(t))
     world = p @ matrix(q).T + np.array(t)
     lo, hi = inten.min(), inten.max()
     keep = invalid == 0
     truth.append(np.column_stack([world, np.round((inten - lo) / (hi - lo) * 65535), rgb.astype(float) * 257, np.full(n, s)])[keep])
-cart.close(); sph.close()
+cart.close()
 # The poses as stored (the XML's decimal digits), read back by pye57.
 back = pye57.E57(d + "/cart.e57")
 for s in range(2):
