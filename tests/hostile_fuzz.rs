@@ -280,3 +280,92 @@ fn fuzz_c_abi() {
         }
     });
 }
+
+/// Reads a scan of bytes `b` through [`tunnelscan::scan::Source`] (the
+/// format recognised by content), a few chunks deep.
+fn read_scan(file: &Path, b: &[u8]) {
+    std::fs::write(file, b).unwrap();
+    if let Ok(mut source) = tunnelscan::scan::Source::open(file) {
+        let decoder = source.decoder();
+        let (mut buf, mut points) = (Vec::new(), Vec::new());
+        for _ in 0..4 {
+            match source.read_chunk(1024, &mut buf) {
+                Ok(0) | Err(_) => break,
+                Ok(_) => decoder.decode_all(&buf, &mut points),
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore = "fuzzing: run with fuzz/run.sh"]
+fn fuzz_point_text() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("s.xyz");
+    let seeds = [
+        b"1 2 3\n4 5 6\n".to_vec(),
+        b"X,Y,Z,intensity,r,g,b,t\n1,2,3,40,1,2,3,0.5\n4,5,6,50,4,5,6,0.25\n".to_vec(),
+        b"2\n1 2 3 -100 10 20 30\n4 5 6 100 40 50 60\n".to_vec(),
+        b"# c\n1;2;3;9\n4;5;6;8\n".to_vec(),
+    ];
+    fuzz("point_text", &seeds, |b| read_scan(&file, b));
+}
+
+#[test]
+#[ignore = "fuzzing: run with fuzz/run.sh"]
+fn fuzz_point_ply() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("s.ply");
+    let mut binary = b"ply\nformat binary_big_endian 1.0\nelement face 1\nproperty list uchar int idx\nelement vertex 2\nproperty double x\nproperty double y\nproperty double z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nproperty float intensity\nend_header\n".to_vec();
+    binary.push(2);
+    binary.extend([0i32, 1].iter().flat_map(|k| k.to_be_bytes()));
+    for k in 0..2 {
+        binary.extend([1.0f64, 2.0, k as f64].iter().flat_map(|v| v.to_be_bytes()));
+        binary.extend([10u8, 20, 30]);
+        binary.extend(7.5f32.to_be_bytes());
+    }
+    let seeds = [binary, b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nproperty list uchar int l\nend_header\n1 2 3 2 5 6\n4 5 6 0\n".to_vec()];
+    fuzz("point_ply", &seeds, |b| read_scan(&file, b));
+}
+
+#[test]
+#[ignore = "fuzzing: run with fuzz/run.sh"]
+fn fuzz_point_pcd() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("s.pcd");
+    let head = |data: &str| format!("# .PCD v0.7\nVERSION 0.7\nFIELDS x y z rgb intensity\nSIZE 4 4 4 4 2\nTYPE F F F U U\nCOUNT 1 1 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA {data}\n").into_bytes();
+    let record: Vec<u8> = [1.0f32, 2.0, 3.0].iter().flat_map(|v| v.to_le_bytes()).chain(0x00ff_0080u32.to_le_bytes()).chain(9u16.to_le_bytes()).collect();
+    let binary = [head("binary"), record.clone(), record.clone()].concat();
+    // Field by field, as LZF literal runs.
+    let soa: Vec<u8> = [(0, 4), (4, 4), (8, 4), (12, 4), (16, 2)].iter().flat_map(|&(o, n)| [&record[o..o + n], &record[o..o + n]].concat()).collect();
+    let lzf: Vec<u8> = soa.chunks(32).flat_map(|c| std::iter::once((c.len() - 1) as u8).chain(c.iter().copied())).collect();
+    let compressed = [head("binary_compressed"), (lzf.len() as u32).to_le_bytes().to_vec(), (soa.len() as u32).to_le_bytes().to_vec(), lzf].concat();
+    let ascii = [head("ascii"), b"1 2 3 16711808 9\n4 5 6 0 1\n".to_vec()].concat();
+    fuzz("point_pcd", &[binary, compressed, ascii], |b| read_scan(&file, b));
+}
+
+#[test]
+#[ignore = "fuzzing: run with fuzz/run.sh"]
+fn fuzz_point_e57() {
+    let dir = tempfile::tempdir().unwrap();
+    let seed = dir.path().join("seed.e57");
+    {
+        let mut w = e57::E57Writer::from_file(&seed, "{b8a2c7b0-0000-4000-8000-000000000001}").unwrap();
+        let prototype = vec![
+            e57::Record { name: e57::RecordName::CartesianX, data_type: e57::RecordDataType::F64 },
+            e57::Record { name: e57::RecordName::CartesianY, data_type: e57::RecordDataType::F64 },
+            e57::Record { name: e57::RecordName::CartesianZ, data_type: e57::RecordDataType::F64 },
+            e57::Record { name: e57::RecordName::Intensity, data_type: e57::RecordDataType::F32 },
+        ];
+        let mut pc = w.add_pointcloud("{b8a2c7b0-0000-4000-8000-000000000002}", prototype).unwrap();
+        for k in 0..50 {
+            let v = k as f64 * 0.1;
+            pc.add_point(vec![e57::RecordValue::Double(v), e57::RecordValue::Double(1.0), e57::RecordValue::Double(2.0), e57::RecordValue::Single(v as f32)]).unwrap();
+        }
+        pc.finalize().unwrap();
+        w.finalize().unwrap();
+    }
+    let seeds = [std::fs::read(&seed).unwrap()];
+    let file = dir.path().join("s.e57");
+    fuzz("point_e57", &seeds, |b| read_scan(&file, b));
+}
