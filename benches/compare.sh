@@ -37,6 +37,9 @@
 #   deviation 2 threads / 1       wall time with both cores over RAYON_NUM_THREADS=1 (≤ 0.6)
 #   LAZ in                        points/s of `deviation` reading LAZ (≥ 3 M/s)
 #   peak RSS 10 M / 1 M           of `deviation` (within 10 %)
+#   E57 / PCD read                points/s of `deviation` on the same points as
+#                                 E57 (pye57) and binary PCD (pypcd4) against the
+#                                 LAS file (E57 ≥ 0.5×; issue 22)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=$(cd "${1:?usage: $0 BUILD_DIR [POINTS] [RUNS]}" && pwd)
@@ -55,6 +58,7 @@ command -v "$pdal" >/dev/null || missing+=("PDAL ($pdal; set PDAL=/path/to/pdal)
 [ -e "$build/pdal-plugins/libpdal_plugin_filter_tunnelstation.so" ] ||
   missing+=("the PDAL plugin in $build/pdal-plugins (configure with -DCMAKE_PREFIX_PATH=<PDAL prefix>)")
 python3 -c "import laspy, lazrs" 2>/dev/null || missing+=("python3 laspy + lazrs (pip install laspy lazrs)")
+python3 -c "import pye57, pypcd4" 2>/dev/null || missing+=("python3 pye57 + pypcd4 (pip install pye57 pypcd4)")
 if [ ${#missing[@]} -gt 0 ]; then
   printf 'compare.sh: missing %s\n' "${missing[@]}" >&2
   exit 1
@@ -106,6 +110,18 @@ with laspy.open("random.las") as r, laspy.open("random.laz", mode="w", header=r.
     for chunk in r.chunk_iterator(1_000_000):
         w.write_points(chunk)
 PY
+# The same points as E57 (one setup, identity pose) and binary PCD (float64 x y z).
+python3 - <<'PY'
+import laspy, numpy as np, pye57
+from pypcd4 import PointCloud, Encoding
+las = laspy.read("random.las")
+xyz = np.column_stack([las.x, las.y, las.z])
+e = pye57.E57("random.e57", mode="w")
+e.write_scan_raw({"cartesianX": xyz[:, 0], "cartesianY": xyz[:, 1], "cartesianZ": xyz[:, 2],
+                  "intensity": las.intensity.astype(np.float32)})
+e.close()
+PointCloud.from_points(xyz, ("x", "y", "z"), (np.float64,) * 3).save("random.pcd", encoding=Encoding.BINARY)
+PY
 
 wkt=$(cat line.wkt)
 piles=$work/piles.csv
@@ -145,6 +161,8 @@ cmds+=(-n "cat laz" "cat random.laz > /dev/null"
        -n "deviation laz→las" "$ts deviation --piles $piles --profile $profile --scan random.laz --out dev.las --quiet > /dev/null"
        -n "deviation las→laz" "$ts deviation --piles $piles --profile $profile --scan random.las --out dev.laz --quiet > /dev/null"
        -n "deviation laz→laz" "$ts deviation --piles $piles --profile $profile --scan random.laz --out dev.laz --quiet > /dev/null"
+       -n "deviation e57" "$ts deviation --piles $piles --profile $profile --scan random.e57 --out dev.las --quiet > /dev/null"
+       -n "deviation pcd" "$ts deviation --piles $piles --profile $profile --scan random.pcd --out dev.las --quiet > /dev/null"
        -n "transformation random" "$pdal pipeline transformation.json"
        -n "tunnelregister random" "$pdal pipeline register.json")
 hyperfine --runs "$runs" --export-json times.json "${cmds[@]}" >&2
@@ -187,6 +205,11 @@ print("|---|---|---|")
 for job in ["cat laz", "deviation laz→las", "deviation las→laz", "deviation laz→laz",
             "transformation random", "tunnelregister random"]:
     print(f"| {job} | {t[job]:.2f} s | {n / max(t[job], 1e-9) / 1e6:.2f} |")
+print("\n| scan format (same points) | time | M points/s | × the LAS read |")
+print("|---|---|---|---|")
+for job, name in [("deviation random", "LAS"), ("deviation e57", "E57 (target ≥ 0.5×)"), ("deviation pcd", "PCD binary"),
+                  ("translate random", "pdal translate of the LAS")]:
+    print(f"| {name} | {t[job]:.2f} s | {n / t[job] / 1e6:.2f} | {t['deviation random'] / t[job]:.2f} |")
 print(f"\npeak RSS of deviation: {rss1:.0f} MB at 1 M points, {rss10:.0f} MB at {n / 1e6:.0f} M points "
       f"({100 * (rss10 - rss1) / rss1:+.0f} %; target within 10 %)")
 PY

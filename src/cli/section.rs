@@ -35,13 +35,15 @@ pub struct SectionArgs {
     /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
     #[arg(long, value_name = "PR.toml")]
     profile: Option<PathBuf>,
-    /// The scan, LAS, LAZ or COPC (only the octree nodes the slabs meet are read), in the piles' coordinate system (registered).
+    /// The scan, LAS, LAZ or COPC (only the octree nodes the slabs meet are read), or E57, PCD, PLY, text (recognised by content), in the piles' coordinate system (registered).
     #[arg(long, value_name = "S.las")]
     scan: PathBuf,
     #[command(flatten)]
     stations: super::StationArgs,
     #[command(flatten)]
     range: super::RangeArgs,
+    #[command(flatten)]
+    read: super::ReadArgs,
     /// Slab thickness across the plane, metres.
     #[arg(long, value_name = "T", default_value_t = 0.05)]
     thickness: f64,
@@ -295,7 +297,7 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
         &named,
     )?;
     let bar = progress_bar(&a.scan, a.quiet)?;
-    let pass = scan::run(&a.scan, &Stages { sections: Some(&cutter), ..Stages::default() }, None, &|n| bar.set_position(n))
+    let pass = scan::run(&a.scan, &Stages { sections: Some(&cutter), read: a.read.options(), ..Stages::default() }, None, &|n| bar.set_position(n))
         .with_context(|| format!("cutting sections from {}", a.scan.display()))?;
     bar.finish_and_clear();
     let sections = cutter.sections(pass.slabs.unwrap_or_else(|| cutter.buckets()), &profiles);
