@@ -35,13 +35,15 @@ pub struct SectionArgs {
     /// Profile TOML (default: the paper's straight-wall arch h=1.56 r=4.2 l=7.0 d=0.2).
     #[arg(long, value_name = "PR.toml")]
     profile: Option<PathBuf>,
-    /// The scan, LAS, LAZ or COPC (only the octree nodes the slabs meet are read), in the piles' coordinate system (registered).
+    /// The scan, LAS, LAZ or COPC (only the octree nodes the slabs meet are read), or E57, PCD, PLY, text (recognised by content), in the piles' coordinate system (registered).
     #[arg(long, value_name = "S.las")]
     scan: PathBuf,
     #[command(flatten)]
     stations: super::StationArgs,
     #[command(flatten)]
     range: super::RangeArgs,
+    #[command(flatten)]
+    read: super::ReadArgs,
     /// Slab thickness across the plane, metres.
     #[arg(long, value_name = "T", default_value_t = 0.05)]
     thickness: f64,
@@ -121,6 +123,8 @@ pub struct DeviationArgs {
     band: f64,
     #[command(flatten)]
     range: super::RangeArgs,
+    #[command(flatten)]
+    read: super::ReadArgs,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -132,7 +136,7 @@ pub(super) fn progress_bar(scan: &Path, quiet: bool) -> anyhow::Result<indicatif
     if quiet || !std::io::stderr().is_terminal() {
         return Ok(indicatif::ProgressBar::hidden());
     }
-    let total = io::las::LasReader::open(scan)?.header().number_of_points();
+    let total = tunnelscan::scan::Source::open(scan)?.header().number_of_points();
     let bar = indicatif::ProgressBar::new(total);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points {per_sec} eta {eta}")
@@ -295,7 +299,7 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
         &named,
     )?;
     let bar = progress_bar(&a.scan, a.quiet)?;
-    let pass = scan::run(&a.scan, &Stages { sections: Some(&cutter), ..Stages::default() }, None, &|n| bar.set_position(n))
+    let pass = scan::run(&a.scan, &Stages { sections: Some(&cutter), read: a.read.options(), ..Stages::default() }, None, &|n| bar.set_position(n))
         .with_context(|| format!("cutting sections from {}", a.scan.display()))?;
     bar.finish_and_clear();
     let sections = cutter.sections(pass.slabs.unwrap_or_else(|| cutter.buckets()), &profiles);
@@ -324,7 +328,7 @@ pub fn deviation(a: DeviationArgs) -> anyhow::Result<()> {
     let deviator = Deviator::new(&alignment, &profiles, a.plane.parse()?).with_max_distance(a.max_distance)?;
     let bar = progress_bar(&a.scan, a.quiet)?;
     let range = a.range.resolve(&alignment)?;
-    let stages = Stages { deviation: Some(&deviator), band: a.band, range: range.as_ref(), ..Stages::default() };
+    let stages = Stages { deviation: Some(&deviator), band: a.band, range: range.as_ref(), read: a.read.options(), ..Stages::default() };
     let pass = scan::run(&a.scan, &stages, Some(&a.out), &|n| bar.set_position(n))
         .with_context(|| format!("deviation of {}", a.scan.display()))?;
     bar.finish_and_clear();
