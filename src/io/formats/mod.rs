@@ -66,7 +66,7 @@ pub enum Format {
 /// [`Error::Io`] if it cannot be opened or read.
 pub fn sniff(path: &Path) -> Result<Format> {
     let mut head = [0u8; 16];
-    let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut file = crate::io::open_input(path)?;
     let mut n = 0;
     while n < head.len() {
         match file.read(&mut head[n..]) {

@@ -103,7 +103,7 @@ impl PcdReader {
     /// [`Error::Io`]; [`Error::Parse`] naming the header line, or the byte
     /// offset of a body shorter than its points.
     pub fn open(path: &Path) -> Result<PcdReader> {
-        let file = File::open(path).map_err(|e| Error::io(path, e))?;
+        let file = crate::io::open_input(path)?;
         let size = file.metadata().map_err(|e| Error::io(path, e))?.len();
         let mut input = BufReader::with_capacity(1 << 20, file);
         let mut fields: Vec<Field> = Vec::new();

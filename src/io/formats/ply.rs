@@ -137,7 +137,7 @@ impl PlyReader {
     /// line), no `vertex` element or no `x y z`, a vertex count the file's
     /// size cannot hold, or a file ending within the skipped elements.
     pub fn open(path: &Path) -> Result<PlyReader> {
-        let file = File::open(path).map_err(|e| Error::io(path, e))?;
+        let file = crate::io::open_input(path)?;
         let size = file.metadata().map_err(|e| Error::io(path, e))?.len();
         let mut input = BufReader::with_capacity(1 << 20, file);
         let (encoding, elements, header_len, lines) = read_header(&mut input, path)?;

@@ -83,7 +83,7 @@ impl TextReader {
     /// [`Error::Io`]; [`Error::Parse`] naming the line of a malformed header
     /// or first row.
     pub fn open(path: &Path) -> Result<TextReader> {
-        let file = File::open(path).map_err(|e| Error::io(path, e))?;
+        let file = crate::io::open_input(path)?;
         let mut r = TextReader {
             lines: BufReader::with_capacity(1 << 20, file),
             path: path.to_path_buf(),
