@@ -46,6 +46,7 @@ pub mod monitor;
 pub mod profile;
 pub mod project;
 pub mod registration;
+pub mod rings;
 pub mod report;
 pub mod scan;
 pub mod section;

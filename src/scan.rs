@@ -38,6 +38,11 @@
 //!    the same in every partition): the blocks locate the cells against the
 //!    shared grid and the sums are added in order, so the map costs its
 //!    cells' memory, not the points'.
+//! 6. [`Stages::rings`] — with a deviation stage, each located point near
+//!    the design circle kept (as compact offsets) in the buffer of its
+//!    segment ring ([`RingCollector`]), whatever the range like the map; the
+//!    blocks' buffers are appended in order, so each ring's points keep the
+//!    scan order. The fits run after the pass ([`crate::rings`]).
 //!
 //! A reader thread reads the next chunk while one is computed, and a writer
 //! thread writes the previous one.
@@ -89,6 +94,8 @@ use crate::io::points::{RawLasReader, RawLasWriter, XyzDecoder};
 use crate::math::{Point3, Real};
 use crate::monitor::{Sample, UnrolledMap};
 use crate::registration::Transform;
+use crate::rings::collect::RingBatch;
+use crate::rings::{RingBuffers, RingCollector};
 use crate::section::{Aabb, Deviator, PointResult, Region, SectionCutter, SlabBuckets};
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -236,12 +243,15 @@ pub struct Stages<'a> {
     /// The (empty) grid of an unrolled map to fill (needs the deviation
     /// stage); the filled map is [`PassSummary::map`].
     pub map: Option<&'a UnrolledMap>,
+    /// The segment rings whose points to collect (needs the deviation
+    /// stage); the points are [`PassSummary::rings`].
+    pub rings: Option<&'a RingCollector>,
 }
 
 impl Default for Stages<'_> {
     /// No stage: the pass only reads (and copies, given an output).
     fn default() -> Self {
-        Stages { transform: None, deviation: None, band: 0.5, sections: None, range: None, map: None }
+        Stages { transform: None, deviation: None, band: 0.5, sections: None, range: None, map: None, rings: None }
     }
 }
 
@@ -359,6 +369,8 @@ pub struct PassSummary {
     pub slabs: Option<SlabBuckets>,
     /// The map stage's grid with every located point of the scan counted.
     pub map: Option<UnrolledMap>,
+    /// The ring stage's points per ring, and the points it left out.
+    pub rings: Option<RingBuffers>,
     /// Whether records were read raw from the file.
     pub raw_read: bool,
     /// Whether the output records were copied byte for byte (raw writer).
@@ -552,6 +564,8 @@ struct BlockOut {
     slabs: Option<SlabBuckets>,
     /// The map stage's `(cell, deviation)` of each located point.
     cells: Vec<(usize, Real)>,
+    /// The ring stage's points of the block.
+    rings: Option<RingBatch>,
     xyz: Vec<Point3>,
     results: Vec<PointResult>,
     /// With a station range, the input records of the points kept.
@@ -596,6 +610,9 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
     if stages.map.is_some() && stages.deviation.is_none() {
         return Err(Error::invalid("unrolled map", "given", "needs the deviation stage (the points' stations and offsets)"));
     }
+    if stages.rings.is_some() && stages.deviation.is_none() {
+        return Err(Error::invalid("rings", "given", "needs the deviation stage (the points' stations and offsets)"));
+    }
     if let Some(out) = output {
         if same_file(input, out) {
             return Err(Error::invalid("output", out.display(), "is the input file; choose another name"));
@@ -610,6 +627,7 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
     let mut acc = Acc::EMPTY;
     let mut slabs = stages.sections.map(|c| c.buckets());
     let mut map = stages.map.cloned();
+    let mut rings = stages.rings.map(RingCollector::buffers);
     let mut done = 0u64;
     let mut raw_read = false;
     let mut raw_write = false;
@@ -727,6 +745,9 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
                             map.add(cell, deviation);
                         }
                     }
+                    if let (Some(all), Some(part)) = (rings.as_mut(), b.rings) {
+                        all.append(part);
+                    }
                     if keep_points {
                         xyz.extend(b.xyz);
                         results.extend(b.results);
@@ -768,6 +789,7 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
         deviation: stages.deviation.map(|_| acc.summary(done, raw_read)),
         slabs,
         map,
+        rings,
         raw_read,
         raw_write,
         bytes_read: end.bytes_read,
@@ -841,6 +863,7 @@ fn block(
             .collect(),
         None => Vec::new(),
     };
+    let rings = stages.rings.map(|c| c.collect(&results));
     // The range filter (module doc, "Station partitions"); the raw writer,
     // which `out` feeds, is never used with a range.
     let records = match stages.range {
@@ -877,7 +900,7 @@ fn block(
         xyz = Vec::new();
         results = Vec::new();
     }
-    Ok(BlockOut { acc, slabs, cells, xyz, results, records })
+    Ok(BlockOut { acc, slabs, cells, rings, xyz, results, records })
 }
 
 /// A strided sample of a scan's points (for ICP): every `k`-th point with

@@ -44,7 +44,7 @@ mod deformation;
 mod output;
 mod pairs;
 mod raycast;
-mod rng;
+pub(crate) mod rng;
 
 pub use deformation::{
     expected_deviation, Deformation, DeformationKind, DEFAULT_BULGE_HALF_WIDTH_DEG, MAX_AMPLITUDE, SYNTAX as DEFORMATION_SYNTAX,

@@ -21,6 +21,7 @@ pub mod piles;
 pub mod png;
 pub mod points;
 pub mod profile;
+pub mod rings;
 pub mod step;
 pub mod sync_batch;
 

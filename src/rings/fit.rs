@@ -1,0 +1,695 @@
+//! The robust per-ring fit in a ring's `(u, v)` plane (module doc of
+//! [`super`]): an ellipse where the points allow it, else a circle, else
+//! nothing, always with the reason.
+//!
+//! # Method
+//! 1. **Hypotheses (RANSAC**, Fischler & Bolles, *Random sample consensus*,
+//!    CACM 24(6), 1981): minimal samples of 5 points (3 for a circle) drawn
+//!    by a seeded SplitMix64 generator ([`FitOptions::seed`]: the same input
+//!    gives the same fit), each fitted exactly, kept if it is an ellipse
+//!    whose axes are within [`FitOptions::max_radius_change`] of the design
+//!    radius, and scored by the number of points within
+//!    [`FitOptions::inlier_distance`] of it (on an evenly strided subsample of
+//!    at most [`FitOptions::score_points`] points; ties go to the smaller sum
+//!    of squared residuals).
+//! 2. **Algebraic fit** of the best hypothesis's inliers: for an ellipse the
+//!    numerically stable direct least-squares fit of Halíř & Flusser
+//!    (*Numerically stable direct least squares fitting of ellipses*, WSCG
+//!    1998), itself Fitzgibbon, Pilu & Fisher's constrained fit (*Direct
+//!    least square fitting of ellipses*, IEEE PAMI 21(5), 1999) split into
+//!    its quadratic and linear parts; the generalised eigenproblem
+//!    `M a = λ C a` is solved as the symmetric one `L⁻¹ C L⁻ᵀ y = λ⁻¹ y`
+//!    (`M = LLᵀ`, Cholesky), whose one positive eigenvalue is the ellipse.
+//!    Coordinates are centred and scaled first (Hartley's normalisation).
+//!    For a circle Kåsa's linear fit (*A circle fitting procedure and its
+//!    error analysis*, IEEE Trans. Instrum. Meas. 25(1), 1976).
+//! 3. **Geometric refinement** by Levenberg–Marquardt (Marquardt, SIAM J.
+//!    Appl. Math. 11(2), 1963) on the radial residuals
+//!    `rᵢ = |pᵢ − c| − ρ(θᵢ)`, the distance from the centre minus the
+//!    ellipse's radius in that direction, with the ellipse written as
+//!    `(p − c)ᵀ Q (p − c) = 1` (`Q` symmetric positive definite, so
+//!    `ρ(θ) = (dᵀ Q d)^(−½)` for the unit direction `d`): five smooth
+//!    parameters, regular also for a circle, where an axes-and-angle form
+//!    loses its angle. For a lining (ovality of a few ‰) the radial residual
+//!    equals the orthogonal distance to within a factor `1 − O(ovality²)`.
+//!    The inliers are chosen again from the refined fit and it is refined
+//!    once more. The circle's residual `|pᵢ − c| − r` is its exact
+//!    orthogonal distance.
+//!
+//! # Fallbacks
+//! An ellipse needs at least [`FitOptions::min_ellipse_points`] points (20)
+//! covering at least [`FitOptions::min_ellipse_coverage_deg`] (180°: with
+//! less of the ring, the five parameters are poorly determined at the mm
+//! level); otherwise, or when the ellipse fit fails, or when its inliers
+//! fall short of either (clutter may widen the points' coverage), a circle
+//! is fitted and the reason given. A circle needs 3 points not on one line; otherwise the
+//! fit is empty and says why.
+
+use super::DesignCircle;
+use crate::math::{Point2, Real, Vector2};
+use crate::simulate::rng::Rng;
+use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector3};
+use serde::Serialize;
+
+/// Options of the ring fit (module doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitOptions {
+    /// Fewest points for an ellipse (default 20).
+    pub min_ellipse_points: usize,
+    /// Least coverage for an ellipse, degrees (default 180).
+    pub min_ellipse_coverage_deg: Real,
+    /// Largest |residual| of an inlier, metres (default 0.015).
+    pub inlier_distance: Real,
+    /// RANSAC samples (default 256).
+    pub iterations: usize,
+    /// Most points a RANSAC hypothesis is scored on (default 2000).
+    pub score_points: usize,
+    /// Largest relative difference of a fitted axis from the design
+    /// diameter for a plausible fit, and largest centre offset as a
+    /// fraction of the design radius (default 0.1).
+    pub max_radius_change: Real,
+    /// Seed of the sampling.
+    pub seed: u64,
+    /// Levenberg–Marquardt iteration cap (default 100).
+    pub max_refine_iterations: usize,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            min_ellipse_points: 20,
+            min_ellipse_coverage_deg: 180.0,
+            inlier_distance: 0.015,
+            iterations: 256,
+            score_points: 2000,
+            max_radius_change: 0.1,
+            seed: 21,
+            max_refine_iterations: 100,
+        }
+    }
+}
+
+/// What was fitted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FitKind {
+    /// An ellipse.
+    Ellipse,
+    /// A circle (the fallback, or a survey's choice).
+    Circle,
+}
+
+impl FitKind {
+    /// The name printed (`ellipse`, `circle`).
+    pub fn name(self) -> &'static str {
+        match self {
+            FitKind::Ellipse => "ellipse",
+            FitKind::Circle => "circle",
+        }
+    }
+}
+
+/// An ellipse in section coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ellipse {
+    /// Centre `(u, v)`, metres.
+    pub centre: Point2,
+    /// Semi-major axis, metres.
+    pub semi_major: Real,
+    /// Semi-minor axis, metres (≤ `semi_major`).
+    pub semi_minor: Real,
+    /// Angle of the major axis from `+u` towards `+v`, radians in
+    /// `(−π/2, π/2]`.
+    pub angle: Real,
+}
+
+impl Ellipse {
+    /// The circle of radius `r` about `centre`.
+    pub fn circle(centre: Point2, r: Real) -> Ellipse {
+        Ellipse { centre, semi_major: r, semi_minor: r, angle: 0.0 }
+    }
+
+    /// The ellipse `(p − c)ᵀ Q (p − c) = 1`, `None` unless `Q` is positive
+    /// definite and finite.
+    pub fn from_quadratic(centre: Point2, q: &Matrix2<Real>) -> Option<Ellipse> {
+        let e = q.symmetric_eigen();
+        let (i, j) = if e.eigenvalues[0] <= e.eigenvalues[1] { (0, 1) } else { (1, 0) };
+        let (lo, hi) = (e.eigenvalues[i], e.eigenvalues[j]);
+        if !(lo > 0.0 && hi.is_finite() && centre.x.is_finite() && centre.y.is_finite()) {
+            return None;
+        }
+        let d = e.eigenvectors.column(i);
+        // The major axis is along the smaller eigenvalue; its angle folded into (−π/2, π/2].
+        let mut angle = d[1].atan2(d[0]);
+        if angle > std::f64::consts::FRAC_PI_2 {
+            angle -= std::f64::consts::PI;
+        } else if angle <= -std::f64::consts::FRAC_PI_2 {
+            angle += std::f64::consts::PI;
+        }
+        Some(Ellipse { centre, semi_major: 1.0 / lo.sqrt(), semi_minor: 1.0 / hi.sqrt(), angle })
+    }
+
+    /// The quadratic form `Q` of `(p − c)ᵀ Q (p − c) = 1`.
+    pub fn quadratic(&self) -> Matrix2<Real> {
+        let (s, c) = self.angle.sin_cos();
+        let r = Matrix2::new(c, -s, s, c);
+        let d = Matrix2::new(self.semi_major.powi(-2), 0.0, 0.0, self.semi_minor.powi(-2));
+        r * d * r.transpose()
+    }
+
+    /// The distance from the centre to the ellipse along the direction at
+    /// `theta` radians from `+u` towards `+v` (closed form
+    /// `ab / √((b cos α)² + (a sin α)²)`, `α = θ − angle`).
+    pub fn radius_along(&self, theta: Real) -> Real {
+        let (s, c) = (theta - self.angle).sin_cos();
+        let (a, b) = (self.semi_major, self.semi_minor);
+        a * b / ((b * c).powi(2) + (a * s).powi(2)).sqrt()
+    }
+
+    /// The radial residual of `p` (module doc, step 3), metres.
+    pub fn radial_residual(&self, p: &Point2) -> Real {
+        let v = p - self.centre;
+        v.norm() - self.radius_along(v.y.atan2(v.x))
+    }
+}
+
+/// What a ring's fit reports, in the ring's section coordinates (DESIGN.md
+/// "Shield tunnels"); metres unless stated.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RingMeasures {
+    /// Fitted centre minus design centre along `u` (positive left).
+    pub offset_u: Real,
+    /// Fitted centre minus design centre along `v` (positive up).
+    pub offset_v: Real,
+    /// Chord of the fit through its centre along `u`.
+    pub diameter_h: Real,
+    /// Chord of the fit through its centre along `v`.
+    pub diameter_v: Real,
+    /// Full major axis.
+    pub major: Real,
+    /// Full minor axis.
+    pub minor: Real,
+    /// Major axis from the horizontal, degrees in `(−90, 90]`, positive when
+    /// its `+u` end is higher; `None` for a circle.
+    pub major_axis_deg: Option<Real>,
+    /// `(major − minor) / D` (dimensionless); `None` for a circle.
+    pub ovality: Option<Real>,
+    /// RMS radial residual of the points fitted.
+    pub rms: Real,
+}
+
+/// The outcome of a ring's fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingFit {
+    /// What was fitted; `None` when nothing could be.
+    pub kind: Option<FitKind>,
+    /// Why the fit is not an ellipse (or is empty).
+    pub reason: Option<String>,
+    /// The fitted shape (a circle as an ellipse of equal axes).
+    pub shape: Option<Ellipse>,
+    /// The measures reported from it.
+    pub measures: Option<RingMeasures>,
+    /// Points given to the fit.
+    pub selected: usize,
+    /// Points fitted (the inliers).
+    pub points: usize,
+    /// Angular extent around the design centre of the points fitted (with
+    /// no fit: of the points given), degrees ([`super::coverage_deg`]).
+    pub coverage_deg: Real,
+}
+
+impl RingFit {
+    /// A fit with no result and its reason.
+    pub fn empty(selected: usize, coverage_deg: Real, reason: impl Into<String>) -> RingFit {
+        RingFit { kind: None, reason: Some(reason.into()), shape: None, measures: None, selected, points: 0, coverage_deg }
+    }
+}
+
+/// Fits the ring through `points` (section coordinates of its selected
+/// points) against `design` (module doc).
+///
+/// # Examples
+/// ```
+/// use tunnelscan::math::Point2;
+/// use tunnelscan::rings::{fit_ring, DesignCircle, FitKind, FitOptions};
+/// let design = DesignCircle::new(Point2::new(0.0, 0.0), 2.75, None).unwrap();
+/// let pts: Vec<Point2> = (0..100)
+///     .map(|k| { let t = k as f64 * 0.0628; Point2::new(0.01 + 2.76 * t.cos(), 2.74 * t.sin()) })
+///     .collect();
+/// let f = fit_ring(&pts, &design, &FitOptions::default());
+/// assert_eq!(f.kind, Some(FitKind::Ellipse));
+/// let m = f.measures.unwrap();
+/// assert!((m.offset_u - 0.01).abs() < 1e-9 && (m.diameter_h - 5.52).abs() < 1e-9 && (m.diameter_v - 5.48).abs() < 1e-9);
+/// ```
+pub fn fit_ring(points: &[Point2], design: &DesignCircle, opts: &FitOptions) -> RingFit {
+    let pts: Vec<Point2> = points.iter().copied().filter(|p| p.x.is_finite() && p.y.is_finite()).collect();
+    let coverage = |pts: &[Point2]| {
+        let mut angles: Vec<Real> = pts.iter().map(|p| design.angle_deg(p)).collect();
+        super::coverage_deg(&mut angles)
+    };
+    let n = pts.len();
+    let too_little = |n: usize, cover: Real, what: &str| {
+        if n < opts.min_ellipse_points {
+            Some(format!("{n} {what}, fewer than {} for an ellipse", opts.min_ellipse_points))
+        } else if cover < opts.min_ellipse_coverage_deg {
+            Some(format!("{what} cover {cover:.1}°, less than {}° for an ellipse", opts.min_ellipse_coverage_deg))
+        } else {
+            None
+        }
+    };
+    let circle = robust_circle(&pts, design, opts);
+    let reason = match too_little(n, coverage(&pts), "points") {
+        None => match robust_ellipse(&pts, circle.as_ref().ok().map(|c| c.0), design, opts) {
+            Ok(fitted) => {
+                // Clutter may widen the points' coverage: the inliers' must
+                // suffice too, and an ellipse keeps at least the circle's.
+                // Both counted within the inlier distance.
+                let cover = coverage(&fitted.1);
+                let within = |e: &Ellipse| inliers_of(e, &pts, opts.inlier_distance).len();
+                let (kept, circle_kept) = (within(&fitted.0), circle.as_ref().map_or(0, |c| within(&c.0)));
+                match too_little(fitted.1.len(), cover, "inliers") {
+                    None if kept >= circle_kept => return finish(FitKind::Ellipse, None, fitted, design, n, cover),
+                    None => format!("the ellipse keeps {kept} points within {} m, fewer than the circle's {circle_kept}", opts.inlier_distance),
+                    Some(r) => r,
+                }
+            }
+            Err(why) => format!("ellipse fit failed ({why})"),
+        },
+        Some(r) => r,
+    };
+    match circle {
+        Ok(fitted) => {
+            let cover = coverage(&fitted.1);
+            finish(FitKind::Circle, Some(reason), fitted, design, n, cover)
+        }
+        Err(why) => RingFit::empty(n, coverage(&pts), why),
+    }
+}
+
+/// The fit of `kind` from a robust fit's `(shape, inliers, rms)`; `coverage`
+/// is the inliers'.
+fn finish(kind: FitKind, reason: Option<String>, (e, inliers, rms): Fitted, design: &DesignCircle, selected: usize, coverage: Real) -> RingFit {
+    let ellipse = kind == FitKind::Ellipse;
+    let inliers = inliers.len();
+    let measures = RingMeasures {
+        offset_u: e.centre.x - design.centre.x,
+        offset_v: e.centre.y - design.centre.y,
+        diameter_h: 2.0 * e.radius_along(0.0),
+        diameter_v: 2.0 * e.radius_along(std::f64::consts::FRAC_PI_2),
+        major: 2.0 * e.semi_major,
+        minor: 2.0 * e.semi_minor,
+        major_axis_deg: ellipse.then(|| e.angle.to_degrees()),
+        ovality: ellipse.then(|| 2.0 * (e.semi_major - e.semi_minor) / design.diameter()),
+        rms,
+    };
+    RingFit { kind: Some(kind), reason, shape: Some(e), measures: Some(measures), selected, points: inliers, coverage_deg: coverage }
+}
+
+/// Centre and scale of Hartley's normalisation: the mean and the RMS
+/// distance from it (1 when the points coincide).
+fn normalisation(pts: &[Point2]) -> (Vector2, Real) {
+    let n = pts.len().max(1) as Real;
+    let m = pts.iter().fold(Vector2::zeros(), |a, p| a + p.coords) / n;
+    let s = (pts.iter().map(|p| (p.coords - m).norm_squared()).sum::<Real>() / n).sqrt();
+    (m, if s > 0.0 { s } else { 1.0 })
+}
+
+/// Halíř–Flusser direct ellipse fit (module doc, step 2) of `pts`, which
+/// should be normalised; `None` when no ellipse results.
+fn direct_ellipse(pts: &[Point2]) -> Option<Ellipse> {
+    let (mut s1, mut s2, mut s3) = (Matrix3::<Real>::zeros(), Matrix3::<Real>::zeros(), Matrix3::<Real>::zeros());
+    for p in pts {
+        let q = Vector3::new(p.x * p.x, p.x * p.y, p.y * p.y);
+        let l = Vector3::new(p.x, p.y, 1.0);
+        s1 += q * q.transpose();
+        s2 += q * l.transpose();
+        s3 += l * l.transpose();
+    }
+    let t = -s3.try_inverse()? * s2.transpose();
+    let m = s1 + s2 * t;
+    let m = 0.5 * (m + m.transpose());
+    // A tiny ridge keeps the Cholesky factor of an exact (singular) fit, as
+    // for a minimal sample of 5 points.
+    let ridge = 1e-12 * (m.trace().abs() + Real::MIN_POSITIVE);
+    let l = (m + Matrix3::identity() * ridge).cholesky()?.l();
+    let l_inv = l.try_inverse()?;
+    let c = Matrix3::new(0.0, 0.0, 2.0, 0.0, -1.0, 0.0, 2.0, 0.0, 0.0);
+    let k = l_inv * c * l_inv.transpose();
+    let eig = (0.5 * (k + k.transpose())).symmetric_eigen();
+    let (i, mu) = eig.eigenvalues.iter().copied().enumerate().max_by(|a, b| a.1.total_cmp(&b.1))?;
+    if mu.is_nan() || mu <= 0.0 {
+        return None;
+    }
+    let a1 = l_inv.transpose() * eig.eigenvectors.column(i);
+    let a2 = t * a1;
+    conic_to_ellipse([a1[0], a1[1], a1[2], a2[0], a2[1], a2[2]])
+}
+
+/// The ellipse of the conic `A x² + B xy + C y² + D x + E y + F = 0`.
+fn conic_to_ellipse([a, b, c, d, e, f]: [Real; 6]) -> Option<Ellipse> {
+    let q0 = Matrix2::new(a, 0.5 * b, 0.5 * b, c);
+    let centre = (2.0 * q0).try_inverse()? * -Vector2::new(d, e);
+    let at_centre = a * centre.x * centre.x + b * centre.x * centre.y + c * centre.y * centre.y + d * centre.x + e * centre.y + f;
+    if at_centre == 0.0 || !at_centre.is_finite() {
+        return None;
+    }
+    Ellipse::from_quadratic(Point2::from(centre), &(q0 / -at_centre))
+}
+
+/// Maps an ellipse fitted in normalised coordinates back.
+fn denormalise(e: Ellipse, m: &Vector2, s: Real) -> Ellipse {
+    Ellipse { centre: Point2::from(m + e.centre.coords * s), semi_major: e.semi_major * s, semi_minor: e.semi_minor * s, ..e }
+}
+
+/// Kåsa's circle fit: the least-squares `x² + y² + D x + E y + F = 0` of
+/// (normalised) `pts`; `None` when they are (nearly) on one line.
+fn kasa_circle(pts: &[Point2]) -> Option<(Point2, Real)> {
+    let (mut ata, mut atb) = (Matrix3::<Real>::zeros(), Vector3::<Real>::zeros());
+    for p in pts {
+        let row = Vector3::new(p.x, p.y, 1.0);
+        ata += row * row.transpose();
+        atb -= row * (p.x * p.x + p.y * p.y);
+    }
+    let x = ata.cholesky()?.solve(&atb);
+    let c = Point2::new(-0.5 * x[0], -0.5 * x[1]);
+    let r2 = c.coords.norm_squared() - x[2];
+    (r2 > 0.0 && r2.is_finite()).then(|| (c, r2.sqrt()))
+}
+
+/// Whether `e`'s axes are within the plausible band around the design.
+fn plausible(e: &Ellipse, design: &DesignCircle, opts: &FitOptions) -> bool {
+    let (lo, hi) = (design.radius * (1.0 - opts.max_radius_change), design.radius * (1.0 + opts.max_radius_change));
+    e.semi_minor >= lo && e.semi_major <= hi && (e.centre - design.centre).norm() <= design.radius * opts.max_radius_change
+}
+
+/// Whether `pts` has 3 points not on one line (relative to its spread).
+fn non_collinear(pts: &[Point2]) -> bool {
+    if pts.len() < 3 {
+        return false;
+    }
+    let (m, _) = normalisation(pts);
+    let cov = pts.iter().fold(Matrix2::<Real>::zeros(), |a, p| {
+        let d = p.coords - m;
+        a + d * d.transpose()
+    });
+    let e = cov.symmetric_eigen().eigenvalues;
+    let (lo, hi) = (e.min(), e.max());
+    hi > 0.0 && lo > 1e-12 * hi
+}
+
+/// Sum of squared residuals and inlier count of `e` over `pts`.
+fn score(e: &Ellipse, pts: &[Point2], threshold: Real) -> (usize, Real) {
+    let mut n = 0;
+    let mut sq = 0.0;
+    for p in pts {
+        let r = e.radial_residual(p);
+        if r.abs() <= threshold {
+            n += 1;
+            sq += r * r;
+        }
+    }
+    (n, sq)
+}
+
+/// The RANSAC stage (module doc, step 1): the best hypothesis from samples
+/// of `k` points fitted by `fit` (normalised coordinates).
+fn ransac(pts: &[Point2], k: usize, kind: u64, design: &DesignCircle, opts: &FitOptions, fit: impl Fn(&[Point2]) -> Option<Ellipse>) -> Option<Ellipse> {
+    let (m, s) = normalisation(pts);
+    let norm: Vec<Point2> = pts.iter().map(|p| Point2::from((p.coords - m) / s)).collect();
+    let stride = pts.len().div_ceil(opts.score_points.max(1)).max(1);
+    let scored: Vec<Point2> = pts.iter().step_by(stride).copied().collect();
+    let mut rng = Rng::stream(opts.seed, kind, pts.len() as u64);
+    let mut best: Option<(Ellipse, usize, Real)> = None;
+    let mut sample: Vec<Point2> = Vec::with_capacity(k);
+    let mut picked: Vec<usize> = Vec::with_capacity(k);
+    for _ in 0..opts.iterations {
+        picked.clear();
+        while picked.len() < k {
+            let i = (rng.next_u64() % pts.len() as u64) as usize;
+            if !picked.contains(&i) {
+                picked.push(i);
+            }
+        }
+        sample.clear();
+        sample.extend(picked.iter().filter_map(|&i| norm.get(i)));
+        let Some(e) = fit(&sample).map(|e| denormalise(e, &m, s)) else { continue };
+        if !plausible(&e, design, opts) {
+            continue;
+        }
+        let (n, sq) = score(&e, &scored, opts.inlier_distance);
+        if best.as_ref().map_or(true, |&(_, bn, bsq)| n > bn || (n == bn && sq < bsq)) {
+            best = Some((e, n, sq));
+        }
+    }
+    best.map(|(e, _, _)| e)
+}
+
+/// The points of `pts` within `threshold` of `e`.
+fn inliers_of(e: &Ellipse, pts: &[Point2], threshold: Real) -> Vec<Point2> {
+    pts.iter().copied().filter(|p| e.radial_residual(p).abs() <= threshold).collect()
+}
+
+fn rms(e: &Ellipse, pts: &[Point2]) -> Real {
+    (pts.iter().map(|p| e.radial_residual(p).powi(2)).sum::<Real>() / pts.len().max(1) as Real).sqrt()
+}
+
+/// A robust fit: the shape, its inliers and their RMS radial residual.
+type Fitted = (Ellipse, Vec<Point2>, Real);
+
+/// The robust ellipse (module doc): the ellipse, its inliers and RMS;
+/// `circle` is the robust circle, one of its starts.
+fn robust_ellipse(pts: &[Point2], circle: Option<Ellipse>, design: &DesignCircle, opts: &FitOptions) -> Result<Fitted, String> {
+    // Two starts: the best RANSAC ellipse, and the robust circle with inliers
+    // first taken twice as wide (an ovalised ring leaves its best circle by
+    // ±(a − b)/2). The one with more inliers (then the smaller RMS) wins.
+    let from_ransac = ransac(pts, 5, 5, design, opts, direct_ellipse).ok_or_else(|| "no plausible ellipse among the samples".to_string());
+    let from_circle = circle.ok_or_else(|| "no circle to start from".to_string());
+    let fits = [(from_ransac, 1.0), (from_circle, 2.0)].map(|(start, widen)| start.and_then(|e| refine_ellipse_on(e, pts, widen, design, opts)));
+    let [a, b] = fits;
+    match (a, b) {
+        (Ok(a), Ok(b)) => Ok(if (b.1.len(), -b.2) > (a.1.len(), -a.2) { b } else { a }),
+        (Ok(f), Err(_)) | (Err(_), Ok(f)) => Ok(f),
+        (Err(e), Err(_)) => Err(e),
+    }
+}
+
+/// Refines the ellipse `e` on the inliers of `pts` (module doc, steps 2
+/// and 3), from inliers `widen` times wider the first time.
+fn refine_ellipse_on(e: Ellipse, pts: &[Point2], widen: Real, design: &DesignCircle, opts: &FitOptions) -> Result<Fitted, String> {
+    let enough = |inl: &[Point2]| {
+        (inl.len() >= opts.min_ellipse_points).then_some(()).ok_or_else(|| format!("{} inliers, fewer than {}", inl.len(), opts.min_ellipse_points))
+    };
+    let stage = Stage { algebraic: direct_ellipse, geometric: refine_ellipse, enough: &enough, what: "ellipse" };
+    refine_robust(e, pts, widen, design, opts, &stage)
+}
+
+/// The robust circle (module doc): the circle (as an ellipse), its inliers
+/// and RMS; the reason when there is none.
+fn robust_circle(pts: &[Point2], design: &DesignCircle, opts: &FitOptions) -> Result<Fitted, String> {
+    if !non_collinear(pts) {
+        return Err(format!("{} points, too few for a circle (at least 3 not on one line)", pts.len()));
+    }
+    let circle = |s: &[Point2]| kasa_circle(s).map(|(c, r)| Ellipse::circle(c, r));
+    let e = ransac(pts, 3, 3, design, opts, circle).ok_or("no plausible circle among the samples")?;
+    let enough = |inl: &[Point2]| {
+        non_collinear(inl).then_some(()).ok_or_else(|| format!("{} inliers, too few for a circle (at least 3 not on one line)", inl.len()))
+    };
+    let stage = Stage { algebraic: circle, geometric: refine_circle, enough: &enough, what: "circle" };
+    refine_robust(e, pts, 1.0, design, opts, &stage)
+}
+
+/// One shape's fits for [`refine_robust`].
+struct Stage<'a, A: Fn(&[Point2]) -> Option<Ellipse>> {
+    /// The algebraic fit (normalised coordinates).
+    algebraic: A,
+    /// The geometric refinement.
+    geometric: fn(&Ellipse, &[Point2], usize) -> Option<Ellipse>,
+    /// Whether the inliers suffice, else why not.
+    enough: &'a dyn Fn(&[Point2]) -> Result<(), String>,
+    /// The shape's name, for messages.
+    what: &'a str,
+}
+
+/// The least inlier distance of [`refine_robust`]'s rounds at the noise's
+/// own scale, metres: below it a few points (a survey's 8) would lose good
+/// ones to an unsteady scale estimate.
+pub const MIN_SCALE_THRESHOLD: Real = 0.003;
+
+/// The most rounds of [`refine_robust`] at the noise's own threshold.
+const SCALE_ROUNDS: usize = 5;
+
+/// Refines `e` on the inliers of `pts`: first within `widen` ×
+/// [`FitOptions::inlier_distance`], then within it (each round the
+/// algebraic fit of the inliers starts the geometric one), then within
+/// three times the residuals' robust scale (1.4826 × their median absolute
+/// value, at most the inlier distance, at least [`MIN_SCALE_THRESHOLD`]) until the inliers
+/// no longer change: a hypothesis within the wide distance may still lean
+/// on clutter near the lining, the noise's own scale leaves it out.
+fn refine_robust<A: Fn(&[Point2]) -> Option<Ellipse>>(mut e: Ellipse, pts: &[Point2], widen: Real, design: &DesignCircle, opts: &FitOptions, st: &Stage<A>) -> Result<Fitted, String> {
+    let d = opts.inlier_distance;
+    let mut threshold = widen * d;
+    let mut last = usize::MAX;
+    for round in 0..2 + SCALE_ROUNDS {
+        let inl = inliers_of(&e, pts, threshold);
+        (st.enough)(&inl)?;
+        if round >= 2 && inl.len() == last {
+            break;
+        }
+        last = inl.len();
+        let start = if round < 2 {
+            let (m, s) = normalisation(&inl);
+            let norm: Vec<Point2> = inl.iter().map(|p| Point2::from((p.coords - m) / s)).collect();
+            (st.algebraic)(&norm).map(|a| denormalise(a, &m, s)).filter(|a| plausible(a, design, opts)).unwrap_or(e)
+        } else {
+            e
+        };
+        e = (st.geometric)(&start, &inl, opts.max_refine_iterations).ok_or("the geometric refinement did not converge")?;
+        if !plausible(&e, design, opts) {
+            return Err(format!("the refined {} is implausible", st.what));
+        }
+        let mut abs: Vec<Real> = inliers_of(&e, pts, d).iter().map(|p| e.radial_residual(p).abs()).collect();
+        let scale = crate::profile::median(&mut abs).unwrap_or(d) * 1.4826;
+        threshold = if round == 0 { d } else { (3.0 * scale).clamp(MIN_SCALE_THRESHOLD.min(d), d) };
+    }
+    let inl = inliers_of(&e, pts, threshold);
+    (st.enough)(&inl)?;
+    let rms = rms(&e, &inl);
+    Ok((e, inl, rms))
+}
+
+/// Levenberg–Marquardt over `N` parameters: `model(x, p)` gives the
+/// residual of point `p` and its gradient. `None` without convergence
+/// (relative step below 1e-12, or no decrease possible) within `max_iter`.
+fn levenberg_marquardt<const N: usize>(
+    x0: SVector<Real, N>,
+    pts: &[Point2],
+    max_iter: usize,
+    model: impl Fn(&SVector<Real, N>, &Point2) -> (Real, SVector<Real, N>),
+) -> Option<SVector<Real, N>> {
+    let cost = |x: &SVector<Real, N>| pts.iter().map(|p| model(x, p).0.powi(2)).sum::<Real>();
+    let mut x = x0;
+    let mut c = cost(&x);
+    let mut mu = 1e-3;
+    for _ in 0..max_iter {
+        let mut jtj = SMatrix::<Real, N, N>::zeros();
+        let mut jtr = SVector::<Real, N>::zeros();
+        for p in pts {
+            let (r, g) = model(&x, p);
+            jtj += g * g.transpose();
+            jtr += g * r;
+        }
+        let mut stepped = false;
+        for _ in 0..30 {
+            let mut a = jtj;
+            for i in 0..N {
+                a[(i, i)] += mu * jtj[(i, i)].max(1e-30);
+            }
+            let Some(chol) = a.cholesky() else {
+                mu *= 10.0;
+                continue;
+            };
+            let dx = chol.solve(&-jtr);
+            let xn = x + dx;
+            let cn = cost(&xn);
+            if cn.is_finite() && cn <= c {
+                let small = dx.norm() <= 1e-12 * (x.norm() + 1e-12) || c - cn <= 1e-15 * c.max(Real::MIN_POSITIVE);
+                x = xn;
+                c = cn;
+                mu = (mu / 3.0).max(1e-15);
+                stepped = true;
+                if small {
+                    return Some(x);
+                }
+                break;
+            }
+            mu *= 4.0;
+        }
+        if !stepped {
+            // No step decreases the cost: at the minimum to rounding.
+            return x.iter().all(|v| v.is_finite()).then_some(x);
+        }
+    }
+    None
+}
+
+/// Refines `e` on `pts` (module doc, step 3), in coordinates about their mean.
+fn refine_ellipse(e: &Ellipse, pts: &[Point2], max_iter: usize) -> Option<Ellipse> {
+    let (m, _) = normalisation(pts);
+    let local: Vec<Point2> = pts.iter().map(|p| Point2::from(p.coords - m)).collect();
+    let q = e.quadratic();
+    let c = e.centre.coords - m;
+    let x0 = SVector::<Real, 5>::from([c.x, c.y, q[(0, 0)], q[(0, 1)], q[(1, 1)]]);
+    // r = n (1 − g^(−½)) with v = p − c, n = |v|, g = vᵀQv (derivation in the module doc).
+    let x = levenberg_marquardt(x0, &local, max_iter, |x, p| {
+        let v = Vector2::new(p.x - x[0], p.y - x[1]);
+        let qv = Vector2::new(x[2] * v.x + x[3] * v.y, x[3] * v.x + x[4] * v.y);
+        let g = v.dot(&qv).max(1e-300);
+        let n = v.norm().max(1e-300);
+        let gi = g.powf(-0.5);
+        let k = n * gi * gi * gi;
+        let dc = -(v / n) * (1.0 - gi) - qv * k;
+        (n * (1.0 - gi), SVector::<Real, 5>::from([dc.x, dc.y, 0.5 * k * v.x * v.x, k * v.x * v.y, 0.5 * k * v.y * v.y]))
+    })?;
+    Ellipse::from_quadratic(Point2::new(x[0] + m.x, x[1] + m.y), &Matrix2::new(x[2], x[3], x[3], x[4]))
+}
+
+/// Refines the circle `e` on `pts`: residual `|p − c| − r`.
+fn refine_circle(e: &Ellipse, pts: &[Point2], max_iter: usize) -> Option<Ellipse> {
+    let (m, _) = normalisation(pts);
+    let local: Vec<Point2> = pts.iter().map(|p| Point2::from(p.coords - m)).collect();
+    let c = e.centre.coords - m;
+    let x0 = SVector::<Real, 3>::from([c.x, c.y, e.semi_major]);
+    let x = levenberg_marquardt(x0, &local, max_iter, |x, p| {
+        let v = Vector2::new(p.x - x[0], p.y - x[1]);
+        let n = v.norm().max(1e-300);
+        (n - x[2], SVector::<Real, 3>::from([-v.x / n, -v.y / n, -1.0]))
+    })?;
+    (x[2] > 0.0).then(|| Ellipse::circle(Point2::new(x[0] + m.x, x[1] + m.y), x[2]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ellipse_points(e: &Ellipse, n: usize) -> Vec<Point2> {
+        let (s, c) = e.angle.sin_cos();
+        (0..n)
+            .map(|k| {
+                let t = k as Real / n as Real * std::f64::consts::TAU;
+                let (x, y) = (e.semi_major * t.cos(), e.semi_minor * t.sin());
+                Point2::new(e.centre.x + c * x - s * y, e.centre.y + s * x + c * y)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn direct_fit_recovers_an_exact_ellipse() {
+        let truth = Ellipse { centre: Point2::new(0.3, -0.2), semi_major: 2.0, semi_minor: 1.5, angle: 0.4 };
+        let pts = ellipse_points(&truth, 40);
+        let (m, s) = normalisation(&pts);
+        let norm: Vec<Point2> = pts.iter().map(|p| Point2::from((p.coords - m) / s)).collect();
+        let e = denormalise(direct_ellipse(&norm).unwrap(), &m, s);
+        assert!((e.centre - truth.centre).norm() < 1e-9, "{e:?}");
+        assert!((e.semi_major - 2.0).abs() < 1e-9 && (e.semi_minor - 1.5).abs() < 1e-9 && (e.angle - 0.4).abs() < 1e-9, "{e:?}");
+        let r = refine_ellipse(&Ellipse { centre: Point2::new(0.31, -0.19), ..truth }, &pts, 100).unwrap();
+        assert!((r.centre - truth.centre).norm() < 1e-9 && (r.semi_major - 2.0).abs() < 1e-9, "{r:?}");
+    }
+
+    #[test]
+    fn radius_along_is_the_chord_half() {
+        let e = Ellipse { centre: Point2::origin(), semi_major: 3.0, semi_minor: 2.0, angle: 0.0 };
+        assert!((e.radius_along(0.0) - 3.0).abs() < 1e-12 && (e.radius_along(std::f64::consts::FRAC_PI_2) - 2.0).abs() < 1e-12);
+        let q = e.quadratic();
+        let back = Ellipse::from_quadratic(e.centre, &q).unwrap();
+        assert!((back.semi_major - 3.0).abs() < 1e-12 && back.angle.abs() < 1e-12);
+    }
+
+    #[test]
+    fn collinear_or_two_points_give_no_circle() {
+        let design = DesignCircle::new(Point2::origin(), 2.75, None).unwrap();
+        let f = fit_ring(&[Point2::new(2.75, 0.0), Point2::new(0.0, 2.75)], &design, &FitOptions::default());
+        assert!(f.kind.is_none() && f.reason.as_deref().unwrap_or("").contains("2 points"), "{f:?}");
+        let line: Vec<Point2> = (0..5).map(|k| Point2::new(k as Real, 2.75)).collect();
+        assert!(fit_ring(&line, &design, &FitOptions::default()).kind.is_none());
+    }
+}
