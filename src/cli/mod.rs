@@ -10,6 +10,7 @@ mod geometry;
 mod monitor;
 mod monitoring;
 mod register;
+mod rings;
 mod run;
 mod section;
 mod simulate;
@@ -49,6 +50,7 @@ enum Command {
     Compare(monitor::CompareArgs),
     Gauge(monitor::GaugeArgs),
     Unroll(monitor::UnrollArgs),
+    Rings(rings::RingsArgs),
 }
 
 /// Parses the command line, runs the command and maps the outcome to an exit code.
@@ -82,6 +84,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Compare(a) => monitor::compare(a),
         Command::Gauge(a) => monitor::gauge(a),
         Command::Unroll(a) => monitor::unroll(a),
+        Command::Rings(a) => rings::run(a),
     }
 }
 
