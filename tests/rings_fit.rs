@@ -19,9 +19,9 @@ fn design() -> DesignCircle {
 }
 
 /// Adds ring `k` (its start face at `k·WIDTH`) of `planted` to `c`'s buffers:
-/// lining points outside the occluded sectors with radial noise `sigma`, the
-/// track bed, clutter within the band and far outliers.
-fn simulate_ring(c: &RingCollector, buf: &mut tunnelscan::rings::RingBuffers, k: usize, planted: &Planted, n: usize, sigma: f64, gaps: &[(f64, f64)], g: &mut Gen) {
+/// `n` draws of lining points outside the occluded sectors `gaps` with radial
+/// noise `sigma`, the track bed, clutter within the band and far outliers.
+fn simulate_ring(c: &RingCollector, buf: &mut tunnelscan::rings::RingBuffers, k: usize, planted: &Planted, (n, sigma, gaps): (usize, f64, &[(f64, f64)]), g: &mut Gen) {
     let start = k as f64 * WIDTH;
     for _ in 0..n {
         let s = start + g.range(0.0, WIDTH);
@@ -86,7 +86,7 @@ fn planted_ellipses_are_recovered_within_a_millimetre() {
     // Below the track bed (|angle| > 136.7°) and a cable tray's shadow.
     let gaps = [(-180.0, -137.0), (137.0, 180.0), (60.0, 75.0)];
     for (k, p) in planted.iter().enumerate() {
-        simulate_ring(&c, &mut buf, k, p, 6000, 0.0015, &gaps, &mut g);
+        simulate_ring(&c, &mut buf, k, p, (6000, 0.0015, &gaps), &mut g);
     }
     assert!(buf.counts.on_bed > 0 && buf.counts.outside_band > 0, "{:?}", buf.counts);
     let reports = fit_rings(&c, &buf, &FitOptions::default());
@@ -109,7 +109,7 @@ fn small_coverage_or_few_points_fall_back_to_a_circle() {
     let mut g = Gen::new(3);
     let p = Planted { cu: 0.01, cv: -0.006, major: 5.5, minor: 5.5, angle_deg: 0.0 };
     // Ring 1: the crown only (100°).
-    simulate_ring(&c, &mut buf, 0, &p, 4000, 0.001, &[(-180.0, -50.0), (50.0, 180.0)], &mut g);
+    simulate_ring(&c, &mut buf, 0, &p, (4000, 0.001, &[(-180.0, -50.0), (50.0, 180.0)]), &mut g);
     // Ring 2: 15 points all round.
     for k in 0..15 {
         let (u, v) = p.at(-130.0 + k as f64 * 18.0);
@@ -140,7 +140,7 @@ fn a_layout_not_covering_the_scan_counts_the_points_beyond_it() {
     let p = Planted { cu: 0.0, cv: 0.0, major: 5.5, minor: 5.5, angle_deg: 0.0 };
     // The scan covers stations 0 .. 12 (rings k = 0..9 of WIDTH); the layout 10 .. 13.6.
     for k in 0..10 {
-        simulate_ring(&c, &mut buf, k, &p, 500, 0.001, &[], &mut g);
+        simulate_ring(&c, &mut buf, k, &p, (500, 0.001, &[]), &mut g);
     }
     assert!(buf.counts.outside_layout > 3000, "{:?}", buf.counts);
     let r = fit_rings(&c, &buf, &FitOptions::default());

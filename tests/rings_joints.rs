@@ -13,9 +13,8 @@ const WIDTH: f64 = 1.2;
 const JOINTS: [f64; 6] = [0.0, 60.0, 120.0, 180.0, 240.0, 300.0];
 
 /// A drive of 4 rings, design circles with 1.5 mm radial noise, except:
-/// ring 3 (index 2) stands out by 7 mm in [40°, 70°), and in ring 2 (index
-/// 1) the segment between its (key-rotated) joints at 75° and 135° stands
-/// in by 4 mm.
+/// ring 13 stands out by 7 mm in [40°, 70°), and in ring 12 the segment
+/// between its (key-rotated) joints at 75° and 135° stands in by 4 mm.
 fn drive() -> (RingCollector, tunnelscan::rings::RingBuffers) {
     let log: Vec<_> = (0..4).map(|k| tunnelscan::rings::LogRing { number: 11 + k, station: k as f64 * WIDTH, key_deg: Some(if k == 1 { 15.0 } else { 0.0 }) }).collect();
     let layout = RingLayout::from_log(&log, Some(WIDTH), &JOINTS).unwrap();
