@@ -118,7 +118,7 @@ pub fn coordinate(cell: &str, name: &str) -> std::result::Result<f64, String> {
 pub fn check_input(path: &Path) -> Result<()> {
     match std::fs::metadata(path) {
         Ok(m) if m.is_dir() => {
-            Err(Error::io(path, std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory, not a file (name the file inside it)")))
+            Err(Error::io(path, std::io::Error::other("is a directory, not a file (name the file inside it)")))
         }
         Ok(_) => Ok(()),
         Err(e) => Err(Error::io(path, e)),
