@@ -168,8 +168,33 @@ impl Ellipse {
 
     /// The radial residual of `p` (module doc, step 3), metres.
     pub fn radial_residual(&self, p: &Point2) -> Real {
+        self.residuals().of(p)
+    }
+
+    /// The radial residual prepared for many points ([`Residuals`]).
+    pub fn residuals(&self) -> Residuals {
+        Residuals { centre: self.centre, q: self.quadratic() }
+    }
+}
+
+/// An ellipse's radial residual without trigonometry: with `v = p − c`,
+/// `n = |v|` and `g = vᵀQv`, the ellipse's radius along `v` is `n / √g`
+/// (`Q` is [`Ellipse::quadratic`]), so the residual is `n (1 − g^(−½))`,
+/// the same closed form [`Ellipse::radius_along`] gives along `v`'s angle.
+#[derive(Debug, Clone, Copy)]
+pub struct Residuals {
+    centre: Point2,
+    q: Matrix2<Real>,
+}
+
+impl Residuals {
+    /// The radial residual of `p`, metres (at the centre itself, minus the
+    /// semi-minor axis: the nearest the ellipse comes).
+    pub fn of(&self, p: &Point2) -> Real {
         let v = p - self.centre;
-        v.norm() - self.radius_along(v.y.atan2(v.x))
+        let g = v.dot(&(self.q * v));
+        let n = v.norm();
+        if g > 0.0 { n * (1.0 - 1.0 / g.sqrt()) } else { -self.q.symmetric_eigenvalues().max().recip().sqrt() }
     }
 }
 
@@ -399,10 +424,11 @@ fn non_collinear(pts: &[Point2]) -> bool {
 
 /// Sum of squared residuals and inlier count of `e` over `pts`.
 fn score(e: &Ellipse, pts: &[Point2], threshold: Real) -> (usize, Real) {
+    let res = e.residuals();
     let mut n = 0;
     let mut sq = 0.0;
     for p in pts {
-        let r = e.radial_residual(p);
+        let r = res.of(p);
         if r.abs() <= threshold {
             n += 1;
             sq += r * r;
@@ -446,11 +472,13 @@ fn ransac(pts: &[Point2], k: usize, kind: u64, design: &DesignCircle, opts: &Fit
 
 /// The points of `pts` within `threshold` of `e`.
 fn inliers_of(e: &Ellipse, pts: &[Point2], threshold: Real) -> Vec<Point2> {
-    pts.iter().copied().filter(|p| e.radial_residual(p).abs() <= threshold).collect()
+    let res = e.residuals();
+    pts.iter().copied().filter(|p| res.of(p).abs() <= threshold).collect()
 }
 
 fn rms(e: &Ellipse, pts: &[Point2]) -> Real {
-    (pts.iter().map(|p| e.radial_residual(p).powi(2)).sum::<Real>() / pts.len().max(1) as Real).sqrt()
+    let res = e.residuals();
+    (pts.iter().map(|p| res.of(p).powi(2)).sum::<Real>() / pts.len().max(1) as Real).sqrt()
 }
 
 /// A robust fit: the shape, its inliers and their RMS radial residual.
@@ -547,7 +575,8 @@ fn refine_robust<A: Fn(&[Point2]) -> Option<Ellipse>>(mut e: Ellipse, pts: &[Poi
         if !plausible(&e, design, opts) {
             return Err(format!("the refined {} is implausible", st.what));
         }
-        let mut abs: Vec<Real> = inliers_of(&e, pts, d).iter().map(|p| e.radial_residual(p).abs()).collect();
+        let res = e.residuals();
+        let mut abs: Vec<Real> = inliers_of(&e, pts, d).iter().map(|p| res.of(p).abs()).collect();
         let scale = crate::profile::median(&mut abs).unwrap_or(d) * 1.4826;
         threshold = if round == 0 { d } else { (3.0 * scale).clamp(MIN_SCALE_THRESHOLD.min(d), d) };
     }
@@ -625,7 +654,7 @@ fn refine_ellipse(e: &Ellipse, pts: &[Point2], max_iter: usize) -> Option<Ellips
         let qv = Vector2::new(x[2] * v.x + x[3] * v.y, x[3] * v.x + x[4] * v.y);
         let g = v.dot(&qv).max(1e-300);
         let n = v.norm().max(1e-300);
-        let gi = g.powf(-0.5);
+        let gi = 1.0 / g.sqrt();
         let k = n * gi * gi * gi;
         let dc = -(v / n) * (1.0 - gi) - qv * k;
         (n * (1.0 - gi), SVector::<Real, 5>::from([dc.x, dc.y, 0.5 * k * v.x * v.x, k * v.x * v.y, 0.5 * k * v.y * v.y]))
@@ -673,6 +702,20 @@ mod tests {
         assert!((e.semi_major - 2.0).abs() < 1e-9 && (e.semi_minor - 1.5).abs() < 1e-9 && (e.angle - 0.4).abs() < 1e-9, "{e:?}");
         let r = refine_ellipse(&Ellipse { centre: Point2::new(0.31, -0.19), ..truth }, &pts, 100).unwrap();
         assert!((r.centre - truth.centre).norm() < 1e-9 && (r.semi_major - 2.0).abs() < 1e-9, "{r:?}");
+    }
+
+    #[test]
+    fn residuals_are_the_radius_along_the_points_angle() {
+        let e = Ellipse { centre: Point2::new(0.3, -0.2), semi_major: 2.8, semi_minor: 2.7, angle: 0.4 };
+        let res = e.residuals();
+        for k in 0..360 {
+            let t = (k as Real).to_radians();
+            let p = Point2::new(0.3 + (1.0 + k as Real / 90.0) * t.cos(), -0.2 + (1.0 + k as Real / 90.0) * t.sin());
+            let v = p - e.centre;
+            let by_angle = v.norm() - e.radius_along(v.y.atan2(v.x));
+            assert!((res.of(&p) - by_angle).abs() < 1e-12, "{k}: {} vs {by_angle}", res.of(&p));
+        }
+        assert!((res.of(&e.centre) + 2.7).abs() < 1e-12);
     }
 
     #[test]
