@@ -2,8 +2,10 @@
 //! pypcd4, plyfile, numpy; PCL's own files in ../shared/data/pcl) read by
 //! `tunnelscan deviation` as their writers wrote them: coordinates (to the
 //! 0.1 mm quantum), poses, intensity, colour and `Setup` checked by laspy on
-//! the output, and an E57 project giving the same deviations as the
-//! equivalent LAS.
+//! the output, an E57 project giving the same deviations as the
+//! equivalent LAS, and a spherical E57 (the `e57` crate's test file,
+//! tests/data/e57) agreeing with pye57's raw values converted by numpy and
+//! with its cartesian twin.
 
 mod support;
 
@@ -225,4 +227,65 @@ np.savetxt(d + "/scan.pts", np.column_stack([xyz, np.zeros((n, 4))]), fmt="%.6f"
         assert_eq!(j["points"], 500, "{name}: {j}");
         assert_same_xyz(&out, &d.join("truth.txt"));
     }
+}
+
+/// Reads the spherical E57 with pye57 (the raw range, azimuth, elevation
+/// and pose), converts in numpy (x = r cos el cos az, y = r cos el sin az,
+/// z = r sin el, then the pose) into `truth.txt` for the points whose state
+/// is 0, and writes those points as a cartesian twin with the same pose.
+const SPHERICAL_TRUTH: &str = r#"
+import sys, numpy as np, pye57
+src, d = sys.argv[1], sys.argv[2]
+e = pye57.E57(src)
+assert e.scan_count == 1
+raw, h = e.read_scan_raw(0), e.get_header(0)
+r, az, el = raw["sphericalRange"], raw["sphericalAzimuth"], raw["sphericalElevation"]
+keep = raw["sphericalInvalidState"] == 0
+local = np.column_stack([r * np.cos(el) * np.cos(az), r * np.cos(el) * np.sin(az), r * np.sin(el)])[keep]
+rot, t = np.asarray(h.rotation_matrix), np.asarray(h.translation, dtype=float)
+np.savetxt(d + "/truth.txt", local @ rot.T + t, fmt="%.12f")
+twin = pye57.E57(d + "/twin.e57", mode="w")
+twin.write_scan_raw({"cartesianX": local[:, 0], "cartesianY": local[:, 1], "cartesianZ": local[:, 2]}, rotation=np.asarray(h.rotation), translation=t)
+twin.close()
+print(keep.sum(), (~keep).sum())
+"#;
+
+#[test]
+fn spherical_and_cartesian_files_agree() {
+    if !support::python("numpy, laspy, pye57") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // A straight alignment along +x through the scanner at the origin.
+    let piles = d.join("piles.csv");
+    let text: String = std::iter::once("station,x,y,z\n".to_string()).chain((0..=4).map(|i| format!("{},{},0,0\n", i * 10, i * 10 - 20))).collect();
+    std::fs::write(&piles, text).unwrap();
+    let spherical = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/e57/tiny_spherical.e57");
+    let counts = python(SPHERICAL_TRUTH, &[&spherical, d]);
+    let (valid, invalid): (u64, u64) = match counts.split_whitespace().map(|s| s.parse().unwrap()).collect::<Vec<u64>>()[..] {
+        [v, i] => (v, i),
+        _ => panic!("python printed {counts}"),
+    };
+    assert!(valid > 100 && invalid > 0, "{valid} valid, {invalid} flagged");
+    let (sph_out, twin_out) = (d.join("spherical.las"), d.join("twin.las"));
+    let j = deviation(&piles, &spherical, &sph_out, &[]);
+    assert_eq!((j["points"].as_u64(), j["skipped_invalid"].as_u64()), (Some(valid), Some(invalid)), "{j}");
+    deviation(&piles, &d.join("twin.e57"), &twin_out, &[]);
+    assert_same_xyz(&sph_out, &d.join("truth.txt"));
+    assert_same_xyz(&twin_out, &d.join("truth.txt"));
+    let same = python(
+        r#"
+import sys, numpy as np, laspy
+a, b = laspy.read(sys.argv[1]), laspy.read(sys.argv[2])
+ia, ib = (np.column_stack([l.X, l.Y, l.Z]) for l in (a, b))
+assert (ia == ib).all() and (a.header.offsets == b.header.offsets).all(), "integers differ"
+da, db = np.asarray(a["Deviation"]), np.asarray(b["Deviation"])
+assert (np.isnan(da) == np.isnan(db)).all()
+print(np.abs(da - db)[~np.isnan(da)].max(initial=0.0))
+"#,
+        &[&sph_out, &twin_out],
+    );
+    let diff: f64 = same.trim().parse().unwrap();
+    assert!(diff <= 1e-9, "spherical and cartesian deviations differ by {diff} m");
 }
