@@ -289,3 +289,40 @@ print(np.abs(da - db)[~np.isnan(da)].max(initial=0.0))
     let diff: f64 = same.trim().parse().unwrap();
     assert!(diff <= 1e-9, "spherical and cartesian deviations differ by {diff} m");
 }
+
+/// Every command that reads a scan takes the E57 setup flags: a setup the
+/// file does not hold is refused by each, naming the setups it holds, and
+/// `register --apply` of one setup writes that setup's points only.
+#[test]
+fn every_command_that_reads_a_scan_takes_the_e57_flags() {
+    if !support::python("numpy, laspy, pye57") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let piles = write_piles(d);
+    python(WRITE_E57, &[d]);
+    let (p, e57) = (piles.to_str().unwrap(), d.join("cart.e57"));
+    let e = e57.to_str().unwrap();
+    let pairs = d.join("pairs.csv");
+    std::fs::write(&pairs, "id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z\na,0,0,0,0,0,0\nb,10,0,0,10,0,0\nc,0,10,0,0,10,0\nd,0,0,10,0,0,10\n").unwrap();
+    let out = |name: &str| d.join(name).to_str().unwrap().to_string();
+    let commands: Vec<Vec<String>> = [
+        vec!["compare", "--piles", p, "--epoch", e, "--epoch", e, "--every", "20", "--out", &out("compare")],
+        vec!["gauge", "--piles", p, "--scan", e, "--every", "20", "--gauge-width", "4", "--gauge-height", "3", "--out", &out("gauge")],
+        vec!["unroll", "--piles", p, "--scan", e, "--cell-station", "5", "--cell-arc", "1", "--png", &out("m.png"), "--csv", &out("m.csv")],
+        vec!["register", "--pairs", pairs.to_str().unwrap(), "--apply", e, "--out", &out("registered.las")],
+    ]
+    .into_iter()
+    .map(|c| c.into_iter().map(String::from).collect())
+    .collect();
+    for c in &commands {
+        let o = Command::new(BIN).args(c).args(["--e57-setup", "7"]).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains("holds setups 0 to 1"), "{}: {err}", c[0]);
+    }
+    let o = Command::new(BIN).args(&commands[3]).args(["--e57-setup", "0"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let n = python("import sys, laspy; print(laspy.read(sys.argv[1]).header.point_count)", &[&d.join("registered.las")]);
+    assert_eq!(n.trim(), "300", "setup 0 alone");
+}

@@ -35,6 +35,8 @@ struct Stations {
     /// Only points within this distance of the design intrados count, metres.
     #[arg(long, value_name = "M", default_value_t = DEFAULT_BAND)]
     band: f64,
+    #[command(flatten)]
+    read: super::ReadArgs,
 }
 
 impl Stations {
@@ -53,7 +55,7 @@ impl Stations {
     /// The lining samples of `scan` at `stations`.
     fn samples(&self, alignment: &Alignment, profiles: &ProfileTable, stations: &[Real], scan: &Path, quiet: bool) -> anyhow::Result<StationSamples> {
         let slice = self.slice()?;
-        let (sections, _) = Reading { alignment, profiles, stations, slice: &slice, map: None, quiet }.read(scan, None)?;
+        let (sections, _) = Reading { alignment, profiles, stations, slice: &slice, map: None, read: self.read.options(), quiet }.read(scan, None)?;
         Ok(StationSamples::from_sections(&sections, self.band)?)
     }
 }
@@ -297,6 +299,8 @@ pub struct UnrollArgs {
     /// Pixels per cell side in the PNG.
     #[arg(long, value_name = "N", default_value_t = 4)]
     pixels: usize,
+    #[command(flatten)]
+    read: super::ReadArgs,
     /// Output PNG.
     #[arg(long, value_name = "MAP.png")]
     png: PathBuf,
@@ -323,7 +327,7 @@ pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
     // No sections: the slice only carries the plane.
     let slice = SliceOptions { plane: a.plane.parse::<Plane>()?, ..SliceOptions::default() };
     let deviator = Deviator::new(&alignment, &profiles, slice.plane).with_max_distance(a.extent).context("--extent")?;
-    let reading = Reading { alignment: &alignment, profiles: &profiles, stations: &[], slice: &slice, map: Some((&empty, &deviator)), quiet: a.quiet };
+    let reading = Reading { alignment: &alignment, profiles: &profiles, stations: &[], slice: &slice, map: Some((&empty, &deviator)), read: a.read.options(), quiet: a.quiet };
     let map_of = |scan: &Path| -> anyhow::Result<UnrolledMap> { reading.read(scan, None)?.1.context("the pass filled no map") };
     let map = map_of(&a.scan)?;
     let mut cells = match &a.base {

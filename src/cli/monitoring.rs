@@ -26,6 +26,8 @@ pub(super) struct Reading<'a> {
     /// The empty unrolled map to fill, and the deviator that locates its
     /// points.
     pub map: Option<(&'a UnrolledMap, &'a Deviator<'a>)>,
+    /// How a scan that is not LAS is read (E57 setups).
+    pub read: tunnelscan::io::formats::ReadOptions,
     pub quiet: bool,
 }
 
@@ -39,7 +41,7 @@ impl Reading<'_> {
             stations => Some(SectionCutter::new(self.alignment, stations, self.slice)?),
         };
         let (map, deviation) = self.map.unzip();
-        let stages = Stages { transform, sections: cutter.as_ref(), deviation, map, ..Stages::default() };
+        let stages = Stages { transform, sections: cutter.as_ref(), deviation, map, read: self.read, ..Stages::default() };
         let bar = super::section::progress_bar(scan, self.quiet)?;
         let pass = scan::run(scan, &stages, None, &|n| bar.set_position(n)).with_context(|| format!("reading {}", scan.display()))?;
         bar.finish_and_clear();

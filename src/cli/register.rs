@@ -60,6 +60,8 @@ pub struct RegisterArgs {
     /// (within a factor 1.5, else they are in different units).
     #[arg(long, value_name = "PAIRS.csv")]
     pairs: PathBuf,
+    #[command(flatten)]
+    read: super::ReadArgs,
     /// Also estimate a uniform scale (Umeyama); off by default since scan and
     /// BIM are both in metres.
     #[arg(long)]
@@ -131,7 +133,7 @@ pub fn run(args: RegisterArgs) -> anyhow::Result<()> {
     let mut source = "pairs";
     if let (true, Some(model), Some(scan)) = (args.icp, &args.model, &args.scan) {
         let mesh = tunnelscan::io::mesh::read_mesh(model)?;
-        let points = tunnelscan::scan::sample(scan, args.icp_max_points, &tunnelscan::io::formats::ReadOptions::default())?;
+        let points = tunnelscan::scan::sample(scan, args.icp_max_points, &args.read.options())?;
         let icp_options = IcpOptions {
             max_iterations: args.icp_max_iterations,
             max_distance: args.icp_max_distance,
@@ -145,7 +147,7 @@ pub fn run(args: RegisterArgs) -> anyhow::Result<()> {
         source = "icp";
     }
     if let (Some(input), Some(output)) = (&args.apply, &args.out) {
-        let stages = tunnelscan::scan::Stages { transform: Some(&applied), ..Default::default() };
+        let stages = tunnelscan::scan::Stages { transform: Some(&applied), read: args.read.options(), ..Default::default() };
         let summary = tunnelscan::scan::run(input, &stages, Some(output), &|_| ())
             .with_context(|| format!("applying the transform to {}", input.display()))?;
         let t = summary.output_transforms.context("the pass wrote no output")?;

@@ -53,7 +53,8 @@ use tunnelscan::terrain::Terrain;
 /// Every input is read and checked first; outputs are written into a
 /// staging directory beside DIR and moved into DIR only when everything
 /// succeeded, so a failed run leaves DIR as it was (not created, no file
-/// replaced). Each scan is read once (plus a strided sample of it for ICP):
+/// replaced). An E57 scan is read whole, every setup with its pose applied.
+/// Each scan is read once (plus a strided sample of it for ICP):
 /// DIR receives `model.ply`, `deviation.las` (the first scan in the BIM
 /// frame, every attribute kept, plus `Station`, `Lateral`, `Vertical`,
 /// `Deviation`), `sections/` (`section_<station>.svg|csv|dxf`),
@@ -498,6 +499,7 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
             stations: &inp.stations,
             slice: &inp.slice,
             map: inp.map.as_ref().map(|m| (m, &deviator)),
+            read: tunnelscan::io::formats::ReadOptions::default(),
             quiet,
         };
         for (e, r) in inp.epochs.iter().zip(&epoch_regs) {
