@@ -78,7 +78,28 @@ fn damaged_ply_pcd_and_text_scans_are_refused_naming_file_and_place() {
         (
             "pcd_lzf.pcd",
             [PCD_HEAD.replace("DATA binary", "DATA binary_compressed").as_bytes(), &20u32.to_le_bytes(), &36u32.to_le_bytes(), &[0x3f, 0, 0]].concat(),
-            "within a compressed body",
+            "declares a compressed body of 20 bytes, but the file has 3 bytes",
+        ),
+        (
+            "pcd_lzf_huge_packed.pcd",
+            [PCD_HEAD.replace("DATA binary", "DATA binary_compressed").as_bytes(), &4_000_000_000u32.to_le_bytes(), &36u32.to_le_bytes(), &[0x3f, 0, 0]].concat(),
+            "compressed body of 4000000000 bytes",
+        ),
+        (
+            "pcd_lzf_huge_unpacked.pcd",
+            [
+                PCD_HEAD.replace("DATA binary", "DATA binary_compressed").replace("POINTS 3", "POINTS 300000000").replace("WIDTH 3", "WIDTH 300000000").as_bytes(),
+                &3u32.to_le_bytes(),
+                &3_600_000_000u32.to_le_bytes(),
+                &[0x3f, 0, 0],
+            ]
+            .concat(),
+            "unpacks to 3600000000 bytes, more than the 2147483648",
+        ),
+        (
+            "pcd_lzf_ratio.pcd",
+            [PCD_HEAD.replace("DATA binary", "DATA binary_compressed").replace("POINTS 3", "POINTS 100").replace("WIDTH 3", "WIDTH 100").as_bytes(), &3u32.to_le_bytes(), &1200u32.to_le_bytes(), &[0x3f, 0, 0]].concat(),
+            "3 bytes of LZF cannot unpack to 1200 bytes",
         ),
         (
             "pcd_lzf_corrupt.pcd",

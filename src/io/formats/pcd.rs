@@ -9,9 +9,12 @@
 //! mark of an invalid point in an organised cloud) is skipped and counted.
 //!
 //! `binary_compressed` stores the whole cloud as one LZF block laid out field
-//! by field (`pcl::io::lzfDecompress`), so it is decompressed whole (its
-//! declared size is checked against the points and fields first); the other
-//! encodings are streamed.
+//! by field (`pcl::io::lzfDecompress`), so it is decompressed whole. Before
+//! anything is allocated its declared sizes are checked: the unpacked size
+//! against the points and fields and against [`MAX_UNPACKED`] (2 GiB; a
+//! larger cloud is to be stored as `binary`, which is streamed), the packed
+//! size against the bytes the file has left, and the two against LZF's
+//! largest expansion ([`LZF_MAX_RATIO`]); the other encodings are streamed.
 
 use super::{dimension_name, Extra, ExtraKind, Layout, PointReader};
 use crate::math::Real;
@@ -91,6 +94,12 @@ pub struct PcdReader {
     body: Vec<u8>,
     columns: Vec<usize>,
 }
+
+/// The largest `binary_compressed` body decompressed (module doc), bytes.
+pub const MAX_UNPACKED: u64 = 1 << 31;
+/// LZF's largest expansion: a 3-byte back-reference copies at most 264
+/// bytes, so no LZF block unpacks to more than 88 × its size.
+pub const LZF_MAX_RATIO: u64 = 88;
 
 /// The largest header line and header.
 const MAX_LINE: u64 = 1 << 16;
@@ -204,13 +213,14 @@ impl PcdReader {
             columns: Vec::new(),
         };
         if data == Data::Compressed {
-            r.decompress(record)?;
+            r.decompress(record, size)?;
         }
         Ok(r)
     }
 
     /// Reads and decompresses a `binary_compressed` body (module doc).
-    fn decompress(&mut self, record: usize) -> Result<()> {
+    /// `size` is the file's length in bytes.
+    fn decompress(&mut self, record: usize, size: u64) -> Result<()> {
         let mut sizes = [0u8; 8];
         self.input.read_exact(&mut sizes).map_err(|_| self.truncated("the compressed sizes"))?;
         let packed = u64::from(u32::from_le_bytes([sizes[0], sizes[1], sizes[2], sizes[3]]));
@@ -222,6 +232,16 @@ impl PcdReader {
                 None,
                 format!("byte {}: the compressed body unpacks to {unpacked} bytes, but {} points of {record} bytes need {}", self.offset + 4, self.points, need.map_or("more than 2⁶⁴".into(), |n| n.to_string())),
             ));
+        }
+        if unpacked > MAX_UNPACKED {
+            return Err(Error::parse(&self.path, None, format!("byte {}: the compressed body unpacks to {unpacked} bytes, more than the {MAX_UNPACKED} read whole; store the cloud as DATA binary", self.offset + 4)));
+        }
+        let left = size.saturating_sub(self.offset + 8);
+        if packed > left {
+            return Err(Error::parse(&self.path, None, format!("byte {}: declares a compressed body of {packed} bytes, but the file has {left} bytes after the sizes", self.offset)));
+        }
+        if unpacked > packed.saturating_mul(LZF_MAX_RATIO) {
+            return Err(Error::parse(&self.path, None, format!("byte {}: {packed} bytes of LZF cannot unpack to {unpacked} bytes (at most {LZF_MAX_RATIO} × as many)", self.offset)));
         }
         self.offset += 8;
         let mut input = Vec::new();
@@ -534,7 +554,7 @@ mod tests {
             (b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 2\nDATA ascii\n1 2 3\n".to_vec(), "ends after line 7"),
             (b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA lzma\n".to_vec(), "line 6"),
             (b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 inf 3\n".to_vec(), "not a finite"),
-            (b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA binary_compressed\n\x01\x00\x00\x00\x0c\x00\x00\x00".to_vec(), "within a compressed body"),
+            (b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA binary_compressed\n\x01\x00\x00\x00\x0c\x00\x00\x00".to_vec(), "declares a compressed body of 1 bytes, but the file has 0 bytes"),
             (b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA binary_compressed\n\x01\x00\x00\x00\x0d\x00\x00\x00".to_vec(), "unpacks to 13 bytes"),
         ] {
             let e = read(&bytes).unwrap_err().to_string();
