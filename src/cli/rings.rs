@@ -137,16 +137,15 @@ pub struct RingsArgs {
 
 impl RingsArgs {
     fn fit_options(&self) -> anyhow::Result<FitOptions> {
-        anyhow::ensure!(self.inlier_distance.is_finite() && self.inlier_distance > 0.0, "--inlier-distance {} must be > 0 metres", self.inlier_distance);
-        anyhow::ensure!(self.ellipse_min_points >= 6, "--ellipse-min-points {} must be at least 6", self.ellipse_min_points);
-        anyhow::ensure!(self.ellipse_min_coverage.is_finite(), "--ellipse-min-coverage must be a number of degrees");
-        Ok(FitOptions {
+        let opts = FitOptions {
             inlier_distance: self.inlier_distance,
             min_ellipse_points: self.ellipse_min_points,
             min_ellipse_coverage_deg: self.ellipse_min_coverage,
             seed: self.seed,
             ..FitOptions::default()
-        })
+        };
+        opts.validate()?;
+        Ok(opts)
     }
 
     fn layout(&self, alignment: &tunnelscan::alignment::Alignment) -> anyhow::Result<RingLayout> {
@@ -161,17 +160,6 @@ impl RingsArgs {
     }
 }
 
-/// The design circle of the profile table (its `kind = "circle"`, one
-/// circle along the drive).
-fn design_circle(profiles: &tunnelscan::profile::ProfileTable, path: &std::path::Path) -> anyhow::Result<DesignCircle> {
-    use tunnelscan::math::Point2;
-    use tunnelscan::profile::Profile;
-    let circles: Vec<_> = profiles.profiles().map(|p| if let Profile::Circle(c) = p { Some(*c) } else { None }).collect();
-    let first = circles.first().copied().flatten().with_context(|| format!("{}: the profile is not a circle (kind = \"circle\")", path.display()))?;
-    anyhow::ensure!(circles.iter().all(|c| *c == Some(first)), "{}: ring fits need one circle along the drive", path.display());
-    Ok(DesignCircle::new(Point2::new(0.0, first.centre_height), first.radius, first.invert)?)
-}
-
 pub fn run(a: RingsArgs) -> anyhow::Result<()> {
     let inputs = [
         ("--alignment", Some(&a.centreline.alignment)),
@@ -184,7 +172,7 @@ pub fn run(a: RingsArgs) -> anyhow::Result<()> {
     let alignment = a.centreline.alignment()?;
     let plane: Plane = a.plane.parse()?;
     let profiles = io::profile::read_profile(&a.profile)?;
-    let design = design_circle(&profiles, &a.profile)?;
+    let design = DesignCircle::of_profiles(&profiles).with_context(|| format!("the profile {}", a.profile.display()))?;
     let fit_opts = a.fit_options()?;
     let (reports, joints, counts) = match (&a.scan, &a.ring_points) {
         (_, Some(path)) => {
@@ -204,8 +192,7 @@ pub fn run(a: RingsArgs) -> anyhow::Result<()> {
             let collector = RingCollector::new(layout, design, selection)?;
             let joint_opts = JointOptions { sector_deg: a.sector, window: a.joint_window, gap: a.joint_gap, min_points: a.joint_min_points };
             joint_opts.validate()?;
-            let reach = 2.0 * design.radius + design.centre.coords.norm();
-            let deviator = Deviator::new(&alignment, &profiles, plane).with_max_distance(reach)?;
+            let deviator = Deviator::new(&alignment, &profiles, plane).with_max_distance(design.reach())?;
             let bar = super::section::progress_bar(scan_path, a.quiet)?;
             let stages = Stages { deviation: Some(&deviator), rings: Some(&collector), ..Stages::default() };
             let pass = scan::run(scan_path, &stages, None, &|n| bar.set_position(n)).with_context(|| format!("the pass over {}", scan_path.display()))?;

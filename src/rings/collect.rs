@@ -220,6 +220,28 @@ impl RingCollector {
         batch
     }
 
+    /// Collects points given by their coordinates, located by `deviator`
+    /// in the scan pass's blocks ([`crate::scan::BLOCK_POINTS`], each
+    /// warm-started from its own first point, in parallel) and appended in
+    /// order: the buffers a pass over a file of these points, in this
+    /// order, collects.
+    pub fn collect_points(&self, deviator: &crate::section::Deviator<'_>, points: &[crate::math::Point3]) -> RingBuffers {
+        use rayon::prelude::*;
+        let batches: Vec<RingBatch> = points
+            .par_chunks(crate::scan::BLOCK_POINTS)
+            .map(|block| {
+                let mut results = Vec::new();
+                deviator.batch(block, &mut results);
+                self.collect(&results)
+            })
+            .collect();
+        let mut buffers = self.buffers();
+        for b in batches {
+            buffers.append(b);
+        }
+        buffers
+    }
+
     /// Whether the angle `deg` is within the joint margin of one of `joints`
     /// (crown-based degrees).
     pub fn near_joint(&self, deg: Real, joints: &[Real]) -> bool {

@@ -89,6 +89,28 @@ impl Default for FitOptions {
     }
 }
 
+impl FitOptions {
+    /// Checks the options a caller sets.
+    ///
+    /// # Errors
+    /// [`crate::Error::InvalidParameter`] naming the option when the inlier
+    /// distance is not > 0, fewer than 6 points are asked of an ellipse, or
+    /// the least coverage is not a number.
+    pub fn validate(&self) -> crate::Result<()> {
+        use crate::Error;
+        if !(self.inlier_distance.is_finite() && self.inlier_distance > 0.0) {
+            return Err(Error::invalid("inlier distance", self.inlier_distance, "must be > 0 metres"));
+        }
+        if self.min_ellipse_points < 6 {
+            return Err(Error::invalid("ellipse min points", self.min_ellipse_points, "must be at least 6"));
+        }
+        if !self.min_ellipse_coverage_deg.is_finite() {
+            return Err(Error::invalid("ellipse min coverage", self.min_ellipse_coverage_deg, "must be a number of degrees"));
+        }
+        Ok(())
+    }
+}
+
 /// What was fitted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]

@@ -82,6 +82,32 @@ impl DesignCircle {
         Ok(DesignCircle { centre, radius, invert })
     }
 
+    /// The design circle of a profile table whose profiles are all one
+    /// circle (`kind = "circle"`, [`crate::profile::Profile::Circle`]):
+    /// centre `(0, centre_height)`, its radius and invert.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the profile when a profile is not
+    /// a circle or the circles differ along the drive.
+    pub fn of_profiles(profiles: &crate::profile::ProfileTable) -> Result<DesignCircle> {
+        use crate::profile::Profile;
+        let circles: Vec<_> = profiles.profiles().map(|p| if let Profile::Circle(c) = p { Some(*c) } else { None }).collect();
+        let Some(first) = circles.first().copied().flatten() else {
+            return Err(Error::invalid("profile", "not a circle", "ring fits need kind = \"circle\""));
+        };
+        if !circles.iter().all(|c| *c == Some(first)) {
+            return Err(Error::invalid("profile", "several profiles", "ring fits need one circle along the drive"));
+        }
+        DesignCircle::new(Point2::new(0.0, first.centre_height), first.radius, first.invert)
+    }
+
+    /// The farthest a lining point can be from the centreline, metres
+    /// (`2R` plus the centre's distance from it): the deviation stage's
+    /// largest distance for a ring pass.
+    pub fn reach(&self) -> Real {
+        2.0 * self.radius + self.centre.coords.norm()
+    }
+
     /// The design diameter `D = 2R`, metres.
     pub fn diameter(&self) -> Real {
         2.0 * self.radius
