@@ -8,6 +8,7 @@
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use std::path::PathBuf;
 use tunnelscan::alignment::{Pile, Plane};
 use tunnelscan::math::{Point3, Real};
@@ -331,6 +332,85 @@ fn scan_pass(
     .map_err(err)
 }
 
+/// The ring table of `tunnelscan rings --scan` over the `(n, 3)` points
+/// (in the order a scan file would hold them): a regular layout of
+/// `ring_width` rings from the start face at `first_station`, numbered from
+/// `first_ring`, segment joints at `joints_deg`; each option left `None` is
+/// the library's default. Returns `{column: array}`: `ring`, `points`
+/// int64, the other columns float64 with NaN for a null, `fit` and `reason`
+/// lists of `str` or `None`.
+#[pyfunction]
+#[pyo3(signature = (alignment, profile, xyz, ring_width, first_station, first_ring=1, joints_deg=None, plane="normal", band=None, bed_margin=None, face_margin=None, joint_margin=None, inlier_distance=None, ellipse_min_points=None, ellipse_min_coverage=None, seed=None))]
+#[allow(clippy::too_many_arguments)]
+fn rings<'py>(
+    py: Python<'py>,
+    alignment: &Alignment,
+    profile: &Profile,
+    xyz: PyReadonlyArray2<'py, f64>,
+    ring_width: f64,
+    first_station: f64,
+    first_ring: i64,
+    joints_deg: Option<Vec<f64>>,
+    plane: &str,
+    band: Option<f64>,
+    bed_margin: Option<f64>,
+    face_margin: Option<f64>,
+    joint_margin: Option<f64>,
+    inlier_distance: Option<f64>,
+    ellipse_min_points: Option<usize>,
+    ellipse_min_coverage: Option<f64>,
+    seed: Option<u64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use tunnelscan::rings::collect::Selection;
+    use tunnelscan::rings::{DesignCircle, FitOptions, RingCollector, RingLayout};
+    let pts = points(&xyz, "xyz")?;
+    let a = &alignment.0;
+    let design = DesignCircle::of_profiles(&profile.0).map_err(err)?;
+    let layout = RingLayout::regular(ring_width, first_ring, first_station, a.end().max(first_station), &joints_deg.unwrap_or_default()).map_err(err)?;
+    let s = Selection::default();
+    let selection = Selection {
+        band: band.unwrap_or(s.band),
+        bed_margin: bed_margin.unwrap_or(s.bed_margin),
+        face_margin: face_margin.unwrap_or(s.face_margin),
+        joint_margin: joint_margin.unwrap_or(s.joint_margin),
+    };
+    let collector = RingCollector::new(layout, design, selection).map_err(err)?;
+    let f = FitOptions::default();
+    let opts = FitOptions {
+        inlier_distance: inlier_distance.unwrap_or(f.inlier_distance),
+        min_ellipse_points: ellipse_min_points.unwrap_or(f.min_ellipse_points),
+        min_ellipse_coverage_deg: ellipse_min_coverage.unwrap_or(f.min_ellipse_coverage_deg),
+        seed: seed.unwrap_or(f.seed),
+        ..f
+    };
+    opts.validate().map_err(err)?;
+    let d = Deviator::new(a, &profile.0, self::plane(plane)?).with_max_distance(design.reach()).map_err(err)?;
+    let reports = py.allow_threads(|| tunnelscan::rings::fit_rings(&collector, &collector.collect_points(&d, &pts), &opts));
+    let out = PyDict::new(py);
+    let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    out.set_item("ring", reports.iter().map(|r| r.ring).collect::<Vec<i64>>().into_pyarray(py))?;
+    out.set_item("station", reports.iter().map(|r| nan(r.station)).collect::<Vec<f64>>().into_pyarray(py))?;
+    out.set_item("points", reports.iter().map(|r| r.points as i64).collect::<Vec<i64>>().into_pyarray(py))?;
+    let columns: [(&str, fn(&tunnelscan::rings::RingReport) -> Option<f64>); 10] = [
+        ("offset_u", |r| r.offset_u),
+        ("offset_v", |r| r.offset_v),
+        ("diameter_h", |r| r.diameter_h),
+        ("diameter_v", |r| r.diameter_v),
+        ("major", |r| r.major),
+        ("minor", |r| r.minor),
+        ("major_axis_deg", |r| r.major_axis_deg),
+        ("ovality", |r| r.ovality),
+        ("rms", |r| r.rms),
+        ("coverage_deg", |r| Some(r.coverage_deg)),
+    ];
+    for (name, get) in columns {
+        out.set_item(name, reports.iter().map(|r| nan(get(r))).collect::<Vec<f64>>().into_pyarray(py))?;
+    }
+    out.set_item("fit", reports.iter().map(|r| r.fit).collect::<Vec<Option<&str>>>())?;
+    out.set_item("reason", reports.iter().map(|r| r.reason.clone()).collect::<Vec<Option<String>>>())?;
+    Ok(out)
+}
+
 #[pymodule]
 fn _tunnelscan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TunnelscanError", m.py().get_type::<TunnelscanError>())?;
@@ -341,5 +421,6 @@ fn _tunnelscan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(deviation, m)?)?;
     m.add_function(wrap_pyfunction!(sections, m)?)?;
     m.add_function(wrap_pyfunction!(scan_pass, m)?)?;
+    m.add_function(wrap_pyfunction!(rings, m)?)?;
     Ok(())
 }

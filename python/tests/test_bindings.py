@@ -121,6 +121,50 @@ def test_scan_pass_with_a_range_matches_the_cli(data, tmp_path):
     assert np.array_equal(np.asarray(laspy.read(tmp_path / "part.laz")["Deviation"]), np.asarray(laspy.read(tmp_path / "cli.laz")["Deviation"]))
 
 
+def shield_scan(tmp_path):
+    """A straight shield tunnel along +x (u = y, v = z): circle R = 2.75 m,
+    rings of 1.2 m from station 2 with the ring from 4.4 moved 10 mm left,
+    written as a LAS; returns the files and the points."""
+    (tmp_path / "axis.csv").write_text("station,x,y,z\n0,0,0,0\n10,10,0,0\n20,20,0,0\n")
+    (tmp_path / "circle.toml").write_text('kind = "circle"\nradius = 2.75\nlining_thickness = 0.3\ninvert = -2.0\n')
+    rng = np.random.default_rng(5)
+    x = rng.uniform(1.0, 8.0, 30_000)
+    t = np.radians(rng.uniform(-135.0, 135.0, x.size))
+    r = 2.75 + rng.normal(0.0, 0.0005, x.size)
+    du = np.where((x >= 4.4) & (x < 5.6), 0.01, 0.0)
+    h = laspy.LasHeader(point_format=1, version="1.2")
+    h.scales, h.offsets = np.array([0.0001] * 3), np.zeros(3)
+    las = laspy.LasData(h)
+    las.x, las.y, las.z = x, du + r * np.sin(t), r * np.cos(t)
+    las.write(tmp_path / "scan.las")
+    back = laspy.read(tmp_path / "scan.las")
+    return tmp_path / "axis.csv", tmp_path / "circle.toml", tmp_path / "scan.las", np.column_stack([back.x, back.y, back.z])
+
+
+def test_rings_match_the_cli(tmp_path):
+    axis, circle, scan, xyz = shield_scan(tmp_path)
+    joints = "0,72,144,216,288"
+    cli("rings", "--alignment", axis, "--profile", circle, "--ring-width", "1.2", "--first-station", "2", "--joints-deg", joints,
+        "--scan", scan, "--out", tmp_path / "out", "--quiet")
+    with open(tmp_path / "out" / "rings.csv", newline="") as f:
+        ref = list(csv.DictReader(f))
+    got = tunnelscan.rings(Alignment.from_file(axis), Profile.from_file(circle), xyz, 1.2, 2.0, joints_deg=[float(j) for j in joints.split(",")])
+    assert len(got["ring"]) == len(ref) > 10
+    assert got["ring"].dtype == np.int64 and got["offset_u"].dtype == np.float64
+    for name in ("ring", "points"):
+        assert got[name].tolist() == [int(row[name]) for row in ref], name
+    for name in ("station", "offset_u", "offset_v", "diameter_h", "diameter_v", "major", "minor", "major_axis_deg", "ovality", "rms", "coverage_deg"):
+        want = np.array([float(row[name]) if row[name] != "" else np.nan for row in ref])
+        # rings.csv prints each f64 in its shortest round-trip form: equal to the bit.
+        assert np.array_equal(got[name], want, equal_nan=True), name
+    for name in ("fit", "reason"):
+        assert got[name] == [row[name] or None for row in ref], name
+    # The planted offset, and the rings beyond the scan null with a reason.
+    moved = got["ring"].tolist().index(3)
+    assert abs(got["offset_u"][moved] - 0.01) < 0.001
+    assert np.isnan(got["offset_u"][-1]) and got["fit"][-1] is None and got["reason"][-1]
+
+
 # One bad input per binding: the library's message, raised as TunnelscanError.
 BAD = [
     ("Alignment.from_piles", lambda d: Alignment.from_piles(np.array([[0, 0, 0, 0], [0, 1, 0, 0.0]])), "station"),
@@ -137,6 +181,7 @@ BAD = [
     ("deviation", lambda d: tunnelscan.deviation(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((4, 3)), max_distance=-1.0), "max_distance"),
     ("sections", lambda d: tunnelscan.sections(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), np.array([999.0])), "999"),
     ("scan_pass", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), d["dir"] / "none.las"), "none.las"),
+    ("rings", lambda d: tunnelscan.rings(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0), "circle"),
     ("scan_pass range", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), d["scan"], 50.0, 10.0), "from < to"),
 ]
 

@@ -1,6 +1,7 @@
 """tunnelscan from Python: the Rust library's centreline, profile, sweep,
-registration, deviation and sections on numpy arrays, and the one pass over a
-LAS/LAZ file restricted to a station range (the unit of work of
+registration, deviation, sections and shield-tunnel ring fits on numpy
+arrays, and the one pass over a LAS/LAZ file restricted to a station range
+(the unit of work of
 :mod:`tunnelscan.dask`).
 
 Conventions are the library's (README, DESIGN): stations in metres along the
@@ -15,7 +16,7 @@ the Rust buffers (no copy).
 import json as _json
 
 from . import _tunnelscan
-from ._tunnelscan import Alignment, Profile, TunnelscanError, deviation, sweep
+from ._tunnelscan import Alignment, Profile, TunnelscanError, deviation, rings, sweep
 
 __all__ = [
     "Alignment",
@@ -23,6 +24,7 @@ __all__ = [
     "TunnelscanError",
     "deviation",
     "register",
+    "rings",
     "scan_pass",
     "sections",
     "sweep",
