@@ -332,6 +332,9 @@ fn scan_pass(
     .map_err(err)
 }
 
+/// A float column of the ring table: its value in a row, if any.
+type RingColumn = fn(&tunnelscan::rings::RingReport) -> Option<f64>;
+
 /// The ring table of `tunnelscan rings --scan` over the `(n, 3)` points
 /// (in the order a scan file would hold them): a regular layout of
 /// `ring_width` rings from the start face at `first_station`, numbered from
@@ -391,7 +394,7 @@ fn rings<'py>(
     out.set_item("ring", reports.iter().map(|r| r.ring).collect::<Vec<i64>>().into_pyarray(py))?;
     out.set_item("station", reports.iter().map(|r| nan(r.station)).collect::<Vec<f64>>().into_pyarray(py))?;
     out.set_item("points", reports.iter().map(|r| r.points as i64).collect::<Vec<i64>>().into_pyarray(py))?;
-    let columns: [(&str, fn(&tunnelscan::rings::RingReport) -> Option<f64>); 10] = [
+    let columns: [(&str, RingColumn); 10] = [
         ("offset_u", |r| r.offset_u),
         ("offset_v", |r| r.offset_v),
         ("diameter_h", |r| r.diameter_h),
