@@ -66,6 +66,8 @@ pub struct RingsArgs {
     /// Profile TOML with `kind = "circle"`.
     #[arg(long, value_name = "P.toml")]
     profile: PathBuf,
+    #[command(flatten)]
+    read: super::ReadArgs,
     /// Ring width, metres: the regular layout's (with --first-station), or
     /// the last ring's of a --rings log.
     #[arg(long, value_name = "W")]
@@ -194,7 +196,7 @@ pub fn run(a: RingsArgs) -> anyhow::Result<()> {
             joint_opts.validate()?;
             let deviator = Deviator::new(&alignment, &profiles, plane).with_max_distance(design.reach())?;
             let bar = super::section::progress_bar(scan_path, a.quiet)?;
-            let stages = Stages { deviation: Some(&deviator), rings: Some(&collector), ..Stages::default() };
+            let stages = Stages { deviation: Some(&deviator), rings: Some(&collector), read: a.read.options(), ..Stages::default() };
             let pass = scan::run(scan_path, &stages, None, &|n| bar.set_position(n)).with_context(|| format!("the pass over {}", scan_path.display()))?;
             bar.finish_and_clear();
             let buffers = pass.rings.context("the pass collected no rings")?;
