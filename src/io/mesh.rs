@@ -8,6 +8,7 @@
 
 use crate::math::Point3;
 use crate::mesh::TriMesh;
+use crate::io::formats::ply::Scalar as PlyType;
 use crate::model::Model;
 use crate::{Error, Result};
 use std::io::Write;
@@ -183,56 +184,6 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<TriMesh> {
     Ok(mesh)
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum PlyType {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    F32,
-    F64,
-}
-
-impl PlyType {
-    fn parse(s: &str) -> Option<Self> {
-        Some(match s {
-            "char" | "int8" => PlyType::I8,
-            "uchar" | "uint8" => PlyType::U8,
-            "short" | "int16" => PlyType::I16,
-            "ushort" | "uint16" => PlyType::U16,
-            "int" | "int32" => PlyType::I32,
-            "uint" | "uint32" => PlyType::U32,
-            "float" | "float32" => PlyType::F32,
-            "double" | "float64" => PlyType::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            PlyType::I8 | PlyType::U8 => 1,
-            PlyType::I16 | PlyType::U16 => 2,
-            PlyType::I32 | PlyType::U32 | PlyType::F32 => 4,
-            PlyType::F64 => 8,
-        }
-    }
-
-    fn read_le(self, b: &[u8]) -> f64 {
-        match self {
-            PlyType::I8 => b[0] as i8 as f64,
-            PlyType::U8 => b[0] as f64,
-            PlyType::I16 => i16::from_le_bytes([b[0], b[1]]) as f64,
-            PlyType::U16 => u16::from_le_bytes([b[0], b[1]]) as f64,
-            PlyType::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            PlyType::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            PlyType::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            PlyType::F64 => f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]),
-        }
-    }
-}
-
 #[derive(Debug)]
 enum PlyProp {
     Scalar(String, PlyType),
@@ -306,7 +257,7 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<TriMesh> {
             let n = t.size();
             let b = body.get(pos..pos + n).ok_or_else(|| bad("truncated binary PLY body".into()))?;
             pos += n;
-            Ok(t.read_le(b))
+            Ok(t.decode(b, true))
         }
     };
     for el in &elements {

@@ -17,9 +17,10 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
-/// A PLY scalar type.
+/// A PLY scalar type (the point reader's and the mesh reader's,
+/// [`crate::io::mesh`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Scalar {
+pub(crate) enum Scalar {
     I8,
     U8,
     I16,
@@ -31,7 +32,8 @@ enum Scalar {
 }
 
 impl Scalar {
-    fn parse(name: &str) -> Option<Scalar> {
+    /// The type of a PLY type name (`uchar`, `float32`, ...).
+    pub(crate) fn parse(name: &str) -> Option<Scalar> {
         Some(match name {
             "char" | "int8" => Scalar::I8,
             "uchar" | "uint8" => Scalar::U8,
@@ -45,7 +47,8 @@ impl Scalar {
         })
     }
 
-    fn size(self) -> usize {
+    /// Its size in bytes.
+    pub(crate) fn size(self) -> usize {
         match self {
             Scalar::I8 | Scalar::U8 => 1,
             Scalar::I16 | Scalar::U16 => 2,
@@ -54,7 +57,9 @@ impl Scalar {
         }
     }
 
-    fn decode(self, b: &[u8], little: bool) -> Real {
+    /// The value at the start of `b` (at least [`Scalar::size`] bytes),
+    /// little- or big-endian.
+    pub(crate) fn decode(self, b: &[u8], little: bool) -> Real {
         macro_rules! num {
             ($t:ty, $n:expr) => {{
                 let mut a = [0u8; $n];
