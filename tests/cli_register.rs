@@ -6,13 +6,13 @@ mod registration_common;
 mod support;
 
 use nalgebra::{Rotation3, Unit};
-use support::shared_data;
+use support::{shared_data, write_las};
 use registration_common::{arc_frames, arch_contour, sample_surface, sweep, Rng};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use tunnelscan::io::las::{LasReader, LasWriter, LasWriterOptions};
+use tunnelscan::io::las::LasReader;
 use tunnelscan::math::{Point3, Real, Vector3};
 use tunnelscan::registration::Transform;
 
@@ -234,19 +234,6 @@ fn apply_writes_the_transformed_cloud_with_its_attributes() {
         (p2.x, p2.y, p2.z, q2.x, q2.y, q2.z) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         assert_eq!(p2, q2);
     }
-}
-
-/// Writes points as a LAS 1.2 file (format 0) through the library's writer.
-fn write_las(path: &Path, points: &[Point3]) {
-    let lo = points.iter().fold(Point3::from([Real::INFINITY; 3]), |a, p| a.inf(p));
-    let hi = points.iter().fold(Point3::from([Real::NEG_INFINITY; 3]), |a, p| a.sup(p));
-    let header = las::Builder::from((1, 2)).into_header().unwrap();
-    let opts = LasWriterOptions { bounds: Some((lo, hi)), ..Default::default() };
-    let mut w = LasWriter::create(path, &header, &opts).unwrap();
-    for p in points {
-        w.write(las::Point { x: p.x, y: p.y, z: p.z, ..Default::default() }, &[]).unwrap();
-    }
-    w.finish().unwrap();
 }
 
 #[test]

@@ -2,24 +2,12 @@
 //! tunnel written here, with a planted ring offset and a planted ring step.
 
 mod rings_common;
+mod support;
 
 use rings_common::Gen;
-use std::path::Path;
+use support::write_las;
 use std::process::Command;
-use tunnelscan::io::las::{LasWriter, LasWriterOptions};
 use tunnelscan::math::Point3;
-
-fn write_las(path: &Path, points: &[Point3]) {
-    let lo = points.iter().fold(Point3::from([f64::INFINITY; 3]), |a, p| a.inf(p));
-    let hi = points.iter().fold(Point3::from([f64::NEG_INFINITY; 3]), |a, p| a.sup(p));
-    let header = las::Builder::from((1, 2)).into_header().unwrap();
-    let opts = LasWriterOptions { bounds: Some((lo, hi)), ..Default::default() };
-    let mut w = LasWriter::create(path, &header, &opts).unwrap();
-    for p in points {
-        w.write(las::Point { x: p.x, y: p.y, z: p.z, ..Default::default() }, &[]).unwrap();
-    }
-    w.finish().unwrap();
-}
 
 #[test]
 fn rings_from_a_scan_report_the_planted_offset_and_step() {

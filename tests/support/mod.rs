@@ -79,3 +79,18 @@ pub fn pdal() -> Option<PathBuf> {
     }
     found
 }
+
+/// Writes points as a LAS 1.2 file (format 0) through the library's writer.
+pub fn write_las(path: &Path, points: &[tunnelscan::math::Point3]) {
+    use tunnelscan::io::las::{LasWriter, LasWriterOptions};
+    use tunnelscan::math::{Point3, Real};
+    let lo = points.iter().fold(Point3::from([Real::INFINITY; 3]), |a, p| a.inf(p));
+    let hi = points.iter().fold(Point3::from([Real::NEG_INFINITY; 3]), |a, p| a.sup(p));
+    let header = las::Builder::from((1, 2)).into_header().unwrap();
+    let opts = LasWriterOptions { bounds: Some((lo, hi)), ..Default::default() };
+    let mut w = LasWriter::create(path, &header, &opts).unwrap();
+    for p in points {
+        w.write(las::Point { x: p.x, y: p.y, z: p.z, ..Default::default() }, &[]).unwrap();
+    }
+    w.finish().unwrap();
+}
