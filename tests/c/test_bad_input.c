@@ -432,7 +432,7 @@ static tunnelscan_status scan_file_call(const char *path, size_t capacity) {
 }
 static tunnelscan_status scan_file_null_path(void) { return scan_file_call(NULL, 1); }
 static tunnelscan_status scan_file_missing(void) { return scan_file_call(scratch("no-such-scan.las", NULL, 0), 1); }
-static tunnelscan_status scan_file_not_las(void) { return scan_file_call(FILE_OF("not-a-scan.las", "station,x,y,z\n0,0,0,0\n"), 1); }
+static tunnelscan_status scan_file_not_a_cloud(void) { return scan_file_call(FILE_OF("not-a-scan.las", "not a point cloud\n"), 1); }
 static tunnelscan_status scan_file_empty(void) { return scan_file_call(FILE_OF("empty-scan.laz", ""), 1); }
 static tunnelscan_status scan_file_no_room(void) { return scan_file_call(FILE_OF("not-read.las", "x"), 0); }
 static tunnelscan_status scan_file_null_slabs(void) {
@@ -558,8 +558,8 @@ static const bad_case cases[] = {
     CASE(cutter_nan_thickness, INVALID_PARAMETER, "thickness"),
     CASE(scan_file_null_path, NULL_ARGUMENT, "path"),
     CASE(scan_file_missing, IO_ERROR, "no-such-scan.las"),
-    CASE(scan_file_not_las, LAS_ERROR, "not-a-scan.las"),
-    CASE(scan_file_empty, LAS_ERROR, "empty-scan.laz"),
+    CASE(scan_file_not_a_cloud, PARSE_ERROR, "not-a-scan.las"),
+    CASE(scan_file_empty, PARSE_ERROR, "empty-scan.laz"),
     CASE(scan_file_no_room, INVALID_PARAMETER, "out_slabs"),
     CASE(scan_file_null_slabs, NULL_ARGUMENT, "out_slabs"),
     CASE(scan_file_null_cutter, NULL_ARGUMENT, "cutter"),

@@ -13,9 +13,11 @@
  *     orders differ), and fewer records than the file holds are decoded.
  *
  * usage: test_scan_file <tests/data/copc directory> */
+#define _POSIX_C_SOURCE 200809L /* mkstemp */
 #include "check.h"
 
 #include <stdint.h>
+#include <unistd.h>
 
 #define SECTIONS 3
 
@@ -155,10 +157,19 @@ int main(int argc, char **argv) {
   }
   printf("%zu points in the file; COPC decoded %llu\n", n, (unsigned long long)decoded_copc);
   CHECK(routed_total > 0);
-  /* A file that is not LAS: refused naming it, no slab made. */
+  /* A file that is no point cloud in any format (a text header and no data
+   * line: a CSV of x, y, z would be a text cloud): refused naming it, no slab
+   * made. */
   for (k = 0; k < SECTIONS; k++) las[k] = NULL;
-  CHECK(tunnelscan_cutter_scan_file(cutter, in_dir(argv[1], "piles.csv"), las, SECTIONS, NULL) == TUNNELSCAN_STATUS_LAS_ERROR);
-  CHECK(last_error_has("piles.csv") && las[0] == NULL);
+  {
+    char bad[] = "/tmp/tunnelscan-not-a-cloud-XXXXXX";
+    int fd = mkstemp(bad);
+    CHECK(fd >= 0 && write(fd, "not a point cloud\n", 18) == 18);
+    if (fd >= 0) close(fd);
+    CHECK(tunnelscan_cutter_scan_file(cutter, bad, las, SECTIONS, NULL) == TUNNELSCAN_STATUS_PARSE_ERROR);
+    CHECK(last_error_has("tunnelscan-not-a-cloud") && las[0] == NULL);
+    unlink(bad);
+  }
   free(xyz), free(section), free(routed);
   tunnelscan_cutter_free(cutter);
   tunnelscan_profile_free(arch);
