@@ -204,19 +204,7 @@ fn fuzz_las_header() {
         seeds.push(std::fs::read(&path).unwrap());
     }
     let file = dir.path().join("f.las");
-    fuzz("las_header", &seeds, |b| {
-        std::fs::write(&file, b).unwrap();
-        if let Ok(mut source) = tunnelscan::scan::Source::open(&file) {
-            let decoder = source.decoder();
-            let (mut buf, mut points) = (Vec::new(), Vec::new());
-            for _ in 0..4 {
-                match source.read_chunk(1024, &mut buf) {
-                    Ok(0) | Err(_) => break,
-                    Ok(_) => decoder.decode_all(&buf, &mut points),
-                }
-            }
-        }
-    });
+    fuzz("las_header", &seeds, |b| read_scan(&file, b));
 }
 
 #[test]
