@@ -10,6 +10,7 @@ mod geometry;
 mod monitor;
 mod monitoring;
 mod register;
+mod ring_layout;
 mod rings;
 mod run;
 mod section;

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use tunnelscan::alignment::Plane;
 use tunnelscan::io;
 use tunnelscan::rings::collect::Selection;
-use tunnelscan::rings::{self, DesignCircle, FitOptions, JointOptions, RingCollector, RingLayout, RingReport};
+use tunnelscan::rings::{self, DesignCircle, FitOptions, JointOptions, RingCollector, RingReport};
 use tunnelscan::scan::{self, Stages};
 use tunnelscan::section::Deviator;
 
@@ -68,22 +68,8 @@ pub struct RingsArgs {
     profile: PathBuf,
     #[command(flatten)]
     read: super::ReadArgs,
-    /// Ring width, metres: the regular layout's (with --first-station), or
-    /// the last ring's of a --rings log.
-    #[arg(long, value_name = "W")]
-    ring_width: Option<f64>,
-    /// Station of the first ring's start face, metres (regular layout).
-    #[arg(long, value_name = "S", allow_hyphen_values = true, requires = "ring_width", conflicts_with = "rings")]
-    first_station: Option<f64>,
-    /// Number of the first ring (regular layout).
-    #[arg(long, value_name = "N", default_value_t = 1, allow_hyphen_values = true)]
-    first_ring: i64,
-    /// Ring build log CSV `ring,station[,key_deg]`.
-    #[arg(long, value_name = "R.csv")]
-    rings: Option<PathBuf>,
-    /// Segment joints, crown-based degrees, comma-separated (positive to +u).
-    #[arg(long, value_name = "D1,D2,..", allow_hyphen_values = true, value_delimiter = ',')]
-    joints_deg: Vec<f64>,
+    #[command(flatten)]
+    layout: super::ring_layout::RingLayoutArgs,
     /// The scan (LAS, LAZ, COPC), registered to the alignment's frame.
     #[arg(long, value_name = "S.las", required_unless_present = "ring_points", conflicts_with = "ring_points")]
     scan: Option<PathBuf>,
@@ -149,24 +135,13 @@ impl RingsArgs {
         opts.validate()?;
         Ok(opts)
     }
-
-    fn layout(&self, alignment: &tunnelscan::alignment::Alignment) -> anyhow::Result<RingLayout> {
-        if let Some(path) = &self.rings {
-            let log = io::rings::read_ring_log(path)?;
-            return RingLayout::from_log(&log, self.ring_width, &self.joints_deg).with_context(|| format!("the ring log {}", path.display()));
-        }
-        match (self.ring_width, self.first_station) {
-            (Some(w), Some(s)) => Ok(RingLayout::regular(w, self.first_ring, s, alignment.end().max(s), &self.joints_deg)?),
-            _ => anyhow::bail!("give the ring layout: --ring-width W --first-station S [--first-ring N], or --rings R.csv"),
-        }
-    }
 }
 
 pub fn run(a: RingsArgs) -> anyhow::Result<()> {
     let inputs = [
         ("--alignment", Some(&a.centreline.alignment)),
         ("--profile", Some(&a.profile)),
-        ("--rings", a.rings.as_ref()),
+        ("--rings", a.layout.rings.as_ref()),
         ("--scan", a.scan.as_ref()),
         ("--ring-points", a.ring_points.as_ref()),
     ];
@@ -189,7 +164,7 @@ pub fn run(a: RingsArgs) -> anyhow::Result<()> {
             (reports, Vec::new(), None)
         }
         (Some(scan_path), None) => {
-            let layout = a.layout(&alignment)?;
+            let layout = a.layout.layout(&alignment)?;
             let selection = Selection { band: a.band, bed_margin: a.bed_margin, face_margin: a.face_margin, joint_margin: a.joint_margin };
             let collector = RingCollector::new(layout, design, selection)?;
             let joint_opts = JointOptions { sector_deg: a.sector, window: a.joint_window, gap: a.joint_gap, min_points: a.joint_min_points };
