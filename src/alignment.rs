@@ -188,6 +188,8 @@ pub struct Alignment {
 }
 
 /// Gauss–Legendre 8-point nodes and weights on [−1, 1] (Abramowitz & Stegun 25.4.30).
+// The digits as published; the compiler rounds them to the nearest f64.
+#[allow(clippy::excessive_precision)]
 const GAUSS_8: [(Real, Real); 8] = [
     (-0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
     (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),

@@ -599,9 +599,10 @@ fn needed_region(stages: &Stages, output: Option<&Path>) -> Result<Option<Region
     }))
 }
 
-/// What the reader thread sends: first what the file is, then its chunks.
+/// What the reader thread sends: first what the file is (once, boxed: a
+/// LAS header is ~20 times a chunk's size), then its chunks.
 enum Read {
-    Opened { header: las::Header, decoder: XyzDecoder, raw: bool, counted: bool },
+    Opened { header: Box<las::Header>, decoder: XyzDecoder, raw: bool, counted: bool },
     Chunk(Vec<u8>),
 }
 
@@ -700,7 +701,7 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
                     return ReadEnd::default();
                 }
             };
-            let opened = Read::Opened { header: source.header().clone(), decoder: source.decoder(), raw: source.is_raw(), counted: source.count_is_exact() };
+            let opened = Read::Opened { header: Box::new(source.header().clone()), decoder: source.decoder(), raw: source.is_raw(), counted: source.count_is_exact() };
             if chunk_tx.send(Ok(opened)).is_err() {
                 return ReadEnd::of(&source);
             }
@@ -725,7 +726,7 @@ pub fn run(input: &Path, stages: &Stages, output: Option<&Path>, progress: &(dyn
             Ok(Ok(Read::Opened { header, decoder, raw, counted })) => {
                 raw_read = raw;
                 file_points = header.number_of_points();
-                (header, decoder, counted)
+                (*header, decoder, counted)
             }
             Ok(Err(e)) => {
                 let _ = reader.join();
