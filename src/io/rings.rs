@@ -1,12 +1,14 @@
 //! Shield-tunnel files: the ring build log (`ring,station[,key_deg]`), the
-//! wriggle survey's points (`ring,x,y,z`), and the ring and joint tables
-//! written by `tunnelscan rings` (`rings.csv`, `joints.csv`). Headers name
+//! wriggle survey's points (`ring,x,y,z`), the ring and joint tables
+//! written by `tunnelscan rings` and `run` (`rings.csv`, `joints.csv`), and
+//! their changes between epochs written by `compare` and `run`
+//! (`rings_epochs.csv`, `joints_epochs.csv`). Headers name
 //! columns in any order and case; extra columns are ignored; blank lines and
 //! lines starting with `#` are skipped.
 
 use crate::math::Point3;
 use crate::rings::layout::{first_unordered, LogRing};
-use crate::rings::{JointStep, RingReport};
+use crate::rings::{JointStep, RingEpochs, RingReport};
 use crate::{Error, Result};
 use std::path::Path;
 
@@ -211,6 +213,79 @@ pub fn write_joints_csv(path: &Path, joints: &[JointStep]) -> Result<()> {
                     opt(j.max_step_deg),
                 ])
                 .map_err(io)?;
+            }
+        }
+        out.flush().map_err(|e| Error::io(path, e))
+    })
+}
+
+/// The columns of `rings_epochs.csv`: one row per ring and later epoch, the
+/// changes later − first ([`crate::rings::epochs`]).
+pub const RING_EPOCH_COLUMNS: [&str; 9] = ["ring", "station", "epoch", "diameter_h_change", "diameter_v_change", "ovality_change", "offset_u_change", "offset_v_change", "reason"];
+
+/// The columns of `joints_epochs.csv`: one row per sector of each joint and
+/// later epoch.
+pub const JOINT_EPOCH_COLUMNS: [&str; 12] =
+    ["kind", "ring", "next_ring", "station", "angle_deg", "from_deg", "to_deg", "epoch", "step_change", "reason", "max_change", "max_change_deg"];
+
+/// Writes the ring changes of `epochs` to `path` atomically: empty cells for
+/// nulls, `reason` the distinct reasons of the row's nulls joined by `; `.
+///
+/// # Errors
+/// [`Error::Io`] on a write failure (`path` is then untouched).
+pub fn write_ring_epochs_csv(path: &Path, epochs: &RingEpochs) -> Result<()> {
+    super::write_atomic(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        let io = |e: csv::Error| Error::io(path, std::io::Error::other(e.to_string()));
+        out.write_record(RING_EPOCH_COLUMNS).map_err(io)?;
+        for r in &epochs.rings {
+            for c in &r.changes {
+                let values = c.values();
+                let mut reasons: Vec<&str> = Vec::new();
+                for reason in values.iter().filter_map(|(_, v)| v.reason.as_deref()) {
+                    if !reasons.contains(&reason) {
+                        reasons.push(reason);
+                    }
+                }
+                let mut row = vec![r.ring.to_string(), opt(r.station), c.epoch.clone()];
+                row.extend(values.iter().map(|(_, v)| opt(v.value)));
+                row.push(reasons.join("; "));
+                out.write_record(row).map_err(io)?;
+            }
+        }
+        out.flush().map_err(|e| Error::io(path, e))
+    })
+}
+
+/// Writes the joint step changes of `epochs` to `path` atomically: one row
+/// per sector and later epoch, the joint's largest change repeated.
+///
+/// # Errors
+/// [`Error::Io`] on a write failure (`path` is then untouched).
+pub fn write_joint_epochs_csv(path: &Path, epochs: &RingEpochs) -> Result<()> {
+    super::write_atomic(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        let io = |e: csv::Error| Error::io(path, std::io::Error::other(e.to_string()));
+        out.write_record(JOINT_EPOCH_COLUMNS).map_err(io)?;
+        for j in &epochs.joints {
+            for c in &j.changes {
+                for s in &c.sectors {
+                    out.write_record([
+                        j.kind.name().to_string(),
+                        j.ring.to_string(),
+                        j.next_ring.map(|n| n.to_string()).unwrap_or_default(),
+                        j.station.to_string(),
+                        opt(j.angle_deg),
+                        s.from_deg.to_string(),
+                        s.to_deg.to_string(),
+                        c.epoch.clone(),
+                        opt(s.step.value),
+                        s.step.reason.clone().unwrap_or_default(),
+                        opt(c.max_change),
+                        opt(c.max_change_deg),
+                    ])
+                    .map_err(io)?;
+                }
             }
         }
         out.flush().map_err(|e| Error::io(path, e))

@@ -85,11 +85,12 @@ impl CompareOptions {
     }
 }
 
-/// A change of a later epoch relative to the first: a number of metres, or
-/// none with the reason.
+/// A change of a later epoch relative to the first: a number (metres, or
+/// dimensionless for an ovality), or none with the reason.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Change {
-    /// The change, metres (positive outward / wider / higher).
+    /// The change, metres unless dimensionless (positive outward / wider /
+    /// higher).
     pub value: Option<Real>,
     /// Why there is no value.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -102,7 +103,7 @@ impl Change {
         Change { value: Some(value), reason: None }
     }
 
-    /// No value: too few points.
+    /// No value, and why (too few points, nothing fitted).
     pub fn insufficient(reason: String) -> Change {
         Change { value: None, reason: Some(reason) }
     }

@@ -89,6 +89,49 @@ fn check_joints(joints_deg: &[Real]) -> Result<Vec<Real>> {
     Ok(j)
 }
 
+/// How a drive's rings are given (module doc): a regular layout, or a ring
+/// build log.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LayoutSpec {
+    /// Rings of one width from the start face of the first.
+    Regular {
+        /// Ring width, metres.
+        width: Real,
+        /// Number of the first ring.
+        first_ring: i64,
+        /// Station of the first ring's start face, metres.
+        first_station: Real,
+    },
+    /// The ring build log's rows, and the last ring's width when given.
+    Log {
+        /// The log, in station order.
+        rings: Vec<LogRing>,
+        /// The last ring's width, metres (`None`: as long as the one before it).
+        last_width: Option<Real>,
+    },
+}
+
+impl LayoutSpec {
+    /// The layout with segment joints `joints_deg`; a regular layout runs to
+    /// `end` (the alignment's end station: its last ring holds it).
+    ///
+    /// # Errors
+    /// As [`RingLayout::regular`] and [`RingLayout::from_log`].
+    ///
+    /// # Examples
+    /// ```
+    /// use tunnelscan::rings::LayoutSpec;
+    /// let spec = LayoutSpec::Regular { width: 1.5, first_ring: 1, first_station: 0.0 };
+    /// assert_eq!(spec.layout(6.0, &[]).unwrap().rings().len(), 5);
+    /// ```
+    pub fn layout(&self, end: Real, joints_deg: &[Real]) -> Result<RingLayout> {
+        match self {
+            LayoutSpec::Regular { width, first_ring, first_station } => RingLayout::regular(*width, *first_ring, *first_station, end.max(*first_station), joints_deg),
+            LayoutSpec::Log { rings, last_width } => RingLayout::from_log(rings, *last_width, joints_deg),
+        }
+    }
+}
+
 impl RingLayout {
     /// Rings of one `width` from `first_station` (the start face of ring
     /// `first_ring`), as many as reach `last_station` (the last ring holds

@@ -14,7 +14,11 @@
 //! - [`joints`] — radial steps across the circumferential (ring-to-ring) and
 //!   longitudinal (segment) joints;
 //! - [`survey`] — the wriggle survey: rings from a few total-station points
-//!   each.
+//!   each;
+//! - [`workflow`] — what every front end calls: the settings in one place,
+//!   the measurement from the pass's buffers or a survey to one result, the
+//!   tolerances;
+//! - [`epochs`] — the change of each ring and joint step between epochs.
 //!
 //! # Conventions
 //! Section coordinates `(u, v)` are the points' own (u left, v up); a ring's
@@ -27,16 +31,20 @@
 //! distance of a point is its distance from the design centre.
 
 pub mod collect;
+pub mod epochs;
 pub mod fit;
 pub mod joints;
 pub mod layout;
 pub mod survey;
+pub mod workflow;
 
-pub use collect::{RingBuffers, RingCollector, RingPoint};
+pub use collect::{RingBuffers, RingCollector, RingCounts, RingPoint, Selection};
+pub use epochs::{compare_rings, JointChange, JointChanges, RingChange, RingChanges, RingEpochs, SectorChange};
 pub use fit::{fit_ring, Ellipse, FitKind, FitOptions, RingFit, RingMeasures};
 pub use joints::{ring_joint_steps, segment_joint_steps, JointKind, JointOptions, JointStep, Sector};
-pub use layout::{LogRing, Ring, RingLayout};
+pub use layout::{LayoutSpec, LogRing, Ring, RingLayout};
 pub use survey::{survey_ring, SurveyRing};
+pub use workflow::{measure, measure_survey, BeyondTolerance, RingSettings, RingsResult, Tolerances};
 
 use crate::math::{Point2, Real};
 use crate::{Error, Result};
