@@ -6,7 +6,7 @@ use anyhow::Context;
 use std::path::PathBuf;
 use tunnelscan::alignment::Alignment;
 use tunnelscan::io;
-use tunnelscan::rings::RingLayout;
+use tunnelscan::rings::{LayoutSpec, RingLayout};
 
 /// Ring layout: a regular one (--ring-width, --first-station, --first-ring)
 /// or a ring build log (--rings), and the segment joints (--joints-deg).
@@ -31,15 +31,23 @@ pub struct RingLayoutArgs {
 }
 
 impl RingLayoutArgs {
+    /// Whether any ring layout flag is given (a command for which rings are
+    /// optional measures them then).
+    pub fn given(&self) -> bool {
+        self.ring_width.is_some() || self.first_station.is_some() || self.rings.is_some() || !self.joints_deg.is_empty()
+    }
+
     /// The layout the flags describe; a regular layout runs to the end of
     /// `alignment`.
     pub fn layout(&self, alignment: &Alignment) -> anyhow::Result<RingLayout> {
         if let Some(path) = &self.rings {
-            let log = io::rings::read_ring_log(path)?;
-            return RingLayout::from_log(&log, self.ring_width, &self.joints_deg).with_context(|| format!("the ring log {}", path.display()));
+            let spec = LayoutSpec::Log { rings: io::rings::read_ring_log(path)?, last_width: self.ring_width };
+            return spec.layout(alignment.end(), &self.joints_deg).with_context(|| format!("the ring log {}", path.display()));
         }
         match (self.ring_width, self.first_station) {
-            (Some(w), Some(s)) => Ok(RingLayout::regular(w, self.first_ring, s, alignment.end().max(s), &self.joints_deg)?),
+            (Some(width), Some(first_station)) => {
+                Ok(LayoutSpec::Regular { width, first_ring: self.first_ring, first_station }.layout(alignment.end(), &self.joints_deg)?)
+            }
             _ => anyhow::bail!("give the ring layout: --ring-width W --first-station S [--first-ring N], or --rings R.csv"),
         }
     }

@@ -1,18 +1,21 @@
 //! `tunnelscan rings`: the per-ring fit of a shield tunnel (offsets,
-//! diameters, ovality) and the joint steps, from a scan or a wriggle survey.
+//! diameters, ovality) and the joint steps, from a scan or a wriggle survey
+//! ([`tunnelscan::rings::workflow`]); and the ring tables' files, which `run`
+//! and `compare` write the same way.
 
 use anyhow::Context;
-use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use tunnelscan::alignment::Plane;
 use tunnelscan::io;
-use tunnelscan::rings::collect::Selection;
-use tunnelscan::rings::{self, DesignCircle, FitOptions, JointOptions, RingCollector, RingReport};
+use tunnelscan::rings::{self, DesignCircle, FitOptions, JointOptions, RingCollector, RingEpochs, RingSettings, RingsResult, Selection};
 use tunnelscan::scan::{self, Stages};
 use tunnelscan::section::Deviator;
 
-/// The files `rings` writes into --out.
-const RING_FILES: [&str; 2] = ["rings.csv", "joints.csv"];
+/// The files `rings` (and `run` with `[rings]`) writes into its directory.
+pub(super) const RING_FILES: [&str; 2] = ["rings.csv", "joints.csv"];
+
+/// The files of the ring changes between epochs (`compare` and `run`).
+pub(super) const RING_EPOCH_FILES: [&str; 2] = ["rings_epochs.csv", "joints_epochs.csv"];
 
 /// Fit each segment ring of a shield tunnel and measure the joint steps.
 ///
@@ -124,16 +127,20 @@ pub struct RingsArgs {
 }
 
 impl RingsArgs {
-    fn fit_options(&self) -> anyhow::Result<FitOptions> {
-        let opts = FitOptions {
-            inlier_distance: self.inlier_distance,
-            min_ellipse_points: self.ellipse_min_points,
-            min_ellipse_coverage_deg: self.ellipse_min_coverage,
-            seed: self.seed,
-            ..FitOptions::default()
-        };
-        opts.validate()?;
-        Ok(opts)
+    /// The settings the flags give (the tolerances are not used here).
+    fn settings(&self) -> RingSettings {
+        RingSettings {
+            selection: Selection { band: self.band, bed_margin: self.bed_margin, face_margin: self.face_margin, joint_margin: self.joint_margin },
+            fit: FitOptions {
+                inlier_distance: self.inlier_distance,
+                min_ellipse_points: self.ellipse_min_points,
+                min_ellipse_coverage_deg: self.ellipse_min_coverage,
+                seed: self.seed,
+                ..FitOptions::default()
+            },
+            joints: JointOptions { sector_deg: self.sector, window: self.joint_window, gap: self.joint_gap, min_points: self.joint_min_points },
+            ..RingSettings::default()
+        }
     }
 }
 
@@ -150,44 +157,51 @@ pub fn run(a: RingsArgs) -> anyhow::Result<()> {
     let plane: Plane = a.plane.parse()?;
     let profiles = io::profile::read_profile(&a.profile)?;
     let design = DesignCircle::of_profiles(&profiles).with_context(|| format!("the profile {}", a.profile.display()))?;
-    let fit_opts = a.fit_options()?;
-    let (reports, joints, counts) = match (&a.scan, &a.ring_points) {
-        (_, Some(path)) => {
-            let surveyed = io::rings::read_ring_points(path)?;
-            let reports: Vec<RingReport> = surveyed
-                .iter()
-                .map(|(ring, pts)| {
-                    let s = rings::survey_ring(&alignment, plane, *ring, pts, &design, &fit_opts);
-                    RingReport::new(s.ring, s.station, &s.fit)
-                })
-                .collect();
-            (reports, Vec::new(), None)
-        }
+    let settings = a.settings();
+    settings.fit.validate()?;
+    let result = match (&a.scan, &a.ring_points) {
+        (_, Some(path)) => rings::measure_survey(&alignment, plane, &io::rings::read_ring_points(path)?, &design, &settings.fit)?,
         (Some(scan_path), None) => {
-            let layout = a.layout.layout(&alignment)?;
-            let selection = Selection { band: a.band, bed_margin: a.bed_margin, face_margin: a.face_margin, joint_margin: a.joint_margin };
-            let collector = RingCollector::new(layout, design, selection)?;
-            let joint_opts = JointOptions { sector_deg: a.sector, window: a.joint_window, gap: a.joint_gap, min_points: a.joint_min_points };
-            joint_opts.validate()?;
+            let collector = settings.collector(a.layout.layout(&alignment)?, design)?;
             let deviator = Deviator::new(&alignment, &profiles, plane).with_max_distance(design.reach())?;
             let bar = super::section::progress_bar(scan_path, a.quiet)?;
             let stages = Stages { deviation: Some(&deviator), rings: Some(&collector), read: a.read.options(), ..Stages::default() };
             let pass = scan::run(scan_path, &stages, None, &|n| bar.set_position(n)).with_context(|| format!("the pass over {}", scan_path.display()))?;
             bar.finish_and_clear();
             let buffers = pass.rings.context("the pass collected no rings")?;
-            let reports = rings::fit_rings(&collector, &buffers, &fit_opts);
-            let mut joints = rings::ring_joint_steps(&collector, &buffers, &joint_opts)?;
-            joints.extend(rings::segment_joint_steps(&collector, &buffers, &joint_opts)?);
-            if buffers.counts.outside_layout > 0 {
-                let (from, to) = collector.layout.span();
-                eprintln!("tunnelscan: {} located points are outside the ring layout's stations {from} .. {to} (counted, not fitted)", buffers.counts.outside_layout);
-            }
-            (reports, joints, Some(buffers.counts))
+            let result = rings::measure(&collector, &buffers, &settings)?;
+            warn_outside_layout(&collector, &result);
+            result
         }
         (None, None) => anyhow::bail!("give --scan S.las or --ring-points FILE.csv"),
     };
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    io::rings::write_rings_csv(&a.out.join(RING_FILES[0]), &reports)?;
-    io::rings::write_joints_csv(&a.out.join(RING_FILES[1]), &joints)?;
-    super::print_json(&json!({ "rings": reports, "joints": joints, "counts": counts }))
+    write_ring_tables(&a.out, &result)?;
+    super::print_json(&serde_json::to_value(&result)?)
+}
+
+/// Says on stderr how many located points were beyond the layout's stations.
+pub(super) fn warn_outside_layout(collector: &RingCollector, result: &RingsResult) {
+    if let Some(n) = result.counts.map(|c| c.outside_layout).filter(|&n| n > 0) {
+        let (from, to) = collector.layout.span();
+        eprintln!("tunnelscan: {n} located points are outside the ring layout's stations {from} .. {to} (counted, not fitted)");
+    }
+}
+
+/// Writes `dir/rings.csv` and `dir/joints.csv` ([`RING_FILES`]); returns
+/// their paths.
+pub(super) fn write_ring_tables(dir: &Path, result: &RingsResult) -> anyhow::Result<(PathBuf, PathBuf)> {
+    let (rings_csv, joints_csv) = (dir.join(RING_FILES[0]), dir.join(RING_FILES[1]));
+    io::rings::write_rings_csv(&rings_csv, &result.rings)?;
+    io::rings::write_joints_csv(&joints_csv, &result.joints)?;
+    Ok((rings_csv, joints_csv))
+}
+
+/// Writes `dir/rings_epochs.csv` and `dir/joints_epochs.csv`
+/// ([`RING_EPOCH_FILES`]); returns their paths.
+pub(super) fn write_ring_epoch_tables(dir: &Path, epochs: &RingEpochs) -> anyhow::Result<(PathBuf, PathBuf)> {
+    let (rings_csv, joints_csv) = (dir.join(RING_EPOCH_FILES[0]), dir.join(RING_EPOCH_FILES[1]));
+    io::rings::write_ring_epochs_csv(&rings_csv, epochs)?;
+    io::rings::write_joint_epochs_csv(&joints_csv, epochs)?;
+    Ok((rings_csv, joints_csv))
 }
