@@ -51,14 +51,29 @@
 //! cell_arc = 0.25              # cell around the intrados, metres (default 0.25)
 //! scale_mm = 20.0              # colour limit (default: the largest |value|)
 //! pixels = 4                   # PNG pixels per cell side (default 4)
+//!
+//! [rings]                      # shield tunnel (optional; the profile must be a circle)
+//! width = 1.2                  # regular layout: ring width, metres (with first_station)
+//! first_station = 0.0          # start-face station of the first ring
+//! first_ring = 1               # its number (default 1)
+//! # log = "build_log.csv"      # or the ring build log `ring,station[,key_deg]`
+//! joints_deg = [0.0, 67.5, 135.0, -135.0, -67.5]   # segment joints, crown-based
+//! offset_tolerance = 0.05      # |offset_u|, |offset_v| beyond: ring out of tolerance (m)
+//! ovality_tolerance = 0.005    # ovality beyond: ring out of tolerance (dimensionless)
+//! step_tolerance = 0.005       # |max_step| beyond: joint out of tolerance (m)
+//! # and, as `tunnelscan rings`' flags (same defaults): band, bed_margin,
+//! # face_margin, joint_margin, joint_window, joint_gap, sector_deg,
+//! # joint_min_points, inlier_distance, ellipse_min_points,
+//! # ellipse_min_coverage_deg, seed
 //! ```
 //!
 //! Paths are relative to the directory holding the TOML file. Unknown keys are
 //! rejected, and every error names the file and the key.
 
 use crate::alignment::Plane;
-use crate::section::StationList;
 use crate::math::Real;
+use crate::rings::RingSettings;
+use crate::section::StationList;
 use crate::{Error, Result};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -90,6 +105,33 @@ struct ProjectFile {
     monitoring: MonitoringFile,
     gauge: Option<GaugeFile>,
     unroll: Option<UnrollFile>,
+    rings: Option<RingsFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RingsFile {
+    width: Option<Real>,
+    first_station: Option<Real>,
+    first_ring: Option<i64>,
+    log: Option<PathBuf>,
+    #[serde(default)]
+    joints_deg: Vec<Real>,
+    offset_tolerance: Option<Real>,
+    ovality_tolerance: Option<Real>,
+    step_tolerance: Option<Real>,
+    band: Option<Real>,
+    bed_margin: Option<Real>,
+    face_margin: Option<Real>,
+    joint_margin: Option<Real>,
+    joint_window: Option<Real>,
+    joint_gap: Option<Real>,
+    sector_deg: Option<Real>,
+    joint_min_points: Option<usize>,
+    inlier_distance: Option<Real>,
+    ellipse_min_points: Option<usize>,
+    ellipse_min_coverage_deg: Option<Real>,
+    seed: Option<u64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -226,6 +268,35 @@ pub struct Unroll {
     pub pixels: usize,
 }
 
+/// Where a shield tunnel's rings come from (`[rings]`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum RingsLayout {
+    /// A regular layout (`width`, `first_station`, `first_ring`).
+    Regular {
+        /// Ring width, metres.
+        width: Real,
+        /// Station of the first ring's start face, metres.
+        first_station: Real,
+        /// Number of the first ring.
+        first_ring: i64,
+    },
+    /// The ring build log `ring,station[,key_deg]` (`log`).
+    Log(PathBuf),
+}
+
+/// The shield tunnel's rings (`[rings]`): the layout, the segment joints and
+/// the measurement's settings, each checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rings {
+    /// The ring layout.
+    pub layout: RingsLayout,
+    /// Segment joints, crown-based degrees (before each ring's key).
+    pub joints_deg: Vec<Real>,
+    /// Selection, fit, joint options and tolerances (defaults where the
+    /// file is silent).
+    pub settings: RingSettings,
+}
+
 /// A loaded project: absolute paths and validated settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Project {
@@ -266,6 +337,8 @@ pub struct Project {
     pub gauge: Option<GaugeSpec>,
     /// The unrolled map.
     pub unroll: Option<Unroll>,
+    /// The shield tunnel's rings (the profile must be a circle).
+    pub rings: Option<Rings>,
 }
 
 /// Default section slab thickness, metres.
@@ -395,6 +468,7 @@ impl Project {
                 },
             }),
         };
+        let rings = file.rings.as_ref().map(|r| rings_of(r, &bad, &input)).transpose()?;
         Ok(Project {
             path: path.to_path_buf(),
             piles: input("piles", &file.piles)?,
@@ -420,8 +494,68 @@ impl Project {
             monitoring,
             gauge,
             unroll,
+            rings,
         })
     }
+}
+
+/// `[rings]` checked: every error names its key (`rings.width`, ...) through
+/// `bad`; the log is an input checked by `input`.
+fn rings_of(r: &RingsFile, bad: &dyn Fn(&str, String) -> Error, input: &dyn Fn(&str, &Path) -> Result<PathBuf>) -> Result<Rings> {
+    let layout = match (r.width, r.first_station, &r.log) {
+        (Some(_), _, Some(_)) => return Err(bad("rings.log", "give either `log` (the ring build log) or `width` with `first_station` (a regular layout), not both".into())),
+        (None, Some(_), Some(_)) => return Err(bad("rings.first_station", "belongs to a regular layout (with `width`), not to a `log`".into())),
+        (_, _, Some(log)) if r.first_ring.is_some() => return Err(bad("rings.first_ring", format!("belongs to a regular layout; the log {} numbers its rings", log.display()))),
+        (None, None, Some(log)) => RingsLayout::Log(input("rings.log", log)?),
+        (Some(width), Some(first_station), None) => {
+            if !(width.is_finite() && width > 0.0) {
+                return Err(bad("rings.width", format!("{width} must be a finite ring width > 0 (metres)")));
+            }
+            if !first_station.is_finite() {
+                return Err(bad("rings.first_station", format!("{first_station} must be a finite station")));
+            }
+            RingsLayout::Regular { width, first_station, first_ring: r.first_ring.unwrap_or(1) }
+        }
+        (Some(_), None, None) => return Err(bad("rings.first_station", "missing: a regular layout needs the start-face station of its first ring".into())),
+        (None, _, None) => return Err(bad("rings", "no ring layout: give `width` and `first_station` (a regular layout) or `log` (the ring build log)".into())),
+    };
+    if let Some(j) = r.joints_deg.iter().find(|j| !j.is_finite()) {
+        return Err(bad("rings.joints_deg", format!("{j} must be a finite angle (degrees)")));
+    }
+    // Each setting is checked alone, by the owning module's rule, so that
+    // the error names its key.
+    let mut settings = RingSettings::default();
+    let mut set = |key: &str, apply: &dyn Fn(&mut RingSettings)| -> Result<()> {
+        let mut one = RingSettings::default();
+        apply(&mut one);
+        one.validate().map_err(|e| bad(key, e.to_string()))?;
+        apply(&mut settings);
+        Ok(())
+    };
+    macro_rules! setting {
+        ($key:literal, $field:ident, |$s:ident, $v:ident| $apply:expr) => {
+            if let Some($v) = r.$field {
+                set(concat!("rings.", $key), &|$s: &mut RingSettings| $apply)?;
+            }
+        };
+    }
+    setting!("offset_tolerance", offset_tolerance, |s, v| s.tolerances.offset = v);
+    setting!("ovality_tolerance", ovality_tolerance, |s, v| s.tolerances.ovality = v);
+    setting!("step_tolerance", step_tolerance, |s, v| s.tolerances.step = v);
+    setting!("band", band, |s, v| s.selection.band = v);
+    setting!("bed_margin", bed_margin, |s, v| s.selection.bed_margin = v);
+    setting!("face_margin", face_margin, |s, v| s.selection.face_margin = v);
+    setting!("joint_margin", joint_margin, |s, v| s.selection.joint_margin = v);
+    setting!("joint_window", joint_window, |s, v| s.joints.window = v);
+    setting!("joint_gap", joint_gap, |s, v| s.joints.gap = v);
+    setting!("sector_deg", sector_deg, |s, v| s.joints.sector_deg = v);
+    setting!("joint_min_points", joint_min_points, |s, v| s.joints.min_points = v);
+    setting!("inlier_distance", inlier_distance, |s, v| s.fit.inlier_distance = v);
+    setting!("ellipse_min_points", ellipse_min_points, |s, v| s.fit.min_ellipse_points = v);
+    setting!("ellipse_min_coverage_deg", ellipse_min_coverage_deg, |s, v| s.fit.min_ellipse_coverage_deg = v);
+    setting!("seed", seed, |s, v| s.fit.seed = v);
+    settings.validate().map_err(|e| bad("rings", e.to_string()))?;
+    Ok(Rings { layout, joints_deg: r.joints_deg.clone(), settings })
 }
 
 #[cfg(test)]
@@ -508,6 +642,32 @@ mod tests {
         assert!(e("[gauge]\nwidth = 3\n").contains("`gauge`"));
         assert!(e("[unroll]\ncell_arc = 0\n").contains("`unroll.cell_arc`"));
         assert!(e("[monitoring]\nsector_deg = 400\n").contains("monitoring.sector_deg"));
+    }
+
+    #[test]
+    fn rings_are_read_with_defaults_and_checked_by_key() {
+        let (_d, p) = setup("[rings]\nwidth = 1.2\nfirst_station = 10\njoints_deg = [0.0, 67.5]\novality_tolerance = 0.004\nband = 0.2\nseed = 7\n");
+        let r = p.unwrap().rings.unwrap();
+        assert_eq!(r.layout, RingsLayout::Regular { width: 1.2, first_station: 10.0, first_ring: 1 });
+        assert_eq!(r.joints_deg, vec![0.0, 67.5]);
+        let d = RingSettings::default();
+        assert_eq!(r.settings.tolerances.ovality, 0.004);
+        assert_eq!(r.settings.tolerances.offset, d.tolerances.offset);
+        assert_eq!((r.settings.selection.band, r.settings.fit.seed), (0.2, 7));
+        assert_eq!(r.settings.joints, d.joints);
+        let (dir, p) = setup("[rings]\nlog = \"terrain.obj\"\n");
+        assert_eq!(p.unwrap().rings.unwrap().layout, RingsLayout::Log(dir.path().join("terrain.obj")));
+        assert!(setup("").1.unwrap().rings.is_none());
+        let e = |extra: &str| setup(extra).1.unwrap_err().to_string();
+        assert!(e("[rings]\n").contains("`rings`: no ring layout"));
+        assert!(e("[rings]\nwidth = 1.2\nfirst_station = 0\nlog = \"terrain.obj\"\n").contains("`rings.log`"));
+        assert!(e("[rings]\nlog = \"terrain.obj\"\nfirst_ring = 3\n").contains("`rings.first_ring`"));
+        assert!(e("[rings]\nwidth = -1\nfirst_station = 0\n").contains("`rings.width`"));
+        assert!(e("[rings]\nwidth = 1\nfirst_station = 0\nstep_tolerance = -0.001\n").contains("`rings.step_tolerance`"));
+        assert!(e("[rings]\nwidth = 1\nfirst_station = 0\nsector_deg = 0\n").contains("`rings.sector_deg`"));
+        assert!(e("[rings]\nwidth = 1\nfirst_station = 0\njoint_window = 0\n").contains("`rings.joint_window`"));
+        assert!(e("[rings]\nwidth = 1\nfirst_station = 0\ninlier_distance = 0\n").contains("`rings.inlier_distance`"));
+        assert!(e("[rings]\nwidth = 1\nfirst_station = 0\ncolour = 1\n").contains("unknown field `colour`"));
     }
 
     #[test]
