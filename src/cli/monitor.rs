@@ -4,7 +4,8 @@
 //! [`super::monitoring::Reading`] only, the files written by
 //! [`super::monitoring`] (shared with `run`).
 
-use super::monitoring::{map_scale, write_comparison, write_gauge, write_map, COMPARISON_FILES, GAUGE_FILES, Reading};
+use super::monitoring::{map_scale, write_comparison, write_gauge, write_map, Reading, COMPARISON_FILES, GAUGE_FILES};
+use super::rings::RING_EPOCH_FILES;
 use anyhow::Context;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -13,6 +14,7 @@ use tunnelscan::io;
 use tunnelscan::math::Real;
 use tunnelscan::monitor::{check_gauge, compare_epochs, CompareOptions, Gauge, GaugeOptions, StationSamples, UnrolledMap, DEFAULT_BAND};
 use tunnelscan::profile::ProfileTable;
+use tunnelscan::rings::{self, DesignCircle, RingBuffers, RingCollector, RingSettings};
 use tunnelscan::section::{Deviator, SliceOptions};
 
 /// Where the sections are and how thick their slabs are.
@@ -52,11 +54,22 @@ impl Stations {
         Ok(slice)
     }
 
-    /// The lining samples of `scan` at `stations`.
-    fn samples(&self, alignment: &Alignment, profiles: &ProfileTable, stations: &[Real], scan: &Path, quiet: bool) -> anyhow::Result<StationSamples> {
+    /// The lining samples of `scan` at `stations`, and with a ring stage
+    /// (and the deviator that locates its points) the rings' points, in the
+    /// same pass.
+    fn samples(
+        &self,
+        alignment: &Alignment,
+        profiles: &ProfileTable,
+        stations: &[Real],
+        rings: Option<(&RingCollector, &Deviator)>,
+        scan: &Path,
+        quiet: bool,
+    ) -> anyhow::Result<(StationSamples, Option<RingBuffers>)> {
         let slice = self.slice()?;
-        let (sections, _) = Reading { alignment, profiles, stations, slice: &slice, map: None, read: self.read.options(), quiet }.read(scan, None)?;
-        Ok(StationSamples::from_sections(&sections, self.band)?)
+        let (rings, deviator) = rings.unzip();
+        let read = Reading { alignment, profiles, stations, slice: &slice, deviator, map: None, rings, read: self.read.options(), quiet }.read(scan, None)?;
+        Ok((StationSamples::from_sections(&read.sections, self.band)?, read.rings))
     }
 }
 
@@ -75,11 +88,29 @@ impl Stations {
 /// closing) and the crown height change (negative = settlement); with three or
 /// more epochs, the linear trend per epoch (or per --time unit).
 ///
+/// Shield tunnels: with a ring layout (--ring-width/--first-station or
+/// --rings, and --joints-deg, as `tunnelscan rings`; the --profile a circle)
+/// the same pass over each epoch also fits its rings and measures its joint
+/// steps (the defaults of `tunnelscan rings`), and per ring the change of each
+/// later epoch relative to the first in diameter_h, diameter_v, ovality,
+/// offset_u and offset_v (metres; ovality dimensionless; null and the reason
+/// where either epoch has no value), and per joint sector the change of the
+/// step (metres, positive = the later side now stands farther outward) are
+/// reported.
+///
 /// Prints JSON {"labels", "stations": [{"station", "sectors": [{"from_deg",
 /// "to_deg", "points" (per epoch), "displacement" (per later epoch: {"value"}
 /// or {"value": null, "reason"})}], "springline_chord_change",
 /// "crown_change", "trend"}]}; writes DIR/compare_sectors.csv and
-/// DIR/compare_stations.csv.
+/// DIR/compare_stations.csv. With rings the JSON also holds "rings":
+/// {"labels", "rings": [{"ring", "station", "changes": [{"epoch",
+/// "diameter_h", "diameter_v", "ovality", "offset_u", "offset_v"}]}],
+/// "joints": [{"kind", "ring", "next_ring", "station", "angle_deg",
+/// "changes": [{"epoch", "max_change", "max_change_deg", "sectors":
+/// [{"from_deg", "to_deg", "step"}]}]}], "epochs": [per epoch {"rings",
+/// "joints", "counts"} as `tunnelscan rings` prints them]}, and DIR gets
+/// rings_epochs.csv (one row per ring and later epoch) and joints_epochs.csv
+/// (one row per joint sector and later epoch).
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Example:\n  tunnelscan compare --piles piles.csv --epoch 2024.las --epoch 2025.las --label 2024-03 --label 2025-03 --every 10 --out monitoring/")]
 pub struct CompareArgs {
@@ -99,6 +130,8 @@ pub struct CompareArgs {
     times: Vec<f64>,
     #[command(flatten)]
     stations: Stations,
+    #[command(flatten)]
+    ring_layout: super::ring_layout::RingLayoutArgs,
     /// Width of the angular sectors, degrees.
     #[arg(long, value_name = "DEG", default_value_t = 10.0)]
     sector: f64,
@@ -128,25 +161,55 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.epochs.len() >= 2, "give at least two --epoch scans to compare ({} given)", a.epochs.len());
     let labels = labels(&a.labels, &a.epochs)?;
     anyhow::ensure!(a.times.is_empty() || a.times.len() == a.epochs.len(), "{} --time for {} --epoch: give one time per epoch", a.times.len(), a.epochs.len());
-    let mut inputs = vec![("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())];
+    let mut inputs = vec![("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref()), ("--rings", a.ring_layout.rings.as_ref())];
     inputs.extend(a.epochs.iter().map(|e| ("--epoch", Some(e))));
-    super::check_dir_outputs(&inputs, &a.out, &COMPARISON_FILES)?;
+    let with_rings = a.ring_layout.given();
+    let outputs: Vec<&str> = COMPARISON_FILES.iter().chain(with_rings.then_some(&RING_EPOCH_FILES).into_iter().flatten()).copied().collect();
+    super::check_dir_outputs(&inputs, &a.out, &outputs)?;
     let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let stations = a.stations.list(&alignment)?;
     let opts = CompareOptions { sector_deg: a.sector, min_points: a.min_points, strip: a.strip, times: (!a.times.is_empty()).then(|| a.times.clone()) };
     opts.check_size(stations.len(), a.epochs.len()).context("--sector")?;
-    let epochs = a
-        .epochs
-        .iter()
-        .map(|e| a.stations.samples(&alignment, &profiles, &stations, e, a.quiet))
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    let settings = RingSettings::default();
+    let collector = if with_rings {
+        let profile = a.profile.as_ref().map_or("the default straight-wall arch".into(), |p| p.display().to_string());
+        let design = DesignCircle::of_profiles(&profiles).with_context(|| format!("--profile {profile}: the ring layout needs a circle profile"))?;
+        Some(settings.collector(a.ring_layout.layout(&alignment)?, design)?)
+    } else {
+        None
+    };
+    let deviator = match &collector {
+        Some(c) => Some(Deviator::new(&alignment, &profiles, a.stations.slice()?.plane).with_max_distance(c.design.reach())?),
+        None => None,
+    };
+    let ring_stage = collector.as_ref().zip(deviator.as_ref());
+    let mut epochs = Vec::with_capacity(a.epochs.len());
+    let mut ring_results = Vec::new();
+    for e in &a.epochs {
+        let (samples, buffers) = a.stations.samples(&alignment, &profiles, &stations, ring_stage, e, a.quiet)?;
+        epochs.push(samples);
+        if let Some(c) = &collector {
+            let result = rings::measure(c, &buffers.context("the pass collected no rings")?, &settings)?;
+            super::rings::warn_outside_layout(c, &result);
+            ring_results.push(result);
+        }
+    }
     let cmp = compare_epochs(&profiles, &epochs, &labels, &opts)?;
+    let ring_epochs = if collector.is_some() { Some(rings::compare_rings(&labels, &ring_results)?) } else { None };
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let (sectors_csv, stations_csv) = write_comparison(&a.out, &cmp)?;
     let mut v = serde_json::to_value(&cmp)?;
     v["sectors_csv"] = json!(sectors_csv);
     v["stations_csv"] = json!(stations_csv);
+    if let Some(re) = &ring_epochs {
+        let (rings_csv, joints_csv) = super::rings::write_ring_epoch_tables(&a.out, re)?;
+        let mut r = serde_json::to_value(re)?;
+        r["epochs"] = serde_json::to_value(&ring_results)?;
+        r["rings_csv"] = json!(rings_csv);
+        r["joints_csv"] = json!(joints_csv);
+        v["rings"] = r;
+    }
     super::print_json(&v)
 }
 
@@ -216,7 +279,7 @@ pub fn gauge(a: GaugeArgs) -> anyhow::Result<()> {
     let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
     let stations = a.stations.list(&alignment)?;
-    let samples = a.stations.samples(&alignment, &profiles, &stations, &a.scan, a.quiet)?;
+    let (samples, _) = a.stations.samples(&alignment, &profiles, &stations, None, &a.scan, a.quiet)?;
     let checks = check_gauge(&gauge, &profiles, &samples, &GaugeOptions::default())?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let (gauge_csv, intrusions_csv) = write_gauge(&a.out, &checks)?;
@@ -327,8 +390,18 @@ pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
     // No sections: the slice only carries the plane.
     let slice = SliceOptions { plane: a.plane.parse::<Plane>()?, ..SliceOptions::default() };
     let deviator = Deviator::new(&alignment, &profiles, slice.plane).with_max_distance(a.extent).context("--extent")?;
-    let reading = Reading { alignment: &alignment, profiles: &profiles, stations: &[], slice: &slice, map: Some((&empty, &deviator)), read: a.read.options(), quiet: a.quiet };
-    let map_of = |scan: &Path| -> anyhow::Result<UnrolledMap> { reading.read(scan, None)?.1.context("the pass filled no map") };
+    let reading = Reading {
+        alignment: &alignment,
+        profiles: &profiles,
+        stations: &[],
+        slice: &slice,
+        deviator: Some(&deviator),
+        map: Some(&empty),
+        rings: None,
+        read: a.read.options(),
+        quiet: a.quiet,
+    };
+    let map_of = |scan: &Path| -> anyhow::Result<UnrolledMap> { reading.read(scan, None)?.map.context("the pass filled no map") };
     let map = map_of(&a.scan)?;
     let mut cells = match &a.base {
         Some(b) => map.displacement(&map_of(b)?)?,

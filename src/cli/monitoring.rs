@@ -1,6 +1,6 @@
 //! What the monitoring commands (`compare`, `gauge`, `unroll`) and `run`
-//! share: the one way they read a scan's sections, and the CSV and PNG files
-//! they write. Glue over [`tunnelscan::monitor`] and [`tunnelscan::scan`].
+//! share: the one way they read a scan's sections (and its map and rings),
+//! and the CSV and PNG files they write. Glue over [`tunnelscan::monitor`] and [`tunnelscan::scan`].
 
 use anyhow::Context;
 use std::io::Write;
@@ -11,11 +11,13 @@ use tunnelscan::math::Real;
 use tunnelscan::monitor::{Cell, ColourScale, EpochComparison, GaugeCheck, UnrolledMap};
 use tunnelscan::profile::ProfileTable;
 use tunnelscan::registration::Transform;
+use tunnelscan::rings::{RingBuffers, RingCollector};
 use tunnelscan::scan::{self, Stages};
 use tunnelscan::section::{Deviator, Section, SectionCutter, SliceOptions};
 
 /// What the monitoring commands read from one scan: the sections at
-/// `stations` and, given an empty map, that map filled.
+/// `stations`, given an empty map that map filled, and given a ring stage
+/// the rings' points.
 pub(super) struct Reading<'a> {
     pub alignment: &'a Alignment,
     pub profiles: &'a ProfileTable,
@@ -23,25 +25,36 @@ pub(super) struct Reading<'a> {
     pub stations: &'a [Real],
     /// The sections' slabs.
     pub slice: &'a SliceOptions,
-    /// The empty unrolled map to fill, and the deviator that locates its
-    /// points.
-    pub map: Option<(&'a UnrolledMap, &'a Deviator<'a>)>,
+    /// The deviator that locates the points of the map and the rings (given
+    /// when either is).
+    pub deviator: Option<&'a Deviator<'a>>,
+    /// The empty unrolled map to fill.
+    pub map: Option<&'a UnrolledMap>,
+    /// The ring stage.
+    pub rings: Option<&'a RingCollector>,
     /// How a scan that is not LAS is read (E57 setups).
     pub read: tunnelscan::io::formats::ReadOptions,
     pub quiet: bool,
 }
 
+/// What [`Reading::read`] gives.
+pub(super) struct Read {
+    pub sections: Vec<Section>,
+    pub map: Option<UnrolledMap>,
+    pub rings: Option<RingBuffers>,
+}
+
 impl Reading<'_> {
     /// The one way these commands read a scan: one pass over the file (each
     /// point first moved by `transform` when given) that cuts the slabs and,
-    /// with a map, counts every located point in it at its own station.
-    pub(super) fn read(&self, scan: &Path, transform: Option<&Transform>) -> anyhow::Result<(Vec<Section>, Option<UnrolledMap>)> {
+    /// with a map, counts every located point in it at its own station, and
+    /// with a ring stage keeps each ring's points.
+    pub(super) fn read(&self, scan: &Path, transform: Option<&Transform>) -> anyhow::Result<Read> {
         let cutter = match self.stations {
             [] => None,
             stations => Some(SectionCutter::new(self.alignment, stations, self.slice)?),
         };
-        let (map, deviation) = self.map.unzip();
-        let stages = Stages { transform, sections: cutter.as_ref(), deviation, map, read: self.read, ..Stages::default() };
+        let stages = Stages { transform, sections: cutter.as_ref(), deviation: self.deviator, map: self.map, rings: self.rings, read: self.read, ..Stages::default() };
         let bar = super::section::progress_bar(scan, self.quiet)?;
         let pass = scan::run(scan, &stages, None, &|n| bar.set_position(n)).with_context(|| format!("reading {}", scan.display()))?;
         bar.finish_and_clear();
@@ -49,7 +62,7 @@ impl Reading<'_> {
             (Some(c), Some(slabs)) => c.sections(slabs, self.profiles),
             _ => Vec::new(),
         };
-        Ok((sections, pass.map))
+        Ok(Read { sections, map: pass.map, rings: pass.rings })
     }
 }
 

@@ -6,6 +6,7 @@
 
 use super::load_profiles;
 use super::monitoring::{map_scale, write_comparison, write_gauge, write_map, Reading, COMPARISON_FILES, GAUGE_FILES};
+use super::rings::{write_ring_epoch_tables, write_ring_tables, RING_EPOCH_FILES, RING_FILES};
 use super::section::{progress_bar, render_section, Bim, SectionRender};
 use anyhow::Context;
 use rayon::prelude::*;
@@ -19,8 +20,9 @@ use tunnelscan::math::{Point2, Real};
 use tunnelscan::model::{sweep, SweepOptions};
 use tunnelscan::monitor::{check_gauge, compare_epochs, CompareOptions, Gauge, GaugeOptions, StationSamples, UnrolledMap, DEFAULT_BAND};
 use tunnelscan::profile::ProfileTable;
-use tunnelscan::project::{GaugeSpec, Project};
+use tunnelscan::project::{GaugeSpec, Project, Rings, RingsLayout};
 use tunnelscan::registration::{self, IcpOptions, Registration, RegistrationOptions, RobustOptions, Transform};
+use tunnelscan::rings::{self, DesignCircle, LayoutSpec, RingCollector, RingSettings, RingsResult};
 use tunnelscan::report::{self, AlignmentView, RegistrationSummary, ReportInput, SectionEntry, TruthRow};
 use tunnelscan::scan::{self, DeviationSummary, Stages};
 use tunnelscan::section::{self, Deviator, Section, SectionCutter, SliceOptions, StatsOptions};
@@ -45,8 +47,13 @@ use tunnelscan::terrain::Terrain;
 /// `[gauge]` (`file` = a `u,v` polygon CSV, or `width`, `height`, `chamfer`,
 /// `base` of a rectangle with 45° top chamfers, metres), checked against the
 /// latest epoch; `[unroll]` (`cell_station`, default 1 m; `cell_arc`,
-/// default 0.25 m; `scale_mm`; `pixels`). Displacements are later minus first
-/// along the design normal, positive outward; chord and crown changes
+/// default 0.25 m; `scale_mm`; `pixels`). Shield tunnels, optional: `[rings]`
+/// (the profile a circle): the layout (`width`, `first_station`,
+/// `first_ring`, or `log` = the ring build log), `joints_deg`, the
+/// tolerances `offset_tolerance` (m), `ovality_tolerance`, `step_tolerance`
+/// (m), and `tunnelscan rings`' options by their flag names with
+/// underscores (see `tunnelscan rings --help`). Displacements are later
+/// minus first along the design normal, positive outward; chord and crown changes
 /// negative = closing / settling; clearance negative = intrusion (see
 /// `tunnelscan compare --help`, `gauge --help`, `unroll --help`).
 ///
@@ -61,7 +68,12 @@ use tunnelscan::terrain::Terrain;
 /// `sections.csv`, with epochs `compare_sectors.csv` and
 /// `compare_stations.csv`, with a gauge `gauge.csv` and `intrusions.csv`,
 /// with a map `unrolled.png|csv` (deviation of the first epoch) and with
-/// epochs `unrolled_displacement.png|csv` (latest minus first),
+/// epochs `unrolled_displacement.png|csv` (latest minus first), with
+/// `[rings]` `rings.csv` and `joints.csv` (the first epoch's ring table and
+/// joint steps as `tunnelscan rings` writes them, from the same pass) and
+/// with epochs `rings_epochs.csv` and `joints_epochs.csv` (per ring the
+/// change of each later epoch in diameters, ovality and centre offsets, per
+/// joint sector the step change; see `tunnelscan compare --help`),
 /// `summary.json` (the full record) and `report.html` (one self-contained
 /// page); with --registered also `registered.las` (the scan in the BIM frame
 /// without the extra dimensions, a second pass). Prints a short JSON on
@@ -180,6 +192,31 @@ struct Inputs {
     gauge: Option<Gauge>,
     /// The empty unrolled map, when one is asked for.
     map: Option<UnrolledMap>,
+    /// The ring stage, with `[rings]`.
+    rings: Option<RingStage>,
+}
+
+/// A project's rings: the pass's ring stage (layout, design circle,
+/// selection) and the measurement's settings.
+struct RingStage {
+    collector: RingCollector,
+    settings: RingSettings,
+}
+
+/// The ring stage of `[rings]` `r` in `project` (read from `path`): the
+/// profile must be one circle, the log (if any) is read here.
+fn ring_stage(path: &Path, project: &Project, r: &Rings, alignment: &Alignment, profiles: &ProfileTable) -> anyhow::Result<RingStage> {
+    let design = DesignCircle::of_profiles(profiles).map_err(|e| {
+        let profile = project.profile.as_ref().map_or("none is given (the paper's straight-wall arch)".to_string(), |p| format!("`profile` = {}", p.display()));
+        anyhow::anyhow!("{}: `rings`: needs a circle profile (kind = \"circle\"); {profile}: {e}", path.display())
+    })?;
+    let spec = match &r.layout {
+        RingsLayout::Regular { width, first_station, first_ring } => LayoutSpec::Regular { width: *width, first_ring: *first_ring, first_station: *first_station },
+        RingsLayout::Log(log) => LayoutSpec::Log { rings: io::rings::read_ring_log(log)?, last_width: None },
+    };
+    let layout = spec.layout(alignment.end(), &r.joints_deg).with_context(|| format!("{}: `rings`", path.display()))?;
+    let collector = r.settings.collector(layout, design).with_context(|| format!("{}: `rings`", path.display()))?;
+    Ok(RingStage { collector, settings: r.settings })
 }
 
 fn load(path: &Path) -> anyhow::Result<Inputs> {
@@ -236,7 +273,8 @@ fn load(path: &Path) -> anyhow::Result<Inputs> {
     let thickness = if monitored { project.sections.thickness.max(project.monitoring.thickness) } else { project.sections.thickness };
     let slice = SliceOptions { plane: project.sections.plane, thickness, ..SliceOptions::default() };
     let cutter = SectionCutter::new(&alignment, &stations, &slice)?;
-    Ok(Inputs { project, alignment, profiles, pairs, terrain, truth, stations, slice, cutter, epochs, gauge, map })
+    let rings = project.rings.as_ref().map(|r| ring_stage(path, &project, r, &alignment, &profiles)).transpose()?;
+    Ok(Inputs { project, alignment, profiles, pairs, terrain, truth, stations, slice, cutter, epochs, gauge, map, rings })
 }
 
 /// Bytes this process has read through `read(2)` and friends so far (Linux
@@ -255,7 +293,7 @@ const MAPS: [&str; 2] = ["unrolled", "unrolled_displacement"];
 
 /// Every file `run` may write in DIR.
 fn outputs() -> Vec<String> {
-    let monitoring = COMPARISON_FILES.iter().chain(&GAUGE_FILES).map(|n| n.to_string());
+    let monitoring = COMPARISON_FILES.iter().chain(&GAUGE_FILES).chain(&RING_FILES).chain(&RING_EPOCH_FILES).map(|n| n.to_string());
     let maps = MAPS.iter().flat_map(|m| [format!("{m}.png"), format!("{m}.csv")]);
     OUTPUTS.iter().map(|n| n.to_string()).chain(monitoring).chain(maps).collect()
 }
@@ -353,7 +391,15 @@ fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> 
     let mut inputs: Vec<(&str, &Path)> = vec![("project", path), ("piles", &inp.project.piles), ("scan", &inp.project.scan), ("pairs", &inp.project.pairs)];
     inputs.extend(inp.project.epochs.iter().map(|e| ("epochs.scan", e.scan.as_path())));
     inputs.extend(inp.project.epochs.iter().filter_map(|e| e.pairs.as_deref().map(|p| ("epochs.pairs", p))));
-    inputs.extend([("profile", inp.project.profile.as_deref()), ("terrain", inp.project.terrain.as_deref()), ("truth", inp.project.truth.as_deref())].into_iter().filter_map(|(k, p)| p.map(|p| (k, p))));
+    let log = inp.project.rings.as_ref().and_then(|r| match &r.layout {
+        RingsLayout::Log(p) => Some(p.as_path()),
+        RingsLayout::Regular { .. } => None,
+    });
+    inputs.extend(
+        [("profile", inp.project.profile.as_deref()), ("terrain", inp.project.terrain.as_deref()), ("truth", inp.project.truth.as_deref()), ("rings.log", log)]
+            .into_iter()
+            .filter_map(|(k, p)| p.map(|p| (k, p))),
+    );
     if out.is_dir() {
         let outputs: Vec<PathBuf> = outputs().iter().map(|n| out.join(n)).collect();
         let named: Vec<(&str, &Path)> = outputs.iter().map(|p| ("--out", p.as_path())).collect();
@@ -466,14 +512,19 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
         .map(|e| e.pairs.as_ref().map(|(pp, pairs)| register_scan(p, pairs, pp, &e.scan, fine.as_ref())).transpose())
         .collect::<anyhow::Result<Vec<_>>>()?;
 
-    say(quiet, &format!("[3/{steps}] one pass over the scan: BIM frame, per-point deviation, {} sections", inp.stations.len()));
+    let ring_collector = inp.rings.as_ref().map(|r| &r.collector);
+    let ring_note = ring_collector.map_or(String::new(), |c| format!(", {} segment rings", c.layout.rings().len()));
+    say(quiet, &format!("[3/{steps}] one pass over the scan: BIM frame, per-point deviation, {} sections{ring_note}", inp.stations.len()));
     let deviation_path = out.join("deviation.las");
+    // No distance limit: the deviation stage locates every point, the
+    // design circle's included.
     let deviator = Deviator::new(&inp.alignment, &inp.profiles, plane);
     let stages = Stages {
         transform: Some(&transform),
         deviation: Some(&deviator),
         sections: Some(&inp.cutter),
         map: inp.map.as_ref(),
+        rings: ring_collector,
         ..Stages::default()
     };
     let bar = progress_bar(&p.scan, quiet)?;
@@ -487,6 +538,14 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
         scan::run(&p.scan, &stages, Some(&registered), &|_| ()).with_context(|| format!("writing {}", registered.display()))?;
     }
     let (sections, first) = split(inp, &inp.cutter.sections(pass.slabs.take().unwrap_or_else(|| inp.cutter.buckets()), &inp.profiles), pass.map.take())?;
+    // The rings of the first epoch; with epochs, each later epoch's follow.
+    let mut ring_results: Vec<RingsResult> = Vec::new();
+    if let Some(r) = &inp.rings {
+        let result = rings::measure(&r.collector, &pass.rings.take().context("the pass collected no rings")?, &r.settings)?;
+        super::rings::warn_outside_layout(&r.collector, &result);
+        ring_results.push(result);
+    }
+    let mut ring_epochs = None;
 
     let mut monitor_json = serde_json::Map::new();
     let mut report_monitor = report::Monitoring::default();
@@ -498,13 +557,20 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
             profiles: &inp.profiles,
             stations: &inp.stations,
             slice: &inp.slice,
-            map: inp.map.as_ref().map(|m| (m, &deviator)),
+            deviator: (inp.map.is_some() || ring_collector.is_some()).then_some(&deviator),
+            map: inp.map.as_ref(),
+            rings: ring_collector,
             read: tunnelscan::io::formats::ReadOptions::default(),
             quiet,
         };
         for (e, r) in inp.epochs.iter().zip(&epoch_regs) {
-            let (cut, map) = reading.read(&e.scan, r.as_ref().map(|r| &r.1))?;
-            data.push(split(inp, &cut, map)?.1);
+            let read = reading.read(&e.scan, r.as_ref().map(|r| &r.1))?;
+            if let Some(r) = &inp.rings {
+                let result = rings::measure(&r.collector, &read.rings.context("the pass collected no rings")?, &r.settings)?;
+                super::rings::warn_outside_layout(&r.collector, &result);
+                ring_results.push(result);
+            }
+            data.push(split(inp, &read.sections, read.map)?.1);
         }
         let labels: Vec<String> = std::iter::once(p.label.clone()).chain(inp.epochs.iter().map(|e| e.label.clone())).collect();
         if !inp.epochs.is_empty() {
@@ -526,6 +592,9 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
                 "stations_csv": stations_csv,
             }));
             report_monitor.comparison = Some(cmp);
+            if inp.rings.is_some() {
+                ring_epochs = Some(rings::compare_rings(&labels, &ring_results)?);
+            }
         }
         if let Some(gauge) = &inp.gauge {
             let latest = data.last().map(|d| &d.samples).context("no epoch")?;
@@ -662,12 +731,47 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
             "summary": out.join("summary.json"),
         },
     });
+    if let Some(r) = &inp.rings {
+        summary["rings"] = rings_json(out, r, &ring_results, ring_epochs.as_ref())?;
+    }
     relocate(&mut summary, out, final_out);
     let headline = headline(&summary, &input);
     let summary_path = out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary)?;
     io::write_atomic(&summary_path, |w| w.write_all(text.as_bytes()).map_err(|e| tunnelscan::Error::io(&summary_path, e)))?;
     Ok(RunOutcome { headline })
+}
+
+/// Writes the ring tables (and with epochs their changes) into `out` and
+/// gives the summary's `rings` record: the first epoch's result
+/// ([`RingsResult`]), the design circle, the tolerances, what is beyond
+/// them, the files, and with epochs the changes ([`rings::RingEpochs`]).
+fn rings_json(out: &Path, stage: &RingStage, results: &[RingsResult], epochs: Option<&rings::RingEpochs>) -> anyhow::Result<Value> {
+    let first = results.first().context("no ring result")?;
+    let (rings_csv, joints_csv) = write_ring_tables(out, first)?;
+    let tolerances = stage.settings.tolerances;
+    let beyond = first.beyond(&tolerances);
+    let design = &stage.collector.design;
+    let mut v = serde_json::to_value(first)?;
+    v["design"] = json!({"centre": [design.centre.x, design.centre.y], "radius": design.radius, "invert": design.invert});
+    v["tolerances"] = serde_json::to_value(tolerances)?;
+    v["beyond_tolerance"] = json!({
+        "rings": beyond.rings.len(),
+        "joints": beyond.ring_joints.len() + beyond.segment_joints.len(),
+        "ring_numbers": beyond.rings,
+        "ring_joints": beyond.ring_joints,
+        "segment_joints": beyond.segment_joints,
+    });
+    v["rings_csv"] = json!(rings_csv);
+    v["joints_csv"] = json!(joints_csv);
+    if let Some(e) = epochs {
+        let (rings_csv, joints_csv) = write_ring_epoch_tables(out, e)?;
+        let mut ev = serde_json::to_value(e)?;
+        ev["rings_csv"] = json!(rings_csv);
+        ev["joints_csv"] = json!(joints_csv);
+        v["epochs"] = ev;
+    }
+    Ok(v)
 }
 
 /// The largest |v| of `values` with its sign, and where.
@@ -697,7 +801,7 @@ fn headline(summary: &Value, input: &ReportInput) -> Value {
         })
     });
     let mon = &summary["monitoring"];
-    json!({
+    let mut h = json!({
         "report": summary["files"]["report"],
         "summary": summary["files"]["summary"],
         "points": d["points"],
@@ -711,7 +815,23 @@ fn headline(summary: &Value, input: &ReportInput) -> Value {
         "max_settlement": settlement,
         "worst_clearance": clearance,
         "maps": mon["maps"]["files"].as_array().map(|a| a.iter().map(|f| f["png"].clone()).collect::<Vec<_>>()),
-    })
+    });
+    let r = &summary["rings"];
+    if !r.is_null() {
+        let rows = r["rings"].as_array().map_or(&[][..], Vec::as_slice);
+        let ovality = extreme(rows.iter().filter_map(|x| Some((x["ring"].as_i64()?, x["ovality"].as_f64()?))));
+        let offset = extreme(rows.iter().flat_map(|x| ["offset_u", "offset_v"].map(|k| Some((x["ring"].as_i64()?, x[k].as_f64()?)))).flatten());
+        h["rings"] = json!({
+            "rings": rows.len(),
+            "fitted": rows.iter().filter(|x| !x["fit"].is_null()).count(),
+            "beyond_tolerance": r["beyond_tolerance"]["rings"],
+            "joints_beyond_tolerance": r["beyond_tolerance"]["joints"],
+            "max_ovality": ovality.map(|(ring, v)| json!({"ring": ring, "value": v})),
+            "max_offset": offset.map(|(ring, v)| json!({"ring": ring, "value": v})),
+            "csv": r["rings_csv"],
+        });
+    }
+    h
 }
 
 /// The headline for a person, on stderr.
@@ -731,6 +851,19 @@ fn print_summary(h: &Value) {
     if !g.is_null() {
         let n = g["intruding_stations"].as_array().map_or(0, Vec::len);
         lines.push(format!("gauge: least clearance {} at station {} ({}), {n} station(s) with intrusions", mm(&g["min_clearance"]), g["station"], g["epoch"].as_str().unwrap_or("")));
+    }
+    let r = &h["rings"];
+    if !r.is_null() {
+        let at = |k: &str, unit: fn(f64) -> String| r[k]["value"].as_f64().map_or("–".into(), |v| format!("{} at ring {}", unit(v), r[k]["ring"]));
+        lines.push(format!(
+            "rings: {} fitted of {}, {} beyond tolerance, {} joint(s) with a step beyond tolerance; largest ovality {}, largest centre offset {}",
+            r["fitted"],
+            r["rings"],
+            r["beyond_tolerance"],
+            r["joints_beyond_tolerance"],
+            at("max_ovality", |v| format!("{:.2} ‰", 1000.0 * v)),
+            at("max_offset", |v| format!("{:+.1} mm", 1000.0 * v)),
+        ));
     }
     lines.push(format!("report: {}", h["report"].as_str().unwrap_or("")));
     for l in lines {
