@@ -112,7 +112,7 @@ impl Stations {
 /// rings_epochs.csv (one row per ring and later epoch) and joints_epochs.csv
 /// (one row per joint sector and later epoch).
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Example:\n  tunnelscan compare --piles piles.csv --epoch 2024.las --epoch 2025.las --label 2024-03 --label 2025-03 --every 10 --out monitoring/")]
+#[command(after_help = "Examples:\n  tunnelscan compare --piles piles.csv --epoch 2024.las --epoch 2025.las --label 2024-03 --label 2025-03 --every 10 --out monitoring/\n  tunnelscan compare --alignment axis.xml --profile circle.toml --epoch 2024.laz --epoch 2025.laz --every 10 --ring-width 1.2 --first-station 100 --joints-deg 0,67.5,135,-135,-67.5 --out monitoring/")]
 pub struct CompareArgs {
     #[command(flatten)]
     centreline: super::CentrelineArgs,
