@@ -114,7 +114,7 @@ fn run_and_compare_recover_the_planted_ring_changes() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(v["rings"]["epochs"].as_array().unwrap().len(), 2);
+    assert_eq!(v["rings"]["results"].as_array().unwrap().len(), 2);
     assert!(v["stations"].as_array().is_some_and(|s| !s.is_empty()));
     let cmp_rings = read_csv(&cmp.join("rings_epochs.csv"));
     check_ring_changes(&cmp_rings, &a, &b, "epoch 2");

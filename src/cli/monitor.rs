@@ -107,7 +107,7 @@ impl Stations {
 /// "diameter_h", "diameter_v", "ovality", "offset_u", "offset_v"}]}],
 /// "joints": [{"kind", "ring", "next_ring", "station", "angle_deg",
 /// "changes": [{"epoch", "max_change", "max_change_deg", "sectors":
-/// [{"from_deg", "to_deg", "step"}]}]}], "epochs": [per epoch {"rings",
+/// [{"from_deg", "to_deg", "step"}]}]}], "results": [per epoch {"rings",
 /// "joints", "counts"} as `tunnelscan rings` prints them]}, and DIR gets
 /// rings_epochs.csv (one row per ring and later epoch) and joints_epochs.csv
 /// (one row per joint sector and later epoch).
@@ -205,7 +205,7 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     if let Some(re) = &ring_epochs {
         let (rings_csv, joints_csv) = super::rings::write_ring_epoch_tables(&a.out, re)?;
         let mut r = serde_json::to_value(re)?;
-        r["epochs"] = serde_json::to_value(&ring_results)?;
+        r["results"] = serde_json::to_value(&ring_results)?;
         r["rings_csv"] = json!(rings_csv);
         r["joints_csv"] = json!(joints_csv);
         v["rings"] = r;
