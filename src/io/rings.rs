@@ -308,6 +308,39 @@ mod tests {
     }
 
     #[test]
+    fn ring_changes_are_written_with_their_reasons() {
+        use crate::monitor::Change;
+        use crate::rings::{RingChange, RingChanges};
+        let d = tempfile::tempdir().unwrap();
+        let gone = || Change::insufficient("no ovality in epoch a: fewer than 20 points, a circle".into());
+        let epochs = RingEpochs {
+            labels: vec!["a".into(), "b".into()],
+            rings: vec![RingChanges {
+                ring: 4,
+                station: Some(5.2),
+                changes: vec![RingChange {
+                    epoch: "b".into(),
+                    diameter_h: Change::measured(0.002),
+                    diameter_v: Change::measured(-0.001),
+                    ovality: gone(),
+                    offset_u: Change::measured(0.0),
+                    offset_v: Change::measured(0.003),
+                }],
+            }],
+            joints: Vec::new(),
+        };
+        let path = d.path().join("rings_epochs.csv");
+        write_ring_epochs_csv(&path, &epochs).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text,
+            "ring,station,epoch,diameter_h_change,diameter_v_change,ovality_change,offset_u_change,offset_v_change,reason\n4,5.2,b,0.002,-0.001,,0,0.003,\"no ovality in epoch a: fewer than 20 points, a circle\"\n"
+        );
+        write_joint_epochs_csv(&d.path().join("j.csv"), &epochs).unwrap();
+        assert_eq!(std::fs::read_to_string(d.path().join("j.csv")).unwrap().lines().count(), 1);
+    }
+
+    #[test]
     fn ring_points_group_by_ring() {
         let p = parse_ring_points("ring,x,y,z,code\n5,1,2,3,a\n6,4,5,6,b\n5,7,8,9,c\n", Path::new("s.csv")).unwrap();
         assert_eq!(p.len(), 2);

@@ -263,6 +263,22 @@ mod tests {
         assert!(compare_rings(&labels[..1], &[e_rings()]).is_err());
     }
 
+    #[test]
+    fn an_epoch_against_itself_changed_nothing() {
+        let a = RingsResult { rings: vec![ring(1, Some(5.5), Some(0.001)), ring(2, Some(5.51), None)], joints: vec![joint(&[Some(0.001), None])], counts: None };
+        let labels = vec!["a".to_string(), "b".to_string(), "c".to_string()];
+        let e = compare_rings(&labels, &[a.clone(), a.clone(), a]).unwrap();
+        for r in &e.rings {
+            assert_eq!(r.changes.len(), 2);
+            for c in &r.changes {
+                for (name, v) in c.values() {
+                    assert!(v.value == Some(0.0) || (v.value.is_none() && v.reason.is_some()), "ring {} {name}: {v:?}", r.ring);
+                }
+            }
+        }
+        assert_eq!(e.joints[0].changes[1].max_change, Some(0.0));
+    }
+
     fn e_rings() -> RingsResult {
         RingsResult { rings: Vec::new(), joints: Vec::new(), counts: None }
     }
