@@ -533,27 +533,27 @@ fn rings_of(r: &RingsFile, bad: &dyn Fn(&str, String) -> Error, input: &dyn Fn(&
         Ok(())
     };
     macro_rules! setting {
-        ($key:literal, $field:ident, |$s:ident, $v:ident| $apply:expr) => {
+        ($field:ident, |$s:ident, $v:ident| $apply:expr) => {
             if let Some($v) = r.$field {
-                set(concat!("rings.", $key), &|$s: &mut RingSettings| $apply)?;
+                set(concat!("rings.", stringify!($field)), &|$s: &mut RingSettings| $apply)?;
             }
         };
     }
-    setting!("offset_tolerance", offset_tolerance, |s, v| s.tolerances.offset = v);
-    setting!("ovality_tolerance", ovality_tolerance, |s, v| s.tolerances.ovality = v);
-    setting!("step_tolerance", step_tolerance, |s, v| s.tolerances.step = v);
-    setting!("band", band, |s, v| s.selection.band = v);
-    setting!("bed_margin", bed_margin, |s, v| s.selection.bed_margin = v);
-    setting!("face_margin", face_margin, |s, v| s.selection.face_margin = v);
-    setting!("joint_margin", joint_margin, |s, v| s.selection.joint_margin = v);
-    setting!("joint_window", joint_window, |s, v| s.joints.window = v);
-    setting!("joint_gap", joint_gap, |s, v| s.joints.gap = v);
-    setting!("sector_deg", sector_deg, |s, v| s.joints.sector_deg = v);
-    setting!("joint_min_points", joint_min_points, |s, v| s.joints.min_points = v);
-    setting!("inlier_distance", inlier_distance, |s, v| s.fit.inlier_distance = v);
-    setting!("ellipse_min_points", ellipse_min_points, |s, v| s.fit.min_ellipse_points = v);
-    setting!("ellipse_min_coverage_deg", ellipse_min_coverage_deg, |s, v| s.fit.min_ellipse_coverage_deg = v);
-    setting!("seed", seed, |s, v| s.fit.seed = v);
+    setting!(offset_tolerance, |s, v| s.tolerances.offset = v);
+    setting!(ovality_tolerance, |s, v| s.tolerances.ovality = v);
+    setting!(step_tolerance, |s, v| s.tolerances.step = v);
+    setting!(band, |s, v| s.selection.band = v);
+    setting!(bed_margin, |s, v| s.selection.bed_margin = v);
+    setting!(face_margin, |s, v| s.selection.face_margin = v);
+    setting!(joint_margin, |s, v| s.selection.joint_margin = v);
+    setting!(joint_window, |s, v| s.joints.window = v);
+    setting!(joint_gap, |s, v| s.joints.gap = v);
+    setting!(sector_deg, |s, v| s.joints.sector_deg = v);
+    setting!(joint_min_points, |s, v| s.joints.min_points = v);
+    setting!(inlier_distance, |s, v| s.fit.inlier_distance = v);
+    setting!(ellipse_min_points, |s, v| s.fit.min_ellipse_points = v);
+    setting!(ellipse_min_coverage_deg, |s, v| s.fit.min_ellipse_coverage_deg = v);
+    setting!(seed, |s, v| s.fit.seed = v);
     settings.validate().map_err(|e| bad("rings", e.to_string()))?;
     Ok(Rings { layout, joints_deg: r.joints_deg.clone(), settings })
 }
