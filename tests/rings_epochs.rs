@@ -84,7 +84,11 @@ fn run_and_compare_recover_the_planted_ring_changes() {
     let toml = write_project(d.path(), &scan(&a, 21), &format!("[[epochs]]\nscan = \"scan_2.las\"\n{}", rings_table()));
     let out = d.path().join("out");
     let o = tunnelscan().arg("run").arg(&toml).arg("--out").arg(&out).arg("--quiet").output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    // The headline: ring 5's +8 mm of diameter is the largest change.
+    let line = stderr.lines().find(|l| l.contains("ring changes: largest diameter +")).unwrap_or_else(|| panic!("{stderr}"));
+    assert!(line.contains("mm at ring 5 (epoch 2), ovality"), "{line}");
     let run_rings = read_csv(&out.join("rings_epochs.csv"));
     let run_joints = read_csv(&out.join("joints_epochs.csv"));
     check_ring_changes(&run_rings, &a, &b, "epoch 2");

@@ -830,6 +830,19 @@ fn headline(summary: &Value, input: &ReportInput) -> Value {
             "max_offset": offset.map(|(ring, v)| json!({"ring": ring, "value": v})),
             "csv": r["rings_csv"],
         });
+        let ep = &r["epochs"];
+        if !ep.is_null() {
+            // The change of largest magnitude over `keys`, every ring and later epoch.
+            let largest = |keys: &[&str]| {
+                let changes = ep["rings"].as_array().into_iter().flatten().flat_map(|x| {
+                    x["changes"].as_array().into_iter().flatten().enumerate().flat_map(move |(e, c)| keys.iter().filter_map(move |k| Some(((x["ring"].as_i64()?, e + 1), c[*k]["value"].as_f64()?))))
+                });
+                extreme(changes).map(|((ring, e), v)| json!({"ring": ring, "epoch": ep["labels"][e], "value": v}))
+            };
+            h["rings"]["max_diameter_change"] = json!(largest(&["diameter_h", "diameter_v"]));
+            h["rings"]["max_ovality_change"] = json!(largest(&["ovality"]));
+            h["rings"]["max_offset_change"] = json!(largest(&["offset_u", "offset_v"]));
+        }
     }
     h
 }
@@ -864,6 +877,17 @@ fn print_summary(h: &Value) {
             at("max_ovality", |v| format!("{:.2} ‰", 1000.0 * v)),
             at("max_offset", |v| format!("{:+.1} mm", 1000.0 * v)),
         ));
+        if !r["max_diameter_change"].is_null() {
+            let change = |k: &str, unit: fn(f64) -> String| {
+                r[k]["value"].as_f64().map_or("–".into(), |v| format!("{} at ring {} ({})", unit(v), r[k]["ring"], r[k]["epoch"].as_str().unwrap_or("")))
+            };
+            lines.push(format!(
+                "ring changes: largest diameter {}, ovality {}, centre offset {}",
+                change("max_diameter_change", |v| format!("{:+.1} mm", 1000.0 * v)),
+                change("max_ovality_change", |v| format!("{:+.2} ‰", 1000.0 * v)),
+                change("max_offset_change", |v| format!("{:+.1} mm", 1000.0 * v)),
+            ));
+        }
     }
     lines.push(format!("report: {}", h["report"].as_str().unwrap_or("")));
     for l in lines {
