@@ -17,7 +17,12 @@
 //!    each ring vertex moved along its outward normal by the
 //!    [`Deformation`]s. A circle profile's track bed is a flat strip between
 //!    its ends on the (undeformed) intrados at every ring, hiding the lining
-//!    below it as the fill of a real bed does.
+//!    below it as the fill of a real bed does. A **shield tunnel**
+//!    ([`SimulationOptions::shield`], [`shield`]) is lined with segment rings
+//!    instead: each ring the ellipse of its planted ovalisation and centre
+//!    offset in its section plane, with radial steps over angular sectors
+//!    and occluders in front, cast in closed form (no triangles); the truth
+//!    then holds every ring's shape ([`ShieldTruth`]).
 //! 3. **Rays** on a regular angular grid per setup: azimuth `j·Δh` over the
 //!    full circle (from world `+x`, counter-clockwise), elevation
 //!    `e_min + i·Δv` up to (not including) `e_max`; the first hit on the
@@ -50,12 +55,14 @@ mod output;
 mod pairs;
 mod raycast;
 pub(crate) mod rng;
+pub mod shield;
 
 pub use deformation::{
     expected_deviation, Deformation, DeformationKind, DEFAULT_BULGE_HALF_WIDTH_DEG, MAX_AMPLITUDE, SYNTAX as DEFORMATION_SYNTAX,
 };
 pub use output::{write_outputs, write_pairs_csv, write_scan, write_truth, OutputPaths, SimulationSummary};
 pub use pairs::{control_pairs, default_features, Feature, SimulatedPair, PORTAL_INSET};
+pub use shield::{Occluder, PlantedRing, RingTruth, SectorStep, ShieldOptions, ShieldTruth, WriggleOptions};
 
 use crate::alignment::{Alignment, Plane};
 use crate::math::{Matrix3, Point2, Point3, Real, Vector2, Vector3};
@@ -66,6 +73,7 @@ use crate::{Error, Result};
 use raycast::{Bvh, Triangle};
 use rayon::prelude::*;
 use rng::Rng;
+use shield::ShieldModel;
 use std::path::Path;
 
 /// Random stream of the range noise and intensity speckle (indexed by setup
@@ -265,6 +273,10 @@ pub struct SimulationOptions {
     pub seed: u64,
     /// Control features; `None` uses [`default_features`].
     pub features: Option<Vec<Feature>>,
+    /// A segment-ring lining ([`shield`]) in place of the swept design
+    /// intrados: a circle profile's rings with their planted shapes, steps
+    /// and occluders (the track bed stays as it is).
+    pub shield: Option<ShieldOptions>,
 }
 
 impl Default for SimulationOptions {
@@ -276,6 +288,7 @@ impl Default for SimulationOptions {
             transform: TransformChoice::Random,
             seed: 1,
             features: None,
+            shield: None,
         }
     }
 }
@@ -374,6 +387,9 @@ pub struct Truth {
     pub unit_length: Real,
     /// Points written.
     pub points: u64,
+    /// The ring lining's truth, for a shield tunnel ([`ShieldTruth`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shield: Option<ShieldTruth>,
 }
 
 impl Truth {
@@ -432,6 +448,7 @@ pub struct Simulator {
     transform: Transform,
     inverse: Transform,
     features: Vec<Feature>,
+    shield: Option<ShieldModel>,
 }
 
 impl Simulator {
@@ -499,7 +516,11 @@ impl Simulator {
             check_setup_inside(alignment, profiles, setup, o.setup_height)?;
         }
         let origin = positions[0];
-        let bvh = lining_bvh(&rings, &beds, &origin);
+        let shield = match &options.shield {
+            Some(o) => Some(ShieldModel::new(alignment, &crate::rings::DesignCircle::of_profiles(profiles)?, o, &origin)?),
+            None => None,
+        };
+        let bvh = lining_bvh(&rings, &beds, &origin, shield.is_none());
         let features = match &options.features {
             Some(f) => f.clone(),
             None => default_features(alignment, profiles)?,
@@ -514,6 +535,7 @@ impl Simulator {
             transform,
             inverse,
             features,
+            shield,
         })
     }
 
@@ -566,20 +588,26 @@ impl Simulator {
         let e0 = o.min_elevation_deg.to_radians();
         let t0 = GPS_START + GPS_PER_SETUP * index as Real;
         let elevations: Vec<(Real, Real)> = (0..rows).map(|i| (e0 + step_v * i as Real).sin_cos()).collect();
+        let start = self.shield.as_ref().map(|m| m.slice_at(setup.station));
         let mut out = Vec::new();
         for j in 0..columns {
             let (sa, ca) = (step_h * j as Real).sin_cos();
             for (i, &(se, ce)) in elevations.iter().enumerate() {
                 let d = Vector3::new(ce * ca, ce * sa, se);
-                let Some(hit) = bvh.first_hit(&local, &d, o.max_range) else { continue };
-                if hit.t < o.min_range {
+                let bed = bvh.first_hit(&local, &d, o.max_range);
+                let ring = match (&self.shield, start) {
+                    (Some(m), Some(k)) => m.first_hit(&local, &d, bed.map_or(o.max_range, |h| h.t), k),
+                    _ => None,
+                };
+                let Some((t, normal)) = ring.map(|r| (r.t, r.normal)).or_else(|| bed.map(|h| (h.t, bvh.normal(&h)))) else { continue };
+                if t < o.min_range {
                     continue;
                 }
                 let ray = (j * rows + i) as u64;
                 let mut rng = Rng::stream(self.options.seed, STREAM_RANGE, ((index as u64) << 40) | ray);
-                let range = hit.t + o.range_noise * rng.normal();
-                let cos_incidence = bvh.normal(&hit).dot(&d).abs();
-                let level = 0.1 + 0.6 * cos_incidence * (-hit.t / 40.0).exp();
+                let range = t + o.range_noise * rng.normal();
+                let cos_incidence = normal.dot(&d).abs();
+                let level = 0.1 + 0.6 * cos_incidence * (-t / 40.0).exp();
                 let intensity = (65535.0 * level * (1.0 + 0.03 * rng.normal())).round().clamp(0.0, 65535.0) as u16;
                 let bim = origin + d * range;
                 out.push(ScanPoint {
@@ -670,6 +698,7 @@ impl Simulator {
             range: [o.min_range, o.max_range],
             unit_length: o.unit_length,
             points,
+            shield: self.shield.as_ref().map(|m| m.truth().clone()),
         })
     }
 }
@@ -688,13 +717,14 @@ pub fn random_transform(seed: u64, first_setup: &Point3) -> Transform {
     Transform { rotation, translation: first_setup.coords + offset, scale: 1.0 }
 }
 
-/// One hierarchy over the whole lining and track bed, coordinates relative
-/// to `origin`: two triangles per quad between consecutive rings (and bed
-/// lines, where both stations have a bed), tagged with the ring.
-fn lining_bvh(rings: &[Ring], beds: &[Option<[Point3; 2]>], origin: &Point3) -> Bvh {
+/// One hierarchy over the whole lining (unless `lining` is false: a ring
+/// lining is cast in closed form, [`shield`]) and the track bed, coordinates
+/// relative to `origin`: two triangles per quad between consecutive rings
+/// (and bed lines, where both stations have a bed), tagged with the ring.
+fn lining_bvh(rings: &[Ring], beds: &[Option<[Point3; 2]>], origin: &Point3, lining: bool) -> Bvh {
     let mut triangles = Vec::with_capacity(rings.len() * rings.first().map_or(0, |r| 2 * r.points.len() + 2));
     let rel = |p: &Point3| p - origin;
-    for (k, w) in rings.windows(2).enumerate() {
+    for (k, w) in rings.windows(2).enumerate().filter(|_| lining) {
         let (a, b) = (&w[0].points, &w[1].points);
         let n = a.len();
         for j in 0..n {

@@ -5,7 +5,11 @@ use serde_json::json;
 use std::path::PathBuf;
 use tunnelscan::io;
 use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
-use tunnelscan::simulate::{write_outputs, Deformation, OutputPaths, ScanOptions, SimulationOptions, Simulator, TransformChoice};
+use tunnelscan::rings::DesignCircle;
+use tunnelscan::simulate::{
+    write_outputs, Deformation, Occluder, OutputPaths, PlantedRing, ScanOptions, SectorStep, ShieldOptions, SimulationOptions, Simulator, TransformChoice,
+    WriggleOptions,
+};
 
 /// Simulate a terrestrial laser scan of the BIM model with known truth.
 ///
@@ -21,7 +25,20 @@ use tunnelscan::simulate::{write_outputs, Deformation, OutputPaths, ScanOptions,
 /// id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z,weight, with picking noise) and
 /// the ground truth (JSON: the transform as 16 row-major numbers and its
 /// inverse, setups, deformations, noise, seed). The same seed gives the same
-/// bytes. Prints {"points","setups","rays_per_setup","pairs","scan_to_bim",
+/// bytes.
+///
+/// A shield tunnel: with a circle profile and a ring layout (--ring-width
+/// and --first-station, or --rings), the lining is built of segment rings,
+/// each an ellipse in its section plane hit by the rays in closed form: a
+/// smooth planted wriggle of the ring centres (--ring-offset each way) and
+/// ovalisation (up to --ring-ovality, (major − minor)/D), rings planted
+/// exactly with --plant-ring, radial steps over angular sectors of a ring
+/// (--ring-step: the ring stands out against its neighbours there) or over
+/// a segment (--segment-step), and occluders in front of the lining
+/// (--occlude: a cable tray or walkway, its points off the lining). The
+/// truth file then holds `shield`: per ring its faces, offsets, axes,
+/// major-axis angle, ovality and diameters, the steps and occluders.
+/// Prints {"points","setups","rays_per_setup","pairs","scan_to_bim",
 /// "seconds"}.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Deformations (--deform, repeatable; they add):
@@ -96,9 +113,56 @@ pub struct SimulateArgs {
     /// (a scanner frame near the first setup with a random heading, from the seed).
     #[arg(long, default_value = "random", value_parser = ["identity", "random"])]
     transform: String,
-    /// Seed of every random stream (noise, picking, transform).
+    /// Seed of every random stream (noise, picking, transform, ring wriggle).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    #[command(flatten)]
+    layout: super::ring_layout::RingLayoutArgs,
+    /// Shield tunnel: the planted wriggle of the ring centres, largest offset each way along u and v, metres.
+    #[arg(long, value_name = "M", default_value_t = WriggleOptions::default().offset)]
+    ring_offset: f64,
+    /// Shield tunnel: the largest planted ovality (major − minor)/D.
+    #[arg(long, value_name = "X", default_value_t = WriggleOptions::default().ovality)]
+    ring_ovality: f64,
+    /// Shield tunnel: plant one ring exactly, RING:OFFSET_U:OFFSET_V:MAJOR:MINOR:MAJOR_AXIS_DEG (metres, degrees); repeatable.
+    #[arg(long = "plant-ring", value_name = "SPEC", allow_hyphen_values = true)]
+    plant_ring: Vec<String>,
+    /// Shield tunnel: ring RING stands STEP metres out (negative: in) from FROM to TO degrees (crown-based, increasing angle), RING:FROM:TO:STEP; repeatable.
+    #[arg(long = "ring-step", value_name = "SPEC", allow_hyphen_values = true)]
+    ring_step: Vec<String>,
+    /// Shield tunnel: segment SEGMENT of ring RING stands STEP metres out, RING:SEGMENT:STEP; repeatable.
+    #[arg(long = "segment-step", value_name = "SPEC", allow_hyphen_values = true)]
+    segment_step: Vec<String>,
+    /// Shield tunnel: an occluder DEPTH metres inside the intrados from FROM to TO degrees, FROM:TO:DEPTH; repeatable.
+    #[arg(long = "occlude", value_name = "SPEC", allow_hyphen_values = true)]
+    occlude: Vec<String>,
+}
+
+impl SimulateArgs {
+    /// The ring lining the flags plant, when a ring layout is given.
+    fn shield(&self, alignment: &tunnelscan::alignment::Alignment, profiles: &ProfileTable) -> anyhow::Result<Option<ShieldOptions>> {
+        let any_ring_flag = !(self.plant_ring.is_empty() && self.ring_step.is_empty() && self.segment_step.is_empty() && self.occlude.is_empty());
+        if self.layout.ring_width.is_none() && self.layout.rings.is_none() {
+            anyhow::ensure!(!any_ring_flag, "--plant-ring, --ring-step, --segment-step and --occlude need a ring layout (--ring-width and --first-station, or --rings)");
+            return Ok(None);
+        }
+        let design = DesignCircle::of_profiles(profiles).context("a ring lining needs a circle profile (--profile with kind = \"circle\")")?;
+        let layout = self.layout.layout(alignment)?;
+        let mut o = ShieldOptions::wriggle(layout, design.radius, &WriggleOptions { offset: self.ring_offset, ovality: self.ring_ovality, seed: self.seed });
+        for s in &self.plant_ring {
+            o.plant(s.parse::<PlantedRing>().with_context(|| format!("--plant-ring {s}"))?);
+        }
+        for s in &self.ring_step {
+            o.steps.push(s.parse::<SectorStep>().with_context(|| format!("--ring-step {s}"))?);
+        }
+        for s in &self.segment_step {
+            o.steps.push(SectorStep::segment_spec(&o.layout, s).with_context(|| format!("--segment-step {s}"))?);
+        }
+        for s in &self.occlude {
+            o.occluders.push(s.parse::<Occluder>().with_context(|| format!("--occlude {s}"))?);
+        }
+        Ok(Some(o))
+    }
 }
 
 pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
@@ -108,12 +172,13 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         .iter()
         .map(|s| s.parse::<Deformation>().with_context(|| format!("--deform {s}")))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    super::check_outputs(&[("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())], &[("--out", &a.out), ("--pairs", &a.pairs), ("--truth", &a.truth)])?;
+    super::check_outputs(&[("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref()), ("--rings", a.layout.rings.as_ref())], &[("--out", &a.out), ("--pairs", &a.pairs), ("--truth", &a.truth)])?;
     let alignment = a.centreline.alignment()?;
     let profiles = match &a.profile {
         Some(p) => io::profile::read_profile(p)?,
         None => ProfileTable::constant(Profile::Arch(ArchParams::PAPER)),
     };
+    let shield = a.shield(&alignment, &profiles)?;
     let options = SimulationOptions {
         scan: ScanOptions {
             setup_every: a.setup_every,
@@ -130,6 +195,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         transform: a.transform.parse::<TransformChoice>()?,
         seed: a.seed,
         features: None,
+        shield,
     };
     let sim = Simulator::new(&alignment, &profiles, &options)?;
     let paths = OutputPaths { scan: a.out, pairs: a.pairs, truth: a.truth };
