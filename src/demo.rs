@@ -45,15 +45,44 @@
 //! 2.7 M points in all. A monitoring scan on site is far denser (millimetre
 //! spacing at 10 m); the demo's grid is the coarsest that covers every
 //! section, to keep `tunnelscan demo` to seconds.
+//!
+//! # The shield demo ([`generate_shield`], `tunnelscan demo --shield`)
+//! A metro tunnel driven by a TBM and lined with segment rings:
+//! - **Centreline**: 300 m from the same georeferenced start and heading, a
+//!   60 m straight then a curve of radius 300 m to the right, a constant 3 %
+//!   up-grade; piles every 10 m and at the end.
+//! - **Profile**: a circle of intrados radius `R = 2.75 m`, segments 0.3 m
+//!   thick, centre on the alignment, a flat track bed at `v = −2.0 m`.
+//! - **Rings**: 1.2 m wide from station 0 (ring 1), five longitudinal joints
+//!   at 0°, 67.5°, 135°, −135°, −67.5° ([`SHIELD_JOINTS_DEG`]).
+//! - **Planted truth** ([`shield_lining`]): a smooth wriggle of the ring
+//!   centres (±20 mm) and an ovalisation up to 4 ‰
+//!   ([`ShieldOptions::wriggle`]); a squatting zone, rings 58–64, ovality up
+//!   to 7 ‰ (beyond the 5 ‰ tolerance); a settled zone, rings 196–206,
+//!   sinking up to 65 mm below their wriggle (beyond the 50 mm offset
+//!   tolerance, 15 mm steps at its joints); ring 120 standing 8 mm proud of
+//!   its neighbours over 30°–80°; segment 2 of ring 150 stepped out by 6 mm;
+//!   a cable tray over 95°–120° (0.25 m inside the lining) and a walkway
+//!   over −125°–−100° (0.6 m inside) hiding the lining behind them.
+//! - **Scan**: setups every 10 m at the demo's step (1°: about 1.6 M
+//!   points), 2 mm range noise, nine control pairs with 1 mm picking noise,
+//!   a random scanner frame; the truth file holds the rings' truth
+//!   (`shield`, [`crate::simulate::ShieldTruth`]).
+//! - **Project**: sections every 25 m from 12.5 m, slabs 0.25 m thick; an
+//!   unrolled map in cells of one ring width × 0.25 m; and the `[rings]`
+//!   table (the layout and the ring tolerances: offset 50 mm, ovality 5 ‰,
+//!   step 5 mm), written into `tunnel.toml` when this build's project format
+//!   reads it, else kept there as a comment ([`ShieldDemoFiles::rings_in_project`]).
 
 use crate::alignment::{Alignment, Pile, Plane};
 use crate::io::write_atomic;
 use crate::math::{Point3, Real};
 use crate::mesh::TriMesh;
-use crate::profile::{ArchParams, Profile, ProfileTable};
+use crate::profile::{ArchParams, CircleParams, Profile, ProfileTable};
+use crate::rings::RingLayout;
 use crate::simulate::{
-    write_outputs, Deformation, DeformationKind, OutputPaths, ScanOptions, SimulationOptions, SimulationSummary, Simulator,
-    TransformChoice,
+    write_outputs, Deformation, DeformationKind, Occluder, OutputPaths, ScanOptions, SectorStep, ShieldOptions, SimulationOptions, SimulationSummary,
+    Simulator, TransformChoice, WriggleOptions,
 };
 use crate::{Error, Result};
 use std::f64::consts::PI;
@@ -151,23 +180,52 @@ pub struct DemoFiles {
     pub summary_2: SimulationSummary,
 }
 
+/// Length of the shield demo's tunnel, metres.
+pub const SHIELD_LENGTH: Real = 300.0;
+/// Length of its initial straight, metres.
+pub const SHIELD_STRAIGHT: Real = 60.0;
+/// Radius of its curve, metres.
+pub const SHIELD_RADIUS: Real = 300.0;
+/// Its grade.
+pub const SHIELD_GRADE: Real = 0.03;
+/// Its circle profile (module doc).
+pub const SHIELD_CIRCLE: CircleParams = CircleParams { radius: 2.75, lining_thickness: 0.3, centre_height: 0.0, invert: Some(-2.0) };
+/// Its ring width, metres.
+pub const SHIELD_RING_WIDTH: Real = 1.2;
+/// Its longitudinal joints, crown-based degrees.
+pub const SHIELD_JOINTS_DEG: [Real; 5] = [0.0, 67.5, 135.0, -135.0, -67.5];
+/// Its ring tolerances: centre offset (metres), ovality, joint step (metres).
+pub const SHIELD_TOLERANCES: [Real; 3] = [0.05, 0.005, 0.005];
+
 /// The demo centreline's piles (module doc): every 20 m and at 515 m.
 pub fn piles() -> Vec<Pile> {
+    curve_piles(LENGTH, STRAIGHT, RADIUS, GRADE, 20.0)
+}
+
+/// The shield demo's piles (module doc): every 10 m and at 300 m.
+pub fn shield_piles() -> Vec<Pile> {
+    curve_piles(SHIELD_LENGTH, SHIELD_STRAIGHT, SHIELD_RADIUS, SHIELD_GRADE, 10.0)
+}
+
+/// Piles every `spacing` metres and at `length` of a centreline from
+/// [`START`] at [`HEADING_DEG`]: a `straight`, then a curve of `radius` to
+/// the right, rising at `grade`.
+fn curve_piles(length: Real, straight: Real, radius: Real, grade: Real, spacing: Real) -> Vec<Pile> {
     let h0 = HEADING_DEG.to_radians();
-    let mut stations: Vec<Real> = (0..).map(|k| 20.0 * k as Real).take_while(|&s| s < LENGTH).collect();
-    stations.push(LENGTH);
+    let mut stations: Vec<Real> = (0..).map(|k| spacing * k as Real).take_while(|&s| s < length).collect();
+    stations.push(length);
     stations
         .into_iter()
         .map(|s| {
-            let (x, y) = if s <= STRAIGHT {
+            let (x, y) = if s <= straight {
                 (s * h0.cos(), s * h0.sin())
             } else {
                 // Right-hand curve: heading θ = θ₀ − (s − s_TC)/R, and
                 // d/ds (−R (sin θ − sin θ₀), R (cos θ − cos θ₀)) = (cos θ, sin θ).
-                let th = h0 - (s - STRAIGHT) / RADIUS;
-                (STRAIGHT * h0.cos() - RADIUS * (th.sin() - h0.sin()), STRAIGHT * h0.sin() + RADIUS * (th.cos() - h0.cos()))
+                let th = h0 - (s - straight) / radius;
+                (straight * h0.cos() - radius * (th.sin() - h0.sin()), straight * h0.sin() + radius * (th.cos() - h0.cos()))
             };
-            Pile { station: s, point: Point3::new(START[0] + x, START[1] + y, START[2] + GRADE * s) }
+            Pile { station: s, point: Point3::new(START[0] + x, START[1] + y, START[2] + grade * s) }
         })
         .collect()
 }
@@ -267,6 +325,7 @@ pub fn generate(dir: &Path, opts: &DemoOptions) -> Result<DemoFiles> {
         transform: TransformChoice::Random,
         seed: opts.seed,
         features: None,
+        shield: None,
     };
     let sim = Simulator::new(&alignment, &profiles, &options)?;
     let scan_name = if opts.laz { "scan.laz" } else { "scan.las" };
@@ -312,6 +371,137 @@ pub fn generate(dir: &Path, opts: &DemoOptions) -> Result<DemoFiles> {
         ),
     )?;
     Ok(files)
+}
+
+/// Options of [`generate_shield`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShieldDemoOptions {
+    /// Angular step of the scan, degrees (default 1: about 1.6 M points).
+    pub step_deg: Real,
+    /// Setup spacing, metres (default 10).
+    pub setup_every: Real,
+    /// Range noise σ, metres (default 2 mm).
+    pub noise: Real,
+    /// Picking noise σ, metres (default 1 mm).
+    pub pick_noise: Real,
+    /// Seed (default 1) of the scan and of the planted wriggle.
+    pub seed: u64,
+    /// Write `scan.laz` instead of `scan.las`.
+    pub laz: bool,
+}
+
+impl Default for ShieldDemoOptions {
+    fn default() -> Self {
+        ShieldDemoOptions { step_deg: 1.0, setup_every: 10.0, noise: 0.002, pick_noise: 0.001, seed: 1, laz: false }
+    }
+}
+
+/// What [`generate_shield`] wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShieldDemoFiles {
+    /// `tunnel.toml`.
+    pub project: PathBuf,
+    /// `piles.csv`.
+    pub piles: PathBuf,
+    /// `profile.toml`.
+    pub profile: PathBuf,
+    /// `scan.las` or `scan.laz`, `pairs.csv`, `truth.json`.
+    pub scan: OutputPaths,
+    /// The simulation's summary.
+    pub summary: SimulationSummary,
+    /// Whether `tunnel.toml` holds the `[rings]` table (module doc); when
+    /// not, it holds it as a comment.
+    pub rings_in_project: bool,
+}
+
+/// The shield demo's lining (module doc): the layout over `alignment`, the
+/// wriggle from `seed` and the planted zones, steps and occluders.
+///
+/// # Errors
+/// As [`RingLayout::regular`] and [`SectorStep::segment`].
+pub fn shield_lining(alignment: &Alignment, seed: u64) -> Result<ShieldOptions> {
+    let layout = RingLayout::regular(SHIELD_RING_WIDTH, 1, 0.0, alignment.end(), &SHIELD_JOINTS_DEG)?;
+    let d = 2.0 * SHIELD_CIRCLE.radius;
+    let mut o = ShieldOptions::wriggle(layout, SHIELD_CIRCLE.radius, &WriggleOptions { offset: 0.02, ovality: 0.004, seed });
+    let planted = |o: &ShieldOptions, ring: i64| o.rings.iter().find(|r| r.ring == ring).copied();
+    for (ring, ovality) in (58..=64).zip([0.0045, 0.0055, 0.0065, 0.007, 0.0065, 0.0055, 0.0045]) {
+        if let Some(r) = planted(&o, ring) {
+            o.plant(crate::simulate::PlantedRing { major: d * (1.0 + 0.5 * ovality), minor: d * (1.0 - 0.5 * ovality), major_axis_deg: 5.0, ..r });
+        }
+    }
+    for (ring, sink) in (196..=206).zip([0.015, 0.03, 0.045, 0.055, 0.062, 0.065, 0.062, 0.055, 0.045, 0.03, 0.015]) {
+        if let Some(r) = planted(&o, ring) {
+            o.plant(crate::simulate::PlantedRing { offset_v: r.offset_v - sink, ..r });
+        }
+    }
+    o.steps.push(SectorStep { ring: 120, from_deg: 30.0, to_deg: 80.0, step: 0.008, segment: None });
+    o.steps.push(SectorStep::segment(&o.layout, 150, 2, 0.006)?);
+    o.occluders.push(Occluder { from_deg: 95.0, to_deg: 120.0, depth: 0.25 });
+    o.occluders.push(Occluder { from_deg: -125.0, to_deg: -100.0, depth: 0.6 });
+    Ok(o)
+}
+
+/// The `[rings]` table of the shield demo's project.
+fn rings_table() -> String {
+    let joints = SHIELD_JOINTS_DEG.iter().map(|j| format!("{j:?}")).collect::<Vec<_>>().join(", ");
+    let [offset, ovality, step] = SHIELD_TOLERANCES;
+    format!(
+        "[rings]\nwidth = {SHIELD_RING_WIDTH:?}\nfirst_station = 0.0\nfirst_ring = 1\njoints_deg = [{joints}]\noffset_tolerance = {offset:?}\novality_tolerance = {ovality:?}\nstep_tolerance = {step:?}\n"
+    )
+}
+
+/// Writes the shield demo (module doc) into `dir` (created if missing;
+/// files there are replaced): `piles.csv`, `profile.toml`, `scan.las|laz`,
+/// `pairs.csv`, `truth.json` and `tunnel.toml`.
+///
+/// # Errors
+/// Invalid options (named), or an I/O error naming the file.
+pub fn generate_shield(dir: &Path, opts: &ShieldDemoOptions) -> Result<ShieldDemoFiles> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let piles = shield_piles();
+    let alignment = Alignment::new(piles.clone())?;
+    let profiles = ProfileTable::constant(Profile::Circle(SHIELD_CIRCLE));
+    let options = SimulationOptions {
+        scan: ScanOptions { step_h_deg: opts.step_deg, step_v_deg: opts.step_deg, setup_every: opts.setup_every, range_noise: opts.noise, ..ScanOptions::default() },
+        deformations: Vec::new(),
+        pick_noise: opts.pick_noise,
+        transform: TransformChoice::Random,
+        seed: opts.seed,
+        features: None,
+        shield: Some(shield_lining(&alignment, opts.seed)?),
+    };
+    let scan_name = if opts.laz { "scan.laz" } else { "scan.las" };
+    let scan = OutputPaths { scan: dir.join(scan_name), pairs: dir.join("pairs.csv"), truth: dir.join("truth.json") };
+    let summary = write_outputs(&Simulator::new(&alignment, &profiles, &options)?, &scan)?;
+    let files = ShieldDemoFiles { project: dir.join("tunnel.toml"), piles: dir.join("piles.csv"), profile: dir.join("profile.toml"), scan, summary, rings_in_project: true };
+    let mut csv = String::from("station,x,y,z\n");
+    for p in &piles {
+        csv.push_str(&format!("{},{:.4},{:.4},{:.4}\n", p.station, p.point.x, p.point.y, p.point.z));
+    }
+    write_text(&files.piles, &csv)?;
+    let c = SHIELD_CIRCLE;
+    write_text(
+        &files.profile,
+        &format!(
+            "# The shield demo's segment lining, metres.\nkind = \"circle\"\nradius = {}\nlining_thickness = {}\ncentre_height = {:?}\ninvert = {:?}\n",
+            c.radius,
+            c.lining_thickness,
+            c.centre_height,
+            c.invert.unwrap_or(c.centre_height - c.radius)
+        ),
+    )?;
+    let head = format!(
+        "# tunnelscan demo --shield: a 300 m metro tunnel of 1.2 m segment rings with a simulated scan.\n# Planted ring truth: truth.json, field `shield`.\npiles = \"piles.csv\"\nprofile = \"profile.toml\"\nunit_length = {SHIELD_RING_WIDTH:?}\nscan = \"{scan_name}\"\npairs = \"pairs.csv\"\ntruth = \"truth.json\"\nlabel = \"ring survey\"\n\n[sections]\nevery = 25.0\nfrom = 12.5\nthickness = 0.25\nplane = \"normal\"\n\n[registration]\nrobust = true\nicp = true\n\n[thresholds]\ndeviation_tolerance = 0.05\n\n[unroll]\ncell_station = {SHIELD_RING_WIDTH:?}\ncell_arc = 0.25\n\n"
+    );
+    write_text(&files.project, &format!("{head}{}", rings_table()))?;
+    // The `[rings]` table is the ring workflow's; a project format without it
+    // refuses the table, and the demo then keeps it as a comment.
+    if crate::project::Project::load(&files.project).is_ok() {
+        return Ok(files);
+    }
+    let commented: String = rings_table().lines().map(|l| format!("# {l}\n")).collect();
+    write_text(&files.project, &format!("{head}# The ring layout and tolerances (for a project format that reads [rings]):\n{commented}"))?;
+    Ok(ShieldDemoFiles { rings_in_project: false, ..files })
 }
 
 #[cfg(test)]

@@ -11,11 +11,17 @@
 //! ([`Monitoring`]), the epoch tables (per station the sector displacements,
 //! the springline chord change and the crown change of each later epoch),
 //! the gauge table (minimum clearance and intrusions per station) and the
-//! unrolled maps, drawn as SVG cells with a colour bar in millimetres. Rows out of tolerance are
+//! unrolled maps, drawn as SVG cells with a colour bar in millimetres; for a
+//! shield tunnel ([`RingsView`]) the rings: their ovality and centre offsets
+//! along the tunnel as charts, the ring table, the joints with a step beyond
+//! tolerance, the sheets of the rings farthest out of shape, and the ring
+//! faces and segment joints drawn on the unrolled maps. Rows out of tolerance are
 //! highlighted (class `out`, red background): a section whose largest
 //! outward or inward deviation exceeds the tolerance, a truth row whose
 //! recovered value misses the truth by more than the tolerance, a pair that
-//! registration did not keep.
+//! registration did not keep, a ring whose centre offset (its distance from
+//! the design centre), ovality or one of its joint steps (its ring joint to
+//! the next ring, its segment joints) exceeds the ring tolerances.
 //!
 //! Sign convention (DESIGN.md): deviations are positive outside the design
 //! intrados (overbreak, outward displacement), negative inside.
@@ -238,6 +244,52 @@ pub struct Monitoring {
     pub maps: Vec<MapView>,
 }
 
+/// A shield tunnel's rings (DESIGN.md "Shield tunnels"): the fits and joint
+/// steps of [`crate::rings`], the design circle and layout they were
+/// measured against, and the tolerances (metres; ovality dimensionless).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingsView {
+    /// The ring table, in layout order.
+    pub rings: Vec<crate::rings::RingReport>,
+    /// The ring and segment joints' steps.
+    pub joints: Vec<crate::rings::JointStep>,
+    /// The design circle.
+    pub design: crate::rings::DesignCircle,
+    /// The ring layout (faces and segment joints).
+    pub layout: crate::rings::RingLayout,
+    /// Largest centre offset (distance of the fitted centre from the design centre).
+    pub offset_tolerance: Real,
+    /// Largest ovality.
+    pub ovality_tolerance: Real,
+    /// Largest |joint step|.
+    pub step_tolerance: Real,
+}
+
+/// How many ring sheets the report draws: the rings farthest beyond their
+/// tolerances, the largest ovality first.
+const RING_SHEETS: usize = 3;
+
+impl RingsView {
+    /// Whether ring `r`'s centre offset or ovality is beyond tolerance.
+    fn shape_out(&self, r: &crate::rings::RingReport) -> bool {
+        let offset = r.offset_u.zip(r.offset_v).is_some_and(|(u, v)| u.hypot(v) > self.offset_tolerance);
+        offset || r.ovality.is_some_and(|o| o > self.ovality_tolerance)
+    }
+
+    /// The largest |step| of ring `number`'s joints: its ring joint to the
+    /// next ring and its segment joints.
+    fn largest_step(&self, number: i64) -> Option<Real> {
+        self.joints.iter().filter(|j| j.ring == number).filter_map(|j| j.max_step).map(Real::abs).reduce(Real::max)
+    }
+
+    /// How far ring `r` is out of shape relative to its tolerances (the
+    /// larger of offset / tolerance and ovality / tolerance).
+    fn severity(&self, r: &crate::rings::RingReport) -> Real {
+        let offset = r.offset_u.zip(r.offset_v).map_or(0.0, |(u, v)| u.hypot(v) / self.offset_tolerance);
+        offset.max(r.ovality.map_or(0.0, |o| o / self.ovality_tolerance))
+    }
+}
+
 /// Everything the report shows.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ReportInput {
@@ -257,6 +309,8 @@ pub struct ReportInput {
     pub truth: Option<Vec<TruthRow>>,
     /// Epochs, gauge and maps.
     pub monitoring: Monitoring,
+    /// A shield tunnel's rings.
+    pub rings: Option<RingsView>,
 }
 
 const STYLE: &str = "body{font-family:sans-serif;margin:24px;color:#222;max-width:1200px}\
@@ -321,6 +375,7 @@ pub fn render(input: &ReportInput) -> String {
     alignment(&mut h, input);
     sections(&mut h, input);
     truth(&mut h, input);
+    rings(&mut h, input);
     epochs(&mut h, input);
     gauge(&mut h, input);
     maps(&mut h, input);
@@ -531,10 +586,134 @@ fn maps(h: &mut String, input: &ReportInput) {
     if input.monitoring.maps.is_empty() {
         return;
     }
+    let overlay = input.rings.as_ref().and_then(joint_overlay);
     h.push_str("<h2 id=\"maps\">Unrolled maps</h2>\n<p class=\"note\">The intrados unwrapped along the alignment: station to the right, arc length along the design contour downwards from the left wall foot over the crown to the right wall foot. Colour = mean value of the cell, blue inward, red outward, saturating at the ends of the bar; blank cells have no scan data.</p>\n");
-    for m in &input.monitoring.maps {
-        let _ = writeln!(h, "<h3>{}</h3>\n<figure>{}</figure>", escape(&m.title), chart::unrolled(m));
+    if overlay.is_some() {
+        h.push_str("<p class=\"note\">Thin vertical lines: the ring faces; black strokes: the segment joints of each ring (key rotation included); magenta rings: joint steps beyond tolerance.</p>\n");
     }
+    for m in &input.monitoring.maps {
+        let _ = writeln!(h, "<h3>{}</h3>\n<figure>{}</figure>", escape(&m.title), chart::unrolled(m, overlay.as_ref()));
+    }
+}
+
+/// `v` (dimensionless) in per mille, or `–`.
+fn per_mille(v: Option<Real>) -> String {
+    v.map_or("–".into(), |x| format!("{:.2}", 1000.0 * x))
+}
+
+fn opt_mm(v: Option<Real>) -> String {
+    v.map_or("–".into(), mm)
+}
+
+fn rings(h: &mut String, input: &ReportInput) {
+    let Some(view) = &input.rings else { return };
+    let (tol_o, tol_v, tol_s) = (view.offset_tolerance, view.ovality_tolerance, view.step_tolerance);
+    let out: Vec<bool> = view.rings.iter().map(|r| view.shape_out(r) || view.largest_step(r.ring).is_some_and(|s| s > tol_s)).collect();
+    let fitted = view.rings.iter().filter(|r| r.fit.is_some()).count();
+    let _ = writeln!(
+        h,
+        "<h2 id=\"rings\">Rings</h2>\n<p class=\"note\">Each segment ring fitted in the section plane of its mid station (design circle R = {} m, D = {} m): offset_u, offset_v = fitted centre minus design centre (u positive left, v up), diameters = chords through the fitted centre along u and v, major axis angle from the horizontal (positive when the +u end is higher), ovality = (major − minor)/D in ‰. Joint steps = the later side's median radial distance from the design axis minus the earlier's (ring i+1 minus ring i; at a segment joint the segment at the larger angle minus the other), positive outward. Tolerances: centre offset (distance of the fitted centre from the design centre) {} mm, ovality {} ‰, joint step ±{} mm; {} rings, {fitted} fitted, {} beyond tolerance (highlighted).</p>",
+        view.design.radius,
+        view.design.diameter(),
+        mm(tol_o),
+        per_mille(Some(tol_v)),
+        mm(tol_s),
+        view.rings.len(),
+        out.iter().filter(|o| **o).count()
+    );
+    let series = |f: &dyn Fn(&crate::rings::RingReport) -> Option<Real>| -> Vec<Point2> {
+        view.rings.iter().filter_map(|r| Some(Point2::new(r.station?, f(r)?))).collect()
+    };
+    let ovality = [chart::Series { label: "ovality", colour: "#1f4e9c", points: series(&|r| r.ovality.map(|o| 1000.0 * o)) }];
+    let _ = writeln!(h, "<figure class=\"ring-chart\">{}</figure>", chart::along("Ovality along the tunnel", "ovality (‰)", &ovality, &[1000.0 * tol_v]));
+    let offsets = [
+        chart::Series { label: "offset_u (left +)", colour: "#1f4e9c", points: series(&|r| r.offset_u.map(|o| 1000.0 * o)) },
+        chart::Series { label: "offset_v (up +)", colour: "#e08000", points: series(&|r| r.offset_v.map(|o| 1000.0 * o)) },
+    ];
+    let _ = writeln!(h, "<figure class=\"ring-chart\">{}</figure>", chart::along("Ring centre offset along the tunnel", "offset (mm)", &offsets, &[1000.0 * tol_o, -1000.0 * tol_o]));
+    h.push_str("<table class=\"ring-table\">\n<tr><th>ring</th><th>station (m)</th><th>points</th><th class=\"l\">fit</th><th>offset_u (mm)</th><th>offset_v (mm)</th><th>diameter_h (m)</th><th>diameter_v (m)</th><th>major (m)</th><th>minor (m)</th><th>major axis (°)</th><th>ovality (‰)</th><th>RMS (mm)</th><th>coverage (°)</th><th>largest step (mm)</th></tr>\n");
+    let m4 = |v: Option<Real>| v.map_or("–".into(), |x| format!("{x:.4}"));
+    for (r, &o) in view.rings.iter().zip(&out) {
+        let fit = match (&r.fit, &r.reason) {
+            (Some(f), None) => escape(f),
+            (f, Some(why)) => format!("<span title=\"{}\">{}</span>", escape(why), escape(f.unwrap_or("–"))),
+            (None, None) => "–".into(),
+        };
+        let _ = writeln!(
+            h,
+            "<tr{} data-ring=\"{}\"><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{fit}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.0}</td><td>{}</td></tr>",
+            row_class(o),
+            r.ring,
+            r.ring,
+            r.station.map_or("–".into(), |s| format!("{s:.3}")),
+            r.points,
+            opt_mm(r.offset_u),
+            opt_mm(r.offset_v),
+            m4(r.diameter_h),
+            m4(r.diameter_v),
+            m4(r.major),
+            m4(r.minor),
+            r.major_axis_deg.map_or("–".into(), |a| format!("{a:.1}")),
+            per_mille(r.ovality),
+            opt_mm(r.rms),
+            r.coverage_deg,
+            opt_mm(view.largest_step(r.ring))
+        );
+    }
+    h.push_str("</table>\n");
+    let beyond: Vec<&crate::rings::JointStep> = view.joints.iter().filter(|j| j.max_step.is_some_and(|s| s.abs() > tol_s)).collect();
+    let _ = writeln!(h, "<h3>Joint steps beyond ±{} mm</h3>", mm(tol_s));
+    if beyond.is_empty() {
+        h.push_str("<p>None.</p>\n");
+    } else {
+        h.push_str("<table class=\"joint-table\">\n<tr><th class=\"l\">joint</th><th>rings</th><th>station (m)</th><th>at (°)</th><th>step (mm)</th></tr>\n");
+        for j in beyond {
+            let rings = j.next_ring.map_or(format!("{}", j.ring), |n| format!("{} → {n}", j.ring));
+            let _ = writeln!(
+                h,
+                "<tr class=\"out\"><td class=\"l\">{}</td><td>{rings}</td><td>{:.3}</td><td>{}</td><td>{}</td></tr>",
+                j.kind.name(),
+                j.station,
+                j.max_step_deg.map_or("–".into(), |a| format!("{a:.1}")),
+                opt_mm(j.max_step)
+            );
+        }
+        h.push_str("</table>\n");
+    }
+    let mut worst: Vec<&crate::rings::RingReport> = view.rings.iter().filter(|r| r.fit.is_some()).collect();
+    worst.sort_by(|a, b| view.severity(b).total_cmp(&view.severity(a)));
+    if !worst.is_empty() {
+        h.push_str("<h3>Ring sheets (the rings farthest out of shape)</h3>\n");
+    }
+    for r in worst.into_iter().take(RING_SHEETS) {
+        let joints = view.layout.rings().iter().find(|l| l.number == r.ring).map_or_else(Vec::new, |l| view.layout.ring_joints_deg(l));
+        if let Some(svg) = crate::svg::ring_sheet(&view.design, r, &joints) {
+            let _ = writeln!(h, "<figure class=\"ring\">{svg}</figure>");
+        }
+    }
+}
+
+/// The ring faces, segment joints and out-of-tolerance steps of `view` on
+/// the unrolled map's axes (arc from the left end of the developed
+/// intrados, [`crate::profile::Developed`] of the design circle).
+fn joint_overlay(view: &RingsView) -> Option<chart::JointOverlay> {
+    use crate::profile::{CircleParams, Developed, Profile};
+    let d = view.design;
+    // The lining's thickness does not enter the intrados' development.
+    let circle = Profile::Circle(CircleParams { radius: d.radius, lining_thickness: 0.1 * d.radius, centre_height: d.centre.y, invert: d.invert });
+    let developed = Developed::new(&circle).ok()?;
+    let arc = |deg: Real| developed.position(&(d.centre + crate::profile::angle_direction(deg) * d.radius));
+    let rings = view.layout.rings();
+    let mut o = chart::JointOverlay { faces: rings.iter().map(|r| r.start).chain(rings.last().map(|r| r.end)).collect(), ..chart::JointOverlay::default() };
+    for r in rings {
+        o.joints.extend(view.layout.ring_joints_deg(r).into_iter().filter_map(|j| arc(j).map(|a| (r.start, r.end, a))));
+    }
+    for j in view.joints.iter().filter(|j| j.max_step.is_some_and(|s| s.abs() > view.step_tolerance)) {
+        if let Some(a) = j.max_step_deg.and_then(arc) {
+            o.steps.push((j.station, a));
+        }
+    }
+    Some(o)
 }
 
 /// Renders and writes the report to `path` atomically.

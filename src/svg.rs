@@ -4,7 +4,9 @@
 //! section sheet ([`section_sheet`]): the deviations coloured on a
 //! [`DeviationScale`] tied to the tolerance and drawn as exaggerated
 //! [`whiskers`] along the design normal, the coverage of the contour, and an
-//! overview to scale with the terrain and the cover.
+//! overview to scale with the terrain and the cover; and a shield tunnel's
+//! ring sheet ([`ring_sheet`]): a ring's fitted ellipse against the design
+//! circle, the radial difference exaggerated.
 //!
 //! Looking along increasing station, positive `u` (left of the direction of
 //! travel) is drawn on the **left** of the page, as a surveyor facing forward
@@ -273,6 +275,82 @@ pub fn profile_drawing(p: &Profile) -> String {
         }
     }
     c.finish(&title, &sub)
+}
+
+/// The ring sheet of one fitted ring (DESIGN.md "Shield tunnels"): the
+/// design circle (grey, dashed), the fitted ellipse (blue) drawn at the
+/// design radius plus its radial difference from the design circle about
+/// the design centre exaggerated by a round factor (stated; the largest
+/// difference drawn at most a fifteenth of the diameter,
+/// [`DeviationScale::exaggeration`]), the fitted centre's offset exaggerated
+/// the same, its major axis, the track bed and the ring's segment joints
+/// (`joints_deg`, crown-based, key rotation included) as radial ticks. `None`
+/// when the ring has no fit.
+pub fn ring_sheet(design: &crate::rings::DesignCircle, ring: &crate::rings::RingReport, joints_deg: &[Real]) -> Option<String> {
+    use crate::rings::Ellipse;
+    let (ou, ov, major, minor) = (ring.offset_u?, ring.offset_v?, ring.major?, ring.minor?);
+    let ellipse = Ellipse {
+        centre: design.centre + Vector2::new(ou, ov),
+        semi_major: 0.5 * major,
+        semi_minor: 0.5 * minor,
+        angle: ring.major_axis_deg.unwrap_or(0.0).to_radians(),
+    };
+    let r = design.radius;
+    let (sa, ca) = ellipse.angle.sin_cos();
+    let on_ellipse: Vec<Point2> = (0..720)
+        .map(|k| {
+            let (st, ct) = (k as Real * std::f64::consts::TAU / 720.0).sin_cos();
+            let (x, y) = (ellipse.semi_major * ct, ellipse.semi_minor * st);
+            ellipse.centre + Vector2::new(ca * x - sa * y, sa * x + ca * y)
+        })
+        .collect();
+    let largest = on_ellipse.iter().map(|p| (design.radial(p) - r).abs()).fold(ou.hypot(ov), Real::max).max(1e-4);
+    let k = DeviationScale::new(0.5 * largest).ok()?.exaggeration(2.0 * r * 10.0 / 15.0);
+    let exaggerated = |p: &Point2| {
+        let d = p - design.centre;
+        design.centre + d * ((r + k * (d.norm() - r)) / d.norm())
+    };
+    let drawn: Vec<Point2> = on_ellipse.iter().map(exaggerated).collect();
+    let pad = 0.3 * r;
+    let (lo, hi) = (design.centre - Vector2::new(r + pad, r + pad), design.centre + Vector2::new(r + pad, r + pad));
+    let mut c = Canvas::new(lo, hi, 560.0);
+    c.grid(nice_step(hi.x - lo.x));
+    let circle: Vec<Point2> = (0..360).map(|a| design.centre + crate::profile::angle_direction(a as Real) * r).collect();
+    c.polyline(&circle, true, "#888", 1.5, r#"stroke-dasharray="6 4" class="design-circle""#);
+    c.polyline(&drawn, true, "#1f4e9c", 2.5, r#"class="fitted-ring""#);
+    if let Some(i) = design.invert {
+        let h = (r * r - (i - design.centre.y).powi(2)).max(0.0).sqrt();
+        c.polyline(&[Point2::new(design.centre.x - h, i), Point2::new(design.centre.x + h, i)], false, "#333", 3.0, r#"class="track-bed""#);
+    }
+    for &j in joints_deg {
+        let d = crate::profile::angle_direction(j);
+        c.polyline(&[design.centre + d * (0.88 * r), design.centre + d * (1.1 * r)], false, "#b02020", 1.5, r#"class="segment-joint""#);
+        c.text(design.centre + d * (1.14 * r), 0.0, 4.0, 11.0, "middle", &format!("{j:.1}°"));
+    }
+    let centre = design.centre + Vector2::new(ou, ov) * k;
+    c.polyline(&[design.centre, centre], false, "#1f4e9c", 1.5, "");
+    c.dot(design.centre, 3.0, "#888");
+    c.dot(centre, 3.5, "#1f4e9c");
+    if ring.major_axis_deg.is_some() {
+        let axis = Vector2::new(ca, sa) * (0.5 * r);
+        c.polyline(&[centre - axis, centre + axis], false, "#1f4e9c", 1.0, r#"stroke-dasharray="3 3""#);
+    }
+    let station = ring.station.map_or("–".to_string(), |s| format!("{s:.3}"));
+    let title = format!("Ring {} at station {station} m", ring.ring);
+    let per_mille = |v: Option<Real>| v.map_or("–".to_string(), |x| format!("{:.2} ‰", 1000.0 * x));
+    let sub = vec![
+        format!(
+            "centre offset u {} mm, v {} mm; diameters h {} m, v {} m; ovality {}; major axis {}",
+            mm(ou),
+            mm(ov),
+            ring.diameter_h.map_or("–".into(), |d| format!("{d:.4}")),
+            ring.diameter_v.map_or("–".into(), |d| format!("{d:.4}")),
+            per_mille(ring.ovality),
+            ring.major_axis_deg.map_or("– (circle)".into(), |a| format!("{a:.1}°"))
+        ),
+        format!("grey dashed: design circle R = {r} m; blue: the fitted {}, its radial difference from the design circle and its centre offset exaggerated ×{k}; red: segment joints", ring.fit.unwrap_or("fit")),
+    ];
+    Some(c.finish(&title, &sub).replacen("<svg ", &format!("<svg class=\"ring-sheet\" data-ring=\"{}\" data-exaggeration=\"{k}\" ", ring.ring), 1))
 }
 
 /// The colour of a deviation on a diverging scale: blue (inward, `−range`)

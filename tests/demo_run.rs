@@ -355,3 +355,38 @@ fn run_with_a_broken_project_names_the_problem_and_writes_nothing() {
         assert!(r.stdout.is_empty());
     }
 }
+
+/// `tunnelscan demo --shield` at a coarse step: the ring-lined metro tunnel
+/// is generated with its ring truth and the whole workflow runs on it; the
+/// project carries the `[rings]` table (as a table when the project format
+/// reads it, else as a comment) with the layout and tolerances.
+#[test]
+fn shield_demo_generates_its_rings_and_runs_the_workflow() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("shield");
+    let run = tunnelscan().args(["demo", "--shield", "--out", out.to_str().unwrap(), "--step-deg", "3", "--quiet"]).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let headline: Value = serde_json::from_slice(&run.stdout).unwrap();
+    let points = headline["points"].as_u64().unwrap();
+    assert!((50_000..400_000).contains(&points), "{points} points");
+    assert!(f(&headline["registration_rms"]) < 0.003, "{headline}");
+    for file in ["report.html", "summary.json", "model.ply", "deviation.las", "sections.csv", "unrolled.png", "unrolled.csv", "input/truth.json", "input/pairs.csv"] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    let project = std::fs::read_to_string(out.join("input/tunnel.toml")).unwrap();
+    let rings: String = project.lines().skip_while(|l| !l.trim_start_matches("# ").starts_with("[rings]")).map(|l| format!("{}\n", l.trim_start_matches("# "))).collect();
+    assert_eq!(
+        rings,
+        "[rings]\nwidth = 1.2\nfirst_station = 0.0\nfirst_ring = 1\njoints_deg = [0.0, 67.5, 135.0, -135.0, -67.5]\noffset_tolerance = 0.05\novality_tolerance = 0.005\nstep_tolerance = 0.005\n"
+    );
+    let truth = tunnelscan::simulate::Truth::read(&out.join("input/truth.json")).unwrap();
+    let shield = truth.shield.expect("the ring truth");
+    assert_eq!(shield.rings.len(), 250);
+    assert_eq!((shield.radius, shield.invert), (2.75, Some(-2.0)));
+    // The planted zones: rings 58–64 ovalised beyond 5 ‰, 196–206 sunk, ring 150's stepped segment.
+    assert!((shield.ring(61).unwrap().ovality - 0.007).abs() < 1e-12);
+    assert!(shield.ring(201).unwrap().offset_v < -0.045);
+    assert!(shield.steps.iter().any(|s| s.ring == 150 && s.segment == Some(2) && s.step == 0.006));
+    let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(report.contains("class=\"unrolled-map\""));
+}

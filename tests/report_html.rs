@@ -11,8 +11,9 @@ use tunnelscan::math::{Point2, Real};
 use tunnelscan::profile::{ArchParams, Profile};
 use tunnelscan::monitor::{Cell, ColourScale, GaugeCheck, Intrusion};
 use tunnelscan::report::{
-    AlignmentView, GaugeTable, MapView, Monitoring, RegistrationSummary, ReportInput, ResidualRow, SectionEntry, SectionStats, TruthRow,
+    AlignmentView, GaugeTable, MapView, Monitoring, RegistrationSummary, ReportInput, ResidualRow, RingsView, SectionEntry, SectionStats, TruthRow,
 };
+use tunnelscan::rings::{fit_ring, DesignCircle, FitOptions, JointKind, JointStep, RingLayout, RingReport};
 use tunnelscan::section::coverage::ContourArc;
 use tunnelscan::svg::{section_sheet, DeviationScale, SectionLayers, SectionNotes};
 
@@ -132,7 +133,94 @@ fn sample_input() -> ReportInput {
                 scale: ColourScale { limit: 0.015 },
             }],
         },
+        rings: None,
     }
+}
+
+/// Twelve 1.2 m rings of R = 2.75 m from station 0, each fitted from points
+/// on its planted ellipse: ring 4 ovalised 7 ‰ (beyond 5 ‰), ring 9 sunk by
+/// 60 mm (beyond 50 mm), the rest within tolerance; an 8 mm step at the joint
+/// 6 → 7 (beyond 5 mm) and a 2 mm one at a segment joint of ring 2.
+fn rings_view() -> RingsView {
+    let design = DesignCircle::new(Point2::new(0.0, 0.0), 2.75, Some(-2.0)).unwrap();
+    let layout = RingLayout::regular(1.2, 1, 0.0, 14.0, &[0.0, 67.5, 135.0, -135.0, -67.5]).unwrap();
+    let rings = layout
+        .rings()
+        .iter()
+        .map(|r| {
+            let (ovality, sink) = match r.number {
+                4 => (0.007, 0.0),
+                9 => (0.002, 0.06),
+                n => (0.001 * (n % 3) as Real, 0.0),
+            };
+            let (a, b) = (2.75 * (1.0 + 0.5 * ovality), 2.75 * (1.0 - 0.5 * ovality));
+            let pts: Vec<Point2> = (0..600)
+                .map(|k| (k as Real * 0.45 - 135.0).to_radians())
+                .map(|t| Point2::new(0.003 + a * t.sin(), -sink + b * t.cos()))
+                .collect();
+            RingReport::new(r.number, Some(r.mid()), &fit_ring(&pts, &design, &FitOptions::default()))
+        })
+        .collect();
+    let joint = |kind: JointKind, ring: i64, step: Real| JointStep {
+        kind,
+        ring,
+        next_ring: (kind == JointKind::Ring).then_some(ring + 1),
+        station: 1.2 * ring as Real,
+        angle_deg: (kind == JointKind::Segment).then_some(67.5),
+        max_step: Some(step),
+        max_step_deg: Some(45.0),
+        sectors: vec![],
+    };
+    RingsView {
+        rings,
+        joints: vec![joint(JointKind::Ring, 6, 0.008), joint(JointKind::Segment, 2, 0.002), joint(JointKind::Ring, 1, 0.001)],
+        design,
+        layout,
+        offset_tolerance: 0.05,
+        ovality_tolerance: 0.005,
+        step_tolerance: 0.005,
+    }
+}
+
+#[test]
+fn ring_section_tables_charts_sheets_and_joints_on_the_map() {
+    let mut input = sample_input();
+    input.rings = Some(rings_view());
+    let html = tunnelscan::report::render(&input);
+    assert!(html.contains("<h2 id=\"rings\">Rings</h2>"));
+    // One row per ring; rings 4 (ovality), 6 (its joint's 8 mm step) and 9 (offset) highlighted.
+    for n in 1..=12 {
+        assert!(html.contains(&format!("data-ring=\"{n}\"><td>{n}</td>")), "row of ring {n}");
+    }
+    let out: Vec<&str> = html.split("<tr class=\"out\" data-ring=\"").skip(1).map(|r| r.split('"').next().unwrap()).collect();
+    assert_eq!(out, ["4", "6", "9"]);
+    assert!(html.contains("<td>7.00</td>"), "ring 4's ovality in ‰");
+    assert!(html.contains("<td>-60.0</td>"), "ring 9's offset_v in mm");
+    // The beyond-tolerance joint table holds the 8 mm ring joint only.
+    let joints = html.split("class=\"joint-table\"").nth(1).unwrap().split("</table>").next().unwrap();
+    assert_eq!(joints.matches("<tr class=\"out\">").count(), 1);
+    assert!(joints.contains("6 → 7") && joints.contains("<td>8.0</td>"));
+    // Two charts, three ring sheets (ring 4 first: 7 ‰ of 5 ‰ beats 60 mm of 50 mm), the factor stated.
+    assert_eq!(html.matches("<figure class=\"ring-chart\">").count(), 2);
+    let sheets: Vec<&str> = html.split("<svg class=\"ring-sheet\" data-ring=\"").skip(1).collect();
+    assert_eq!(sheets.len(), 3);
+    assert!(sheets[0].starts_with("4\"") && sheets[1].starts_with("9\""), "{}", &sheets[0][..20]);
+    assert!(sheets[0].contains("exaggerated ×") && sheets[0].contains("class=\"fitted-ring\"") && sheets[0].matches("class=\"segment-joint\"").count() == 5);
+    // The map carries the 13 ring faces, 12 × 5 segment joints (all above the bed) and the step.
+    assert!(html.contains("class=\"ring-joints\" data-faces=\"13\" data-segment-joints=\"60\""), "{}", html.split("ring-joints").nth(1).map_or("", |s| &s[..80]));
+    assert_eq!(html.matches("class=\"joint-step\"").count(), 1);
+    // Every SVG of the ring section and the map is well-formed XML.
+    let section = &html[html.find("<h2 id=\"rings\">").unwrap()..];
+    let mut count = 0;
+    for part in section.split("<svg").skip(1) {
+        let svg = format!("<svg{}", &part[..part.find("</svg>").unwrap() + 6]);
+        roxmltree::Document::parse(&svg).unwrap_or_else(|e| panic!("{e}: {}", &svg[..200]));
+        count += 1;
+    }
+    assert!(count >= 6, "{count} drawings");
+    // Without rings, no ring section and no joints on the map.
+    let plain = tunnelscan::report::render(&sample_input());
+    assert!(!plain.contains("id=\"rings\"") && !plain.contains("ring-joints"));
 }
 
 #[test]

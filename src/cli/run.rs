@@ -102,8 +102,17 @@ pub struct RunArgs {
 /// (tunnel.toml and its files, truth.json and truth_2.json); DIR holds the
 /// results as `tunnelscan run` writes them, with the recovered deformation
 /// compared against the truth in report.html.
+///
+/// With --shield, a metro tunnel instead: 300 m on a straight and a 300 m
+/// radius curve at a 3 % grade, a circle of R = 2.75 m (0.3 m segments) with
+/// a track bed, lined with 1.2 m rings of five segments, their centres
+/// wriggling (±20 mm) and ovalised (to 4 ‰), a squatting zone (rings 58–64,
+/// to 7 ‰), a settled zone (rings 196–206, to 65 mm), a ring standing 8 mm
+/// proud (120), a stepped segment (ring 150), a cable tray and a walkway
+/// hiding parts of the lining, scanned every 10 m; the truth file holds every
+/// ring's planted shape (field `shield`) and tunnel.toml the `[rings]` table.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Example:\n  tunnelscan demo --out demo\n  (open demo/report.html)")]
+#[command(after_help = "Examples:\n  tunnelscan demo --out demo\n  (open demo/report.html)\n  tunnelscan demo --shield --out shield-demo")]
 pub struct DemoArgs {
     /// Output directory.
     #[arg(long, value_name = "DIR", default_value = "demo")]
@@ -114,6 +123,9 @@ pub struct DemoArgs {
     /// Seed of the simulated noise and transform.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// The shield tunnel demo (segment rings) instead of the paper's road tunnel.
+    #[arg(long)]
+    shield: bool,
     /// No progress on stderr.
     #[arg(long)]
     quiet: bool,
@@ -140,6 +152,17 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
 /// Runs `tunnelscan demo`.
 pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
     let input = a.out.join("input");
+    if a.shield {
+        let opts = demo::ShieldDemoOptions { step_deg: a.step_deg, seed: a.seed, ..demo::ShieldDemoOptions::default() };
+        say(a.quiet, &format!("generating the shield demo case into {}", input.display()));
+        let files = demo::generate_shield(&input, &opts).context("generating the shield demo case")?;
+        if !files.rings_in_project {
+            say(a.quiet, &format!("this build's project format does not read [rings]: {} keeps the table as a comment", files.project.display()));
+        }
+        let done = run_project(&files.project, &a.out, false, a.quiet)?;
+        print_summary(&done.headline);
+        return super::print_json(&done.headline);
+    }
     let opts = DemoOptions { step_deg: a.step_deg, seed: a.seed, ..DemoOptions::default() };
     say(a.quiet, &format!("generating the demo case (two epochs) into {}", input.display()));
     let files = demo::generate(&input, &opts).context("generating the demo case")?;
@@ -862,5 +885,6 @@ fn report_input(
         tolerance: p.deviation_tolerance,
         truth: truth.map(|t| t.to_vec()),
         monitoring: report::Monitoring::default(),
+        rings: None,
     })
 }

@@ -1,5 +1,7 @@
-//! The report's drawings as inline SVG: the unrolled map (below) and the two
-//! alignment drawings: the plan (equal
+//! The report's drawings as inline SVG: the unrolled map (below, with a
+//! shield tunnel's ring faces and segment joints drawn over it), a value
+//! along the tunnel ([`along`]: the rings' ovality and centre offsets) and
+//! the two alignment drawings: the plan (equal
 //! scales, east to the right, north up, coordinates relative to a rounded
 //! local origin so georeferenced values stay readable) and the long section
 //! (station to the right, level up, vertically exaggerated to fill the
@@ -159,6 +161,53 @@ pub(super) fn long_section(a: &AlignmentView) -> String {
     document(WIDTH, height + 2.0 * MARGIN + 10.0, "Long section", &body)
 }
 
+/// One line of [`along`]: its legend, colour and `(station, value)` points.
+pub(super) struct Series<'a> {
+    pub(super) label: &'a str,
+    pub(super) colour: &'a str,
+    pub(super) points: Vec<Point2>,
+}
+
+/// Values against station: each series a line with a dot per value,
+/// dashed red lines at each of `limits` (the tolerances), the legend above.
+pub(super) fn along(title: &str, ylabel: &str, series: &[Series], limits: &[Real]) -> String {
+    let limit_lines: Vec<Point2> = match series.iter().flat_map(|s| &s.points).map(|p| p.x).fold(None, |acc: Option<(Real, Real)>, x| Some(acc.map_or((x, x), |(a, b)| (a.min(x), b.max(x))))) {
+        Some((a, b)) => limits.iter().flat_map(|&l| [Point2::new(a, l), Point2::new(b, l)]).collect(),
+        None => Vec::new(),
+    };
+    let (lo, hi) = bounds(series.iter().map(|s| s.points.as_slice()).chain([limit_lines.as_slice()]), 0.05);
+    let height = 260.0;
+    let axes = Axes { lo, sx: (WIDTH - 2.0 * MARGIN) / (hi.x - lo.x), sy: height / (hi.y - lo.y), height };
+    let mut body = axes.grid(hi, "station (m)", ylabel);
+    for pair in limit_lines.chunks(2) {
+        body.push_str(&axes.path(pair, "#c0392b", 1.2, "stroke-dasharray=\"6 4\" class=\"limit\""));
+    }
+    let mut legend = String::new();
+    for s in series {
+        body.push_str(&axes.path(&s.points, s.colour, 1.5, ""));
+        for p in &s.points {
+            let _ = write!(body, "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"1.8\" fill=\"{}\"/>", axes.x(p.x), axes.y(p.y), s.colour);
+        }
+        body.push('\n');
+        let _ = write!(legend, "<tspan fill=\"{}\">— {}</tspan>  ", s.colour, escape(s.label));
+    }
+    if !limits.is_empty() {
+        legend.push_str("<tspan fill=\"#c0392b\">- - tolerance</tspan>");
+    }
+    let _ = writeln!(body, "<text x=\"{MARGIN:.1}\" y=\"44\" font-size=\"12\">{legend}</text>");
+    document(WIDTH, height + 2.0 * MARGIN + 10.0, title, &body)
+}
+
+/// A shield tunnel's joints drawn over an unrolled map: the ring faces
+/// (stations), the segment joints (from station, to station, arc) and the
+/// joint steps beyond tolerance (station, arc).
+#[derive(Debug, Clone, Default)]
+pub(super) struct JointOverlay {
+    pub(super) faces: Vec<Real>,
+    pub(super) joints: Vec<(Real, Real, Real)>,
+    pub(super) steps: Vec<(Real, Real)>,
+}
+
 /// `#rrggbb` of an RGBA colour.
 fn hex(c: [u8; 4]) -> String {
     format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
@@ -166,8 +215,11 @@ fn hex(c: [u8; 4]) -> String {
 
 /// The unrolled map: one rectangle per run of equally coloured cells along
 /// each arc row (blank cells are not drawn), station ticks below, the wall
-/// feet and the crown named on the left, and the colour bar in millimetres.
-pub(super) fn unrolled(m: &MapView) -> String {
+/// feet and the crown named on the left, and the colour bar in millimetres;
+/// with `joints`, the ring faces as thin vertical lines, the segment joints
+/// as horizontal strokes across their ring, and the steps beyond tolerance
+/// as rings.
+pub(super) fn unrolled(m: &MapView, joints: Option<&JointOverlay>) -> String {
     let map_w = WIDTH - 2.0 * MARGIN;
     let cw = map_w / m.columns.max(1) as Real;
     let rh = (400.0 / m.rows.max(1) as Real).clamp(2.0, 8.0);
@@ -200,6 +252,29 @@ pub(super) fn unrolled(m: &MapView) -> String {
     }
     let _ = writeln!(body, "<rect x=\"{MARGIN}\" y=\"{top}\" width=\"{map_w:.1}\" height=\"{map_h:.1}\" fill=\"none\" stroke=\"#888\"/>");
     let (s0, s1) = (m.from, m.from + m.cell_station * m.columns as Real);
+    if let Some(o) = joints {
+        let x = |s: Real| MARGIN + (s - s0) / (s1 - s0) * map_w;
+        let y = |arc: Real| top + arc / (m.cell_arc * m.rows as Real) * map_h;
+        let inside = |s: Real| (s0..=s1).contains(&s);
+        let mut faces = String::new();
+        for &s in o.faces.iter().filter(|s| inside(**s)) {
+            let _ = write!(faces, "M{:.2},{top:.1}V{:.1}", x(s), top + map_h);
+        }
+        let mut segs = String::new();
+        for &(a, b, arc) in o.joints.iter().filter(|j| inside(j.0) || inside(j.1)) {
+            let _ = write!(segs, "M{:.2},{:.2}H{:.2}", x(a.max(s0)), y(arc), x(b.min(s1)));
+        }
+        let _ = writeln!(
+            body,
+            "<g class=\"ring-joints\" data-faces=\"{}\" data-segment-joints=\"{}\"><path d=\"{faces}\" stroke=\"#333\" stroke-width=\"0.4\" stroke-opacity=\"0.6\" fill=\"none\"/><path d=\"{segs}\" stroke=\"#111\" stroke-width=\"1\" fill=\"none\"/>",
+            o.faces.len(),
+            o.joints.len()
+        );
+        for &(s, arc) in o.steps.iter().filter(|p| inside(p.0)) {
+            let _ = write!(body, "<circle class=\"joint-step\" cx=\"{:.2}\" cy=\"{:.2}\" r=\"5\" fill=\"none\" stroke=\"#d4008f\" stroke-width=\"2\"/>", x(s), y(arc));
+        }
+        body.push_str("</g>\n");
+    }
     let step = nice_step(s1 - s0);
     let mut s = (s0 / step).ceil() * step;
     while s <= s1 + 1e-9 {
@@ -266,12 +341,21 @@ mod tests {
         };
         let cells = (0..3).flat_map(|i| (0..2).map(move |j| Cell { station: i as Real, arc: j as Real, value: value(i, j), count: 1 })).collect();
         let m = MapView { title: "t".into(), from: 0.0, cell_station: 1.0, cell_arc: 1.0, columns: 3, rows: 2, cells, scale: ColourScale { limit: 0.01 } };
-        let svg = unrolled(&m);
+        let svg = unrolled(&m, None);
         assert!(svg.starts_with("<svg class=\"unrolled-map\" data-cells=\"4\""));
         // Row 0: two runs (blank between); row 1: two runs of different colour.
         let map_rects = svg.split("<g class").next().unwrap().matches("<rect x=").count() - 1;
         assert_eq!(map_rects, 4);
         assert!(svg.contains(&hex(ColourScale { limit: 0.01 }.colour(-0.01))) && svg.contains("+10 mm") && svg.contains("−10 mm"));
+    }
+
+    #[test]
+    fn along_draws_each_series_and_the_tolerance_lines() {
+        let s = Series { label: "ovality", colour: "#1f4e9c", points: vec![Point2::new(0.0, 1.0), Point2::new(10.0, 6.0)] };
+        let svg = along("Ovality", "‰", &[s], &[5.0]);
+        assert_eq!(svg.matches("class=\"limit\"").count(), 1);
+        assert_eq!(svg.matches("<circle").count(), 2);
+        assert!(svg.contains("— ovality") && svg.ends_with("</svg>"));
     }
 
     #[test]
