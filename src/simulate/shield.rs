@@ -321,7 +321,7 @@ impl ShieldOptions {
             }
             seen.push(p.ring);
             let values = [p.offset_u, p.offset_v, p.major, p.minor, p.major_axis_deg];
-            if !values.iter().all(|v| v.is_finite()) || !(p.minor > 0.0 && p.minor <= p.major) {
+            if !(values.iter().all(|v| v.is_finite()) && p.minor > 0.0 && p.minor <= p.major) {
                 return Err(Error::invalid(name, format!("{values:?}"), "needs finite values and 0 < minor ≤ major"));
             }
             if (p.major - d).abs() > 0.1 * d || (p.minor - d).abs() > 0.1 * d || p.offset_u.hypot(p.offset_v) > 0.1 * d {
@@ -575,7 +575,7 @@ impl ShieldModel {
         };
         for ring in o.layout.rings() {
             let (a, b) = (ring.start.max(s0), ring.end.min(s1));
-            if !(b > a) {
+            if b <= a {
                 continue;
             }
             let p = o.planted(ring.number, design.radius);
