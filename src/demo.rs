@@ -62,8 +62,10 @@
 //!   sinking up to 65 mm below their wriggle (beyond the 50 mm offset
 //!   tolerance, 15 mm steps at its joints); ring 120 standing 8 mm proud of
 //!   its neighbours over 30°–80°; segment 2 of ring 150 stepped out by 6 mm;
-//!   a cable tray over 95°–120° (0.25 m inside the lining) and a walkway
-//!   over −125°–−100° (0.6 m inside) hiding the lining behind them.
+//!   a cable tray over 95°–120° (0.55 m inside the lining) and a walkway
+//!   over −125°–−100° (0.7 m inside) hiding the lining behind them, both
+//!   beyond the deviation band (0.5 m), so that their points are left out of
+//!   the lining's deviations as a monitoring band leaves installations out.
 //! - **Scan**: setups every 10 m at the demo's step (1°: about 1.6 M
 //!   points), 2 mm range noise, nine control pairs with 1 mm picking noise,
 //!   a random scanner frame; the truth file holds the rings' truth
@@ -436,8 +438,8 @@ pub fn shield_lining(alignment: &Alignment, seed: u64) -> Result<ShieldOptions> 
     }
     o.steps.push(SectorStep { ring: 120, from_deg: 30.0, to_deg: 80.0, step: 0.008, segment: None });
     o.steps.push(SectorStep::segment(&o.layout, 150, 2, 0.006)?);
-    o.occluders.push(Occluder { from_deg: 95.0, to_deg: 120.0, depth: 0.25 });
-    o.occluders.push(Occluder { from_deg: -125.0, to_deg: -100.0, depth: 0.6 });
+    o.occluders.push(Occluder { from_deg: 95.0, to_deg: 120.0, depth: 0.55 });
+    o.occluders.push(Occluder { from_deg: -125.0, to_deg: -100.0, depth: 0.7 });
     Ok(o)
 }
 
