@@ -70,7 +70,11 @@
 //!   points), 2 mm range noise, nine control pairs with 1 mm picking noise,
 //!   a random scanner frame; the truth file holds the rings' truth
 //!   (`shield`, [`crate::simulate::ShieldTruth`]).
-//! - **Project**: sections every 25 m from 12.5 m, slabs 0.25 m thick; an
+//! - **Project**: registration from the control pairs alone (ICP against
+//!   the design would fit the wriggling, ovalised rings onto the design
+//!   circle and take their offsets into the transform: measured 4.6 mm RMS,
+//!   11 mm at most off the truth over the lining, against 0.6 mm and 0.8 mm
+//!   from the pairs); sections every 25 m from 12.5 m, slabs 0.25 m thick; an
 //!   unrolled map in cells of one ring width × 0.25 m; and the `[rings]`
 //!   table (the layout and the ring tolerances: offset 50 mm, ovality 5 ‰,
 //!   step 5 mm), written into `tunnel.toml` when this build's project format
@@ -493,7 +497,7 @@ pub fn generate_shield(dir: &Path, opts: &ShieldDemoOptions) -> Result<ShieldDem
         ),
     )?;
     let head = format!(
-        "# tunnelscan demo --shield: a 300 m metro tunnel of 1.2 m segment rings with a simulated scan.\n# Planted ring truth: truth.json, field `shield`.\npiles = \"piles.csv\"\nprofile = \"profile.toml\"\nunit_length = {SHIELD_RING_WIDTH:?}\nscan = \"{scan_name}\"\npairs = \"pairs.csv\"\ntruth = \"truth.json\"\nlabel = \"ring survey\"\n\n[sections]\nevery = 25.0\nfrom = 12.5\nthickness = 0.25\nplane = \"normal\"\n\n[registration]\nrobust = true\nicp = true\n\n[thresholds]\ndeviation_tolerance = 0.05\n\n[unroll]\ncell_station = {SHIELD_RING_WIDTH:?}\ncell_arc = 0.25\n\n"
+        "# tunnelscan demo --shield: a 300 m metro tunnel of 1.2 m segment rings with a simulated scan.\n# Planted ring truth: truth.json, field `shield`.\npiles = \"piles.csv\"\nprofile = \"profile.toml\"\nunit_length = {SHIELD_RING_WIDTH:?}\nscan = \"{scan_name}\"\npairs = \"pairs.csv\"\ntruth = \"truth.json\"\nlabel = \"ring survey\"\n\n[sections]\nevery = 25.0\nfrom = 12.5\nthickness = 0.25\nplane = \"normal\"\n\n# No ICP: it would fit the wriggling, ovalised rings onto the design circle and\n# take their offsets into the transform (measured: 11 mm off the truth).\n[registration]\nrobust = true\nicp = false\n\n[thresholds]\ndeviation_tolerance = 0.05\n\n[unroll]\ncell_station = {SHIELD_RING_WIDTH:?}\ncell_arc = 0.25\n\n"
     );
     write_text(&files.project, &format!("{head}{}", rings_table()))?;
     // The `[rings]` table is the ring workflow's; a project format without it
