@@ -339,16 +339,13 @@ pub fn ring_sheet(design: &crate::rings::DesignCircle, ring: &crate::rings::Ring
     let title = format!("Ring {} at station {station} m", ring.ring);
     let per_mille = |v: Option<Real>| v.map_or("–".to_string(), |x| format!("{:.2} ‰", 1000.0 * x));
     let sub = vec![
+        format!("centre offset u {} mm, v {} mm; ovality {}; major axis {}", mm(ou), mm(ov), per_mille(ring.ovality), ring.major_axis_deg.map_or("– (circle)".into(), |a| format!("{a:.1}°"))),
         format!(
-            "centre offset u {} mm, v {} mm; diameters h {} m, v {} m; ovality {}; major axis {}",
-            mm(ou),
-            mm(ov),
+            "diameters h {} m, v {} m; grey dashed: design circle R = {r} m; red: segment joints",
             ring.diameter_h.map_or("–".into(), |d| format!("{d:.4}")),
-            ring.diameter_v.map_or("–".into(), |d| format!("{d:.4}")),
-            per_mille(ring.ovality),
-            ring.major_axis_deg.map_or("– (circle)".into(), |a| format!("{a:.1}°"))
+            ring.diameter_v.map_or("–".into(), |d| format!("{d:.4}"))
         ),
-        format!("grey dashed: design circle R = {r} m; blue: the fitted {}, its radial difference from the design circle and its centre offset exaggerated ×{k}; red: segment joints", ring.fit.unwrap_or("fit")),
+        format!("blue: the fitted {}, radial difference and centre offset exaggerated ×{k}", ring.fit.unwrap_or("fit")),
     ];
     Some(c.finish(&title, &sub).replacen("<svg ", &format!("<svg class=\"ring-sheet\" data-ring=\"{}\" data-exaggeration=\"{k}\" ", ring.ring), 1))
 }

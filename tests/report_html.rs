@@ -205,6 +205,9 @@ fn ring_section_tables_charts_sheets_and_joints_on_the_map() {
     let sheets: Vec<&str> = html.split("<svg class=\"ring-sheet\" data-ring=\"").skip(1).collect();
     assert_eq!(sheets.len(), 3);
     assert!(sheets[0].starts_with("4\"") && sheets[1].starts_with("9\""), "{}", &sheets[0][..20]);
+    // Ring 4's largest radial difference: a − R + 3 mm = 2.75 · 3.5 ‰ + 3 mm = 12.6 mm;
+    // the round factor drawing it at most D/15 = 0.367 m long is 20 (×50 would be 0.63 m).
+    assert!(sheets[0].contains("data-exaggeration=\"20\"") && sheets[0].contains("exaggerated ×20"));
     assert!(sheets[0].contains("exaggerated ×") && sheets[0].contains("class=\"fitted-ring\"") && sheets[0].matches("class=\"segment-joint\"").count() == 5);
     // The map carries the 13 ring faces, 12 × 5 segment joints (all above the bed) and the step.
     assert!(html.contains("class=\"ring-joints\" data-faces=\"13\" data-segment-joints=\"60\""), "{}", html.split("ring-joints").nth(1).map_or("", |s| &s[..80]));
