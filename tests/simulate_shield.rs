@@ -155,3 +155,28 @@ fn the_ring_fit_recovers_the_planted_rings_and_steps_of_a_simulated_drive() {
     eprintln!("worst segment-step error {:.2} mm", 1e3 * worst_segment);
     assert!(worst_segment < 1e-3);
 }
+
+#[test]
+fn bad_ring_flags_are_named_and_write_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    write_inputs(d.path());
+    std::fs::write(d.path().join("arch.toml"), "kind = \"straight-wall-arch\"\nwall_height = 1.56\narch_radius = 4.2\nroad_width = 7.0\nlining_thickness = 0.2\n").unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let base = ["simulate", "--piles", &p("piles.csv"), "--out", &p("s.las"), "--pairs", &p("p.csv"), "--truth", &p("t.json"), "--step-deg", "5"];
+    let cases: [(&[&str], &str); 6] = [
+        (&["--profile", &p("circle.toml"), "--ring-step", "3:0:90:0.005"], "need a ring layout"),
+        (&["--profile", &p("arch.toml"), "--ring-width", "1.2", "--first-station", "0"], "circle"),
+        (&["--profile", &p("circle.toml"), "--ring-width", "1.2", "--first-station", "0", "--plant-ring", "99:0:0:5.5:5.5:0"], "planted ring 99"),
+        (&["--profile", &p("circle.toml"), "--ring-width", "1.2", "--first-station", "0", "--plant-ring", "3:0:0:5.4:5.5:0"], "minor ≤ major"),
+        (&["--profile", &p("circle.toml"), "--ring-width", "1.2", "--first-station", "0", "--joints-deg", "0,180", "--segment-step", "3:4:0.005"], "segment step segment"),
+        (&["--profile", &p("circle.toml"), "--ring-width", "1.2", "--first-station", "0", "--occlude", "10:20:3.0"], "occluder"),
+    ];
+    for (extra, word) in cases {
+        let args: Vec<&str> = base.iter().copied().chain(extra.iter().copied()).collect();
+        let o = tunnelscan(&args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{extra:?}: {stderr}");
+        assert!(stderr.contains(word), "{extra:?}: `{word}` not in {stderr}");
+        assert!(!d.path().join("s.las").exists() && !d.path().join("t.json").exists());
+    }
+}
