@@ -818,6 +818,42 @@ mod tests {
     }
 
     #[test]
+    fn on_a_graded_curve_the_hits_lie_on_the_planted_ellipse_at_their_own_station() {
+        // 60 m of a 300 m radius curve rising at 3 %, piles every 5 m.
+        let piles = (0..=12)
+            .map(|k| {
+                let s = 5.0 * k as Real;
+                let a = s / 300.0;
+                Pile { station: s, point: Point3::new(300.0 * a.sin(), 300.0 * (1.0 - a.cos()), 0.03 * s) }
+            })
+            .collect();
+        let a = Alignment::new(piles).unwrap();
+        let design = DesignCircle::new(Point2::new(0.0, 0.0), 2.75, None).unwrap();
+        let layout = RingLayout::regular(1.2, 1, 0.0, 60.0, &[]).unwrap();
+        let o = ShieldOptions::wriggle(layout, 2.75, &WriggleOptions { offset: 0.02, ovality: 0.008, seed: 3 });
+        let origin = a.position(30.0).unwrap();
+        let m = ShieldModel::new(&a, &design, &o, &origin).unwrap();
+        let start = m.slice_at(30.0);
+        let (mut worst, mut hits): (Real, usize) = (0.0, 0);
+        for i in 0..40 {
+            for j in 0..90 {
+                let (az, el) = ((j as Real * 4.0).to_radians(), (-50.0 + 2.5 * i as Real).to_radians());
+                let d = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+                let Some(h) = m.first_hit(&Vector3::zeros(), &d, 20.0, start) else { continue };
+                let p = origin + d * h.t;
+                let loc = a.locate(&p, Plane::Normal).unwrap();
+                let ring = o.layout.ring_at(loc.station).unwrap();
+                let e = o.rings.iter().find(|r| r.ring == ring.number).unwrap().ellipse(&design);
+                worst = worst.max(e.radial_residual(&Point2::new(loc.lateral, loc.vertical)).abs());
+                hits += 1;
+            }
+        }
+        assert!(hits > 3000, "{hits} hits");
+        // The slices' sagitta L²/(8 Rc) = 0.3²/2400 m = 0.04 mm, and the ring faces.
+        assert!(worst < 5e-5, "worst radial residual {worst} m");
+    }
+
+    #[test]
     fn specs_parse_and_bad_plantings_are_named() {
         let s: SectorStep = "40:60:120:0.006".parse().unwrap();
         assert_eq!((s.ring, s.from_deg, s.to_deg, s.step), (40, 60.0, 120.0, 0.006));
