@@ -57,6 +57,7 @@ fn simulate(dir: &Path) -> ShieldTruth {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let points = v["points"].as_u64().unwrap();
+    eprintln!("{points} points");
     assert!((100_000..400_000).contains(&points), "{points} points");
     Truth::read(&dir.join("truth.json")).unwrap().shield.expect("a shield truth")
 }
