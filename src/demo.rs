@@ -77,8 +77,7 @@
 //!   from the pairs); sections every 25 m from 12.5 m, slabs 0.25 m thick; an
 //!   unrolled map in cells of one ring width × 0.25 m; and the `[rings]`
 //!   table (the layout and the ring tolerances: offset 50 mm, ovality 5 ‰,
-//!   step 5 mm), written into `tunnel.toml` when this build's project format
-//!   reads it, else kept there as a comment ([`ShieldDemoFiles::rings_in_project`]).
+//!   step 5 mm: [`crate::rings::Tolerances`]'s defaults) in `tunnel.toml`.
 
 use crate::alignment::{Alignment, Pile, Plane};
 use crate::io::write_atomic;
@@ -200,8 +199,6 @@ pub const SHIELD_CIRCLE: CircleParams = CircleParams { radius: 2.75, lining_thic
 pub const SHIELD_RING_WIDTH: Real = 1.2;
 /// Its longitudinal joints, crown-based degrees.
 pub const SHIELD_JOINTS_DEG: [Real; 5] = [0.0, 67.5, 135.0, -135.0, -67.5];
-/// Its ring tolerances: centre offset (metres), ovality, joint step (metres).
-pub const SHIELD_TOLERANCES: [Real; 3] = [0.05, 0.005, 0.005];
 
 /// The demo centreline's piles (module doc): every 20 m and at 515 m.
 pub fn piles() -> Vec<Pile> {
@@ -415,9 +412,6 @@ pub struct ShieldDemoFiles {
     pub scan: OutputPaths,
     /// The simulation's summary.
     pub summary: SimulationSummary,
-    /// Whether `tunnel.toml` holds the `[rings]` table (module doc); when
-    /// not, it holds it as a comment.
-    pub rings_in_project: bool,
 }
 
 /// The shield demo's lining (module doc): the layout over `alignment`, the
@@ -450,7 +444,7 @@ pub fn shield_lining(alignment: &Alignment, seed: u64) -> Result<ShieldOptions> 
 /// The `[rings]` table of the shield demo's project.
 fn rings_table() -> String {
     let joints = SHIELD_JOINTS_DEG.iter().map(|j| format!("{j:?}")).collect::<Vec<_>>().join(", ");
-    let [offset, ovality, step] = SHIELD_TOLERANCES;
+    let crate::rings::Tolerances { offset, ovality, step } = crate::rings::Tolerances::default();
     format!(
         "[rings]\nwidth = {SHIELD_RING_WIDTH:?}\nfirst_station = 0.0\nfirst_ring = 1\njoints_deg = [{joints}]\noffset_tolerance = {offset:?}\novality_tolerance = {ovality:?}\nstep_tolerance = {step:?}\n"
     )
@@ -479,7 +473,7 @@ pub fn generate_shield(dir: &Path, opts: &ShieldDemoOptions) -> Result<ShieldDem
     let scan_name = if opts.laz { "scan.laz" } else { "scan.las" };
     let scan = OutputPaths { scan: dir.join(scan_name), pairs: dir.join("pairs.csv"), truth: dir.join("truth.json") };
     let summary = write_outputs(&Simulator::new(&alignment, &profiles, &options)?, &scan)?;
-    let files = ShieldDemoFiles { project: dir.join("tunnel.toml"), piles: dir.join("piles.csv"), profile: dir.join("profile.toml"), scan, summary, rings_in_project: true };
+    let files = ShieldDemoFiles { project: dir.join("tunnel.toml"), piles: dir.join("piles.csv"), profile: dir.join("profile.toml"), scan, summary };
     let mut csv = String::from("station,x,y,z\n");
     for p in &piles {
         csv.push_str(&format!("{},{:.4},{:.4},{:.4}\n", p.station, p.point.x, p.point.y, p.point.z));
@@ -500,14 +494,7 @@ pub fn generate_shield(dir: &Path, opts: &ShieldDemoOptions) -> Result<ShieldDem
         "# tunnelscan demo --shield: a 300 m metro tunnel of 1.2 m segment rings with a simulated scan.\n# Planted ring truth: truth.json, field `shield`.\npiles = \"piles.csv\"\nprofile = \"profile.toml\"\nunit_length = {SHIELD_RING_WIDTH:?}\nscan = \"{scan_name}\"\npairs = \"pairs.csv\"\ntruth = \"truth.json\"\nlabel = \"ring survey\"\n\n[sections]\nevery = 25.0\nfrom = 12.5\nthickness = 0.25\nplane = \"normal\"\n\n# No ICP: it would fit the wriggling, ovalised rings onto the design circle and\n# take their offsets into the transform (measured: 11 mm off the truth).\n[registration]\nrobust = true\nicp = false\n\n[thresholds]\ndeviation_tolerance = 0.05\n\n[unroll]\ncell_station = {SHIELD_RING_WIDTH:?}\ncell_arc = 0.25\n\n"
     );
     write_text(&files.project, &format!("{head}{}", rings_table()))?;
-    // The `[rings]` table is the ring workflow's; a project format without it
-    // refuses the table, and the demo then keeps it as a comment.
-    if crate::project::Project::load(&files.project).is_ok() {
-        return Ok(files);
-    }
-    let commented: String = rings_table().lines().map(|l| format!("# {l}\n")).collect();
-    write_text(&files.project, &format!("{head}# The ring layout and tolerances (for a project format that reads [rings]):\n{commented}"))?;
-    Ok(ShieldDemoFiles { rings_in_project: false, ..files })
+    Ok(files)
 }
 
 #[cfg(test)]

@@ -257,12 +257,9 @@ pub struct RingsView {
     pub design: crate::rings::DesignCircle,
     /// The ring layout (faces and segment joints).
     pub layout: crate::rings::RingLayout,
-    /// Largest centre offset (distance of the fitted centre from the design centre).
-    pub offset_tolerance: Real,
-    /// Largest ovality.
-    pub ovality_tolerance: Real,
-    /// Largest |joint step|.
-    pub step_tolerance: Real,
+    /// The tolerances, and with them the rule for what is beyond
+    /// ([`crate::rings::Tolerances::ring_beyond`], `joint_beyond`).
+    pub tolerances: crate::rings::Tolerances,
 }
 
 /// How many ring sheets the report draws: the rings farthest beyond their
@@ -270,12 +267,6 @@ pub struct RingsView {
 const RING_SHEETS: usize = 3;
 
 impl RingsView {
-    /// Whether ring `r`'s centre offset or ovality is beyond tolerance.
-    fn shape_out(&self, r: &crate::rings::RingReport) -> bool {
-        let offset = r.offset_u.zip(r.offset_v).is_some_and(|(u, v)| u.hypot(v) > self.offset_tolerance);
-        offset || r.ovality.is_some_and(|o| o > self.ovality_tolerance)
-    }
-
     /// The largest |step| of ring `number`'s joints: its ring joint to the
     /// next ring and its segment joints.
     fn largest_step(&self, number: i64) -> Option<Real> {
@@ -283,10 +274,12 @@ impl RingsView {
     }
 
     /// How far ring `r` is out of shape relative to its tolerances (the
-    /// larger of offset / tolerance and ovality / tolerance).
+    /// largest of |offset_u|, |offset_v| over the offset tolerance and the
+    /// ovality over its tolerance).
     fn severity(&self, r: &crate::rings::RingReport) -> Real {
-        let offset = r.offset_u.zip(r.offset_v).map_or(0.0, |(u, v)| u.hypot(v) / self.offset_tolerance);
-        offset.max(r.ovality.map_or(0.0, |o| o / self.ovality_tolerance))
+        let t = &self.tolerances;
+        let offset = |v: Option<Real>| v.map_or(0.0, |v| v.abs() / t.offset);
+        offset(r.offset_u).max(offset(r.offset_v)).max(r.ovality.map_or(0.0, |o| o / t.ovality))
     }
 }
 
@@ -607,12 +600,13 @@ fn opt_mm(v: Option<Real>) -> String {
 
 fn rings(h: &mut String, input: &ReportInput) {
     let Some(view) = &input.rings else { return };
-    let (tol_o, tol_v, tol_s) = (view.offset_tolerance, view.ovality_tolerance, view.step_tolerance);
-    let out: Vec<bool> = view.rings.iter().map(|r| view.shape_out(r) || view.largest_step(r.ring).is_some_and(|s| s > tol_s)).collect();
+    let t = &view.tolerances;
+    let (tol_o, tol_v, tol_s) = (t.offset, t.ovality, t.step);
+    let out: Vec<bool> = view.rings.iter().map(|r| t.ring_beyond(r) || view.joints.iter().any(|j| j.ring == r.ring && t.joint_beyond(j))).collect();
     let fitted = view.rings.iter().filter(|r| r.fit.is_some()).count();
     let _ = writeln!(
         h,
-        "<h2 id=\"rings\">Rings</h2>\n<p class=\"note\">Each segment ring fitted in the section plane of its mid station (design circle R = {} m, D = {} m): offset_u, offset_v = fitted centre minus design centre (u positive left, v up), diameters = chords through the fitted centre along u and v, major axis angle from the horizontal (positive when the +u end is higher), ovality = (major − minor)/D in ‰. Joint steps = the later side's median radial distance from the design axis minus the earlier's (ring i+1 minus ring i; at a segment joint the segment at the larger angle minus the other), positive outward. Tolerances: centre offset (distance of the fitted centre from the design centre) {} mm, ovality {} ‰, joint step ±{} mm; {} rings, {fitted} fitted, {} beyond tolerance (highlighted).</p>",
+        "<h2 id=\"rings\">Rings</h2>\n<p class=\"note\">Each segment ring fitted in the section plane of its mid station (design circle R = {} m, D = {} m): offset_u, offset_v = fitted centre minus design centre (u positive left, v up), diameters = chords through the fitted centre along u and v, major axis angle from the horizontal (positive when the +u end is higher), ovality = (major − minor)/D in ‰. Joint steps = the later side's median radial distance from the design axis minus the earlier's (ring i+1 minus ring i; at a segment joint the segment at the larger angle minus the other), positive outward. Tolerances: centre offset ±{} mm along u and along v, ovality {} ‰, joint step ±{} mm; {} rings, {fitted} fitted, {} beyond tolerance (highlighted).</p>",
         view.design.radius,
         view.design.diameter(),
         mm(tol_o),
@@ -661,7 +655,7 @@ fn rings(h: &mut String, input: &ReportInput) {
         );
     }
     h.push_str("</table>\n");
-    let beyond: Vec<&crate::rings::JointStep> = view.joints.iter().filter(|j| j.max_step.is_some_and(|s| s.abs() > tol_s)).collect();
+    let beyond: Vec<&crate::rings::JointStep> = view.joints.iter().filter(|j| t.joint_beyond(j)).collect();
     let _ = writeln!(h, "<h3>Joint steps beyond ±{} mm</h3>", mm(tol_s));
     if beyond.is_empty() {
         h.push_str("<p>None.</p>\n");
@@ -708,7 +702,7 @@ fn joint_overlay(view: &RingsView) -> Option<chart::JointOverlay> {
     for r in rings {
         o.joints.extend(view.layout.ring_joints_deg(r).into_iter().filter_map(|j| arc(j).map(|a| (r.start, r.end, a))));
     }
-    for j in view.joints.iter().filter(|j| j.max_step.is_some_and(|s| s.abs() > view.step_tolerance)) {
+    for j in view.joints.iter().filter(|j| view.tolerances.joint_beyond(j)) {
         if let Some(a) = j.max_step_deg.and_then(arc) {
             o.steps.push((j.station, a));
         }

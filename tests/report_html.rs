@@ -176,9 +176,7 @@ fn rings_view() -> RingsView {
         joints: vec![joint(JointKind::Ring, 6, 0.008), joint(JointKind::Segment, 2, 0.002), joint(JointKind::Ring, 1, 0.001)],
         design,
         layout,
-        offset_tolerance: 0.05,
-        ovality_tolerance: 0.005,
-        step_tolerance: 0.005,
+        tolerances: tunnelscan::rings::Tolerances { offset: 0.05, ovality: 0.005, step: 0.005 },
     }
 }
 

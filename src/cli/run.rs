@@ -168,9 +168,6 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
         let opts = demo::ShieldDemoOptions { step_deg: a.step_deg, seed: a.seed, ..demo::ShieldDemoOptions::default() };
         say(a.quiet, &format!("generating the shield demo case into {}", input.display()));
         let files = demo::generate_shield(&input, &opts).context("generating the shield demo case")?;
-        if !files.rings_in_project {
-            say(a.quiet, &format!("this build's project format does not read [rings]: {} keeps the table as a comment", files.project.display()));
-        }
         let done = run_project(&files.project, &a.out, false, a.quiet)?;
         print_summary(&done.headline);
         return super::print_json(&done.headline);
@@ -708,6 +705,13 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     let report_path = out.join("report.html");
     let mut input = report_input(inp, &reg, &transform, &rendered, truth_rows.as_deref(), registration_error.as_ref().zip(pairs_error.as_ref()), &deviation)?;
     input.monitoring = report_monitor;
+    input.rings = inp.rings.as_ref().zip(ring_results.first()).map(|(r, first)| report::RingsView {
+        rings: first.rings.clone(),
+        joints: first.joints.clone(),
+        design: r.collector.design,
+        layout: r.collector.layout.clone(),
+        tolerances: r.settings.tolerances,
+    });
     report::write(&report_path, &input)?;
 
     let mut summary = json!({
