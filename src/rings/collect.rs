@@ -250,15 +250,23 @@ impl RingCollector {
     }
 
     /// The points of `ring` (its buffer `points`) that its fit takes
-    /// (module doc, "Selection").
+    /// (module doc, "Selection"). The joint margin is [`Self::near_joint`]'s,
+    /// tested without an angle per point: `p` is within the angle `m` of the
+    /// joint direction `d` exactly when `(p − c)·d ≥ |p − c| cos m`.
     pub fn fit_points(&self, ring: &Ring, points: &[RingPoint]) -> Vec<Point2> {
-        let joints = self.layout.ring_joints_deg(ring);
+        let cos_m = (self.selection.joint_margin / self.design.radius).min(std::f64::consts::PI).cos();
+        let dirs: Vec<_> = self.layout.ring_joints_deg(ring).into_iter().map(crate::profile::angle_direction).collect();
         let (lo, hi) = (self.selection.face_margin, ring.width() - self.selection.face_margin);
+        let c = self.design.centre;
         points
             .iter()
             .filter(|p| (p.ds as Real) >= lo && (p.ds as Real) <= hi)
             .map(RingPoint::uv)
-            .filter(|p| !self.near_joint(self.design.angle_deg(p), &joints))
+            .filter(|p| {
+                let q = p - c;
+                let n = q.norm();
+                !dirs.iter().any(|d| q.dot(d) >= n * cos_m)
+            })
             .collect()
     }
 }

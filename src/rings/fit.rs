@@ -11,7 +11,13 @@
 //!    radius, and scored by the number of points within
 //!    [`FitOptions::inlier_distance`] of it (on an evenly strided subsample of
 //!    at most [`FitOptions::score_points`] points; ties go to the smaller sum
-//!    of squared residuals).
+//!    of squared residuals). A hypothesis's scoring stops as soon as it can
+//!    no longer reach the best count (which leaves the winner unchanged), and
+//!    the sampling stops once the best hypothesis's inlier fraction `w` makes
+//!    a better one unlikely: after `ln(1 − p) / ln(1 − wᵏ)` samples of `k`
+//!    points, `p` = [`RANSAC_CONFIDENCE`] (the standard adaptive stop of
+//!    Hartley & Zisserman, *Multiple View Geometry*, 2nd ed., §4.7.1), at
+//!    least [`MIN_RANSAC_SAMPLES`], at most [`FitOptions::iterations`].
 //! 2. **Algebraic fit** of the best hypothesis's inliers: for an ellipse the
 //!    numerically stable direct least-squares fit of Halíř & Flusser
 //!    (*Numerically stable direct least squares fitting of ellipses*, WSCG
@@ -35,6 +41,16 @@
 //!    The inliers are chosen again from the refined fit and it is refined
 //!    once more. The circle's residual `|pᵢ − c| − r` is its exact
 //!    orthogonal distance.
+//! 4. **Subsample, then every point**: steps 1–3 (and the choice between
+//!    ellipse and circle) run on a subsample of at most
+//!    [`FitOptions::refine_points`] points, one drawn at random from each of
+//!    as many equal runs of the points; the chosen shape is then refined once
+//!    more by step 3 on all its inliers among all the points (within the
+//!    last round's distance) and its inliers and RMS taken from all points.
+//!    The subsample only finds the inliers and a start within the noise of
+//!    the minimum; the reported fit is the least-squares fit of all inliers,
+//!    as without it, at a fixed cost per ring plus a few passes over its
+//!    points.
 //!
 //! # Fallbacks
 //! An ellipse needs at least [`FitOptions::min_ellipse_points`] points (20)
@@ -62,8 +78,11 @@ pub struct FitOptions {
     pub inlier_distance: Real,
     /// RANSAC samples (default 256).
     pub iterations: usize,
-    /// Most points a RANSAC hypothesis is scored on (default 2000).
+    /// Most points a RANSAC hypothesis is scored on (default 500).
     pub score_points: usize,
+    /// Most points the robust rounds run on before the final refinement
+    /// over all points (module doc, step 4; default 1000).
+    pub refine_points: usize,
     /// Largest relative difference of a fitted axis from the design
     /// diameter for a plausible fit, and largest centre offset as a
     /// fraction of the design radius (default 0.1).
@@ -81,7 +100,8 @@ impl Default for FitOptions {
             min_ellipse_coverage_deg: 180.0,
             inlier_distance: 0.015,
             iterations: 256,
-            score_points: 2000,
+            score_points: 500,
+            refine_points: 1000,
             max_radius_change: 0.1,
             seed: 21,
             max_refine_iterations: 100,
@@ -295,6 +315,8 @@ pub fn fit_ring(points: &[Point2], design: &DesignCircle, opts: &FitOptions) -> 
         super::coverage_deg(&mut angles)
     };
     let n = pts.len();
+    let sub = subsample(&pts, opts.refine_points, opts.seed);
+    let sub = sub.as_deref().unwrap_or(&pts);
     let too_little = |n: usize, cover: Real, what: &str| {
         if n < opts.min_ellipse_points {
             Some(format!("{n} {what}, fewer than {} for an ellipse", opts.min_ellipse_points))
@@ -304,40 +326,81 @@ pub fn fit_ring(points: &[Point2], design: &DesignCircle, opts: &FitOptions) -> 
             None
         }
     };
-    let circle = robust_circle(&pts, design, opts);
-    let reason = match too_little(n, coverage(&pts), "points") {
-        None => match robust_ellipse(&pts, circle.as_ref().ok().map(|c| c.0), design, opts) {
-            Ok(fitted) => {
-                // Clutter may widen the points' coverage: the inliers' must
-                // suffice too, and an ellipse keeps at least the circle's.
-                // Both counted within the inlier distance.
-                let cover = coverage(&fitted.1);
-                let within = |e: &Ellipse| inliers_of(e, &pts, opts.inlier_distance).len();
-                let (kept, circle_kept) = (within(&fitted.0), circle.as_ref().map_or(0, |c| within(&c.0)));
-                match too_little(fitted.1.len(), cover, "inliers") {
-                    None if kept >= circle_kept => return finish(FitKind::Ellipse, None, fitted, design, n, cover),
-                    None => format!("the ellipse keeps {kept} points within {} m, fewer than the circle's {circle_kept}", opts.inlier_distance),
-                    Some(r) => r,
+    let circle = robust_circle(sub, design, opts);
+    let reason = match too_little(n, coverage(sub), "points") {
+        None => match robust_ellipse(sub, circle.as_ref().ok(), design, opts) {
+            // Clutter may widen the points' coverage: the inliers' must
+            // suffice too, and an ellipse keeps at least the circle's
+            // points within the inlier distance (counted on the subsample).
+            Ok(fitted) => match (fitted.kept, circle.as_ref().map_or(0, |c| c.kept)) {
+                (kept, circle_kept) if kept < circle_kept => {
+                    format!("the ellipse keeps {kept} of {} points within {} m, fewer than the circle's {circle_kept}", sub.len(), opts.inlier_distance)
                 }
-            }
+                _ => match polish(fitted, &pts, sub.len() == n, design, opts, &ELLIPSE) {
+                    Ok(fitted) => {
+                        let cover = coverage(&fitted.inliers);
+                        match too_little(fitted.inliers.len(), cover, "inliers") {
+                            None => return finish(FitKind::Ellipse, None, fitted, design, n, cover),
+                            Some(r) => r,
+                        }
+                    }
+                    Err(why) => format!("ellipse fit failed ({why})"),
+                },
+            },
             Err(why) => format!("ellipse fit failed ({why})"),
         },
         Some(r) => r,
     };
-    match circle {
+    match circle.and_then(|c| polish(c, &pts, sub.len() == n, design, opts, &CIRCLE)) {
         Ok(fitted) => {
-            let cover = coverage(&fitted.1);
+            let cover = coverage(&fitted.inliers);
             finish(FitKind::Circle, Some(reason), fitted, design, n, cover)
         }
         Err(why) => RingFit::empty(n, coverage(&pts), why),
     }
 }
 
+/// At most `m` of `pts` (module doc, step 4): one at random from each of `m`
+/// equal runs; `None` when there are no more than `m`.
+fn subsample(pts: &[Point2], m: usize, seed: u64) -> Option<Vec<Point2>> {
+    let (n, m) = (pts.len(), m.max(1));
+    if n <= m {
+        return None;
+    }
+    let mut rng = Rng::stream(seed, 7, n as u64);
+    Some(
+        (0..m)
+            .map(|k| {
+                let (lo, hi) = (k * n / m, (k + 1) * n / m);
+                pts[lo + (rng.next_u64() % (hi - lo) as u64) as usize]
+            })
+            .collect(),
+    )
+}
+
+/// The final refinement over all points `pts` of a fit on their subsample
+/// (module doc, step 4); `fitted` itself when the subsample was all of them.
+fn polish(fitted: Fitted, pts: &[Point2], whole: bool, design: &DesignCircle, opts: &FitOptions, st: &Stage) -> Result<Fitted, String> {
+    if whole {
+        return Ok(fitted);
+    }
+    let inl = inliers_of(&fitted.shape, pts, fitted.threshold);
+    (st.enough)(&inl, opts)?;
+    let e = (st.geometric)(&fitted.shape, &inl, opts.max_refine_iterations).ok_or("the geometric refinement did not converge")?;
+    if !plausible(&e, design, opts) {
+        return Err(format!("the refined {} is implausible", st.what));
+    }
+    let inliers = inliers_of(&e, pts, fitted.threshold);
+    (st.enough)(&inliers, opts)?;
+    let rms = rms(&e, &inliers);
+    Ok(Fitted { shape: e, inliers, rms, ..fitted })
+}
+
 /// The fit of `kind` from a robust fit's `(shape, inliers, rms)`; `coverage`
 /// is the inliers'.
-fn finish(kind: FitKind, reason: Option<String>, (e, inliers, rms): Fitted, design: &DesignCircle, selected: usize, coverage: Real) -> RingFit {
+fn finish(kind: FitKind, reason: Option<String>, fitted: Fitted, design: &DesignCircle, selected: usize, coverage: Real) -> RingFit {
     let ellipse = kind == FitKind::Ellipse;
-    let inliers = inliers.len();
+    let (e, rms, inliers) = (fitted.shape, fitted.rms, fitted.inliers.len());
     let measures = RingMeasures {
         offset_u: e.centre.x - design.centre.x,
         offset_v: e.centre.y - design.centre.y,
@@ -444,19 +507,28 @@ fn non_collinear(pts: &[Point2]) -> bool {
     hi > 0.0 && lo > 1e-12 * hi
 }
 
-/// Sum of squared residuals and inlier count of `e` over `pts`.
-fn score(e: &Ellipse, pts: &[Point2], threshold: Real) -> (usize, Real) {
+/// The confidence `p` of RANSAC's adaptive stop (module doc, step 1).
+pub const RANSAC_CONFIDENCE: Real = 0.999;
+
+/// The fewest RANSAC samples before the adaptive stop (module doc, step 1).
+pub const MIN_RANSAC_SAMPLES: usize = 16;
+
+/// Inlier count and sum of squared residuals of `e` over `pts`; `None` as
+/// soon as the count can no longer reach `reach` (it would lose).
+fn score(e: &Ellipse, pts: &[Point2], threshold: Real, reach: usize) -> Option<(usize, Real)> {
     let res = e.residuals();
     let mut n = 0;
     let mut sq = 0.0;
-    for p in pts {
+    for (k, p) in pts.iter().enumerate() {
         let r = res.of(p);
         if r.abs() <= threshold {
             n += 1;
             sq += r * r;
+        } else if n + (pts.len() - k - 1) < reach {
+            return None;
         }
     }
-    (n, sq)
+    Some((n, sq))
 }
 
 /// The RANSAC stage (module doc, step 1): the best hypothesis from samples
@@ -468,9 +540,13 @@ fn ransac(pts: &[Point2], k: usize, kind: u64, design: &DesignCircle, opts: &Fit
     let scored: Vec<Point2> = pts.iter().step_by(stride).copied().collect();
     let mut rng = Rng::stream(opts.seed, kind, pts.len() as u64);
     let mut best: Option<(Ellipse, usize, Real)> = None;
+    let mut needed = opts.iterations;
     let mut sample: Vec<Point2> = Vec::with_capacity(k);
     let mut picked: Vec<usize> = Vec::with_capacity(k);
-    for _ in 0..opts.iterations {
+    for iteration in 0..opts.iterations {
+        if iteration >= needed.max(MIN_RANSAC_SAMPLES) {
+            break;
+        }
         picked.clear();
         while picked.len() < k {
             let i = (rng.next_u64() % pts.len() as u64) as usize;
@@ -484,9 +560,19 @@ fn ransac(pts: &[Point2], k: usize, kind: u64, design: &DesignCircle, opts: &Fit
         if !plausible(&e, design, opts) {
             continue;
         }
-        let (n, sq) = score(&e, &scored, opts.inlier_distance);
+        let reach = best.as_ref().map_or(0, |b| b.1);
+        let Some((n, sq)) = score(&e, &scored, opts.inlier_distance, reach) else { continue };
         if best.as_ref().map_or(true, |&(_, bn, bsq)| n > bn || (n == bn && sq < bsq)) {
             best = Some((e, n, sq));
+            // The adaptive stop: samples needed for one all-inlier sample with probability p.
+            let w = (n as Real / scored.len().max(1) as Real).powi(k as i32);
+            needed = if w >= 1.0 {
+                0
+            } else if w > 0.0 {
+                ((1.0 - RANSAC_CONFIDENCE).ln() / (1.0 - w).ln()).ceil().min(opts.iterations as Real) as usize
+            } else {
+                opts.iterations
+            };
         }
     }
     best.map(|(e, _, _)| e)
@@ -503,35 +589,62 @@ fn rms(e: &Ellipse, pts: &[Point2]) -> Real {
     (pts.iter().map(|p| res.of(p).powi(2)).sum::<Real>() / pts.len().max(1) as Real).sqrt()
 }
 
-/// A robust fit: the shape, its inliers and their RMS radial residual.
-type Fitted = (Ellipse, Vec<Point2>, Real);
+/// A robust fit: the shape, its inliers and their RMS radial residual, the
+/// distance that chose them, and how many points it keeps within the
+/// inlier distance.
+#[derive(Debug, Clone)]
+struct Fitted {
+    shape: Ellipse,
+    inliers: Vec<Point2>,
+    rms: Real,
+    threshold: Real,
+    kept: usize,
+}
 
 /// The robust ellipse (module doc): the ellipse, its inliers and RMS;
 /// `circle` is the robust circle, one of its starts.
-fn robust_ellipse(pts: &[Point2], circle: Option<Ellipse>, design: &DesignCircle, opts: &FitOptions) -> Result<Fitted, String> {
+fn robust_ellipse(pts: &[Point2], circle: Option<&Fitted>, design: &DesignCircle, opts: &FitOptions) -> Result<Fitted, String> {
     // Two starts: the best RANSAC ellipse, and the robust circle with inliers
     // first taken twice as wide (an ovalised ring leaves its best circle by
-    // ±(a − b)/2). The one with more inliers (then the smaller RMS) wins.
-    let from_ransac = ransac(pts, 5, 5, design, opts, direct_ellipse).ok_or_else(|| "no plausible ellipse among the samples".to_string());
-    let from_circle = circle.ok_or_else(|| "no circle to start from".to_string());
-    let fits = [(from_ransac, 1.0), (from_circle, 2.0)].map(|(start, widen)| start.and_then(|e| refine_ellipse_on(e, pts, widen, design, opts)));
-    let [a, b] = fits;
-    match (a, b) {
-        (Ok(a), Ok(b)) => Ok(if (b.1.len(), -b.2) > (a.1.len(), -a.2) { b } else { a }),
+    // ±(a − b)/2). The one with more inliers (then the smaller RMS) wins; the
+    // second is not tried when the first keeps at least the circle's points
+    // within the inlier distance.
+    let from_ransac = ransac(pts, 5, 5, design, opts, direct_ellipse)
+        .ok_or_else(|| "no plausible ellipse among the samples".to_string())
+        .and_then(|e| refine_robust(e, pts, 1.0, design, opts, &ELLIPSE));
+    if let (Ok(a), Some(c)) = (&from_ransac, circle) {
+        if a.kept >= c.kept {
+            return from_ransac;
+        }
+    }
+    let from_circle = circle.ok_or_else(|| "no circle to start from".to_string()).and_then(|c| refine_robust(c.shape, pts, 2.0, design, opts, &ELLIPSE));
+    match (from_ransac, from_circle) {
+        (Ok(a), Ok(b)) => Ok(if (b.inliers.len(), -b.rms) > (a.inliers.len(), -a.rms) { b } else { a }),
         (Ok(f), Err(_)) | (Err(_), Ok(f)) => Ok(f),
         (Err(e), Err(_)) => Err(e),
     }
 }
 
-/// Refines the ellipse `e` on the inliers of `pts` (module doc, steps 2
-/// and 3), from inliers `widen` times wider the first time.
-fn refine_ellipse_on(e: Ellipse, pts: &[Point2], widen: Real, design: &DesignCircle, opts: &FitOptions) -> Result<Fitted, String> {
-    let enough = |inl: &[Point2]| {
-        (inl.len() >= opts.min_ellipse_points).then_some(()).ok_or_else(|| format!("{} inliers, fewer than {}", inl.len(), opts.min_ellipse_points))
-    };
-    let stage = Stage { algebraic: direct_ellipse, geometric: refine_ellipse, enough: &enough, what: "ellipse" };
-    refine_robust(e, pts, widen, design, opts, &stage)
+/// The circle as an ellipse from Kåsa's fit (normalised coordinates).
+fn kasa_ellipse(s: &[Point2]) -> Option<Ellipse> {
+    kasa_circle(s).map(|(c, r)| Ellipse::circle(c, r))
 }
+
+/// Whether the inliers suffice for an ellipse, else why not.
+fn enough_for_ellipse(inl: &[Point2], opts: &FitOptions) -> Result<(), String> {
+    (inl.len() >= opts.min_ellipse_points).then_some(()).ok_or_else(|| format!("{} inliers, fewer than {}", inl.len(), opts.min_ellipse_points))
+}
+
+/// Whether the inliers suffice for a circle, else why not.
+fn enough_for_circle(inl: &[Point2], _: &FitOptions) -> Result<(), String> {
+    non_collinear(inl).then_some(()).ok_or_else(|| format!("{} inliers, too few for a circle (at least 3 not on one line)", inl.len()))
+}
+
+/// The ellipse's fits (module doc, steps 2 and 3).
+const ELLIPSE: Stage = Stage { algebraic: direct_ellipse, geometric: refine_ellipse, enough: enough_for_ellipse, what: "ellipse" };
+
+/// The circle's fits (module doc, steps 2 and 3).
+const CIRCLE: Stage = Stage { algebraic: kasa_ellipse, geometric: refine_circle, enough: enough_for_circle, what: "circle" };
 
 /// The robust circle (module doc): the circle (as an ellipse), its inliers
 /// and RMS; the reason when there is none.
@@ -539,25 +652,20 @@ fn robust_circle(pts: &[Point2], design: &DesignCircle, opts: &FitOptions) -> Re
     if !non_collinear(pts) {
         return Err(format!("{} points, too few for a circle (at least 3 not on one line)", pts.len()));
     }
-    let circle = |s: &[Point2]| kasa_circle(s).map(|(c, r)| Ellipse::circle(c, r));
-    let e = ransac(pts, 3, 3, design, opts, circle).ok_or("no plausible circle among the samples")?;
-    let enough = |inl: &[Point2]| {
-        non_collinear(inl).then_some(()).ok_or_else(|| format!("{} inliers, too few for a circle (at least 3 not on one line)", inl.len()))
-    };
-    let stage = Stage { algebraic: circle, geometric: refine_circle, enough: &enough, what: "circle" };
-    refine_robust(e, pts, 1.0, design, opts, &stage)
+    let e = ransac(pts, 3, 3, design, opts, kasa_ellipse).ok_or("no plausible circle among the samples")?;
+    refine_robust(e, pts, 1.0, design, opts, &CIRCLE)
 }
 
 /// One shape's fits for [`refine_robust`].
-struct Stage<'a, A: Fn(&[Point2]) -> Option<Ellipse>> {
+struct Stage {
     /// The algebraic fit (normalised coordinates).
-    algebraic: A,
+    algebraic: fn(&[Point2]) -> Option<Ellipse>,
     /// The geometric refinement.
     geometric: fn(&Ellipse, &[Point2], usize) -> Option<Ellipse>,
     /// Whether the inliers suffice, else why not.
-    enough: &'a dyn Fn(&[Point2]) -> Result<(), String>,
+    enough: fn(&[Point2], &FitOptions) -> Result<(), String>,
     /// The shape's name, for messages.
-    what: &'a str,
+    what: &'static str,
 }
 
 /// The least inlier distance of [`refine_robust`]'s rounds at the noise's
@@ -575,13 +683,14 @@ const SCALE_ROUNDS: usize = 5;
 /// value, at most the inlier distance, at least [`MIN_SCALE_THRESHOLD`]) until the inliers
 /// no longer change: a hypothesis within the wide distance may still lean
 /// on clutter near the lining, the noise's own scale leaves it out.
-fn refine_robust<A: Fn(&[Point2]) -> Option<Ellipse>>(mut e: Ellipse, pts: &[Point2], widen: Real, design: &DesignCircle, opts: &FitOptions, st: &Stage<A>) -> Result<Fitted, String> {
+fn refine_robust(mut e: Ellipse, pts: &[Point2], widen: Real, design: &DesignCircle, opts: &FitOptions, st: &Stage) -> Result<Fitted, String> {
     let d = opts.inlier_distance;
     let mut threshold = widen * d;
     let mut last = usize::MAX;
+    let mut kept = 0;
     for round in 0..2 + SCALE_ROUNDS {
         let inl = inliers_of(&e, pts, threshold);
-        (st.enough)(&inl)?;
+        (st.enough)(&inl, opts)?;
         if round >= 2 && inl.len() == last {
             break;
         }
@@ -598,14 +707,15 @@ fn refine_robust<A: Fn(&[Point2]) -> Option<Ellipse>>(mut e: Ellipse, pts: &[Poi
             return Err(format!("the refined {} is implausible", st.what));
         }
         let res = e.residuals();
-        let mut abs: Vec<Real> = inliers_of(&e, pts, d).iter().map(|p| res.of(p).abs()).collect();
+        let mut abs: Vec<Real> = pts.iter().map(|p| res.of(p).abs()).filter(|r| *r <= d).collect();
+        kept = abs.len();
         let scale = crate::profile::median(&mut abs).unwrap_or(d) * 1.4826;
         threshold = if round == 0 { d } else { (3.0 * scale).clamp(MIN_SCALE_THRESHOLD.min(d), d) };
     }
-    let inl = inliers_of(&e, pts, threshold);
-    (st.enough)(&inl)?;
-    let rms = rms(&e, &inl);
-    Ok((e, inl, rms))
+    let inliers = inliers_of(&e, pts, threshold);
+    (st.enough)(&inliers, opts)?;
+    let rms = rms(&e, &inliers);
+    Ok(Fitted { shape: e, inliers, rms, threshold, kept })
 }
 
 /// Levenberg–Marquardt over `N` parameters: `model(x, p)` gives the
@@ -617,18 +727,24 @@ fn levenberg_marquardt<const N: usize>(
     max_iter: usize,
     model: impl Fn(&SVector<Real, N>, &Point2) -> (Real, SVector<Real, N>),
 ) -> Option<SVector<Real, N>> {
-    let cost = |x: &SVector<Real, N>| pts.iter().map(|p| model(x, p).0.powi(2)).sum::<Real>();
-    let mut x = x0;
-    let mut c = cost(&x);
-    let mut mu = 1e-3;
-    for _ in 0..max_iter {
+    // One pass gives the cost and the normal equations at `x`: those of an
+    // accepted step are the next iteration's.
+    let eval = |x: &SVector<Real, N>| {
         let mut jtj = SMatrix::<Real, N, N>::zeros();
         let mut jtr = SVector::<Real, N>::zeros();
+        let mut c = 0.0;
         for p in pts {
-            let (r, g) = model(&x, p);
+            let (r, g) = model(x, p);
             jtj += g * g.transpose();
             jtr += g * r;
+            c += r * r;
         }
+        (c, jtj, jtr)
+    };
+    let mut x = x0;
+    let (mut c, mut jtj, mut jtr) = eval(&x);
+    let mut mu = 1e-3;
+    for _ in 0..max_iter {
         let mut stepped = false;
         for _ in 0..30 {
             let mut a = jtj;
@@ -641,11 +757,11 @@ fn levenberg_marquardt<const N: usize>(
             };
             let dx = chol.solve(&-jtr);
             let xn = x + dx;
-            let cn = cost(&xn);
+            let (cn, jn, rn) = eval(&xn);
             if cn.is_finite() && cn <= c {
                 let small = dx.norm() <= 1e-12 * (x.norm() + 1e-12) || c - cn <= 1e-15 * c.max(Real::MIN_POSITIVE);
                 x = xn;
-                c = cn;
+                (c, jtj, jtr) = (cn, jn, rn);
                 mu = (mu / 3.0).max(1e-15);
                 stepped = true;
                 if small {
