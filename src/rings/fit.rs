@@ -718,9 +718,15 @@ fn refine_robust(mut e: Ellipse, pts: &[Point2], widen: Real, design: &DesignCir
     Ok(Fitted { shape: e, inliers, rms, threshold, kept })
 }
 
+/// The relative decrease of the cost below which [`levenberg_marquardt`]
+/// has converged: the Gauss–Newton step's predicted decrease of `Σr²` at most
+/// this fraction of it (a change of the fit far below a micrometre).
+const LM_CONVERGED: Real = 1e-12;
+
 /// Levenberg–Marquardt over `N` parameters: `model(x, p)` gives the
 /// residual of point `p` and its gradient. `None` without convergence
-/// (relative step below 1e-12, or no decrease possible) within `max_iter`.
+/// (relative step below 1e-12, a predicted decrease below [`LM_CONVERGED`]
+/// of the cost, or no decrease possible) within `max_iter`.
 fn levenberg_marquardt<const N: usize>(
     x0: SVector<Real, N>,
     pts: &[Point2],
@@ -745,6 +751,13 @@ fn levenberg_marquardt<const N: usize>(
     let (mut c, mut jtj, mut jtr) = eval(&x);
     let mut mu = 1e-3;
     for _ in 0..max_iter {
+        // The undamped Gauss–Newton step δ would lower Σr² by −δᵀJᵀr: below
+        // [`LM_CONVERGED`] of the cost, no step gains anything.
+        if let Some(gn) = jtj.cholesky() {
+            if -gn.solve(&-jtr).dot(&jtr) <= LM_CONVERGED * c {
+                return x.iter().all(|v| v.is_finite()).then_some(x);
+            }
+        }
         let mut stepped = false;
         for _ in 0..30 {
             let mut a = jtj;
