@@ -12,6 +12,11 @@
 //!
 //! Each unit is its own closed triangle mesh (no vertex is shared between
 //! units), so the whole model is watertight exactly when every unit is.
+//!
+//! A shield tunnel's lining is modelled ring by ring instead, one solid per
+//! segment ([`segments`]).
+
+pub mod segments;
 
 use crate::alignment::{Alignment, Plane};
 use crate::math::{Point2, Point3, Real};
