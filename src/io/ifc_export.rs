@@ -71,12 +71,37 @@
 //!   the template; `VertexCount`, `LiningThickness` for a drawn profile) and
 //!   `LiningArea`. The units are contained in the facility and positioned by
 //!   the alignment (`IfcRelPositions`).
+//! - **Segment rings** (a shield tunnel's [`SegmentModel`], instead of the
+//!   units): each ring an `IfcElementAssembly` (ObjectType `SegmentRing`,
+//!   PredefinedType USERDEFINED, AssemblyPlace SITE, Name `Ring 12`, Tag the
+//!   ring number) aggregating (`IfcRelAggregates`) one `IfcBuiltElement` per
+//!   segment (ObjectType `TunnelLiningSegment`, Name `Ring 12 segment 3`,
+//!   Tag `12.3`). Why these: IFC4X3_ADD2 has no tunnel classes (`IfcTunnel`,
+//!   `IfcTunnelPart` and a segment class are IFC 4.4 work); `IfcTunnelPart`'s
+//!   stand-in `IfcFacilityPart` is a *spatial* zone, not a physical element
+//!   that has a volume; `IfcCourse` is a pavement, ballast or armour layer and
+//!   `IfcPlate` a thin planar part, which a thick curved precast segment is
+//!   not; `IfcElementAssembly` is IFC 4.3's element "assembled from a set of
+//!   elements", which a ring built of its segments in the shield's tail is,
+//!   and its parts stay real elements with their own geometry and
+//!   properties, so a reader can select a ring or one segment of it. The
+//!   rings are contained in the facility and positioned by the alignment; a
+//!   ring's placement is its start face's frame (as a unit's), each segment
+//!   placed in its ring's placement, its body one closed
+//!   `IfcTriangulatedFaceSet` in those coordinates. Property sets
+//!   `Tunnelscan_SegmentRing` (`RingNumber`, `StationStart`, `StationEnd`,
+//!   `KeyRotation`, `SegmentCount`, `Radius`, `LiningThickness`,
+//!   `CentreHeight`) and `Tunnelscan_RingSegment` (`RingNumber`,
+//!   `SegmentNumber`, `StationStart`, `StationEnd`, `JointAngleStart`,
+//!   `JointAngleEnd`: the crown-based angles of its joints, radians as the
+//!   file's plane-angle unit, from the crown towards the section's `+u`).
 
 mod part21;
 
 use crate::alignment::{Alignment, Plane};
 use crate::layout::{self, HorizontalKind, Layout, VerticalKind};
 use crate::math::{Point3, Real, Vector3};
+use crate::model::segments::{SegmentModel, SegmentSolid};
 use crate::model::{Model, Unit};
 use crate::profile::{Profile, ProfileTable};
 use crate::{Error, Result};
@@ -105,23 +130,41 @@ pub fn is_ifc_path(path: &Path) -> bool {
     path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("ifc"))
 }
 
-/// Writes `model` (swept along `alignment` with `profiles`) as IFC 4.3 to
-/// `path`, atomically (module doc for the content). `layout` is the design
-/// layout `alignment` was built from, if any.
+/// The lining an export holds (module doc).
+#[derive(Debug, Clone, Copy)]
+pub enum Lining<'a> {
+    /// The swept units and the profiles they were swept with.
+    Units(&'a Model, &'a ProfileTable),
+    /// A shield tunnel's segment rings.
+    Segments(&'a SegmentModel),
+}
+
+impl Lining<'_> {
+    fn mesh(&self) -> &crate::mesh::TriMesh {
+        match self {
+            Lining::Units(m, _) => &m.mesh,
+            Lining::Segments(m) => &m.mesh,
+        }
+    }
+
+    fn count(&self) -> usize {
+        match self {
+            Lining::Units(m, _) => m.units.len(),
+            Lining::Segments(m) => m.segments.len(),
+        }
+    }
+}
+
+/// Writes `lining` (swept along `alignment`) as IFC 4.3 to `path`,
+/// atomically (module doc for the content). `layout` is the design layout
+/// `alignment` was built from, if any.
 ///
 /// # Errors
 /// An empty model, an invalid tolerance, a station outside the alignment,
 /// a non-finite coordinate, or an I/O failure; nothing is left behind.
-pub fn write_ifc(
-    path: &Path,
-    model: &Model,
-    alignment: &Alignment,
-    layout: Option<&Layout>,
-    profiles: &ProfileTable,
-    opts: &IfcOptions,
-) -> Result<()> {
+pub fn write_ifc(path: &Path, lining: Lining<'_>, alignment: &Alignment, layout: Option<&Layout>, opts: &IfcOptions) -> Result<()> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let text = ifc_text(&name, model, alignment, layout, profiles, opts)?;
+    let text = ifc_text(&name, lining, alignment, layout, opts)?;
     super::write_atomic(path, |w| w.write_all(text.as_bytes()).map_err(|e| Error::io(path, e)))
 }
 
@@ -130,22 +173,19 @@ pub fn write_ifc(
 ///
 /// # Errors
 /// As [`write_ifc`], without the I/O.
-pub fn ifc_text(
-    file_name: &str,
-    model: &Model,
-    alignment: &Alignment,
-    layout: Option<&Layout>,
-    profiles: &ProfileTable,
-    opts: &IfcOptions,
-) -> Result<String> {
-    if model.units.is_empty() {
-        return Err(Error::invalid("model", "0 units", "an IFC export needs at least one lining unit"));
+pub fn ifc_text(file_name: &str, lining: Lining<'_>, alignment: &Alignment, layout: Option<&Layout>, opts: &IfcOptions) -> Result<String> {
+    if lining.count() == 0 {
+        let what = match lining {
+            Lining::Units(..) => ("0 units", "an IFC export needs at least one lining unit"),
+            Lining::Segments(_) => ("0 segments", "an IFC export needs at least one ring segment"),
+        };
+        return Err(Error::invalid("model", what.0, what.1));
     }
     if !(opts.axis_tolerance.is_finite() && opts.axis_tolerance > 0.0) {
         return Err(Error::invalid("axis_tolerance", opts.axis_tolerance, "must be > 0 metres"));
     }
     let origin = alignment.origin();
-    let seed = model_seed(model, &origin);
+    let seed = model_seed(lining.count(), lining.mesh(), &origin);
     let mut ifc = Ifc { w: Writer::new(), seed };
     let w = &mut ifc;
 
@@ -202,10 +242,19 @@ pub fn ifc_text(
         write_layout(w, layout, alignment_ref)?;
     }
 
-    // Lining units.
-    let mut elements = Vec::with_capacity(model.units.len());
-    for unit in &model.units {
-        elements.push(write_unit(w, model, unit, alignment, profiles, &origin, facility_placement, body_ctx)?);
+    // Lining units, or the segment rings.
+    let mut elements = Vec::with_capacity(lining.count());
+    match lining {
+        Lining::Units(model, profiles) => {
+            for unit in &model.units {
+                elements.push(write_unit(w, model, unit, alignment, profiles, &origin, facility_placement, body_ctx)?);
+            }
+        }
+        Lining::Segments(model) => {
+            for ring in model.segments.chunk_by(|a, b| a.ring == b.ring) {
+                elements.push(write_ring(w, model, ring, alignment, &origin, (facility_placement, identity), body_ctx)?);
+            }
+        }
     }
 
     // Relationships.
@@ -281,12 +330,13 @@ impl Ifc {
     }
 }
 
-/// GlobalId seed: a hash of the model's size, local origin and first and last
-/// vertices, so different models get different ids and one model the same.
-fn model_seed(model: &Model, origin: &Point3) -> u64 {
-    let mut h = part21::splitmix(model.units.len() as u64 ^ ((model.mesh.vertices.len() as u64) << 32));
-    let first = model.mesh.vertices.first().copied().unwrap_or(*origin);
-    let last = model.mesh.vertices.last().copied().unwrap_or(*origin);
+/// GlobalId seed: a hash of the model's size (`count` elements), local
+/// origin and first and last vertices, so different models get different ids
+/// and one model the same.
+fn model_seed(count: usize, mesh: &crate::mesh::TriMesh, origin: &Point3) -> u64 {
+    let mut h = part21::splitmix(count as u64 ^ ((mesh.vertices.len() as u64) << 32));
+    let first = mesh.vertices.first().copied().unwrap_or(*origin);
+    let last = mesh.vertices.last().copied().unwrap_or(*origin);
     for c in origin.iter().chain(first.iter()).chain(last.iter()) {
         h = part21::splitmix(h ^ c.to_bits());
     }
@@ -413,6 +463,110 @@ fn write_layout(w: &mut Ifc, layout: &Layout, alignment: Ref) -> Result<()> {
     Ok(())
 }
 
+/// The local placement of the section frame at `station` relative to
+/// `relative_to`, and the frame.
+fn frame_placement(w: &mut Ifc, alignment: &Alignment, station: Real, origin: &Point3, relative_to: Ref) -> Result<(Ref, crate::alignment::Frame)> {
+    let frame = alignment.frame(station, Plane::Normal)?;
+    let (x, z) = (frame.lateral, frame.tangent);
+    let o = frame.origin;
+    let loc = w.add("IFCCARTESIANPOINT", vec![Value::reals(&[o.x - origin.x, o.y - origin.y, o.z - origin.z])])?;
+    let axis = w.add("IFCDIRECTION", vec![Value::reals(&[z.x, z.y, z.z])])?;
+    let ref_dir = w.add("IFCDIRECTION", vec![Value::reals(&[x.x, x.y, x.z])])?;
+    let axes = w.add("IFCAXIS2PLACEMENT3D", vec![loc.into(), axis.into(), ref_dir.into()])?;
+    Ok((w.add("IFCLOCALPLACEMENT", vec![relative_to.into(), axes.into()])?, frame))
+}
+
+/// The body of `mesh` (world coordinates) as one closed
+/// `IfcTriangulatedFaceSet` in `frame`'s coordinates `(u, v, t)`.
+fn body(w: &mut Ifc, mesh: &crate::mesh::TriMesh, frame: &crate::alignment::Frame, body_ctx: Ref) -> Result<Ref> {
+    let (x, y, z, o) = (frame.lateral, frame.up, frame.tangent, frame.origin);
+    let local = |p: &Point3| -> [Real; 3] {
+        let d: Vector3 = p - o;
+        [d.dot(&x), d.dot(&y), d.dot(&z)]
+    };
+    let coords = Value::List(mesh.vertices.iter().map(|p| Value::reals(&local(p))).collect());
+    let list = w.add("IFCCARTESIANPOINTLIST3D", vec![coords, Value::Unset])?;
+    let index = Value::List(
+        mesh.triangles.iter().map(|t| Value::List(t.iter().map(|&k| Value::Int(i64::from(k) + 1)).collect())).collect(),
+    );
+    let faces = w.add("IFCTRIANGULATEDFACESET", vec![list.into(), Value::Unset, Value::Bool(true), index, Value::Unset])?;
+    let rep = w.add("IFCSHAPEREPRESENTATION", vec![body_ctx.into(), Value::str("Body"), Value::str("Tessellation"), Value::refs(&[faces])])?;
+    w.add("IFCPRODUCTDEFINITIONSHAPE", vec![Value::Unset, Value::Unset, Value::refs(&[rep])])
+}
+
+/// One segment ring (module doc): the assembly in its start face's frame,
+/// its segments' elements aggregated by it, their property sets.
+/// `placements` are the facility's placement and the shared axis placement
+/// at the origin.
+fn write_ring(
+    w: &mut Ifc,
+    model: &SegmentModel,
+    segments: &[SegmentSolid],
+    alignment: &Alignment,
+    origin: &Point3,
+    (facility_placement, identity): (Ref, Ref),
+    body_ctx: Ref,
+) -> Result<Ref> {
+    let Some(first) = segments.first() else {
+        return Err(Error::invalid("model", "a ring without segments", "every ring needs at least one segment"));
+    };
+    let (placement, frame) = frame_placement(w, alignment, first.start, origin, facility_placement)?;
+    let key = format!("ring/{}", first.ring);
+    let ring = w.rooted(
+        "IFCELEMENTASSEMBLY",
+        &key,
+        &format!("Ring {}", first.ring),
+        Some(&format!("stations {} .. {}", first.start, first.end)),
+        vec![Value::str("SegmentRing"), placement.into(), Value::Unset, Value::str(first.ring.to_string()), Value::Enum("SITE"), Value::Enum("USERDEFINED")],
+    )?;
+    let mut parts = Vec::with_capacity(segments.len());
+    for s in segments {
+        let shape = body(w, &model.segment_mesh(s), &frame, body_ctx)?;
+        let local = w.add("IFCLOCALPLACEMENT", vec![placement.into(), identity.into()])?;
+        let part_key = format!("{key}/segment/{}", s.segment);
+        let part = w.rooted(
+            "IFCBUILTELEMENT",
+            &part_key,
+            &format!("Ring {} segment {}", s.ring, s.segment),
+            Some(&format!("stations {} .. {}, joints at {} .. {} degrees", s.start, s.end, s.from_deg, s.to_deg)),
+            vec![Value::str("TunnelLiningSegment"), local.into(), shape.into(), Value::str(format!("{}.{}", s.ring, s.segment))],
+        )?;
+        let angle = |deg: Real| Value::typed("IFCPLANEANGLEMEASURE", Value::Real(deg.to_radians()));
+        w.pset(
+            &part_key,
+            "Tunnelscan_RingSegment",
+            &[part],
+            vec![
+                ("RingNumber", Value::typed("IFCINTEGER", Value::Int(s.ring))),
+                ("SegmentNumber", Value::typed("IFCINTEGER", Value::Int(i64::from(s.segment)))),
+                ("StationStart", length(s.start)),
+                ("StationEnd", length(s.end)),
+                ("JointAngleStart", angle(s.from_deg)),
+                ("JointAngleEnd", angle(s.to_deg)),
+            ],
+        )?;
+        parts.push(part);
+    }
+    w.rel("IFCRELAGGREGATES", &format!("aggregates/{key}"), vec![ring.into(), Value::refs(&parts)])?;
+    let c = &first.circle;
+    w.pset(
+        &key,
+        "Tunnelscan_SegmentRing",
+        &[ring],
+        vec![
+            ("RingNumber", Value::typed("IFCINTEGER", Value::Int(first.ring))),
+            ("StationStart", length(first.start)),
+            ("StationEnd", length(first.end)),
+            ("KeyRotation", Value::typed("IFCPLANEANGLEMEASURE", Value::Real(first.key_deg.to_radians()))),
+            ("SegmentCount", Value::typed("IFCINTEGER", Value::Int(segments.len() as i64))),
+            ("Radius", positive_length(c.radius)),
+            ("LiningThickness", positive_length(c.lining_thickness)),
+            ("CentreHeight", length(c.centre_height)),
+        ],
+    )?;
+    Ok(ring)
+}
+
 /// One lining unit: placement in its front frame, closed face set, property set.
 #[allow(clippy::too_many_arguments)]
 fn write_unit(
@@ -425,27 +579,8 @@ fn write_unit(
     facility_placement: Ref,
     body_ctx: Ref,
 ) -> Result<Ref> {
-    let frame = alignment.frame(unit.start, Plane::Normal)?;
-    let (x, y, z) = (frame.lateral, frame.up, frame.tangent);
-    let o = frame.origin;
-    let loc = w.add("IFCCARTESIANPOINT", vec![Value::reals(&[o.x - origin.x, o.y - origin.y, o.z - origin.z])])?;
-    let axis = w.add("IFCDIRECTION", vec![Value::reals(&[z.x, z.y, z.z])])?;
-    let ref_dir = w.add("IFCDIRECTION", vec![Value::reals(&[x.x, x.y, x.z])])?;
-    let axes = w.add("IFCAXIS2PLACEMENT3D", vec![loc.into(), axis.into(), ref_dir.into()])?;
-    let placement = w.add("IFCLOCALPLACEMENT", vec![facility_placement.into(), axes.into()])?;
-    let mesh = model.unit_mesh(unit);
-    let local = |p: &Point3| -> [Real; 3] {
-        let d: Vector3 = p - o;
-        [d.dot(&x), d.dot(&y), d.dot(&z)]
-    };
-    let coords = Value::List(mesh.vertices.iter().map(|p| Value::reals(&local(p))).collect());
-    let list = w.add("IFCCARTESIANPOINTLIST3D", vec![coords, Value::Unset])?;
-    let index = Value::List(
-        mesh.triangles.iter().map(|t| Value::List(t.iter().map(|&k| Value::Int(i64::from(k) + 1)).collect())).collect(),
-    );
-    let faces = w.add("IFCTRIANGULATEDFACESET", vec![list.into(), Value::Unset, Value::Bool(true), index, Value::Unset])?;
-    let rep = w.add("IFCSHAPEREPRESENTATION", vec![body_ctx.into(), Value::str("Body"), Value::str("Tessellation"), Value::refs(&[faces])])?;
-    let shape = w.add("IFCPRODUCTDEFINITIONSHAPE", vec![Value::Unset, Value::Unset, Value::refs(&[rep])])?;
+    let (placement, frame) = frame_placement(w, alignment, unit.start, origin, facility_placement)?;
+    let shape = body(w, &model.unit_mesh(unit), &frame, body_ctx)?;
     let key = format!("unit/{}", unit.index);
     let element = w.rooted(
         "IFCBUILTELEMENT",
@@ -530,15 +665,15 @@ mod tests {
         let a = curved();
         let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
         let m = sweep(&a, &table, &SweepOptions::default()).unwrap();
-        let text = ifc_text("t.ifc", &m, &a, None, &table, &IfcOptions::default()).unwrap();
+        let text = ifc_text("t.ifc", Lining::Units(&m, &table), &a, None, &IfcOptions::default()).unwrap();
         assert_eq!(text.matches("=IFCBUILTELEMENT(").count(), m.units.len());
         assert_eq!(text.matches("=IFCALIGNMENT(").count(), 1);
         assert!(text.contains("FILE_SCHEMA(('IFC4X3_ADD2'));"));
-        let again = ifc_text("t.ifc", &m, &a, None, &table, &IfcOptions::default()).unwrap();
+        let again = ifc_text("t.ifc", Lining::Units(&m, &table), &a, None, &IfcOptions::default()).unwrap();
         let data = |t: &str| t.split_once("DATA;").unwrap().1.to_string();
         assert_eq!(data(&text), data(&again), "ids and GlobalIds are stable");
         let empty = Model { units: Vec::new(), ..m };
-        assert!(ifc_text("t.ifc", &empty, &a, None, &table, &IfcOptions::default()).unwrap_err().to_string().contains("model"));
+        assert!(ifc_text("t.ifc", Lining::Units(&empty, &table), &a, None, &IfcOptions::default()).unwrap_err().to_string().contains("model"));
     }
 
     #[test]

@@ -4,11 +4,14 @@
 //! Vertices are written in `f64` (PLY `double`, OBJ with 17 significant
 //! digits) so georeferenced models lose no precision. A swept model writes one
 //! OBJ group per unit (`g unit_0007`, with its station range in a comment) and
-//! a PLY face property `int unit`.
+//! a PLY face property `int unit`; a segment-ring model one OBJ group per
+//! segment (`g ring_12_segment_3`, its stations and joint angles in a
+//! comment) and PLY face properties `int ring`, `int segment`.
 
 use crate::math::Point3;
 use crate::mesh::TriMesh;
 use crate::io::formats::ply::Scalar as PlyType;
+use crate::model::segments::SegmentModel;
 use crate::model::Model;
 use crate::{Error, Result};
 use std::io::Write;
@@ -42,9 +45,9 @@ impl MeshFormat {
 /// # Errors
 /// Unknown extension or I/O failure (nothing is left behind).
 pub fn write_model(path: &Path, model: &Model) -> Result<()> {
-    let mut face_unit = vec![0u32; model.mesh.triangles.len()];
+    let mut face_unit = vec![0i32; model.mesh.triangles.len()];
     for u in &model.units {
-        face_unit[u.triangles.clone()].fill(u.index as u32);
+        face_unit[u.triangles.clone()].fill(u.index as i32);
     }
     let groups: Vec<(String, std::ops::Range<usize>)> = model
         .units
@@ -53,7 +56,33 @@ pub fn write_model(path: &Path, model: &Model) -> Result<()> {
         .collect();
     match MeshFormat::from_path(path)? {
         MeshFormat::Obj => write_obj(path, &model.mesh, &groups),
-        MeshFormat::Ply => write_ply(path, &model.mesh, Some(&face_unit)),
+        MeshFormat::Ply => write_ply(path, &model.mesh, &[("unit", &face_unit)]),
+    }
+}
+
+/// Writes the segment-ring model (module doc), format by extension,
+/// atomically.
+///
+/// # Errors
+/// Unknown extension, a ring number beyond a PLY `int`, or I/O failure
+/// (nothing is left behind).
+pub fn write_segment_model(path: &Path, model: &SegmentModel) -> Result<()> {
+    let format = MeshFormat::from_path(path)?;
+    let n = model.mesh.triangles.len();
+    let (mut ring, mut segment) = (vec![0i32; n], vec![0i32; n]);
+    for s in &model.segments {
+        let number = i32::try_from(s.ring).map_err(|_| Error::invalid("ring number", s.ring, "a PLY face property `int ring` holds at most 2^31 − 1"))?;
+        ring[s.triangles.clone()].fill(number);
+        segment[s.triangles.clone()].fill(s.segment as i32);
+    }
+    let groups: Vec<(String, std::ops::Range<usize>)> = model
+        .segments
+        .iter()
+        .map(|s| (format!("ring_{}_segment_{} stations {} .. {}, angles {} .. {} deg", s.ring, s.segment, s.start, s.end, s.from_deg, s.to_deg), s.triangles.clone()))
+        .collect();
+    match format {
+        MeshFormat::Obj => write_obj(path, &model.mesh, &groups),
+        MeshFormat::Ply => write_ply(path, &model.mesh, &[("ring", &ring), ("segment", &segment)]),
     }
 }
 
@@ -64,7 +93,7 @@ pub fn write_model(path: &Path, model: &Model) -> Result<()> {
 pub fn write_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
     match MeshFormat::from_path(path)? {
         MeshFormat::Obj => write_obj(path, mesh, &[]),
-        MeshFormat::Ply => write_ply(path, mesh, None),
+        MeshFormat::Ply => write_ply(path, mesh, &[]),
     }
 }
 
@@ -93,16 +122,18 @@ fn write_obj(path: &Path, mesh: &TriMesh, groups: &[(String, std::ops::Range<usi
     })
 }
 
-fn write_ply(path: &Path, mesh: &TriMesh, face_unit: Option<&[u32]>) -> Result<()> {
+/// Writes `mesh` as binary PLY with the `int` face properties `face_props`
+/// (name, one value per triangle).
+fn write_ply(path: &Path, mesh: &TriMesh, face_props: &[(&str, &[i32])]) -> Result<()> {
     let io = |e| Error::io(path, e);
     super::write_atomic(path, |w| {
+        let props: String = face_props.iter().map(|(name, _)| format!("property int {name}\n")).collect();
         write!(
             w,
-            "ply\nformat binary_little_endian 1.0\ncomment tunnelscan {}\nelement vertex {}\nproperty double x\nproperty double y\nproperty double z\nelement face {}\nproperty list uchar int vertex_indices\n{}end_header\n",
+            "ply\nformat binary_little_endian 1.0\ncomment tunnelscan {}\nelement vertex {}\nproperty double x\nproperty double y\nproperty double z\nelement face {}\nproperty list uchar int vertex_indices\n{props}end_header\n",
             env!("CARGO_PKG_VERSION"),
             mesh.vertices.len(),
             mesh.triangles.len(),
-            if face_unit.is_some() { "property int unit\n" } else { "" }
         )
         .map_err(io)?;
         for v in &mesh.vertices {
@@ -115,8 +146,8 @@ fn write_ply(path: &Path, mesh: &TriMesh, face_unit: Option<&[u32]>) -> Result<(
             for k in t {
                 w.write_all(&(*k as i32).to_le_bytes()).map_err(io)?;
             }
-            if let Some(units) = face_unit {
-                w.write_all(&(units[i] as i32).to_le_bytes()).map_err(io)?;
+            for (_, values) in face_props {
+                w.write_all(&values[i].to_le_bytes()).map_err(io)?;
             }
         }
         Ok(())
