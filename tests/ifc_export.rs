@@ -318,3 +318,158 @@ fn design_layout_is_exported_segment_by_segment_and_ifcopenshell_rebuilds_the_ax
         assert!(worst < 1e-3, "{name}: our axis is {worst} m from IfcOpenShell's evaluation of the exported layout");
     }
 }
+
+/// Reads a segment-ring IFC with IfcOpenShell: per ring assembly its name,
+/// tag, types, containment, property set, and per aggregated segment its
+/// name, tag, property set, closure and volume (from the face set's own
+/// coordinates), and the first segment's world coordinates.
+const RINGS_CHECK: &str = r#"
+import json, sys
+import numpy as np
+import ifcopenshell, ifcopenshell.util.placement, ifcopenshell.util.element, ifcopenshell.validate
+f = ifcopenshell.open(sys.argv[1])
+out = {"schema": f.schema_identifier, "elements": len(f.by_type("IfcBuiltElement")), "rings": []}
+first_world = None
+for a in f.by_type("IfcElementAssembly"):
+    ring = {"name": a.Name, "tag": a.Tag, "object_type": a.ObjectType, "predefined": a.PredefinedType, "place": a.AssemblyPlace,
+            "contained": bool(a.ContainedInStructure) and a.ContainedInStructure[0].RelatingStructure.is_a("IfcFacility"),
+            "positioned": any(r.RelatingPositioningElement.is_a("IfcAlignment") for r in a.PositionedRelativeTo),
+            "pset": {k: v for k, v in ifcopenshell.util.element.get_psets(a).get("Tunnelscan_SegmentRing", {}).items() if k != "id"},
+            "segments": []}
+    for part in [p for r in a.IsDecomposedBy for p in r.RelatedObjects]:
+        (rep,) = [r for r in part.Representation.Representations if r.RepresentationIdentifier == "Body"]
+        (fs,) = rep.Items
+        pts = np.array(fs.Coordinates.CoordList, dtype=float)
+        tri = np.array(fs.CoordIndex, dtype=int) - 1
+        edges = {}
+        for t in tri:
+            for x, y in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0])):
+                k = (min(x, y), max(x, y))
+                edges[k] = edges.get(k, 0) + 1
+        p0, p1, p2 = pts[tri[:, 0]] - pts[0], pts[tri[:, 1]] - pts[0], pts[tri[:, 2]] - pts[0]
+        m = ifcopenshell.util.placement.get_local_placement(part.ObjectPlacement)
+        if first_world is None:
+            first_world = ((m[:3, :3] @ pts.T).T + m[:3, 3]).tolist()
+        ring["segments"].append({"name": part.Name, "tag": part.Tag, "object_type": part.ObjectType,
+            "closed": bool(fs.Closed) and all(n == 2 for n in edges.values()),
+            "volume": float(np.einsum("ij,ij->i", p0, np.cross(p1, p2)).sum() / 6.0),
+            "pset": {k: v for k, v in ifcopenshell.util.element.get_psets(part).get("Tunnelscan_RingSegment", {}).items() if k != "id"}})
+    out["rings"].append(ring)
+out["first_segment_world"] = first_world
+log = ifcopenshell.validate.json_logger()
+ifcopenshell.validate.validate(f, log)
+out["validation"] = [str(s.get("message", s))[:300] for s in log.statements]
+print(json.dumps(out))
+"#;
+
+#[test]
+fn segment_rings_export_as_assemblies_of_closed_named_segments() {
+    if !support::python("numpy, ifcopenshell, ifcopenshell.validate") {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let (piles, _) = curved_piles(d.path());
+    let profile = d.path().join("circle.toml");
+    std::fs::write(&profile, "kind = \"circle\"\nradius = 2.75\nlining_thickness = 0.3\ninvert = -1.9\n").unwrap();
+    let log = d.path().join("build_log.csv");
+    // Ten rings of 1.2 m from station 30, keys alternating ±22.5°.
+    let rows: String = (0..10).map(|k| format!("{},{},{}\n", 501 + k, 30.0 + 1.2 * k as f64, if k % 2 == 0 { 22.5 } else { -22.5 })).collect();
+    std::fs::write(&log, format!("ring,station,key_deg\n{rows}")).unwrap();
+    let joints = "0,60,120,180,240,300";
+    let run = |out: &Path| {
+        json(&tunnelscan(&[
+            "model", "--piles", piles.to_str().unwrap(), "--profile", profile.to_str().unwrap(), "--rings", log.to_str().unwrap(),
+            "--ring-width", "1.2", "--joints-deg", joints, "--out", out.to_str().unwrap(),
+        ]))
+    };
+    let ifc = d.path().join("rings.ifc");
+    let v = run(&ifc);
+    let obj = d.path().join("rings.obj");
+    run(&obj);
+    // The OBJ's solids, group by group.
+    let text = std::fs::read_to_string(&obj).unwrap();
+    let mut vertices = Vec::new();
+    let mut groups: Vec<(String, tunnelscan::mesh::TriMesh)> = Vec::new();
+    for line in text.lines() {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        match w.as_slice() {
+            ["v", x, y, z] => vertices.push(tunnelscan::math::Point3::new(x.parse().unwrap(), y.parse().unwrap(), z.parse().unwrap())),
+            ["g", name] => groups.push((name.to_string(), tunnelscan::mesh::TriMesh { vertices: vertices.clone(), triangles: Vec::new() })),
+            ["f", a, b, c] => {
+                let k = |s: &str| s.parse::<u32>().unwrap() - 1;
+                groups.last_mut().unwrap().1.triangles.push([k(a), k(b), k(c)]);
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(groups.len(), 60);
+    assert_eq!((v["rings"].as_u64(), v["segments"].as_u64()), (Some(10), Some(60)));
+    let r = {
+        let out = Command::new("python3").arg("-c").arg(RINGS_CHECK).arg(&ifc).output().expect("run python3");
+        assert!(out.status.success(), "IfcOpenShell check failed: {}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<Value>(&out.stdout).unwrap()
+    };
+    assert_eq!(r["schema"], "IFC4X3_ADD2");
+    assert_eq!(r["elements"], 60);
+    let rings = r["rings"].as_array().unwrap();
+    assert_eq!(rings.len(), 10);
+    let alignment = tunnelscan::io::piles::read_alignment(&piles).unwrap();
+    let (rr, e, w, rc) = (2.75f64, 3.05f64, 1.2f64, 150.0);
+    for (k, ring) in rings.iter().enumerate() {
+        let number = 501 + k as i64;
+        let key = if k % 2 == 0 { 22.5f64 } else { -22.5 };
+        assert_eq!(ring["name"], format!("Ring {number}"));
+        assert_eq!(ring["tag"], number.to_string());
+        assert_eq!((ring["object_type"].as_str(), ring["predefined"].as_str(), ring["place"].as_str()), (Some("SegmentRing"), Some("USERDEFINED"), Some("SITE")));
+        assert_eq!((ring["contained"].as_bool(), ring["positioned"].as_bool()), (Some(true), Some(true)), "{ring}");
+        let p = &ring["pset"];
+        assert_eq!(p["RingNumber"], number);
+        assert_eq!(p["SegmentCount"], 6);
+        assert!((p["StationStart"].as_f64().unwrap() - (30.0 + 1.2 * k as f64)).abs() < 1e-9, "{p}");
+        assert!((p["KeyRotation"].as_f64().unwrap() - key.to_radians()).abs() < 1e-12, "{p}");
+        assert_eq!((p["Radius"].as_f64(), p["LiningThickness"].as_f64()), (Some(2.75), Some(0.3)));
+        let segments = ring["segments"].as_array().unwrap();
+        assert_eq!(segments.len(), 6);
+        let mut ring_volume = 0.0;
+        for (j, s) in segments.iter().enumerate() {
+            assert_eq!(s["name"], format!("Ring {number} segment {}", j + 1));
+            assert_eq!(s["tag"], format!("{number}.{}", j + 1));
+            assert_eq!(s["object_type"], "TunnelLiningSegment");
+            assert_eq!(s["closed"], true, "{s}");
+            let p = &s["pset"];
+            assert_eq!((p["RingNumber"].as_i64(), p["SegmentNumber"].as_u64()), (Some(number), Some(j as u64 + 1)));
+            let from = (60.0 * j as f64 + key).to_radians();
+            assert!((p["JointAngleStart"].as_f64().unwrap() - from).abs() < 1e-12, "{p}");
+            assert!((p["JointAngleEnd"].as_f64().unwrap() - from - std::f64::consts::PI / 3.0).abs() < 1e-12, "{p}");
+            // The OBJ's solid of the same name, in the IFC's own coordinates.
+            let vol = s["volume"].as_f64().unwrap();
+            let (name, solid) = &groups[6 * k + j];
+            assert_eq!(name, &format!("ring_{number}_segment_{}", j + 1));
+            assert!((vol - solid.volume()).abs() < 1e-9 * vol, "{name}: IFC {vol} vs OBJ {}", solid.volume());
+            // Pappus near the 150 m curve turning left (the piles' Hermite
+            // curve is not exactly that circle): the sector's area times the
+            // path of its centroid, (1 − u_c/Rc) w.
+            let delta = std::f64::consts::PI / 3.0;
+            let g = 2.0 / 3.0 * (e.powi(3) - rr.powi(3)) / (e * e - rr * rr) * (0.5 * delta).sin() / (0.5 * delta);
+            let u_c = g * (from + 0.5 * delta).sin();
+            let exact = 0.5 * delta * (e * e - rr * rr) * w * (1.0 - u_c / rc);
+            assert!((vol - exact).abs() < 5e-3 * exact, "ring {number} segment {}: {vol} vs {exact}", j + 1);
+            ring_volume += vol;
+        }
+        // Pappus for the whole ring, its centroid on the axis: the annulus
+        // times the axis's own length between the ring's faces, the annulus
+        // as the polygons of n chords a segment inscribed in both circles
+        // (area factor sin(2π/m)/(2π/m) of m = 6n chords).
+        let start = 30.0 + 1.2 * k as f64;
+        let chord = std::f64::consts::PI / 3.0 / tunnelscan::profile::arc_segments(e, std::f64::consts::PI / 3.0, 1e-3) as f64;
+        let annulus = std::f64::consts::PI * (e * e - rr * rr) * chord.sin() / chord * alignment.arc_length(start, start + w).unwrap();
+        assert!((ring_volume - annulus).abs() < 1e-4 * annulus, "ring {number}: {ring_volume} vs {annulus}");
+    }
+    // Georeferenced precision: the first segment in IfcOpenShell's world
+    // coordinates is the OBJ's first solid.
+    let mesh = tunnelscan::io::mesh::read_mesh(&obj).unwrap();
+    let first: Vec<Vec<f64>> = serde_json::from_value(r["first_segment_world"].clone()).unwrap();
+    let worst = first.iter().zip(&mesh.vertices).map(|(q, p)| ((q[0] - p.x).powi(2) + (q[1] - p.y).powi(2) + (q[2] - p.z).powi(2)).sqrt()).fold(0.0, f64::max);
+    assert!(worst < 1e-6, "first segment's vertices are {worst} m from the mesh");
+    assert_eq!(r["validation"], serde_json::json!([]), "ifcopenshell.validate");
+}

@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use tunnelscan::alignment::Plane;
 use tunnelscan::io;
 use tunnelscan::math::Point3;
+use tunnelscan::io::ifc_export::Lining;
+use tunnelscan::model::segments::sweep_segments;
 use tunnelscan::model::{sweep, SweepOptions};
 use tunnelscan::profile::Profile;
 
@@ -22,8 +24,21 @@ use tunnelscan::profile::Profile;
 /// when --alignment is a LandXML or IFC design file), the units relative to a
 /// site placed at the centreline's first point so georeferenced coordinates
 /// keep their precision. Prints {"units","length","vertices","triangles","volume","watertight"}.
+///
+/// With a ring layout (--ring-width and --first-station, or --rings) and a
+/// circle profile, a shield tunnel's segment rings instead of units: one
+/// closed solid per segment per ring, the annulus sector between its two
+/// joints (--joints-deg, rotated by the ring's key_deg; without joints the
+/// whole ring) from the intrados R to R + lining_thickness, between the ring's
+/// faces, swept along the alignment within --chord-tolerance; the track bed is
+/// not part of a ring. OBJ groups `ring_<n>_segment_<k>`, PLY face properties
+/// `ring` and `segment`, IFC one IfcElementAssembly per ring aggregating one
+/// IfcBuiltElement per segment (names, tags and property sets with ring and
+/// segment numbers). Rings of the layout beyond the alignment's stations are
+/// left out and listed. Prints {"rings","segments","length","vertices",
+/// "triangles","volume","watertight","outside_rings"}.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Examples:\n  tunnelscan model --piles piles.csv --unit-length 5 --out tunnel.ply\n  tunnelscan model --alignment design.xml --unit-length 5 --out tunnel.ifc")]
+#[command(after_help = "Examples:\n  tunnelscan model --piles piles.csv --unit-length 5 --out tunnel.ply\n  tunnelscan model --alignment design.xml --unit-length 5 --out tunnel.ifc\n  tunnelscan model --alignment axis.xml --profile circle.toml --ring-width 1.2 --first-station 100 --joints-deg 0,60,120,180,240,300 --out rings.ifc")]
 pub struct ModelArgs {
     #[command(flatten)]
     centreline: super::CentrelineArgs,
@@ -32,12 +47,14 @@ pub struct ModelArgs {
     #[arg(long, value_name = "PROFILE.toml")]
     profile: Option<PathBuf>,
     /// Unit length S along the stations, metres (at most 100000 units per model).
-    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    #[arg(long, value_name = "S", default_value_t = SweepOptions::default().unit_length)]
     unit_length: f64,
     /// Maximum chord error of tessellated arcs, metres (an arc gets at most
     /// 4096 chords, so a huge radius is tessellated coarser, never refused).
-    #[arg(long, value_name = "M", default_value_t = 0.001)]
+    #[arg(long, value_name = "M", default_value_t = SweepOptions::default().chord_tolerance)]
     chord_tolerance: f64,
+    #[command(flatten)]
+    layout: super::ring_layout::RingLayoutArgs,
     /// Output by extension: `.obj` (one group per unit), `.ply` (binary, face
     /// property `unit`) or `.ifc` (IFC 4.3, one element per unit; project name
     /// = the file stem).
@@ -101,7 +118,10 @@ fn parse_plane(s: &str) -> anyhow::Result<Plane> {
 }
 
 pub fn model(a: ModelArgs) -> anyhow::Result<()> {
-    super::check_outputs(&[("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref())], &[("--out", &a.out)])?;
+    super::check_outputs(
+        &[("--alignment", Some(&a.centreline.alignment)), ("--profile", a.profile.as_ref()), ("--rings", a.layout.rings.as_ref())],
+        &[("--out", &a.out)],
+    )?;
     anyhow::ensure!(
         io::ifc_export::is_ifc_path(&a.out) || io::mesh::MeshFormat::from_path(&a.out).is_ok(),
         "--out {}: the extension must be .obj, .ply or .ifc",
@@ -110,12 +130,34 @@ pub fn model(a: ModelArgs) -> anyhow::Result<()> {
     let imported = a.centreline.load()?;
     let alignment = &imported.alignment;
     let profiles = super::load_profiles(a.profile.as_deref())?;
+    let name = a.out.file_stem().map_or_else(|| "Tunnel".into(), |n| n.to_string_lossy().into_owned());
+    let ifc_opts = io::ifc_export::IfcOptions { project_name: name, ..Default::default() };
+    let l = &a.layout;
+    if l.ring_width.is_some() || l.first_station.is_some() || l.rings.is_some() {
+        let layout = l.layout(alignment)?;
+        let m = sweep_segments(alignment, &profiles, &layout, a.chord_tolerance)?;
+        if io::ifc_export::is_ifc_path(&a.out) {
+            io::ifc_export::write_ifc(&a.out, Lining::Segments(&m), alignment, imported.layout.as_ref(), &ifc_opts)
+        } else {
+            io::mesh::write_segment_model(&a.out, &m)
+        }
+        .with_context(|| format!("writing {}", a.out.display()))?;
+        return super::print_json(&json!({
+            "rings": m.rings(),
+            "segments": m.segments.len(),
+            "length": m.length(),
+            "vertices": m.mesh.vertices.len(),
+            "triangles": m.mesh.triangles.len(),
+            "volume": m.mesh.volume(),
+            "watertight": m.mesh.is_watertight(),
+            "outside_rings": m.outside,
+        }));
+    }
+    anyhow::ensure!(l.joints_deg.is_empty(), "--joints-deg needs a ring layout: --ring-width W --first-station S, or --rings R.csv");
     let opts = SweepOptions { unit_length: a.unit_length, chord_tolerance: a.chord_tolerance };
     let m = sweep(alignment, &profiles, &opts)?;
     if io::ifc_export::is_ifc_path(&a.out) {
-        let name = a.out.file_stem().map_or_else(|| "Tunnel".into(), |n| n.to_string_lossy().into_owned());
-        let opts = io::ifc_export::IfcOptions { project_name: name, ..Default::default() };
-        io::ifc_export::write_ifc(&a.out, &m, alignment, imported.layout.as_ref(), &profiles, &opts)
+        io::ifc_export::write_ifc(&a.out, Lining::Units(&m, &profiles), alignment, imported.layout.as_ref(), &ifc_opts)
     } else {
         io::mesh::write_model(&a.out, &m)
     }
