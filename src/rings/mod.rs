@@ -29,6 +29,7 @@
 pub mod collect;
 pub mod fit;
 pub mod joints;
+pub mod labels;
 pub mod layout;
 pub mod survey;
 
