@@ -51,6 +51,11 @@
 // over triples of pairs, least median of squares) and fit on the rest.
 #define TUNNELSCAN_REGISTER_ROBUST 2
 
+// The value of a `Ring` or `Segment` label for a point that has none (not
+// located, beyond the ring layout; no segment off the lining or without
+// joints): `UINT32_MAX` (the library's `rings::labels::NO_LABEL`).
+#define TUNNELSCAN_LABEL_NONE UINT32_MAX
+
 // Result of every fallible call. The numbers are fixed forever: a retired
 // code stays reserved and is never reused; an unknown code means
 // `TUNNELSCAN_STATUS_INVALID_PARAMETER`.
@@ -109,6 +114,48 @@ typedef uint32_t tunnelscan_plane;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
+// What a ring's fit is (crosses as `uint32_t`).
+enum tunnelscan_fit_kind
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Nothing could be fitted (too few points); the reason says why and the
+  // measures are NaN.
+  TUNNELSCAN_FIT_NONE = 0,
+  // A circle: the fallback with too few points or too little coverage for
+  // an ellipse (the reason says why); `major_axis_deg` and `ovality` NaN.
+  TUNNELSCAN_FIT_CIRCLE = 1,
+  // An ellipse.
+  TUNNELSCAN_FIT_ELLIPSE = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum tunnelscan_fit_kind tunnelscan_fit_kind;
+#else
+typedef uint32_t tunnelscan_fit_kind;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// Which joint a step is measured across (crosses as `uint32_t`).
+enum tunnelscan_joint_kind
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // A circumferential joint, between ring `ring` and ring `next_ring`.
+  TUNNELSCAN_JOINT_RING = 0,
+  // A longitudinal joint inside ring `ring`, at `angle_deg`.
+  TUNNELSCAN_JOINT_SEGMENT = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum tunnelscan_joint_kind tunnelscan_joint_kind;
+#else
+typedef uint32_t tunnelscan_joint_kind;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
 // A tunnel centreline (piecewise cubic Hermite through piles). Create with
 // `tunnelscan_alignment_from_piles_csv`, `tunnelscan_alignment_from_file` or
 // `tunnelscan_alignment_from_arrays`, release with `tunnelscan_alignment_free`.
@@ -140,6 +187,25 @@ typedef struct tunnelscan_profile tunnelscan_profile;
 // `tunnelscan_register_d` / `tunnelscan_register_f`, release with
 // `tunnelscan_registration_free`. Immutable.
 typedef struct tunnelscan_registration tunnelscan_registration;
+
+// A per-point ring labeller that keeps its warm start (the last located
+// station) between calls, for callers that pass few points at a time
+// (PDAL's stream mode). Create with `tunnelscan_ring_labeller_new`, use with
+// `tunnelscan_ring_labeller_run_d` / `_f` from one thread at a time,
+// release with `tunnelscan_ring_labeller_free`.
+typedef struct tunnelscan_ring_labeller tunnelscan_ring_labeller;
+
+// The rings of a drive and their segment joints. Create with
+// `tunnelscan_ring_layout_new_regular`, `tunnelscan_ring_layout_from_arrays`
+// or `tunnelscan_ring_layout_from_csv`; release with
+// `tunnelscan_ring_layout_free`. Immutable; may be shared between threads.
+typedef struct tunnelscan_ring_layout tunnelscan_ring_layout;
+
+// The ring fits and joint steps of a point array. Create with
+// `tunnelscan_rings_fit_d` / `_f`, read with `tunnelscan_rings_count`,
+// `tunnelscan_rings_ring`, `tunnelscan_rings_joint`,
+// `tunnelscan_rings_json`, ...; release with `tunnelscan_rings_free`.
+typedef struct tunnelscan_rings tunnelscan_rings;
 
 // The points of a section slab, owned by the library. Create with
 // `tunnelscan_slab_new_d` / `tunnelscan_slab_new_f`, read with
@@ -235,6 +301,147 @@ typedef struct tunnelscan_registration_info {
   // determined (add pairs on the walls or vault).
   uint32_t weak_roll;
 } tunnelscan_registration_info;
+
+// Options of the ring fit and the labels. Take `tunnelscan_ring_options_default()`
+// and change what you need: its values are the library's defaults (those of
+// `tunnelscan rings`). Metres unless stated.
+typedef struct tunnelscan_ring_options {
+  // The section plane, a `tunnelscan_plane` (default `TUNNELSCAN_PLANE_NORMAL`).
+  uint32_t plane;
+  // Points within this radial distance of the design circle are the
+  // lining's (`--band`, > 0).
+  double band;
+  // Points below the track bed's height plus this are left out (`--bed-margin`).
+  double bed_margin;
+  // Left out of each ring's fit at its faces (`--face-margin`).
+  double face_margin;
+  // Left out of each ring's fit either side of its segment joints, arc
+  // length (`--joint-margin`).
+  double joint_margin;
+  // Largest |radial residual| of a point the fit keeps (`--inlier-distance`, > 0).
+  double inlier_distance;
+  // Fewest points for an ellipse, else a circle (`--ellipse-min-points`, ≥ 6).
+  size_t min_ellipse_points;
+  // Least angular coverage for an ellipse, degrees, else a circle
+  // (`--ellipse-min-coverage`).
+  double min_ellipse_coverage_deg;
+  // RANSAC samples of the robust fit.
+  size_t iterations;
+  // Most points a RANSAC hypothesis is scored on.
+  size_t score_points;
+  // Largest relative difference of a fitted axis from the design diameter
+  // (and centre offset as a fraction of the radius) of a plausible fit.
+  double max_radius_change;
+  // Seed of the sampling: the same seed gives the same fit (`--seed`).
+  uint64_t seed;
+  // Levenberg–Marquardt iteration cap of the refinement.
+  size_t max_refine_iterations;
+  // Angular sectors of the ring-joint steps, degrees (`--sector`, in (0, 360]).
+  double joint_sector_deg;
+  // Window beside a joint for its steps (`--joint-window`, > 0).
+  double joint_window;
+  // Left out either side of a joint for its steps, the gap (`--joint-gap`).
+  double joint_gap;
+  // Fewest points on each side of a joint sector for a step (`--joint-min-points`).
+  size_t joint_min_points;
+} tunnelscan_ring_options;
+
+// One ring of a layout: it occupies stations `[start, end)`.
+typedef struct tunnelscan_ring {
+  // The project's ring number.
+  int64_t number;
+  // Station of its start face, metres.
+  double start;
+  // Station of its end face (the next ring's start), metres.
+  double end;
+  // Rotation of the segment joints (the key's position), crown-based
+  // degrees, positive to `+u`.
+  double key_deg;
+} tunnelscan_ring;
+
+// The fit of one ring (a row of `rings.csv`); metres and degrees, NaN where
+// the fit gives no value.
+typedef struct tunnelscan_ring_fit {
+  // The ring number.
+  int64_t ring;
+  // The station it is measured at: its mid station.
+  double station;
+  // Points fitted (the inliers).
+  size_t points;
+  // Fitted centre minus design centre along `u` (positive left).
+  double offset_u;
+  // Fitted centre minus design centre along `v` (positive up).
+  double offset_v;
+  // Chord of the fit through its centre along `u`.
+  double diameter_h;
+  // Chord of the fit through its centre along `v`.
+  double diameter_v;
+  // Full major axis.
+  double major;
+  // Full minor axis.
+  double minor;
+  // Major axis from the horizontal, degrees in (−90, 90], positive when
+  // its `+u` end is higher (an ellipse only).
+  double major_axis_deg;
+  // `(major − minor) / D`, dimensionless (an ellipse only).
+  double ovality;
+  // RMS radial residual.
+  double rms;
+  // Angular extent of its points around the design centre, degrees.
+  double coverage_deg;
+  // What was fitted, a `tunnelscan_fit_kind`.
+  uint32_t fit;
+} tunnelscan_ring_fit;
+
+// The steps across one joint (a joint of the `joints` JSON array); its
+// sectors are read with `tunnelscan_rings_joint_sectors`.
+typedef struct tunnelscan_joint_step {
+  // Which joint, a `tunnelscan_joint_kind`.
+  uint32_t kind;
+  // The ring (the earlier one of a circumferential joint).
+  int64_t ring;
+  // The later ring of a circumferential joint; `ring` itself for a
+  // segment joint.
+  int64_t next_ring;
+  // The joint's station (a segment joint's: its ring's mid station), metres.
+  double station;
+  // A segment joint's crown-based angle, degrees; NaN for a ring joint.
+  double angle_deg;
+  // The step of largest magnitude, signed, metres (positive: the later
+  // ring, or the segment at the larger angle, stands outward); NaN with
+  // too few points in every sector.
+  double max_step;
+  // The middle angle of its sector, degrees; NaN with no step.
+  double max_step_deg;
+  // The number of sectors.
+  size_t sector_count;
+} tunnelscan_joint_step;
+
+// One angular sector of a joint.
+typedef struct tunnelscan_joint_sector {
+  // Start angle, crown-based degrees.
+  double from_deg;
+  // End angle, crown-based degrees.
+  double to_deg;
+  // The step, metres; NaN with too few points.
+  double step;
+  // Points on both sides.
+  size_t points;
+} tunnelscan_joint_sector;
+
+// What the ring stage counted over the points.
+typedef struct tunnelscan_ring_counts {
+  // Points kept in a ring.
+  uint64_t kept;
+  // Located points beyond the layout's stations.
+  uint64_t outside_layout;
+  // Points outside the band around the intrados.
+  uint64_t outside_band;
+  // Points on the track bed.
+  uint64_t on_bed;
+  // Points not located (outside the alignment, too far, not finite).
+  uint64_t flagged;
+} tunnelscan_ring_counts;
 
 // Where a scan point sits against the design. All four fields are NaN for a
 // point that could not be located (outside the alignment's station range, or
@@ -636,6 +843,315 @@ tunnelscan_status tunnelscan_registration_apply_f(const struct tunnelscan_regist
                                                   float *xyz,
                                                   size_t count,
                                                   size_t stride);
+
+// The library's default ring options (those of `tunnelscan rings`).
+struct tunnelscan_ring_options tunnelscan_ring_options_default(void);
+
+// A circle profile (`kind = "circle"`), constant along the tunnel: intrados
+// radius `radius` (the design diameter is `2·radius`), segment thickness
+// `lining_thickness`, centre at height `centre_height` above the alignment
+// (0 for a shield tunnel whose design alignment is its axis) and a flat
+// track bed at height `invert` (NaN: none; else strictly between the
+// circle's lowest point and its centre). Metres.
+//
+// Fails with `TUNNELSCAN_STATUS_INVALID_PARAMETER` naming the parameter
+// (e.g. a radius not > 0).
+//
+// # Safety
+// `out` valid for writes.
+tunnelscan_status tunnelscan_profile_new_circle(double radius,
+                                                double lining_thickness,
+                                                double centre_height,
+                                                double invert,
+                                                struct tunnelscan_profile **out);
+
+// A regular ring layout (`--ring-width`, `--first-station`, `--first-ring`):
+// rings of `width` metres from `first_station` (the start face of ring
+// `first_ring`), numbered up from it, as many as reach `last_station` (the
+// last ring holds it; `tunnelscan rings` uses the alignment's end), and
+// `joint_count` segment joints at `joints_deg` (crown-based degrees,
+// positive to `+u`, distinct modulo 360; NULL when 0).
+//
+// Fails with `TUNNELSCAN_STATUS_INVALID_PARAMETER` for a width not > 0,
+// stations not finite or `last_station < first_station`, too many rings, or
+// bad joints.
+//
+// # Safety
+// `joints_deg` holds `joint_count` doubles; `out` valid for writes.
+tunnelscan_status tunnelscan_ring_layout_new_regular(double width,
+                                                     int64_t first_ring,
+                                                     double first_station,
+                                                     double last_station,
+                                                     const double *joints_deg,
+                                                     size_t joint_count,
+                                                     struct tunnelscan_ring_layout **out);
+
+// A ring layout from a ring build log held in arrays: `count` rings with
+// numbers `rings[i]`, start-face stations `stations[i]` (strictly
+// increasing, metres) and key rotations `key_deg[i]` (degrees; `key_deg`
+// NULL: 0 for every ring). Ring `i` ends at ring `i+1`'s start; the last
+// one `nominal_width` metres after its start (NaN: as long as the ring
+// before it). Segment joints as in `tunnelscan_ring_layout_new_regular`.
+//
+// Fails with `TUNNELSCAN_STATUS_INVALID_PARAMETER` naming the ring for a
+// station not finite or not greater than the one before it, a repeated ring
+// number, an empty log, one ring without `nominal_width`, or bad joints.
+//
+// # Safety
+// `rings` and `stations` hold `count` values, `key_deg` is NULL or holds
+// `count`; `joints_deg` holds `joint_count`; `out` valid for writes.
+tunnelscan_status tunnelscan_ring_layout_from_arrays(const int64_t *rings,
+                                                     const double *stations,
+                                                     const double *key_deg,
+                                                     size_t count,
+                                                     double nominal_width,
+                                                     const double *joints_deg,
+                                                     size_t joint_count,
+                                                     struct tunnelscan_ring_layout **out);
+
+// A ring layout from a ring build log CSV `ring,station[,key_deg]` (the
+// `--rings` file of `tunnelscan rings`); `nominal_width` and the joints as
+// in `tunnelscan_ring_layout_from_arrays`.
+//
+// Fails with `TUNNELSCAN_STATUS_IO_ERROR` / `TUNNELSCAN_STATUS_PARSE_ERROR`
+// naming the file (and line), or as `tunnelscan_ring_layout_from_arrays`.
+//
+// # Safety
+// `path` NUL-terminated UTF-8; `joints_deg` holds `joint_count`; `out` valid.
+tunnelscan_status tunnelscan_ring_layout_from_csv(const char *path,
+                                                  double nominal_width,
+                                                  const double *joints_deg,
+                                                  size_t joint_count,
+                                                  struct tunnelscan_ring_layout **out);
+
+// The number of rings of `layout`.
+//
+// # Safety
+// Pointers valid.
+tunnelscan_status tunnelscan_ring_layout_count(const struct tunnelscan_ring_layout *layout,
+                                               size_t *out_count);
+
+// Ring `index` (0-based, in station order) of `layout`.
+//
+// # Safety
+// Pointers valid.
+tunnelscan_status tunnelscan_ring_layout_ring(const struct tunnelscan_ring_layout *layout,
+                                              size_t index,
+                                              struct tunnelscan_ring *out);
+
+// Releases a ring layout. NULL is ignored.
+//
+// # Safety
+// `layout` is NULL or a live handle, not used afterwards.
+void tunnelscan_ring_layout_free(struct tunnelscan_ring_layout *layout);
+
+// Fits every ring of `layout` to `count` scan points (`double x, y, z` at
+// the start of each `stride`-byte record, 0 = packed), as
+// `tunnelscan rings --scan` does over a file of these points in this order:
+// each point located on `alignment`, kept in its ring when on the lining of
+// the circle `profile` (within `band`, above the track bed), each ring fitted
+// (a robust ellipse, else a circle, else nothing with the reason) and the
+// joint steps measured. `options` NULL means `tunnelscan_ring_options_default()`.
+// A ring without points is in the result with NaN measures and a reason.
+//
+// Fails with `TUNNELSCAN_STATUS_NULL_ARGUMENT` naming a NULL handle, and
+// `TUNNELSCAN_STATUS_INVALID_PARAMETER` for a profile that is not one circle
+// or an option out of range (the message names it).
+//
+// # Safety
+// Handles live (or NULL); `options` NULL or valid; `xyz` holds `count`
+// records of `stride` bytes; `out` valid for writes.
+tunnelscan_status tunnelscan_rings_fit_d(const struct tunnelscan_alignment *alignment,
+                                         const struct tunnelscan_profile *profile,
+                                         const struct tunnelscan_ring_layout *layout,
+                                         const struct tunnelscan_ring_options *options,
+                                         const double *xyz,
+                                         size_t count,
+                                         size_t stride,
+                                         struct tunnelscan_rings **out);
+
+// As `tunnelscan_rings_fit_d` for `float` coordinates (e.g. PCL
+// `PointXYZ`, stride 16).
+//
+// # Safety
+// As `tunnelscan_rings_fit_d`.
+tunnelscan_status tunnelscan_rings_fit_f(const struct tunnelscan_alignment *alignment,
+                                         const struct tunnelscan_profile *profile,
+                                         const struct tunnelscan_ring_layout *layout,
+                                         const struct tunnelscan_ring_options *options,
+                                         const float *xyz,
+                                         size_t count,
+                                         size_t stride,
+                                         struct tunnelscan_rings **out);
+
+// The numbers of rings and joints of a result (ring joints first, then the
+// segment joints, as in its JSON). Either out-pointer may be NULL.
+//
+// # Safety
+// Pointers NULL or valid.
+tunnelscan_status tunnelscan_rings_count(const struct tunnelscan_rings *rings,
+                                         size_t *out_rings,
+                                         size_t *out_joints);
+
+// The fit of ring `index` (0-based, in the layout's order).
+//
+// # Safety
+// Pointers valid.
+tunnelscan_status tunnelscan_rings_ring(const struct tunnelscan_rings *rings,
+                                        size_t index,
+                                        struct tunnelscan_ring_fit *out);
+
+// Why ring `index` is not an ellipse (empty for an ellipse), as UTF-8 with
+// a NUL into `buf` of `len` bytes; its length without the NUL to `out_len`
+// (may be NULL). Too small a buffer gets nothing:
+// `TUNNELSCAN_STATUS_BUFFER_TOO_SMALL`, the length still written.
+//
+// # Safety
+// `buf` NULL or valid for `len` bytes; `out_len` NULL or valid.
+tunnelscan_status tunnelscan_rings_reason(const struct tunnelscan_rings *rings,
+                                          size_t index,
+                                          char *buf,
+                                          size_t len,
+                                          size_t *out_len);
+
+// Joint `index` (0-based: the ring joints in station order, then each
+// ring's segment joints).
+//
+// # Safety
+// Pointers valid.
+tunnelscan_status tunnelscan_rings_joint(const struct tunnelscan_rings *rings,
+                                         size_t index,
+                                         struct tunnelscan_joint_step *out);
+
+// Copies the sectors of joint `index` into `out[capacity]` and their number
+// into `out_count`. With `capacity` too small nothing is copied,
+// `out_count` is still written, and the call fails with
+// `TUNNELSCAN_STATUS_BUFFER_TOO_SMALL`.
+//
+// # Safety
+// `out` NULL or valid for `capacity` entries; `out_count` valid.
+tunnelscan_status tunnelscan_rings_joint_sectors(const struct tunnelscan_rings *rings,
+                                                 size_t index,
+                                                 struct tunnelscan_joint_sector *out,
+                                                 size_t capacity,
+                                                 size_t *out_count);
+
+// What the ring stage counted over the points.
+//
+// # Safety
+// Pointers valid.
+tunnelscan_status tunnelscan_rings_counts(const struct tunnelscan_rings *rings,
+                                          struct tunnelscan_ring_counts *out);
+
+// The result as the JSON text `tunnelscan rings --scan` prints on stdout
+// (`{"rings": [...], "joints": [...], "counts": {...}}`, without the final
+// newline), UTF-8 with a NUL into `buf` of `len` bytes; its length without
+// the NUL to `out_len` (may be NULL). Call with `buf` NULL to learn the
+// length: too small a buffer gets nothing and the call fails with
+// `TUNNELSCAN_STATUS_BUFFER_TOO_SMALL`.
+//
+// # Safety
+// `buf` NULL or valid for `len` bytes; `out_len` NULL or valid.
+tunnelscan_status tunnelscan_rings_json(const struct tunnelscan_rings *rings,
+                                        char *buf,
+                                        size_t len,
+                                        size_t *out_len);
+
+// Releases a ring result. NULL is ignored.
+//
+// # Safety
+// `rings` is NULL or a live handle, not used afterwards.
+void tunnelscan_rings_free(struct tunnelscan_rings *rings);
+
+// The `Ring` and `Segment` labels of `count` points (`double x, y, z` at the
+// start of each `stride`-byte record, 0 = packed) into `out_ring[count]` and
+// `out_segment[count]`: the number of the ring of `layout` whose stations
+// `[start, end)` hold the located point, and, for a point on the lining of
+// the circle `profile` (within `band` of the intrados, above the track bed),
+// the segment of that ring (numbered from 1, from the first joint in
+// increasing crown-based angle, rotated by the ring's key). A point with no
+// ring or no segment gets `TUNNELSCAN_LABEL_NONE`. Points are located as by
+// `tunnelscan_rings_fit_d` (in parallel blocks, `options` NULL = defaults);
+// the number given a ring is written to `*out_labelled` (may be NULL). For
+// one point at a time, use a `tunnelscan_ring_labeller`.
+//
+// Fails as `tunnelscan_rings_fit_d`, and with
+// `TUNNELSCAN_STATUS_INVALID_PARAMETER` for a layout whose ring numbers do
+// not fit a `uint32_t` below `TUNNELSCAN_LABEL_NONE`.
+//
+// # Safety
+// Handles live (or NULL); `options` NULL or valid; `xyz` holds `count`
+// records of `stride` bytes; `out_ring` and `out_segment` hold `count` entries.
+tunnelscan_status tunnelscan_rings_label_d(const struct tunnelscan_alignment *alignment,
+                                           const struct tunnelscan_profile *profile,
+                                           const struct tunnelscan_ring_layout *layout,
+                                           const struct tunnelscan_ring_options *options,
+                                           const double *xyz,
+                                           size_t count,
+                                           size_t stride,
+                                           uint32_t *out_ring,
+                                           uint32_t *out_segment,
+                                           size_t *out_labelled);
+
+// As `tunnelscan_rings_label_d` for `float` coordinates.
+//
+// # Safety
+// As `tunnelscan_rings_label_d`.
+tunnelscan_status tunnelscan_rings_label_f(const struct tunnelscan_alignment *alignment,
+                                           const struct tunnelscan_profile *profile,
+                                           const struct tunnelscan_ring_layout *layout,
+                                           const struct tunnelscan_ring_options *options,
+                                           const float *xyz,
+                                           size_t count,
+                                           size_t stride,
+                                           uint32_t *out_ring,
+                                           uint32_t *out_segment,
+                                           size_t *out_labelled);
+
+// Creates a labeller over copies of `alignment`, `profile` and `layout`
+// with `options` (NULL = defaults), labelling as `tunnelscan_rings_label_d`.
+// The handles may be freed afterwards.
+//
+// # Safety
+// Handles live (or NULL); `options` NULL or valid; `out` valid for writes.
+tunnelscan_status tunnelscan_ring_labeller_new(const struct tunnelscan_alignment *alignment,
+                                               const struct tunnelscan_profile *profile,
+                                               const struct tunnelscan_ring_layout *layout,
+                                               const struct tunnelscan_ring_options *options,
+                                               struct tunnelscan_ring_labeller **out);
+
+// As `tunnelscan_rings_label_d`, on the calling thread, each point's search
+// starting from the previous located point's station, also across calls.
+//
+// # Safety
+// `labeller` is a live handle not used by another thread during the call;
+// `xyz` holds `count` records of `stride` bytes; `out_ring` and
+// `out_segment` hold `count` entries.
+tunnelscan_status tunnelscan_ring_labeller_run_d(struct tunnelscan_ring_labeller *labeller,
+                                                 const double *xyz,
+                                                 size_t count,
+                                                 size_t stride,
+                                                 uint32_t *out_ring,
+                                                 uint32_t *out_segment,
+                                                 size_t *out_labelled);
+
+// As `tunnelscan_ring_labeller_run_d` for `float` coordinates.
+//
+// # Safety
+// As `tunnelscan_ring_labeller_run_d`.
+tunnelscan_status tunnelscan_ring_labeller_run_f(struct tunnelscan_ring_labeller *labeller,
+                                                 const float *xyz,
+                                                 size_t count,
+                                                 size_t stride,
+                                                 uint32_t *out_ring,
+                                                 uint32_t *out_segment,
+                                                 size_t *out_labelled);
+
+// Releases a labeller. NULL is ignored.
+//
+// # Safety
+// `labeller` is NULL or a live handle, not used afterwards.
+void tunnelscan_ring_labeller_free(struct tunnelscan_ring_labeller *labeller);
 
 // The station, section coordinates and deviation from the design intrados of
 // `count` scan points (`double x, y, z` at the start of each `stride`-byte

@@ -22,11 +22,13 @@
 mod alignment;
 mod model;
 mod registration;
+mod rings;
 mod section;
 
 pub use alignment::*;
 pub use model::*;
 pub use registration::*;
+pub use rings::*;
 pub use section::*;
 
 use crate::Error;
