@@ -4,6 +4,8 @@
 #   c_abi_valgrind, cpp_abi_valgrind  both under valgrind memcheck (when installed)
 #   c_bad_input, c_bad_input_asan  the bad-input table (NULL, NaN, empty, absurd sizes, bad files)
 #   c_scan_file, c_scan_file_asan  sections cut from LAS and COPC files against the in-memory routing
+#   c_rings, c_rings_asan          ring fits and Ring/Segment labels against planted ellipses, the
+#                                  `tunnelscan rings` JSON, and the issue's bad inputs
 #   install_consumer               cmake --install, then find_package(tunnelscan) and pkg-config consumers
 #   pcl_svd_agreement              tunnelscan_register vs PCL TransformationEstimationSVD (PCL)
 #   pcl_section_filter             tunnelscan::pcl::SectionFilter on a synthetic cloud (PCL)
@@ -47,7 +49,11 @@ tunnelscan_abi_test(test_scan_file c/test_scan_file.c)
 tunnelscan_abi_test(test_scan_file_asan c/test_scan_file.c ${TUNNELSCAN_ASAN_FLAGS})
 add_test(NAME c_scan_file COMMAND test_scan_file "${CMAKE_CURRENT_SOURCE_DIR}/data/copc")
 add_test(NAME c_scan_file_asan COMMAND test_scan_file_asan "${CMAKE_CURRENT_SOURCE_DIR}/data/copc")
-set_tests_properties(c_abi_asan cpp_abi_asan c_bad_input_asan c_scan_file_asan PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=0")
+tunnelscan_abi_test(test_rings c/test_rings.c)
+tunnelscan_abi_test(test_rings_asan c/test_rings.c ${TUNNELSCAN_ASAN_FLAGS})
+add_test(NAME c_rings COMMAND test_rings "${TUNNELSCAN_TEST_SCRATCH}" "${TUNNELSCAN_CLI}")
+add_test(NAME c_rings_asan COMMAND test_rings_asan "${TUNNELSCAN_TEST_SCRATCH}" "${TUNNELSCAN_CLI}")
+set_tests_properties(c_abi_asan cpp_abi_asan c_bad_input_asan c_scan_file_asan c_rings_asan PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=0")
 
 find_program(VALGRIND valgrind)
 if(VALGRIND)
