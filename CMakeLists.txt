@@ -108,7 +108,7 @@ endif()
 if(TUNNELSCAN_BUILD_PDAL_PLUGIN)
   find_package(PDAL 2.8 CONFIG QUIET HINTS "${TUNNELSCAN_PDAL_PREFIX}")
   if(PDAL_FOUND)
-    message(STATUS "PDAL ${PDAL_VERSION} found: building the PDAL plugin (filters.tunnelstation, filters.tunnelsection, filters.tunnelregister)")
+    message(STATUS "PDAL ${PDAL_VERSION} found: building the PDAL plugin (filters.tunnelstation, filters.tunnelsection, filters.tunnelregister, filters.tunnelring)")
     add_subdirectory(pdal-plugin)
   elseif(TUNNELSCAN_REQUIRE_ALL)
     message(FATAL_ERROR "PDAL (>= 2.8) not found in ${TUNNELSCAN_PDAL_PREFIX} or the default prefixes, and "

@@ -1,4 +1,4 @@
-# The tunnelscan PDAL plugin: three filter stages, each its own
+# The tunnelscan PDAL plugin: four filter stages, each its own
 # libpdal_plugin_filter_<name>.so, thin C++ over the tunnelscan C ABI.
 # Included by the top-level CMakeLists.txt when find_package(PDAL 2.8 CONFIG)
 # succeeds; the stages land in ${CMAKE_BINARY_DIR}/pdal-plugins, the directory
@@ -6,7 +6,7 @@
 
 set(TUNNELSCAN_PDAL_PLUGIN_DIR "${CMAKE_BINARY_DIR}/pdal-plugins")
 
-foreach(stage IN ITEMS station section register)
+foreach(stage IN ITEMS station section register ring)
   set(name "tunnel${stage}")
   string(SUBSTRING "${stage}" 0 1 first)
   string(TOUPPER "${first}" first)
@@ -20,7 +20,7 @@ foreach(stage IN ITEMS station section register)
   target_link_directories(${target} PRIVATE ${PDAL_LIBRARY_DIRS})
   target_link_libraries(${target} PRIVATE ${PDAL_LIBRARIES} tunnelscan::tunnelscan)
   # Each stage carries its own copy of the Rust library: keep its symbols
-  # private so the three stages loaded in one process never interpose.
+  # private so the stages loaded in one process never interpose.
   target_link_options(${target} PRIVATE "LINKER:--exclude-libs,ALL")
   target_compile_options(${target} PRIVATE -Wall -Wextra -Werror)
   set_target_properties(${target} PROPERTIES

@@ -48,12 +48,22 @@ struct CutterFree
 {
     void operator()(tunnelscan_cutter* c) const { tunnelscan_cutter_free(c); }
 };
+struct RingLayoutFree
+{
+    void operator()(tunnelscan_ring_layout* l) const { tunnelscan_ring_layout_free(l); }
+};
+struct RingLabellerFree
+{
+    void operator()(tunnelscan_ring_labeller* l) const { tunnelscan_ring_labeller_free(l); }
+};
 
 using Alignment = std::unique_ptr<tunnelscan_alignment, AlignmentFree>;
 using Deviator = std::unique_ptr<tunnelscan_deviator, DeviatorFree>;
 using Cutter = std::unique_ptr<tunnelscan_cutter, CutterFree>;
 using Profile = std::unique_ptr<tunnelscan_profile, ProfileFree>;
 using Registration = std::unique_ptr<tunnelscan_registration, RegistrationFree>;
+using RingLayout = std::unique_ptr<tunnelscan_ring_layout, RingLayoutFree>;
+using RingLabeller = std::unique_ptr<tunnelscan_ring_labeller, RingLabellerFree>;
 
 // Parses the `plane` option: "normal" (the paper's plane, normal to the
 // centreline tangent) or "vertical" (road practice). Returns false otherwise.

@@ -26,7 +26,7 @@ SHARED = Path(os.environ.get("SHARED_DATA", "/nonexistent"))
 AUTZEN = SHARED / "pdal" / "las_autzen_trim.las"
 AUTZEN_LAZ = SHARED / "pdal" / "laz_autzen_trim.laz"
 
-STAGES = ["filters.tunnelstation", "filters.tunnelsection", "filters.tunnelregister"]
+STAGES = ["filters.tunnelstation", "filters.tunnelsection", "filters.tunnelregister", "filters.tunnelring"]
 
 
 def run(args, check=True):
@@ -89,7 +89,7 @@ def needs_data(test):
 
 
 class Drivers(unittest.TestCase):
-    def test_drivers_lists_the_three_stages(self):
+    def test_drivers_lists_the_four_stages(self):
         out = run([PDAL, "--drivers"]).stdout
         for s in STAGES:
             self.assertIn(s, out)
@@ -99,6 +99,8 @@ class Drivers(unittest.TestCase):
             "filters.tunnelstation": ["piles", "profile", "plane", "max_distance"],
             "filters.tunnelsection": ["piles", "stations", "every", "from", "to", "thickness", "extent", "plane"],
             "filters.tunnelregister": ["pairs", "robust", "scale"],
+            "filters.tunnelring": ["piles", "alignment", "profile", "ring_width", "first_station", "first_ring", "rings",
+                                   "joints_deg", "plane", "band", "bed_margin"],
         }
         for stage, options in expected.items():
             out = run([PDAL, "--options", stage]).stdout
@@ -252,6 +254,126 @@ class Section(unittest.TestCase):
             for i, (stage, word) in enumerate(cases):
                 p, _ = pipeline(tmp, [faux, stage, {"type": "writers.text", "filename": str(Path(tmp) / "x.csv")}],
                                 name=f"bad{i}.json", check=False)
+                self.assertNotEqual(p.returncode, 0, stage)
+                self.assertIn(word, p.stderr, stage)
+
+
+NONE = 4294967295  # TUNNELSCAN_LABEL_NONE
+
+
+def shield_tunnel(tmp):
+    """A straight shield tunnel along +x at georeferenced coordinates
+    (station = x - 500000, u = y - 4000000, v = z - 100): circle R = 2.75 m
+    with a track bed at v = -2, and its points: on the lining between
+    stations 1 and 19 at every angle (slightly off the circle), on the bed,
+    and a few before the first ring. Returns the files and the points."""
+    x0, y0, z0 = 500000.0, 4000000.0, 100.0
+    piles = Path(tmp) / "axis.csv"
+    piles.write_text(f"station,x,y,z\n0,{x0},{y0},{z0}\n10,{x0 + 10},{y0},{z0}\n20,{x0 + 20},{y0},{z0}\n")
+    profile = Path(tmp) / "circle.toml"
+    profile.write_text('kind = "circle"\nradius = 2.75\nlining_thickness = 0.3\ninvert = -2.0\n')
+    rng = np.random.default_rng(21)
+    n = 20000
+    s = rng.uniform(1.0, 19.0, n)
+    t = np.radians(rng.uniform(-180.0, 180.0, n))
+    r = 2.75 + rng.uniform(-0.02, 0.02, n)
+    u, v = r * np.sin(t), r * np.cos(t)
+    bed = v < -1.9
+    u[bed], v[bed] = rng.uniform(-1.5, 1.5, bed.sum()), -2.0
+    xyz = np.column_stack([x0 + s, y0 + u, z0 + v])
+    h = laspy.LasHeader(point_format=0, version="1.2")
+    h.scales, h.offsets = np.array([0.0001] * 3), np.array([x0, y0, z0])
+    las = laspy.LasData(h)
+    las.x, las.y, las.z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
+    path = Path(tmp) / "shield.las"
+    las.write(path)
+    back = laspy.read(path)
+    return piles, profile, path, np.column_stack([back.x - x0, back.y - y0, back.z - z0])
+
+
+class Ring(unittest.TestCase):
+    def labels(self, tmp, stage, stream, name):
+        piles, profile, las, local = shield_tunnel(tmp)
+        out = Path(tmp) / f"{name}.csv"
+        _, meta = pipeline(tmp, [
+            str(las),
+            dict({"type": "filters.tunnelring", "piles": str(piles), "profile": str(profile)}, **stage),
+            {"type": "writers.text", "filename": str(out), "order": "X,Y,Z,Ring,Segment", "precision": 4,
+             "keep_unspecified": False},
+        ], stream=stream, name=f"{name}.json")
+        got = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
+        return local, got, meta["stages"]["filters.tunnelring"]
+
+    def test_ring_and_segment_of_every_point_in_both_modes(self):
+        # Rings of 1.2 m from station 2 numbered from 101 (the layout runs to
+        # the alignment's end: 16 rings, the last holding station 20); joints every 60 degrees from 15 (key 0):
+        # the closed form is ring = 101 + floor((s - 2) / 1.2) for s >= 2,
+        # segment = 1 + floor(((angle - 15) mod 360) / 60) for a point of the
+        # lining (|r - R| <= 0.1, above the bed), angle = atan2(u, v).
+        stage = {"ring_width": 1.2, "first_station": 2.0, "first_ring": 101, "joints_deg": [15, 75, 135, 195, 255, 315]}
+        with tempfile.TemporaryDirectory() as tmp:
+            results = []
+            for stream in (False, True):
+                local, got, meta = self.labels(tmp, stage, stream, f"ring-{stream}")
+                results.append(got)
+                self.assertEqual(len(got), len(local))
+                s, u, v = local[:, 0], local[:, 1], local[:, 2]
+                ring = np.where(s >= 2.0, 101 + np.floor((s - 2.0) / 1.2), NONE)
+                angle = np.degrees(np.arctan2(u, v)) % 360.0
+                rel = (angle - 15.0) % 360.0
+                lining = (np.abs(np.hypot(u, v) - 2.75) <= 0.1) & (v >= -2.0 + 0.05) & (s >= 2.0)
+                segment = np.where(lining, 1 + np.floor(rel / 60.0), NONE)
+                # Points on a face or a joint (to 1e-6) may go either way.
+                off_face = np.abs(((s - 2.0 + 0.6) % 1.2) - 0.6) > 1e-6
+                np.testing.assert_array_equal(got[off_face, 3], ring[off_face])
+                clear = off_face & (np.abs(((rel + 30.0) % 60.0) - 30.0) > 1e-6)
+                np.testing.assert_array_equal(got[clear, 4], segment[clear])
+                self.assertGreater((got[:, 4] == NONE).sum(), 1000)  # the bed and the points before ring 101
+                self.assertEqual(meta["points"], len(local))
+                self.assertEqual(meta["ringed"], int((ring != NONE).sum()))
+                self.assertEqual(meta["rings"], 16)
+            np.testing.assert_array_equal(results[0], results[1])
+
+    def test_a_ring_log_with_keys_rotates_the_segments(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            log = Path(tmp) / "log.csv"
+            log.write_text("ring,station,key_deg\n7,5.0,0\n8,6.2,30\n")
+            stage = {"rings": str(log), "ring_width": 1.2, "joints_deg": [0, 180]}
+            local, got, meta = self.labels(tmp, stage, False, "log")
+            s, u, v = local[:, 0], local[:, 1], local[:, 2]
+            angle = np.degrees(np.arctan2(u, v)) % 360.0
+            inside = (s >= 5.0) & (s < 7.4)
+            off_face = np.min(np.abs(s[:, None] - np.array([5.0, 6.2, 7.4])), axis=1) > 1e-6
+            np.testing.assert_array_equal(got[off_face, 3], np.where(inside, np.where(s < 6.2, 7, 8), NONE)[off_face])
+            lining = inside & (np.abs(np.hypot(u, v) - 2.75) <= 0.1) & (v >= -1.95)
+            key = np.where(s < 6.2, 0.0, 30.0)
+            rel = (angle - key) % 360.0
+            want = np.where(lining, np.where(rel < 180.0, 1, 2), NONE)
+            clear = off_face & (np.abs(((rel + 90.0) % 180.0) - 90.0) > 1e-6)
+            np.testing.assert_array_equal(got[clear, 4], want[clear])
+            self.assertEqual(meta["rings"], 2)
+
+    def test_bad_ring_options_name_the_option(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            piles, profile, _, _ = shield_tunnel(tmp)
+            arch = write_profile(tmp)
+            log = Path(tmp) / "down.csv"
+            log.write_text("ring,station\n1,5.0\n2,6.2\n3,6.0\n")
+            faux = {"type": "readers.faux", "mode": "ramp", "count": 3, "bounds": "([500001,500010],[4000000,4000000],[100,100])"}
+            base = {"type": "filters.tunnelring", "piles": str(piles), "profile": str(profile)}
+            cases = [
+                (dict(base), "ring_width"),
+                (dict(base, first_station=2.0), "ring_width"),
+                (dict(base, ring_width=0.0, first_station=2.0), "ring width"),
+                (dict(base, rings=str(log)), "down.csv"),
+                (dict(base, ring_width=1.2, first_station=2.0, profile=str(arch)), "circle"),
+                (dict(base, ring_width=1.2, first_station=2.0, band=-1), "band"),
+                (dict(base, ring_width=1.2, first_station=2.0, plane="sideways"), "plane"),
+                (dict(base, ring_width=1.2, first_station=2.0, first_ring=-3), "ring number = -3"),
+            ]
+            for i, (stage, word) in enumerate(cases):
+                p, _ = pipeline(tmp, [faux, stage, {"type": "writers.text", "filename": str(Path(tmp) / "x.csv")}],
+                                name=f"badring{i}.json", check=False)
                 self.assertNotEqual(p.returncode, 0, stage)
                 self.assertIn(word, p.stderr, stage)
 
