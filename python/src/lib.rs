@@ -5,7 +5,7 @@
 //! `tunnelscan.TunnelscanError` with the library's message, and the GIL is
 //! released around every call that walks points or files.
 
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -335,25 +335,83 @@ fn scan_pass(
 /// A float column of the ring table: its value in a row, if any.
 type RingColumn = fn(&tunnelscan::rings::RingReport) -> Option<f64>;
 
-/// The ring table of `tunnelscan rings --scan` over the `(n, 3)` points
-/// (in the order a scan file would hold them): a regular layout of
-/// `ring_width` rings from the start face at `first_station`, numbered from
-/// `first_ring`, segment joints at `joints_deg`; each option left `None` is
-/// the library's default. Returns `{column: array}`: `ring`, `points`
-/// int64, the other columns float64 with NaN for a null, `fit` and `reason`
-/// lists of `str` or `None`.
+/// The ring layout of the ring calls, as `tunnelscan rings` takes it: a ring
+/// build log CSV `rings` (`ring,station[,key_deg]`, `ring_width` its last
+/// ring's width), else a regular layout of `ring_width` rings from the start
+/// face at `first_station`, numbered from `first_ring`, to the alignment's
+/// end; segment joints at `joints_deg`.
+fn ring_layout(
+    alignment: &Alignment,
+    ring_width: Option<f64>,
+    first_station: Option<f64>,
+    first_ring: i64,
+    rings: Option<PathBuf>,
+    joints_deg: Option<Vec<f64>>,
+) -> PyResult<tunnelscan::rings::RingLayout> {
+    use tunnelscan::rings::RingLayout;
+    let joints = joints_deg.unwrap_or_default();
+    match (rings, ring_width, first_station) {
+        (Some(path), _, None) => {
+            let log = tunnelscan::io::rings::read_ring_log(&path).map_err(err)?;
+            RingLayout::from_log(&log, ring_width, &joints).map_err(|e| TunnelscanError::new_err(format!("the ring log {}: {e}", path.display())))
+        }
+        (Some(_), _, Some(s)) => Err(invalid("first_station", s, "goes with a regular layout, not with a ring build log (rings)")),
+        (None, Some(w), Some(s)) => RingLayout::regular(w, first_ring, s, alignment.0.end().max(s), &joints).map_err(err),
+        _ => Err(invalid("ring layout", "incomplete", "give ring_width and first_station (a regular layout), or rings (a ring build log CSV)")),
+    }
+}
+
+/// The ring stage's selection, each option left `None` the library's default.
+fn ring_selection(band: Option<f64>, bed_margin: Option<f64>, face_margin: Option<f64>, joint_margin: Option<f64>) -> tunnelscan::rings::collect::Selection {
+    let s = tunnelscan::rings::collect::Selection::default();
+    tunnelscan::rings::collect::Selection {
+        band: band.unwrap_or(s.band),
+        bed_margin: bed_margin.unwrap_or(s.bed_margin),
+        face_margin: face_margin.unwrap_or(s.face_margin),
+        joint_margin: joint_margin.unwrap_or(s.joint_margin),
+    }
+}
+
+/// The ring stage over `profile` (a circle) and the deviator locating points
+/// for it, out to the circle's reach (as `tunnelscan rings`).
+fn ring_stage<'a>(
+    alignment: &'a Alignment,
+    profile: &Profile,
+    layout: tunnelscan::rings::RingLayout,
+    selection: tunnelscan::rings::collect::Selection,
+    plane: &str,
+) -> PyResult<(tunnelscan::rings::RingCollector, Deviator<'a>)> {
+    use tunnelscan::rings::{DesignCircle, RingCollector};
+    let design = DesignCircle::of_profiles(&profile.0).map_err(err)?;
+    let collector = RingCollector::new(layout, design, selection).map_err(err)?;
+    let d = Deviator::new(&alignment.0, &profile.0, self::plane(plane)?).with_max_distance(design.reach()).map_err(err)?;
+    Ok((collector, d))
+}
+
+/// The ring table and joint steps of `tunnelscan rings --scan` over the
+/// `(n, 3)` points (in the order a scan file would hold them), the layout as
+/// `tunnelscan rings` takes it ([`ring_layout`]); each option left `None` is
+/// the library's default. Returns `{column: array}` of the ring table:
+/// `ring`, `points` int64, the other columns float64 with NaN for a null,
+/// `fit` and `reason` lists of `str` or `None`; and `joints` (one entry per
+/// joint: `kind` list of `"ring"` / `"segment"`, `ring`, `next_ring` int64
+/// (`ring` itself for a segment joint), `station`, `angle_deg`, `max_step`,
+/// `max_step_deg` float64 with NaN for a null), `sectors` (one entry per
+/// sector: `joint` int64 index into `joints`, `from_deg`, `to_deg`, `step`
+/// float64, `points` int64) and `counts` (a dict of ints).
 #[pyfunction]
-#[pyo3(signature = (alignment, profile, xyz, ring_width, first_station, first_ring=1, joints_deg=None, plane="normal", band=None, bed_margin=None, face_margin=None, joint_margin=None, inlier_distance=None, ellipse_min_points=None, ellipse_min_coverage=None, seed=None))]
+#[pyo3(signature = (alignment, profile, xyz, ring_width=None, first_station=None, first_ring=1, joints_deg=None, rings=None, plane="normal", band=None, bed_margin=None, face_margin=None, joint_margin=None, inlier_distance=None, ellipse_min_points=None, ellipse_min_coverage=None, seed=None, sector=None, joint_window=None, joint_gap=None, joint_min_points=None))]
 #[allow(clippy::too_many_arguments)]
 fn rings<'py>(
     py: Python<'py>,
     alignment: &Alignment,
     profile: &Profile,
     xyz: PyReadonlyArray2<'py, f64>,
-    ring_width: f64,
-    first_station: f64,
+    ring_width: Option<f64>,
+    first_station: Option<f64>,
     first_ring: i64,
     joints_deg: Option<Vec<f64>>,
+    rings: Option<PathBuf>,
     plane: &str,
     band: Option<f64>,
     bed_margin: Option<f64>,
@@ -363,21 +421,15 @@ fn rings<'py>(
     ellipse_min_points: Option<usize>,
     ellipse_min_coverage: Option<f64>,
     seed: Option<u64>,
+    sector: Option<f64>,
+    joint_window: Option<f64>,
+    joint_gap: Option<f64>,
+    joint_min_points: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use tunnelscan::rings::collect::Selection;
-    use tunnelscan::rings::{DesignCircle, FitOptions, RingCollector, RingLayout};
+    use tunnelscan::rings::{FitOptions, JointOptions};
     let pts = points(&xyz, "xyz")?;
-    let a = &alignment.0;
-    let design = DesignCircle::of_profiles(&profile.0).map_err(err)?;
-    let layout = RingLayout::regular(ring_width, first_ring, first_station, a.end().max(first_station), &joints_deg.unwrap_or_default()).map_err(err)?;
-    let s = Selection::default();
-    let selection = Selection {
-        band: band.unwrap_or(s.band),
-        bed_margin: bed_margin.unwrap_or(s.bed_margin),
-        face_margin: face_margin.unwrap_or(s.face_margin),
-        joint_margin: joint_margin.unwrap_or(s.joint_margin),
-    };
-    let collector = RingCollector::new(layout, design, selection).map_err(err)?;
+    let layout = ring_layout(alignment, ring_width, first_station, first_ring, rings, joints_deg)?;
+    let (collector, d) = ring_stage(alignment, profile, layout, ring_selection(band, bed_margin, face_margin, joint_margin), plane)?;
     let f = FitOptions::default();
     let opts = FitOptions {
         inlier_distance: inlier_distance.unwrap_or(f.inlier_distance),
@@ -387,8 +439,23 @@ fn rings<'py>(
         ..f
     };
     opts.validate().map_err(err)?;
-    let d = Deviator::new(a, &profile.0, self::plane(plane)?).with_max_distance(design.reach()).map_err(err)?;
-    let reports = py.allow_threads(|| tunnelscan::rings::fit_rings(&collector, &collector.collect_points(&d, &pts), &opts));
+    let j = JointOptions::default();
+    let joint_opts = JointOptions {
+        sector_deg: sector.unwrap_or(j.sector_deg),
+        window: joint_window.unwrap_or(j.window),
+        gap: joint_gap.unwrap_or(j.gap),
+        min_points: joint_min_points.unwrap_or(j.min_points),
+    };
+    joint_opts.validate().map_err(err)?;
+    let (reports, joints, counts) = py
+        .allow_threads(|| -> tunnelscan::Result<_> {
+            let buffers = collector.collect_points(&d, &pts);
+            let reports = tunnelscan::rings::fit_rings(&collector, &buffers, &opts);
+            let mut joints = tunnelscan::rings::ring_joint_steps(&collector, &buffers, &joint_opts)?;
+            joints.extend(tunnelscan::rings::segment_joint_steps(&collector, &buffers, &joint_opts)?);
+            Ok((reports, joints, buffers.counts))
+        })
+        .map_err(err)?;
     let out = PyDict::new(py);
     let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
     out.set_item("ring", reports.iter().map(|r| r.ring).collect::<Vec<i64>>().into_pyarray(py))?;
@@ -411,7 +478,67 @@ fn rings<'py>(
     }
     out.set_item("fit", reports.iter().map(|r| r.fit).collect::<Vec<Option<&str>>>())?;
     out.set_item("reason", reports.iter().map(|r| r.reason.clone()).collect::<Vec<Option<String>>>())?;
+
+    let js = PyDict::new(py);
+    js.set_item("kind", joints.iter().map(|j| j.kind.name()).collect::<Vec<&str>>())?;
+    js.set_item("ring", joints.iter().map(|j| j.ring).collect::<Vec<i64>>().into_pyarray(py))?;
+    js.set_item("next_ring", joints.iter().map(|j| j.next_ring.unwrap_or(j.ring)).collect::<Vec<i64>>().into_pyarray(py))?;
+    js.set_item("station", joints.iter().map(|j| j.station).collect::<Vec<f64>>().into_pyarray(py))?;
+    js.set_item("angle_deg", joints.iter().map(|j| nan(j.angle_deg)).collect::<Vec<f64>>().into_pyarray(py))?;
+    js.set_item("max_step", joints.iter().map(|j| nan(j.max_step)).collect::<Vec<f64>>().into_pyarray(py))?;
+    js.set_item("max_step_deg", joints.iter().map(|j| nan(j.max_step_deg)).collect::<Vec<f64>>().into_pyarray(py))?;
+    out.set_item("joints", js)?;
+    let sectors: Vec<(i64, &tunnelscan::rings::Sector)> = joints.iter().enumerate().flat_map(|(k, j)| j.sectors.iter().map(move |s| (k as i64, s))).collect();
+    let ss = PyDict::new(py);
+    ss.set_item("joint", sectors.iter().map(|s| s.0).collect::<Vec<i64>>().into_pyarray(py))?;
+    ss.set_item("from_deg", sectors.iter().map(|s| s.1.from_deg).collect::<Vec<f64>>().into_pyarray(py))?;
+    ss.set_item("to_deg", sectors.iter().map(|s| s.1.to_deg).collect::<Vec<f64>>().into_pyarray(py))?;
+    ss.set_item("step", sectors.iter().map(|s| nan(s.1.step)).collect::<Vec<f64>>().into_pyarray(py))?;
+    ss.set_item("points", sectors.iter().map(|s| s.1.points as i64).collect::<Vec<i64>>().into_pyarray(py))?;
+    out.set_item("sectors", ss)?;
+    let cs = PyDict::new(py);
+    for (name, v) in [
+        ("kept", counts.kept),
+        ("outside_layout", counts.outside_layout),
+        ("outside_band", counts.outside_band),
+        ("on_bed", counts.on_bed),
+        ("flagged", counts.flagged),
+    ] {
+        cs.set_item(name, v)?;
+    }
+    out.set_item("counts", cs)?;
     Ok(out)
+}
+
+/// The `Ring` and `Segment` labels of the `(n, 3)` points
+/// (`tunnelscan::rings::labels`): `(ring, segment)` uint32 arrays, the number
+/// of the ring of the layout ([`ring_layout`]) whose stations hold each
+/// located point, and for a point of the lining (within `band` of the circle,
+/// above the track bed) its segment in that ring (from 1); `LABEL_NONE`
+/// where there is none.
+#[pyfunction]
+#[pyo3(signature = (alignment, profile, xyz, ring_width=None, first_station=None, first_ring=1, joints_deg=None, rings=None, plane="normal", band=None, bed_margin=None))]
+#[allow(clippy::too_many_arguments)]
+fn ring_labels<'py>(
+    py: Python<'py>,
+    alignment: &Alignment,
+    profile: &Profile,
+    xyz: PyReadonlyArray2<'py, f64>,
+    ring_width: Option<f64>,
+    first_station: Option<f64>,
+    first_ring: i64,
+    joints_deg: Option<Vec<f64>>,
+    rings: Option<PathBuf>,
+    plane: &str,
+    band: Option<f64>,
+    bed_margin: Option<f64>,
+) -> PyResult<(Bound<'py, PyArray1<u32>>, Bound<'py, PyArray1<u32>>)> {
+    let pts = points(&xyz, "xyz")?;
+    let layout = ring_layout(alignment, ring_width, first_station, first_ring, rings, joints_deg)?;
+    tunnelscan::rings::labels::check_dimension_numbers(&layout).map_err(err)?;
+    let (collector, d) = ring_stage(alignment, profile, layout, ring_selection(band, bed_margin, None, None), plane)?;
+    let (ring, segment): (Vec<u32>, Vec<u32>) = py.allow_threads(|| collector.label_points(&d, &pts).iter().map(|l| l.dimensions()).unzip());
+    Ok((ring.into_pyarray(py), segment.into_pyarray(py)))
 }
 
 #[pymodule]
@@ -425,5 +552,7 @@ fn _tunnelscan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sections, m)?)?;
     m.add_function(wrap_pyfunction!(scan_pass, m)?)?;
     m.add_function(wrap_pyfunction!(rings, m)?)?;
+    m.add_function(wrap_pyfunction!(ring_labels, m)?)?;
+    m.add("LABEL_NONE", tunnelscan::rings::labels::NO_LABEL)?;
     Ok(())
 }

@@ -163,6 +163,60 @@ def test_rings_match_the_cli(tmp_path):
     moved = got["ring"].tolist().index(3)
     assert abs(got["offset_u"][moved] - 0.01) < 0.001
     assert np.isnan(got["offset_u"][-1]) and got["fit"][-1] is None and got["reason"][-1]
+    # The joints: joints.csv has a row per sector, the joint's columns repeated.
+    with open(tmp_path / "out" / "joints.csv", newline="") as f:
+        jref = list(csv.DictReader(f))
+    joints, sectors = got["joints"], got["sectors"]
+    assert len(sectors["joint"]) == len(jref) > len(joints["ring"]) > 10
+    assert sectors["joint"].dtype == np.int64 and joints["max_step"].dtype == np.float64
+    num = lambda v: float(v) if v != "" else np.nan
+    k = sectors["joint"]
+    assert [joints["kind"][j] for j in k] == [row["kind"] for row in jref]
+    assert joints["ring"][k].tolist() == [int(row["ring"]) for row in jref]
+    for name in ("station", "angle_deg", "max_step", "max_step_deg"):
+        assert np.array_equal(joints[name][k], np.array([num(row[name]) for row in jref]), equal_nan=True), name
+    for name in ("from_deg", "to_deg", "step"):
+        assert np.array_equal(sectors[name], np.array([num(row[name]) for row in jref]), equal_nan=True), name
+    assert sectors["points"].tolist() == [int(row["points"]) for row in jref]
+    ring_rows = [i for i, row in enumerate(jref) if row["kind"] == "ring"]
+    assert joints["next_ring"][k[ring_rows]].tolist() == [int(jref[i]["next_ring"]) for i in ring_rows]
+    # The step at the moved ring's start face: its points stand 10 mm to the
+    # left (+u), so their radial distance is 0.01 sin(angle) larger (crown-
+    # based angle, u = r sin): per sector within 1 mm, the max |step| 10 mm.
+    j = joints["ring"].tolist().index(2)
+    assert joints["kind"][j] == "ring" and joints["next_ring"][j] == 3
+    mine = (sectors["joint"] == j) & ~np.isnan(sectors["step"])
+    mid = np.radians(0.5 * (sectors["from_deg"][mine] + sectors["to_deg"][mine]))
+    assert mine.sum() > 20 and np.max(np.abs(sectors["step"][mine] - 0.01 * np.sin(mid))) < 0.001
+    assert abs(abs(joints["max_step"][j]) - 0.01) < 0.001 and abs(abs(joints["max_step_deg"][j]) - 90) <= 30
+    assert got["counts"]["kept"] > 20_000 and got["counts"]["flagged"] == 0
+
+
+def test_rings_from_a_ring_log_and_labels(tmp_path):
+    axis, circle, scan, xyz = shield_scan(tmp_path)
+    log = tmp_path / "log.csv"
+    log.write_text("ring,station,key_deg\n7,2.0,0\n8,3.2,30\n9,4.4,0\n")
+    a, p = Alignment.from_file(axis), Profile.from_file(circle)
+    got = tunnelscan.rings(a, p, xyz, ring_width=1.2, rings=log, joints_deg=[0, 180])
+    assert got["ring"].tolist() == [7, 8, 9]
+    assert np.allclose(got["station"], [2.6, 3.8, 5.0])
+    assert abs(got["offset_u"][2] - 0.01) < 0.001 and abs(got["offset_u"][0]) < 0.001
+    # Labels, against the closed form: the straight axis along +x gives
+    # station = x, u = y, v = z; joints at 0 and 180 degrees rotated by the key.
+    ring, segment = tunnelscan.ring_labels(a, p, xyz, ring_width=1.2, rings=log, joints_deg=[0, 180])
+    assert ring.dtype == np.uint32 and segment.dtype == np.uint32 and len(ring) == len(xyz)
+    s, u, v = xyz[:, 0], xyz[:, 1], xyz[:, 2]
+    faces = np.array([2.0, 3.2, 4.4, 5.6])
+    off_face = np.min(np.abs(s[:, None] - faces), axis=1) > 1e-6
+    want = np.select([s < 2.0, s < 3.2, s < 4.4, s < 5.6], [tunnelscan.LABEL_NONE, 7, 8, 9], tunnelscan.LABEL_NONE)
+    assert np.array_equal(ring[off_face], want[off_face])
+    key = np.where((s >= 3.2) & (s < 4.4), 30.0, 0.0)
+    rel = (np.degrees(np.arctan2(u, v)) - key) % 360.0  # around the design centre
+    lining = (s >= 2.0) & (s < 5.6)
+    want = np.where(lining, np.where(rel < 180.0, 1, 2), tunnelscan.LABEL_NONE)
+    clear = off_face & (np.abs(((rel + 90.0) % 180.0) - 90.0) > 0.5)
+    assert np.array_equal(segment[clear], want[clear])
+    assert (segment == tunnelscan.LABEL_NONE).sum() == (ring == tunnelscan.LABEL_NONE).sum()
 
 
 # One bad input per binding: the library's message, raised as TunnelscanError.
@@ -182,6 +236,10 @@ BAD = [
     ("sections", lambda d: tunnelscan.sections(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), np.array([999.0])), "999"),
     ("scan_pass", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), d["dir"] / "none.las"), "none.las"),
     ("rings", lambda d: tunnelscan.rings(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0), "circle"),
+    ("rings layout", lambda d: tunnelscan.rings(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3))), "ring_width"),
+    ("rings log", lambda d: tunnelscan.rings(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), rings=d["dir"] / "nolog.csv"), "nolog.csv"),
+    ("ring_labels", lambda d: tunnelscan.ring_labels(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0), "circle"),
+    ("ring_labels number", lambda d: tunnelscan.ring_labels(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0, first_ring=-1), "ring number = -1"),
     ("scan_pass range", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), d["scan"], 50.0, 10.0), "from < to"),
 ]
 

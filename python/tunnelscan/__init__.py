@@ -1,6 +1,6 @@
 """tunnelscan from Python: the Rust library's centreline, profile, sweep,
-registration, deviation, sections and shield-tunnel ring fits on numpy
-arrays, and the one pass over a LAS/LAZ file restricted to a station range
+registration, deviation, sections and shield-tunnel ring fits and
+Ring/Segment labels on numpy arrays, and the one pass over a LAS/LAZ file restricted to a station range
 (the unit of work of
 :mod:`tunnelscan.dask`).
 
@@ -16,14 +16,16 @@ the Rust buffers (no copy).
 import json as _json
 
 from . import _tunnelscan
-from ._tunnelscan import Alignment, Profile, TunnelscanError, deviation, rings, sweep
+from ._tunnelscan import LABEL_NONE, Alignment, Profile, TunnelscanError, deviation, ring_labels, rings, sweep
 
 __all__ = [
+    "LABEL_NONE",
     "Alignment",
     "Profile",
     "TunnelscanError",
     "deviation",
     "register",
+    "ring_labels",
     "rings",
     "scan_pass",
     "sections",

@@ -36,9 +36,18 @@ def sections(alignment: Alignment, profile: Profile, xyz: _F64, stations: _F64, 
 def scan_pass(alignment: Alignment, profile: Profile, path: _Path, range_from: Optional[float] = None, range_to: Optional[float] = None,
               stations: Optional[Sequence[float]] = None, out: Optional[_Path] = None, plane: str = "normal", max_distance: float = 50.0,
               band: float = 0.5, thickness: float = 0.05, extent: float = 50.0, sector: float = 10.0) -> str: ...
-def rings(alignment: Alignment, profile: Profile, xyz: _F64, ring_width: float, first_station: float, first_ring: int = 1,
-          joints_deg: Optional[Sequence[float]] = None, plane: str = "normal", band: Optional[float] = None,
-          bed_margin: Optional[float] = None, face_margin: Optional[float] = None, joint_margin: Optional[float] = None,
-          inlier_distance: Optional[float] = None, ellipse_min_points: Optional[int] = None,
-          ellipse_min_coverage: Optional[float] = None, seed: Optional[int] = None
-          ) -> Dict[str, Union[npt.NDArray[np.float64], npt.NDArray[np.int64], List[Optional[str]]]]: ...
+_Columns = Dict[str, Union[npt.NDArray[np.float64], npt.NDArray[np.int64], List[str], List[Optional[str]]]]
+
+LABEL_NONE: int
+
+def rings(alignment: Alignment, profile: Profile, xyz: _F64, ring_width: Optional[float] = None, first_station: Optional[float] = None,
+          first_ring: int = 1, joints_deg: Optional[Sequence[float]] = None, rings: Optional[_Path] = None, plane: str = "normal",
+          band: Optional[float] = None, bed_margin: Optional[float] = None, face_margin: Optional[float] = None,
+          joint_margin: Optional[float] = None, inlier_distance: Optional[float] = None, ellipse_min_points: Optional[int] = None,
+          ellipse_min_coverage: Optional[float] = None, seed: Optional[int] = None, sector: Optional[float] = None,
+          joint_window: Optional[float] = None, joint_gap: Optional[float] = None, joint_min_points: Optional[int] = None
+          ) -> Dict[str, Union[npt.NDArray[np.float64], npt.NDArray[np.int64], List[Optional[str]], _Columns, Dict[str, int]]]: ...
+def ring_labels(alignment: Alignment, profile: Profile, xyz: _F64, ring_width: Optional[float] = None,
+                first_station: Optional[float] = None, first_ring: int = 1, joints_deg: Optional[Sequence[float]] = None,
+                rings: Optional[_Path] = None, plane: str = "normal", band: Optional[float] = None, bed_margin: Optional[float] = None
+                ) -> Tuple[npt.NDArray[np.uint32], npt.NDArray[np.uint32]]: ...
