@@ -510,6 +510,9 @@ fn rings<'py>(
     Ok(out)
 }
 
+/// The `Ring` and `Segment` label arrays of [`ring_labels`].
+type LabelArrays<'py> = (Bound<'py, PyArray1<u32>>, Bound<'py, PyArray1<u32>>);
+
 /// The `Ring` and `Segment` labels of the `(n, 3)` points
 /// (`tunnelscan::rings::labels`): `(ring, segment)` uint32 arrays, the number
 /// of the ring of the layout ([`ring_layout`]) whose stations hold each
@@ -532,7 +535,7 @@ fn ring_labels<'py>(
     plane: &str,
     band: Option<f64>,
     bed_margin: Option<f64>,
-) -> PyResult<(Bound<'py, PyArray1<u32>>, Bound<'py, PyArray1<u32>>)> {
+) -> PyResult<LabelArrays<'py>> {
     let pts = points(&xyz, "xyz")?;
     let layout = ring_layout(alignment, ring_width, first_station, first_ring, rings, joints_deg)?;
     tunnelscan::rings::labels::check_dimension_numbers(&layout).map_err(err)?;
