@@ -1,7 +1,7 @@
 # C and C++ tests of the C ABI, run by ctest:
 #   c_abi, cpp_abi                 every export, closed forms and error paths
 #   c_abi_asan, cpp_abi_asan       the same under AddressSanitizer (leaks included)
-#   c_abi_valgrind, cpp_abi_valgrind  both under valgrind memcheck (when installed)
+#   c_abi_valgrind, cpp_abi_valgrind, c_rings_valgrind  under valgrind memcheck (when installed)
 #   c_bad_input, c_bad_input_asan  the bad-input table (NULL, NaN, empty, absurd sizes, bad files)
 #   c_scan_file, c_scan_file_asan  sections cut from LAS and COPC files against the in-memory routing
 #   c_rings, c_rings_asan          ring fits and Ring/Segment labels against planted ellipses, the
@@ -65,11 +65,15 @@ if(VALGRIND)
     COMMAND "${VALGRIND}" --quiet --leak-check=full --show-leak-kinds=definite,indirect
             --errors-for-leak-kinds=definite,indirect --error-exitcode=1
             $<TARGET_FILE:test_abi_cpp> "${TUNNELSCAN_TEST_SCRATCH}")
+  add_test(NAME c_rings_valgrind
+    COMMAND "${VALGRIND}" --quiet --leak-check=full --show-leak-kinds=definite,indirect
+            --errors-for-leak-kinds=definite,indirect --error-exitcode=1
+            $<TARGET_FILE:test_rings> "${TUNNELSCAN_TEST_SCRATCH}" "${TUNNELSCAN_CLI}")
 else()
   if(TUNNELSCAN_REQUIRE_ALL)
     message(FATAL_ERROR "valgrind not found and TUNNELSCAN_TEST_DATA=required: run .ci/setup")
   endif()
-  message(STATUS "valgrind not found: tests c_abi_valgrind, cpp_abi_valgrind skipped (the ASan tests still check leaks)")
+  message(STATUS "valgrind not found: tests c_abi_valgrind, cpp_abi_valgrind, c_rings_valgrind skipped (the ASan tests still check leaks)")
 endif()
 
 add_test(NAME install_consumer
