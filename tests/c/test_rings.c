@@ -229,6 +229,22 @@ static void test_labels(tunnelscan_alignment *a, tunnelscan_profile *circle, tun
   }
   CHECK(checked > n - 10);
 
+  /* float, PCL PointXYZ layout: the same labels but where rounding to float
+   * (a micrometre) moves a point across a joint. */
+  {
+    float *fp = malloc(sizeof(float) * 4 * (n + 3));
+    uint32_t *fring = malloc(sizeof(uint32_t) * (n + 3)), *fseg = malloc(sizeof(uint32_t) * (n + 3));
+    size_t differ = 0;
+    for (i = 0; i < n + 3; i++) {
+      fp[4 * i] = (float)pts[3 * i], fp[4 * i + 1] = (float)pts[3 * i + 1], fp[4 * i + 2] = (float)pts[3 * i + 2], fp[4 * i + 3] = 0.0f;
+    }
+    CHECK_OK(tunnelscan_rings_label_f(a, circle, layout, NULL, fp, n + 3, 4 * sizeof(float), fring, fseg, &labelled));
+    CHECK(labelled == n + 1);
+    for (i = 0; i < n + 3; i++) differ += fring[i] != ring[i] || fseg[i] != seg[i];
+    CHECK(differ < 5);
+    free(fp), free(fring), free(fseg);
+  }
+
   /* The stream labeller, one point per call, gives the same labels. */
   CHECK_OK(tunnelscan_ring_labeller_new(a, circle, layout, NULL, &labeller));
   for (i = 0; i < n + 3; i += 7) {
