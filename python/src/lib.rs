@@ -348,23 +348,24 @@ fn ring_layout(
     rings: Option<PathBuf>,
     joints_deg: Option<Vec<f64>>,
 ) -> PyResult<tunnelscan::rings::RingLayout> {
-    use tunnelscan::rings::RingLayout;
+    use tunnelscan::rings::LayoutSpec;
     let joints = joints_deg.unwrap_or_default();
-    match (rings, ring_width, first_station) {
-        (Some(path), _, None) => {
-            let log = tunnelscan::io::rings::read_ring_log(&path).map_err(err)?;
-            RingLayout::from_log(&log, ring_width, &joints).map_err(|e| TunnelscanError::new_err(format!("the ring log {}: {e}", path.display())))
-        }
-        (Some(_), _, Some(s)) => Err(invalid("first_station", s, "goes with a regular layout, not with a ring build log (rings)")),
-        (None, Some(w), Some(s)) => RingLayout::regular(w, first_ring, s, alignment.0.end().max(s), &joints).map_err(err),
-        _ => Err(invalid("ring layout", "incomplete", "give ring_width and first_station (a regular layout), or rings (a ring build log CSV)")),
-    }
+    let spec = match (&rings, ring_width, first_station) {
+        (Some(path), _, None) => LayoutSpec::Log { rings: tunnelscan::io::rings::read_ring_log(path).map_err(err)?, last_width: ring_width },
+        (Some(_), _, Some(s)) => return Err(invalid("first_station", s, "goes with a regular layout, not with a ring build log (rings)")),
+        (None, Some(width), Some(first_station)) => LayoutSpec::Regular { width, first_ring, first_station },
+        _ => return Err(invalid("ring layout", "incomplete", "give ring_width and first_station (a regular layout), or rings (a ring build log CSV)")),
+    };
+    spec.layout(alignment.0.end(), &joints).map_err(|e| match &rings {
+        Some(path) => TunnelscanError::new_err(format!("the ring log {}: {e}", path.display())),
+        None => err(e),
+    })
 }
 
 /// The ring stage's selection, each option left `None` the library's default.
-fn ring_selection(band: Option<f64>, bed_margin: Option<f64>, face_margin: Option<f64>, joint_margin: Option<f64>) -> tunnelscan::rings::collect::Selection {
-    let s = tunnelscan::rings::collect::Selection::default();
-    tunnelscan::rings::collect::Selection {
+fn ring_selection(band: Option<f64>, bed_margin: Option<f64>, face_margin: Option<f64>, joint_margin: Option<f64>) -> tunnelscan::rings::Selection {
+    let s = tunnelscan::rings::Selection::default();
+    tunnelscan::rings::Selection {
         band: band.unwrap_or(s.band),
         bed_margin: bed_margin.unwrap_or(s.bed_margin),
         face_margin: face_margin.unwrap_or(s.face_margin),
@@ -372,18 +373,17 @@ fn ring_selection(band: Option<f64>, bed_margin: Option<f64>, face_margin: Optio
     }
 }
 
-/// The ring stage over `profile` (a circle) and the deviator locating points
-/// for it, out to the circle's reach (as `tunnelscan rings`).
+/// The ring stage over `profile` (a circle) with `settings` and the deviator
+/// locating points for it, out to the circle's reach (as `tunnelscan rings`).
 fn ring_stage<'a>(
     alignment: &'a Alignment,
     profile: &Profile,
     layout: tunnelscan::rings::RingLayout,
-    selection: tunnelscan::rings::collect::Selection,
+    settings: &tunnelscan::rings::RingSettings,
     plane: &str,
 ) -> PyResult<(tunnelscan::rings::RingCollector, Deviator<'a>)> {
-    use tunnelscan::rings::{DesignCircle, RingCollector};
-    let design = DesignCircle::of_profiles(&profile.0).map_err(err)?;
-    let collector = RingCollector::new(layout, design, selection).map_err(err)?;
+    let design = tunnelscan::rings::DesignCircle::of_profiles(&profile.0).map_err(err)?;
+    let collector = settings.collector(layout, design).map_err(err)?;
     let d = Deviator::new(&alignment.0, &profile.0, self::plane(plane)?).with_max_distance(design.reach()).map_err(err)?;
     Ok((collector, d))
 }
@@ -426,36 +426,30 @@ fn rings<'py>(
     joint_gap: Option<f64>,
     joint_min_points: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use tunnelscan::rings::{FitOptions, JointOptions};
+    use tunnelscan::rings::{FitOptions, JointOptions, RingSettings};
     let pts = points(&xyz, "xyz")?;
     let layout = ring_layout(alignment, ring_width, first_station, first_ring, rings, joints_deg)?;
-    let (collector, d) = ring_stage(alignment, profile, layout, ring_selection(band, bed_margin, face_margin, joint_margin), plane)?;
-    let f = FitOptions::default();
-    let opts = FitOptions {
-        inlier_distance: inlier_distance.unwrap_or(f.inlier_distance),
-        min_ellipse_points: ellipse_min_points.unwrap_or(f.min_ellipse_points),
-        min_ellipse_coverage_deg: ellipse_min_coverage.unwrap_or(f.min_ellipse_coverage_deg),
-        seed: seed.unwrap_or(f.seed),
-        ..f
+    let (f, j) = (FitOptions::default(), JointOptions::default());
+    let settings = RingSettings {
+        selection: ring_selection(band, bed_margin, face_margin, joint_margin),
+        fit: FitOptions {
+            inlier_distance: inlier_distance.unwrap_or(f.inlier_distance),
+            min_ellipse_points: ellipse_min_points.unwrap_or(f.min_ellipse_points),
+            min_ellipse_coverage_deg: ellipse_min_coverage.unwrap_or(f.min_ellipse_coverage_deg),
+            seed: seed.unwrap_or(f.seed),
+            ..f
+        },
+        joints: JointOptions {
+            sector_deg: sector.unwrap_or(j.sector_deg),
+            window: joint_window.unwrap_or(j.window),
+            gap: joint_gap.unwrap_or(j.gap),
+            min_points: joint_min_points.unwrap_or(j.min_points),
+        },
+        ..RingSettings::default()
     };
-    opts.validate().map_err(err)?;
-    let j = JointOptions::default();
-    let joint_opts = JointOptions {
-        sector_deg: sector.unwrap_or(j.sector_deg),
-        window: joint_window.unwrap_or(j.window),
-        gap: joint_gap.unwrap_or(j.gap),
-        min_points: joint_min_points.unwrap_or(j.min_points),
-    };
-    joint_opts.validate().map_err(err)?;
-    let (reports, joints, counts) = py
-        .allow_threads(|| -> tunnelscan::Result<_> {
-            let buffers = collector.collect_points(&d, &pts);
-            let reports = tunnelscan::rings::fit_rings(&collector, &buffers, &opts);
-            let mut joints = tunnelscan::rings::ring_joint_steps(&collector, &buffers, &joint_opts)?;
-            joints.extend(tunnelscan::rings::segment_joint_steps(&collector, &buffers, &joint_opts)?);
-            Ok((reports, joints, buffers.counts))
-        })
-        .map_err(err)?;
+    let (collector, d) = ring_stage(alignment, profile, layout, &settings, plane)?;
+    let result = py.allow_threads(|| tunnelscan::rings::measure(&collector, &collector.collect_points(&d, &pts), &settings)).map_err(err)?;
+    let (reports, joints, counts) = (result.rings, result.joints, result.counts.unwrap_or_default());
     let out = PyDict::new(py);
     let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
     out.set_item("ring", reports.iter().map(|r| r.ring).collect::<Vec<i64>>().into_pyarray(py))?;
@@ -539,7 +533,8 @@ fn ring_labels<'py>(
     let pts = points(&xyz, "xyz")?;
     let layout = ring_layout(alignment, ring_width, first_station, first_ring, rings, joints_deg)?;
     tunnelscan::rings::labels::check_dimension_numbers(&layout).map_err(err)?;
-    let (collector, d) = ring_stage(alignment, profile, layout, ring_selection(band, bed_margin, None, None), plane)?;
+    let settings = tunnelscan::rings::RingSettings { selection: ring_selection(band, bed_margin, None, None), ..Default::default() };
+    let (collector, d) = ring_stage(alignment, profile, layout, &settings, plane)?;
     let (ring, segment): (Vec<u32>, Vec<u32>) = py.allow_threads(|| collector.label_points(&d, &pts).iter().map(|l| l.dimensions()).unzip());
     Ok((ring.into_pyarray(py), segment.into_pyarray(py)))
 }

@@ -4,12 +4,12 @@
 //!
 //! Glue over [`crate::rings`]: a point array is located and kept ring by ring
 //! ([`RingCollector::collect_points`], the scan pass's ring stage, so the
-//! buffers are those of a pass over a file of these points in this order),
-//! each ring fitted ([`fit_rings`]) and the joints measured
-//! ([`ring_joint_steps`], [`segment_joint_steps`]); labels come from
+//! buffers are those of a pass over a file of these points in this order)
+//! and measured as `tunnelscan rings` measures them ([`measure`]: the fits,
+//! the joint steps, the counts, one [`RingsResult`]); labels come from
 //! [`RingCollector::label_points`] and, one point at a time with its warm
-//! start, [`RingCollector::label_result`]. The options' defaults are the
-//! library's ([`Selection`], [`FitOptions`], [`JointOptions`]).
+//! start, [`RingCollector::label_result`]. The options stand for the
+//! library's [`RingSettings`] (and a plane), with its defaults.
 
 use super::alignment::plane_arg;
 use super::{
@@ -18,11 +18,10 @@ use super::{
 };
 use crate::alignment::{Alignment, Plane};
 use crate::profile::{CircleParams, Profile, ProfileTable};
-use crate::rings::collect::{RingCounts, Selection};
 use crate::rings::labels::{check_dimension_numbers, Label};
 use crate::rings::{
-    fit_rings, ring_joint_steps, segment_joint_steps, DesignCircle, FitKind, FitOptions, JointKind, JointOptions, JointStep, LogRing,
-    RingCollector, RingLayout, RingReport,
+    measure, DesignCircle, FitKind, FitOptions, JointKind, JointOptions, JointStep, LogRing, RingCollector, RingLayout, RingReport,
+    RingSettings, RingsResult, Selection,
 };
 use crate::section::Deviator;
 use std::ffi::c_char;
@@ -132,15 +131,13 @@ pub struct tunnelscan_ring_options {
 /// The library's settings the options stand for.
 struct Settings {
     plane: Plane,
-    selection: Selection,
-    fit: FitOptions,
-    joints: JointOptions,
+    rings: RingSettings,
 }
 
 impl tunnelscan_ring_options {
     /// The options of the library's defaults.
     fn defaults() -> Self {
-        let (s, f, j) = (Selection::default(), FitOptions::default(), JointOptions::default());
+        let RingSettings { selection: s, fit: f, joints: j, .. } = RingSettings::default();
         tunnelscan_ring_options {
             plane: tunnelscan_plane::TUNNELSCAN_PLANE_NORMAL as u32,
             band: s.band,
@@ -162,10 +159,10 @@ impl tunnelscan_ring_options {
         }
     }
 
-    /// The settings, each part checked by its owner.
+    /// The settings, checked ([`RingSettings::validate`]; the tolerances
+    /// are the defaults, unused here).
     fn settings(&self) -> Result<Settings, Failure> {
         let selection = Selection { band: self.band, bed_margin: self.bed_margin, face_margin: self.face_margin, joint_margin: self.joint_margin };
-        selection.validate()?;
         let fit = FitOptions {
             min_ellipse_points: self.min_ellipse_points,
             min_ellipse_coverage_deg: self.min_ellipse_coverage_deg,
@@ -176,10 +173,10 @@ impl tunnelscan_ring_options {
             seed: self.seed,
             max_refine_iterations: self.max_refine_iterations,
         };
-        fit.validate()?;
         let joints = JointOptions { sector_deg: self.joint_sector_deg, window: self.joint_window, gap: self.joint_gap, min_points: self.joint_min_points };
-        joints.validate()?;
-        Ok(Settings { plane: plane_arg(self.plane)?, selection, fit, joints })
+        let rings = RingSettings { selection, fit, joints, ..RingSettings::default() };
+        rings.validate()?;
+        Ok(Settings { plane: plane_arg(self.plane)?, rings })
     }
 }
 
@@ -478,22 +475,8 @@ pub struct tunnelscan_rings {
     _private: [u8; 0],
 }
 
-/// The Rust side of [`tunnelscan_rings`].
-pub(crate) struct Rings {
-    reports: Vec<RingReport>,
-    joints: Vec<JointStep>,
-    counts: RingCounts,
-}
-
 impl Castable for tunnelscan_rings {
-    type Rust = Rings;
-}
-
-impl Rings {
-    /// The JSON `tunnelscan rings --scan` prints.
-    fn json(&self) -> String {
-        serde_json::json!({ "rings": self.reports, "joints": self.joints, "counts": self.counts }).to_string()
-    }
+    type Rust = RingsResult;
 }
 
 fn nan(x: Option<f64>) -> f64 {
@@ -546,10 +529,15 @@ impl From<&JointStep> for tunnelscan_joint_step {
 }
 
 /// The ring stage of a fit or a labeller: the layout against the design
-/// circle of `profile`, and the deviator locating points for it (out to the
+/// circle of `profile`.
+fn collector_of(table: &ProfileTable, layout: &RingLayout, s: &Settings) -> Result<RingCollector, Failure> {
+    Ok(s.rings.collector(layout.clone(), DesignCircle::of_profiles(table)?)?)
+}
+
+/// The ring stage and the deviator locating points for it (out to the
 /// circle's reach, as `tunnelscan rings`).
 fn ring_stage<'a>(a: &'a Alignment, table: &ProfileTable, layout: &RingLayout, s: &Settings) -> Result<(RingCollector, Deviator<'a>), Failure> {
-    let collector = RingCollector::new(layout.clone(), DesignCircle::of_profiles(table)?, s.selection)?;
+    let collector = collector_of(table, layout, s)?;
     let deviator = Deviator::new(a, table, s.plane).with_max_distance(collector.design.reach())?;
     Ok((collector, deviator))
 }
@@ -574,11 +562,8 @@ unsafe fn fit_strided<T: Coord>(
     }
     let points = read_points(xyz, count, stride, "xyz")?;
     let (collector, deviator) = ring_stage(a, table, layout, &settings)?;
-    let buffers = collector.collect_points(&deviator, &points);
-    let reports = fit_rings(&collector, &buffers, &settings.fit);
-    let mut joints = ring_joint_steps(&collector, &buffers, &settings.joints)?;
-    joints.extend(segment_joint_steps(&collector, &buffers, &settings.joints)?);
-    write_out(out, to_boxed_ptr::<tunnelscan_rings>(Rings { reports, joints, counts: buffers.counts }));
+    let result = measure(&collector, &collector.collect_points(&deviator, &points), &settings.rings)?;
+    write_out(out, to_boxed_ptr::<tunnelscan_rings>(result));
     Ok(())
 }
 
@@ -643,7 +628,7 @@ pub unsafe extern "C" fn tunnelscan_rings_count(rings: *const tunnelscan_rings, 
     boundary(|| {
         let r = try_ref(rings, "rings")?;
         if !out_rings.is_null() {
-            write_out(out_rings, r.reports.len());
+            write_out(out_rings, r.rings.len());
         }
         if !out_joints.is_null() {
             write_out(out_joints, r.joints.len());
@@ -671,8 +656,8 @@ pub unsafe extern "C" fn tunnelscan_rings_ring(rings: *const tunnelscan_rings, i
         if out.is_null() {
             return Err(null("out"));
         }
-        let i = index_of(&r.reports, index, "ring")?;
-        write_out(out, (&r.reports[i]).into());
+        let i = index_of(&r.rings, index, "ring")?;
+        write_out(out, (&r.rings[i]).into());
         Ok(())
     })
 }
@@ -716,8 +701,8 @@ pub unsafe extern "C" fn tunnelscan_rings_reason(
 ) -> tunnelscan_status {
     boundary(|| {
         let r = try_ref(rings, "rings")?;
-        let i = index_of(&r.reports, index, "ring")?;
-        text_out(r.reports[i].reason.as_deref().unwrap_or(""), buf, len, out_len, "buf")
+        let i = index_of(&r.rings, index, "ring")?;
+        text_out(r.rings[i].reason.as_deref().unwrap_or(""), buf, len, out_len, "buf")
     })
 }
 
@@ -780,7 +765,7 @@ pub unsafe extern "C" fn tunnelscan_rings_counts(rings: *const tunnelscan_rings,
         if out.is_null() {
             return Err(null("out"));
         }
-        let c = r.counts;
+        let c = r.counts.unwrap_or_default();
         write_out(
             out,
             tunnelscan_ring_counts { kept: c.kept, outside_layout: c.outside_layout, outside_band: c.outside_band, on_bed: c.on_bed, flagged: c.flagged },
@@ -802,7 +787,8 @@ pub unsafe extern "C" fn tunnelscan_rings_counts(rings: *const tunnelscan_rings,
 pub unsafe extern "C" fn tunnelscan_rings_json(rings: *const tunnelscan_rings, buf: *mut c_char, len: usize, out_len: *mut usize) -> tunnelscan_status {
     boundary(|| {
         let r = try_ref(rings, "rings")?;
-        text_out(&r.json(), buf, len, out_len, "buf")
+        let json = serde_json::to_value(r).map_err(|e| Failure(tunnelscan_status::TUNNELSCAN_STATUS_PANIC, format!("internal error (please report it): {e}")))?;
+        text_out(&json.to_string(), buf, len, out_len, "buf")
     })
 }
 
@@ -969,7 +955,7 @@ pub unsafe extern "C" fn tunnelscan_ring_labeller_new(
         if out.is_null() {
             return Err(null("out"));
         }
-        let collector = RingCollector::new(layout.clone(), DesignCircle::of_profiles(table)?, settings.selection)?;
+        let collector = collector_of(table, layout, &settings)?;
         let deviator = Deviator::owned(a.clone(), Some(table), settings.plane).with_max_distance(collector.design.reach())?;
         write_out(out, to_boxed_ptr::<tunnelscan_ring_labeller>(Labeller { collector, deviator, hint: None }));
         Ok(())
@@ -1063,9 +1049,7 @@ mod tests {
         let o = tunnelscan_ring_options_default();
         let s = o.settings().ok().unwrap();
         assert_eq!(s.plane, Plane::Normal);
-        assert_eq!(s.selection, Selection::default());
-        assert_eq!(s.fit, FitOptions::default());
-        assert_eq!(s.joints, JointOptions::default());
+        assert_eq!(s.rings, RingSettings::default());
     }
 
     /// Rings of an ellipse with semi-axes 2.76 (along u) and 2.74 about
