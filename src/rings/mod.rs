@@ -34,6 +34,7 @@ pub mod collect;
 pub mod epochs;
 pub mod fit;
 pub mod joints;
+pub mod labels;
 pub mod layout;
 pub mod survey;
 pub mod workflow;
