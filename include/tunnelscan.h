@@ -329,6 +329,9 @@ typedef struct tunnelscan_ring_options {
   size_t iterations;
   // Most points a RANSAC hypothesis is scored on.
   size_t score_points;
+  // Most points the robust rounds run on before the final refinement
+  // over all points.
+  size_t refine_points;
   // Largest relative difference of a fitted axis from the design diameter
   // (and centre offset as a fraction of the radius) of a plausible fit.
   double max_radius_change;

@@ -111,6 +111,9 @@ pub struct tunnelscan_ring_options {
     pub iterations: usize,
     /// Most points a RANSAC hypothesis is scored on.
     pub score_points: usize,
+    /// Most points the robust rounds run on before the final refinement
+    /// over all points.
+    pub refine_points: usize,
     /// Largest relative difference of a fitted axis from the design diameter
     /// (and centre offset as a fraction of the radius) of a plausible fit.
     pub max_radius_change: f64,
@@ -149,6 +152,7 @@ impl tunnelscan_ring_options {
             min_ellipse_coverage_deg: f.min_ellipse_coverage_deg,
             iterations: f.iterations,
             score_points: f.score_points,
+            refine_points: f.refine_points,
             max_radius_change: f.max_radius_change,
             seed: f.seed,
             max_refine_iterations: f.max_refine_iterations,
@@ -169,6 +173,7 @@ impl tunnelscan_ring_options {
             inlier_distance: self.inlier_distance,
             iterations: self.iterations,
             score_points: self.score_points,
+            refine_points: self.refine_points,
             max_radius_change: self.max_radius_change,
             seed: self.seed,
             max_refine_iterations: self.max_refine_iterations,
