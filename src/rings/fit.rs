@@ -668,7 +668,7 @@ struct Stage {
     what: &'static str,
 }
 
-/// The least inlier distance of [`refine_robust`]'s rounds at the noise's
+/// The least inlier distance of the robust refinement's rounds at the noise's
 /// own scale, metres: below it a few points (a survey's 8) would lose good
 /// ones to an unsteady scale estimate.
 pub const MIN_SCALE_THRESHOLD: Real = 0.003;
