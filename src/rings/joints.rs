@@ -22,6 +22,7 @@
 //! of its circumferential-joint sectors (as from its fit).
 
 use super::collect::{RingBuffers, RingCollector, RingPoint};
+use super::Ring;
 use super::wrap_deg;
 use crate::math::Real;
 use crate::profile::median;
@@ -199,19 +200,26 @@ pub fn segment_joint_steps(c: &RingCollector, buffers: &RingBuffers, opts: &Join
     opts.validate()?;
     let deg = |metres: Real| (metres / c.design.radius).to_degrees();
     let (g, w) = (deg(opts.gap), deg(opts.window));
-    let mut out = Vec::new();
-    for (ring, points) in c.layout.rings().iter().zip(&buffers.rings) {
+    let per_ring = |(ring, points): (&Ring, &Vec<RingPoint>)| -> Vec<JointStep> {
         let (lo, hi) = (c.selection.face_margin, ring.width() - c.selection.face_margin);
-        let inside: Vec<&RingPoint> = points.iter().filter(|p| (p.ds as Real) >= lo && (p.ds as Real) <= hi).collect();
+        // Each point's angle and radial distance once, for all the ring's joints.
+        let inside: Vec<(Real, Real)> = points
+            .iter()
+            .filter(|p| (p.ds as Real) >= lo && (p.ds as Real) <= hi)
+            .map(|p| {
+                let uv = p.uv();
+                (c.design.angle_deg(&uv), c.design.radial(&uv))
+            })
+            .collect();
+        let mut out = Vec::new();
         for theta in c.layout.ring_joints_deg(ring) {
             let (mut larger, mut smaller) = (Vec::new(), Vec::new());
-            for p in &inside {
-                let uv = p.uv();
-                let d = wrap_deg(c.design.angle_deg(&uv) - theta);
+            for &(angle, radial) in &inside {
+                let d = wrap_deg(angle - theta);
                 if d > g && d <= g + w {
-                    larger.push(c.design.radial(&uv));
+                    larger.push(radial);
                 } else if d < -g && d >= -g - w {
-                    smaller.push(c.design.radial(&uv));
+                    smaller.push(radial);
                 }
             }
             let sector = Sector {
@@ -231,6 +239,9 @@ pub fn segment_joint_steps(c: &RingCollector, buffers: &RingBuffers, opts: &Join
                 sectors: vec![sector],
             });
         }
-    }
+        out
+    };
+    use rayon::prelude::*;
+    let out = c.layout.rings().par_iter().zip(buffers.rings.par_iter()).flat_map_iter(per_ring).collect();
     Ok(out)
 }
