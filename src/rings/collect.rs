@@ -181,17 +181,32 @@ impl RingCollector {
 
     /// The ring index and compact form of a point at `station`, `uv`, or
     /// why it is left out.
+    /// Why the section point `uv` is not on the lining: outside the band of
+    /// the design intrados, or on the track bed; `None` when it is.
+    fn off_lining(&self, uv: &Point2) -> Option<Left> {
+        if (self.design.radial(uv) - self.design.radius).abs() > self.selection.band {
+            Some(Left::OutsideBand)
+        } else if self.design.on_bed(uv, self.selection.bed_margin) {
+            Some(Left::OnBed)
+        } else {
+            None
+        }
+    }
+
+    /// Whether the section point `uv` is on the lining: within the band of
+    /// the design intrados and not on the track bed.
+    pub fn on_lining(&self, uv: &Point2) -> bool {
+        self.off_lining(uv).is_none()
+    }
+
     fn place(&self, station: Real, uv: Point2) -> Result<(usize, RingPoint), Left> {
         if !(station.is_finite() && uv.x.is_finite() && uv.y.is_finite()) {
             return Err(Left::Flagged);
         }
         let i = self.layout.index_at(station).ok_or(Left::OutsideLayout)?;
         let ring = self.layout.rings().get(i).ok_or(Left::OutsideLayout)?;
-        if (self.design.radial(&uv) - self.design.radius).abs() > self.selection.band {
-            return Err(Left::OutsideBand);
-        }
-        if self.design.on_bed(&uv, self.selection.bed_margin) {
-            return Err(Left::OnBed);
+        if let Some(left) = self.off_lining(&uv) {
+            return Err(left);
         }
         Ok((i, RingPoint { ds: (station - ring.start) as f32, u: uv.x as f32, v: uv.y as f32 }))
     }

@@ -58,12 +58,6 @@ impl Label {
 }
 
 impl RingCollector {
-    /// Whether the section point `uv` is on the lining: within the band of
-    /// the design intrados and not on the track bed (module doc).
-    pub fn on_lining(&self, uv: &Point2) -> bool {
-        (self.design.radial(uv) - self.design.radius).abs() <= self.selection.band && !self.design.on_bed(uv, self.selection.bed_margin)
-    }
-
     /// The labels of a point at `station`, `uv` (module doc); none for a
     /// point that is not located (non-finite).
     ///
