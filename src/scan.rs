@@ -390,7 +390,8 @@ pub struct DeviationSummary {
     pub outside_range: u64,
     /// Points flagged (NaN values): outside the stations or too far.
     pub flagged: u64,
-    /// Located points within the band (the ones the statistics count).
+    /// Located points within the band, a circle profile's track-bed zone
+    /// left out (the ones the statistics count).
     pub in_band: u64,
     /// Mean deviation of the counted points, metres.
     pub mean: Option<Real>,
@@ -456,10 +457,12 @@ struct Acc {
 impl Acc {
     const EMPTY: Acc = Acc { outside: 0, flagged: 0, n: 0, sum: 0.0, sq: 0.0, hi: Real::NEG_INFINITY, lo: Real::INFINITY };
 
-    fn add(&mut self, r: &PointResult, band: Real) {
+    /// Counts `r`; `bed`: it lies in a circle's track-bed zone (located, not
+    /// lining: left out of the statistics, as the sections' are).
+    fn add(&mut self, r: &PointResult, band: Real, bed: bool) {
         if !r.is_located() {
             self.flagged += 1;
-        } else if r.deviation.abs() <= band {
+        } else if r.deviation.abs() <= band && !bed {
             self.n += 1;
             self.sum += r.deviation;
             self.sq += r.deviation * r.deviation;
@@ -899,7 +902,7 @@ fn block(
         for r in &results {
             let kept = stages.range.map_or(true, |range| range.keeps(r));
             if kept {
-                acc.add(r, band);
+                acc.add(r, band, deviator.in_track_bed(r));
             } else {
                 acc.outside += 1;
             }

@@ -281,6 +281,18 @@ impl Design {
         }
     }
 
+    /// Whether `(u, v)` at station `s` lies in a circle profile's track-bed
+    /// zone ([`Profile::in_track_bed`]): fill, not lining, left out of the
+    /// lining statistics.
+    #[inline]
+    pub fn in_track_bed(&self, s: Real, uv: &Point2) -> bool {
+        match self {
+            Design::Absent | Design::Drawn(..) => false,
+            Design::Template(p) => p.in_track_bed(uv),
+            Design::Varying(t) => t.at(s).in_track_bed(uv),
+        }
+    }
+
     /// Signed distance of `(u, v)` from the intrados at station `s`.
     #[inline]
     pub fn deviation(&self, s: Real, uv: &Point2) -> Real {
@@ -392,6 +404,13 @@ impl<'a> Deviator<'a> {
             }
             PointOutcome::OutsideRange => PointResult::FLAGGED,
         }
+    }
+
+    /// Whether located result `r` lies in its profile's track-bed zone
+    /// ([`Design::in_track_bed`]); false for a flagged one.
+    #[inline]
+    pub fn in_track_bed(&self, r: &PointResult) -> bool {
+        r.is_located() && self.design.in_track_bed(r.station, &Point2::new(r.lateral, r.vertical))
     }
 
     /// Results for a batch, each point warm-started from the previous one
