@@ -5,6 +5,8 @@
 //!
 //! - [`alignment`] — the road centreline, a piecewise cubic Hermite curve through
 //!   surveyed piles (paper §2.3), its section frames and point location;
+//! - [`axis`] — the as-built axis and profile derived from a scan alone, and
+//!   the built axis against the design;
 //! - [`layout`] — design alignments (lines, arcs, clothoids; grades and vertical
 //!   curves) as LandXML and IFC 4.3 deliver them, evaluated exactly;
 //! - [`profile`] — design cross-sections: the straight-wall arch template
@@ -34,6 +36,7 @@
 //! and [`scan`] streams them through the geometry.
 
 pub mod alignment;
+pub mod axis;
 pub mod demo;
 pub mod error;
 pub mod ffi;
