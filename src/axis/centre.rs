@@ -7,7 +7,7 @@ use super::contour::PolarContour;
 use super::AxisOptions;
 use crate::math::{Point2, Real, Vector2};
 use crate::profile::{median, CircleParams, Profile};
-use crate::rings::{coverage_deg, fit_ring, DesignCircle};
+use crate::rings::{fit_ring, DesignCircle};
 use nalgebra::Matrix2;
 use serde::Serialize;
 
@@ -68,11 +68,26 @@ fn circle(points: &[Point2], c: &CircleParams, opts: &AxisOptions) -> Result<Est
     let (Some(shape), Some(m), Some(kind)) = (fit.shape, fit.measures, fit.kind) else {
         return Err(fit.reason.unwrap_or_else(|| "no circle fitted".into()));
     };
-    if fit.coverage_deg < opts.min_coverage_deg {
-        return Err(format!("the fitted points cover {:.0}°, less than {}°", fit.coverage_deg, opts.min_coverage_deg));
+    let res = shape.residuals();
+    let cover = gap_coverage(selected.iter().filter(|p| res.of(p).abs() <= opts.fit.inlier_distance).map(|p| p - shape.centre));
+    if cover < opts.min_coverage_deg {
+        return Err(format!("the fitted points cover {cover:.0}°, less than {}°", opts.min_coverage_deg));
     }
     let method = if kind == crate::rings::FitKind::Ellipse { Method::Ellipse } else { Method::Circle };
-    Ok(Estimate { offset: shape.centre - design.centre, rms: m.rms, used: fit.points, coverage_deg: fit.coverage_deg, method })
+    Ok(Estimate { offset: shape.centre - design.centre, rms: m.rms, used: fit.points, coverage_deg: cover, method })
+}
+
+/// 360° minus the widest gap between the directions `d` (degrees): a
+/// scanner's density, thousands of times higher at its zenith than far
+/// along the walls, does not count.
+fn gap_coverage(d: impl Iterator<Item = Vector2>) -> Real {
+    let mut a: Vec<Real> = d.map(|d| d.y.atan2(d.x).to_degrees()).collect();
+    if a.is_empty() {
+        return 0.0;
+    }
+    a.sort_by(Real::total_cmp);
+    let wrap = a[0] + 360.0 - a[a.len() - 1];
+    360.0 - a.windows(2).map(|w| w[1] - w[0]).fold(wrap, Real::max)
 }
 
 /// Tukey's biweight tuning constant (95 % efficiency under Gaussian noise).
@@ -127,8 +142,8 @@ fn template(points: &[Point2], profile: &Profile, opts: &AxisOptions) -> Result<
         let scale = (1.4826 * median(&mut abs).unwrap_or(0.0)).max(MIN_SCALE);
         cut = TUKEY * scale;
         last = (residuals.iter().filter(|r| r.abs() < cut).count(), (sq / weight).sqrt(), a / weight);
-        if offset.norm() > opts.band {
-            return Err(format!("the template moved {:.3} m, more than the band {} m", offset.norm(), opts.band));
+        if offset.norm() > 2.0 * opts.band {
+            return Err(format!("the template moved {:.3} m, more than twice the band {} m", offset.norm(), opts.band));
         }
         if iteration > 1 && step.norm() < 1e-7 {
             break;
@@ -140,12 +155,9 @@ fn template(points: &[Point2], profile: &Profile, opts: &AxisOptions) -> Result<
         return Err("the points do not fix the template's offset in every direction (one wall only?)".into());
     }
     let centre = profile.centre() + offset;
-    let mut angles: Vec<Real> = points
-        .iter()
-        .filter(|p| (**p - offset).y >= floor && intrados.signed_distance(&(**p - offset)).abs() < cut)
-        .map(|p| (p - centre).y.atan2((p - centre).x).to_degrees())
-        .collect();
-    let cover = coverage_deg(&mut angles);
+    let cover = gap_coverage(
+        points.iter().filter(|p| (**p - offset).y >= floor && intrados.signed_distance(&(**p - offset)).abs() < cut).map(|p| p - centre),
+    );
     if cover < opts.min_coverage_deg {
         return Err(format!("the fitted points cover {cover:.0}°, less than {}°", opts.min_coverage_deg));
     }
@@ -212,9 +224,16 @@ mod tests {
     fn the_template_offset_is_recovered_past_clutter_and_floor_debris() {
         let p = arch();
         let shift = Vector2::new(0.031, -0.017);
-        let mut pts: Vec<Point2> = p.intrados().points(1e-4).iter().map(|q| q + shift).collect();
-        let dense: Vec<Point2> = pts.windows(2).flat_map(|w| (0..20).map(move |k| w[0] + (w[1] - w[0]) * (k as Real / 20.0))).collect();
-        pts = dense;
+        // Every 5 mm along the intrados.
+        let mut pts: Vec<Point2> = p
+            .intrados()
+            .segments
+            .iter()
+            .flat_map(|s| {
+                let n = (s.length() / 0.005).ceil() as usize;
+                (0..n).map(move |k| s.point_at(k as Real / n as Real) + shift)
+            })
+            .collect();
         // A pipe in front of the left wall and debris on the floor.
         pts.extend((0..200).map(|k| Point2::new(3.7, 1.0 + k as Real * 0.002)));
         pts.extend((0..200).map(|k| Point2::new(-1.0 + k as Real * 0.01, 0.15)));

@@ -6,16 +6,26 @@
 //! angle about the centre (from `+u` towards `+v`) falls in it. Of those,
 //! the points within [`super::AxisOptions::clutter_gap`] of the bin's 90th
 //! percentile radius are the lining's (clutter — pipes, vehicles, people —
-//! stands in front of it, at smaller radii); the bin's radius is where their
-//! total-least-squares line (Pearson, *On lines and planes of closest fit*,
-//! Phil. Mag. 2(11), 1901) meets the bin's central ray, so a wall that the
-//! ray meets obliquely gives the radius on the ray and not the bin's mean,
-//! or their median radius when the line is not usable (fewer than 3 points,
-//! a line nearly along the ray, a crossing outside the points' radii).
+//! stands in front of it, at smaller radii); of those, the ones within
+//! `max(3 × 1.4826 MAD, 2 cm)` of the total-least-squares line (Pearson,
+//! *On lines and planes of closest fit*, Phil. Mag. 2(11), 1901) through
+//! their outer half (a pipe a few decimetres in front of the wall is
+//! trimmed here). The bin's radius is the one on its central ray, so that
+//! a wall the ray meets obliquely gives the radius there and not the bin's
+//! mean: the median radius of the [`NEAREST`] lining points nearest the ray
+//! in angle when the bin holds that many (a corner inside the bin is then
+//! no bias), else where their line meets the ray, else their median radius
+//! (fewer than 3 points, a line within 17° of the ray, a crossing outside
+//! the points' radii). The line (when there is one) also gives the points'
+//! residuals ([`PolarContour::residual`]).
 
 use crate::math::{Point2, Real, Vector2};
 use crate::profile::{median, Contour};
 use nalgebra::Matrix2;
+
+/// Lining points nearest a bin's central ray whose median radius is the
+/// bin's (module doc).
+pub const NEAREST: usize = 9;
 
 /// A bin's lining line: a point on it and its unit normal.
 type Line = (Point2, Vector2);
@@ -142,30 +152,57 @@ fn bin_radius(m: &mut [(Real, Point2)], centre: Point2, dir: Vector2, gap: Real)
     let q = ((m.len() as Real - 1.0) * 0.9).round() as usize;
     m.select_nth_unstable_by(q, |a, b| a.0.total_cmp(&b.0));
     let hi = m[q].0;
-    let kept: Vec<(Real, Point2)> = m.iter().copied().filter(|(r, _)| *r >= hi - gap).collect();
+    let mut kept: Vec<(Real, Point2)> = m.iter().copied().filter(|(r, _)| *r >= hi - gap).collect();
     let mut radii: Vec<Real> = kept.iter().map(|k| k.0).collect();
-    let med = median(&mut radii);
-    if kept.len() >= 3 {
-        let mean = kept.iter().fold(Vector2::zeros(), |a, (_, p)| a + p.coords) / kept.len() as Real;
-        let cov = kept.iter().fold(Matrix2::zeros(), |a, (_, p)| {
-            let d = p.coords - mean;
-            a + d * d.transpose()
-        });
-        let e = cov.symmetric_eigen();
-        let i = if e.eigenvalues[0] <= e.eigenvalues[1] { 0 } else { 1 };
-        let nrm: Vector2 = e.eigenvectors.column(i).into_owned();
-        let nrm = if nrm.dot(&dir) < 0.0 { -nrm } else { nrm };
-        let along = nrm.dot(&dir);
-        let (lo, top) = (radii.iter().copied().fold(Real::INFINITY, Real::min), hi);
-        if along > 0.3 {
-            let m0 = Point2::from(mean);
-            let t = nrm.dot(&(m0 - centre)) / along;
-            if t > 0.0 && t >= lo - 0.05 && t <= top + 0.05 {
-                return (Some(t), Some((m0, nrm)));
-            }
+    let med = median(&mut radii).unwrap_or(hi);
+    // The lining's line: through the outer half (clutter stands in front),
+    // then through every point near it.
+    let outer: Vec<Point2> = kept.iter().filter(|(r, _)| *r >= med).map(|k| k.1).collect();
+    let mut line = tls(&outer, dir);
+    if let Some((m0, n)) = line {
+        let mut d: Vec<Real> = kept.iter().map(|(_, p)| (p - m0).dot(&n).abs()).collect();
+        let cut = (3.0 * 1.4826 * median(&mut d).unwrap_or(0.0)).max(TRIM);
+        kept.retain(|(_, p)| (p - m0).dot(&n).abs() <= cut);
+        let pts: Vec<Point2> = kept.iter().map(|k| k.1).collect();
+        line = tls(&pts, dir).or(line);
+    }
+    if kept.len() >= NEAREST {
+        let mut by_angle: Vec<(Real, Real)> = kept.iter().map(|(r, p)| (-(p - centre).normalize().dot(&dir), *r)).collect();
+        by_angle.select_nth_unstable_by(NEAREST - 1, |a, b| a.0.total_cmp(&b.0));
+        let mut r: Vec<Real> = by_angle[..NEAREST].iter().map(|a| a.1).collect();
+        return (median(&mut r), line);
+    }
+    let (lo, top) = kept.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, top), k| (lo.min(k.0), top.max(k.0)));
+    if let Some((m0, n)) = line {
+        let t = n.dot(&(m0 - centre)) / n.dot(&dir);
+        if t > 0.0 && t >= lo - 0.05 && t <= top + 0.05 {
+            return (Some(t), line);
         }
     }
-    (med, None)
+    (Some(med), None)
+}
+
+/// The least distance from a bin's lining line of a point trimmed as
+/// clutter, metres (module doc).
+const TRIM: Real = 0.02;
+
+/// The total-least-squares line through `pts` (at least 3), its normal
+/// towards `dir`; `None` when it runs within 17° of the ray (it could not
+/// cross it well).
+fn tls(pts: &[Point2], dir: Vector2) -> Option<Line> {
+    if pts.len() < 3 {
+        return None;
+    }
+    let mean = pts.iter().fold(Vector2::zeros(), |a, p| a + p.coords) / pts.len() as Real;
+    let cov = pts.iter().fold(Matrix2::zeros(), |a, p| {
+        let d = p.coords - mean;
+        a + d * d.transpose()
+    });
+    let e = cov.symmetric_eigen();
+    let i = if e.eigenvalues[0] <= e.eigenvalues[1] { 0 } else { 1 };
+    let nrm: Vector2 = e.eigenvectors.column(i).into_owned();
+    let nrm = if nrm.dot(&dir) < 0.0 { -nrm } else { nrm };
+    (nrm.dot(&dir) > 0.3).then(|| (Point2::from(mean), nrm))
 }
 
 /// `radii` with the empty bins interpolated cyclically (module doc of

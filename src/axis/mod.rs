@@ -101,7 +101,10 @@
 //! # As-built profile
 //! [`as_built_profile`]: the median, per angular bin about the profile
 //! centre (the design profile's, else the axis itself), of the slices'
-//! contour radii over [`AxisOptions::profile_window`] metres of station
+//! contour radii (those more than twice [`AxisOptions::support_band`] in
+//! front of the bin's upper quartile left out: a vehicle parked or a pipe
+//! run along part of the window; clutter along the whole window is the
+//! contour there, as the lining behind it is never seen) over [`AxisOptions::profile_window`] metres of station
 //! around [`AxisOptions::profile_station`] (default the axis's middle), as
 //! a drawn polyline profile.
 
@@ -188,7 +191,9 @@ pub struct AxisOptions {
     pub start_station: Real,
     /// Stations against the scan's main direction, without a design.
     pub reverse: bool,
-    /// The circle and ellipse fit's options.
+    /// The circle and ellipse fit's options (default the ring fit's, but a
+    /// fitted centre may be up to 0.2 R off the axis estimate: a seed moved
+    /// by clutter).
     pub fit: FitOptions,
     /// Station window of the as-built profile (default 10).
     pub profile_window: Real,
@@ -231,7 +236,7 @@ impl Default for AxisOptions {
             max_fit_iterations: 30,
             start_station: 0.0,
             reverse: false,
-            fit: FitOptions::default(),
+            fit: FitOptions { max_radius_change: 0.2, ..FitOptions::default() },
             profile_window: 10.0,
             profile_station: None,
             profile_thickness: 0.3,
@@ -425,13 +430,18 @@ pub fn thin(points: &[Point3], max: usize) -> Vec<Point3> {
 
 /// The slices' stations on `axis`: multiples of `every` with a design,
 /// from the axis's start without.
+/// A station within half a spacing beyond an end is cut at the end, so the
+/// axis does not lose its last slice to a rounding of its length.
 fn slice_stations(axis: &Alignment, on_multiples: bool, every: Real) -> Vec<Real> {
-    let first = if on_multiples { (axis.start() / every).ceil() * every } else { axis.start() };
-    let n = ((axis.end() - first) / every + 1e-9).floor();
+    let (start, end) = (axis.start(), axis.end());
+    let first = if on_multiples { ((start - every / 2.0) / every).ceil() * every } else { start };
+    let n = ((end + every / 2.0 - first) / every).floor();
     if n < 0.0 {
         return Vec::new();
     }
-    (0..=n as usize).map(|k| first + k as Real * every).filter(|s| *s <= axis.end()).collect()
+    let mut out: Vec<Real> = (0..=n as usize).map(|k| (first + k as Real * every).clamp(start, end)).collect();
+    out.dedup_by(|b, a| *b - *a < 1e-9);
+    out
 }
 
 /// The Hermite curve through `points` in order, stations the horizontal
@@ -543,6 +553,17 @@ pub fn derive(points: &[Point3], design: Design, opts: &AxisOptions) -> Result<A
             )));
         }
         moved = good.iter().map(|g| g.2.offset.norm()).fold(0.0, Real::max);
+        if moved >= opts.tolerance && iterations < opts.max_iterations {
+            // Not the last iteration: a slice dropped beyond the first or
+            // the last good one keeps the current axis point, so the axis
+            // keeps its extent while a poor seed improves (module doc).
+            let (first, last) = (good[0].0, good[good.len() - 1].0);
+            let hold = Estimate { offset: Vector2::zeros(), ..good[0].2 };
+            for d in dropped.iter().filter(|d| d.station < first || d.station > last) {
+                good.push((d.station, axis.position(d.station)?, hold, 0));
+            }
+            good.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
         let (new_axis, stations) = match design.alignment {
             Some(d) => on_design(d, &mut good, &mut dropped)?,
             None => {
@@ -721,7 +742,20 @@ pub fn as_built_profile(points: &[Point3], axis: &Alignment, centre: Point2, thi
     if slices == 0 {
         return Err(Error::Degenerate(format!("no slice between stations {from:.3} and {to:.3} holds {} points", opts.min_slice_points)));
     }
-    let radii: Vec<Option<Real>> = per_bin.iter_mut().map(|v| median(v)).collect();
+    // Per bin, the median of the slices' lining radii: clutter in front of
+    // the lining in some slices (a parked vehicle) left out.
+    let radii: Vec<Option<Real>> = per_bin
+        .iter_mut()
+        .map(|v| {
+            if v.is_empty() {
+                return None;
+            }
+            let q = ((v.len() as Real - 1.0) * 0.75).round() as usize;
+            let (_, &mut top, _) = v.select_nth_unstable_by(q, Real::total_cmp);
+            let mut kept: Vec<Real> = v.iter().copied().filter(|r| *r >= top - 2.0 * opts.support_band).collect();
+            median(&mut kept)
+        })
+        .collect();
     let shape = contour::PolarContour::from_radii(centre, radii);
     let cover = shape.coverage_deg();
     if cover < opts.min_coverage_deg {
