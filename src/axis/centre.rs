@@ -173,17 +173,22 @@ fn tukey(x: Real) -> Real {
     }
 }
 
-/// The centroid of the section contour about `start`, iterated until the
-/// centre the contour is seen from is its centroid (module doc of
-/// [`super`]), supported by the points within `support_band` of it; used
+/// The centroid of the section contour, iterated until the centre the
+/// contour is seen from is its centroid (module doc of [`super`]), as an
+/// offset from `start`, supported by the points within `support_band` of it; used
 /// by the seed too, with its own bin width and band.
 pub fn contour(points: &[Point2], start: Point2, bin_deg: Real, support_band: Real, opts: &AxisOptions) -> Result<Estimate, String> {
-    let mut c = start;
+    // Seen first from the points' mean: inside any closed contour, where
+    // the axis estimate may not be (a design's road centreline on the floor).
+    let mut c = Point2::from(points.iter().fold(Vector2::zeros(), |a, p| a + p.coords) / points.len().max(1) as Real);
     let mut pc = PolarContour::of(points, c, bin_deg, opts.clutter_gap);
     for _ in 0..opts.max_fit_iterations {
         let cover = pc.coverage_deg();
-        if cover < opts.min_coverage_deg {
-            return Err(format!("the points cover {cover:.0}° around the slice's centre, less than {}° (a wall or a plane, not a tunnel?)", opts.min_coverage_deg));
+        if cover < opts.min_contour_coverage_deg {
+            return Err(format!(
+                "the points cover {cover:.0}° around the slice's centre, less than {}° (a wall or a plane, not a tunnel?)",
+                opts.min_contour_coverage_deg
+            ));
         }
         let g = pc.centroid().ok_or("the section contour has no area")?;
         if (g - start).norm() > opts.reach {

@@ -58,7 +58,8 @@
 //!   niche inside the gap. **Limits**: the contour must be star-shaped from
 //!   its centroid (every tunnel and drift is; a cross-passage opening in the
 //!   slice is a gap or clutter); it must cover at least
-//!   [`AxisOptions::min_coverage_deg`] (a wall or a plane covers little);
+//!   [`AxisOptions::min_contour_coverage_deg`] (a wall or a plane covers
+//!   little);
 //!   at least [`AxisOptions::min_support`] of the slice's points must lie
 //!   within [`AxisOptions::support_band`] of it (random points, a cloud of
 //!   clutter do not); a gap wider than a corner moves the centroid by the
@@ -79,7 +80,8 @@
 //! median of those distances) is dropped, the worst first, and named. The
 //! new axis is the Hermite curve ([`Alignment`]) through the kept points at
 //! the slices' spacing. The iteration stops once no slice moved more than
-//! [`AxisOptions::tolerance`], or after [`AxisOptions::max_iterations`].
+//! [`AxisOptions::tolerance`] ([`AxisOptions::contour_tolerance`] for a
+//! contour centroid), or after [`AxisOptions::max_iterations`].
 //!
 //! # Stations
 //! With a design, each axis point's station is its design chainage (where
@@ -159,6 +161,10 @@ pub struct AxisOptions {
     pub track_misses: usize,
     /// The iteration stops when no slice moves more than this (default 0.0005).
     pub tolerance: Real,
+    /// The same for a slice whose point is its contour's centroid (default
+    /// 0.005: re-binning the contour about a moved centre moves its
+    /// centroid by millimetres).
+    pub contour_tolerance: Real,
     /// Most iterations (default 8).
     pub max_iterations: usize,
     /// Largest distance from the design intrados of a point fitted (default 0.3).
@@ -170,6 +176,10 @@ pub struct AxisOptions {
     pub min_slice_points: usize,
     /// Least angular coverage of a slice's fitted points (default 180).
     pub min_coverage_deg: Real,
+    /// Least angular coverage of a section contour, without a profile and
+    /// in the seed's slices (default 270: a tunnel is seen all round, floor
+    /// included; a plane or a wall is not).
+    pub min_contour_coverage_deg: Real,
     /// Least fraction of a slice's points near its contour (default 0.5).
     pub min_support: Real,
     /// Distance from the contour of a point that supports it (default 0.05).
@@ -221,11 +231,13 @@ impl Default for AxisOptions {
             min_track_points: 30,
             track_misses: 2,
             tolerance: 5e-4,
+            contour_tolerance: 0.005,
             max_iterations: 8,
             band: 0.3,
             bed_margin: 0.3,
             min_slice_points: 50,
             min_coverage_deg: 180.0,
+            min_contour_coverage_deg: 270.0,
             min_support: 0.5,
             support_band: 0.05,
             bin_deg: 2.0,
@@ -245,6 +257,15 @@ impl Default for AxisOptions {
 }
 
 impl AxisOptions {
+    /// The largest move of a slice of `method` in a converged iteration.
+    pub fn tolerance_of(&self, method: Method) -> Real {
+        if method == Method::Contour {
+            self.contour_tolerance
+        } else {
+            self.tolerance
+        }
+    }
+
     /// Checks every value, naming the first bad one.
     ///
     /// # Errors
@@ -259,6 +280,7 @@ impl AxisOptions {
             ("track_thickness", self.track_thickness),
             ("track_bin_deg", self.track_bin_deg),
             ("tolerance", self.tolerance),
+            ("contour_tolerance", self.contour_tolerance),
             ("band", self.band),
             ("support_band", self.support_band),
             ("track_support_band", self.track_support_band),
@@ -283,8 +305,10 @@ impl AxisOptions {
         if !(self.bed_margin.is_finite()) {
             return Err(Error::invalid("bed_margin", self.bed_margin, "must be a finite number of metres"));
         }
-        if !(0.0..=360.0).contains(&self.min_coverage_deg) {
-            return Err(Error::invalid("min_coverage_deg", self.min_coverage_deg, "must be within 0 ..= 360 degrees"));
+        for (name, v) in [("min_coverage_deg", self.min_coverage_deg), ("min_contour_coverage_deg", self.min_contour_coverage_deg)] {
+            if !(0.0..=360.0).contains(&v) {
+                return Err(Error::invalid(name, v, "must be within 0 ..= 360 degrees"));
+            }
         }
         if !(0.0..=1.0).contains(&self.min_support) {
             return Err(Error::invalid("min_support", self.min_support, "must be a fraction within 0 ..= 1"));
@@ -376,7 +400,8 @@ pub struct AsBuilt {
     pub iterations: usize,
     /// The last iteration's largest move, metres.
     pub moved: Real,
-    /// Whether that move was within [`AxisOptions::tolerance`].
+    /// Whether every slice's last move was within its tolerance
+    /// ([`AxisOptions::tolerance_of`]).
     pub converged: bool,
     /// With a design alignment, the built axis against it.
     pub against_design: Option<Vec<DesignOffset>>,
@@ -502,7 +527,8 @@ pub fn derive(points: &[Point3], design: Design, opts: &AxisOptions) -> Result<A
     let mut moved = Real::INFINITY;
     let mut kept: Vec<Slice> = Vec::new();
     let mut dropped: Vec<Dropped> = Vec::new();
-    while iterations < opts.max_iterations && moved >= opts.tolerance {
+    let mut settled = false;
+    while iterations < opts.max_iterations && !settled {
         iterations += 1;
         let located = locate_all(&points, &axis, opts.reach);
         let stations = slice_stations(&axis, design.alignment.is_some(), opts.every);
@@ -544,16 +570,20 @@ pub fn derive(points: &[Point3], design: Design, opts: &AxisOptions) -> Result<A
         let outliers: Vec<Real> = dropped.iter().map(|d| d.station).collect();
         good.retain(|g| !outliers.contains(&g.0));
         dropped.sort_by(|a, b| a.station.total_cmp(&b.station));
+        let why = || dropped.first().map(|d| format!(" (at station {:.3}: {})", d.station, d.reason)).unwrap_or_default();
+        if good.is_empty() {
+            return Err(Error::Degenerate(format!("no tunnel found in the scan: no slice gives an axis point{}", why())));
+        }
         if good.len() < 2 {
             return Err(Error::Degenerate(format!(
-                "{} slice(s) of the tunnel give an axis point, fewer than two (the scan is shorter than one slice spacing of {} m, or shows no tunnel){}",
-                good.len(),
+                "one slice of the tunnel gives an axis point: the tunnel found is shorter than one slice spacing of {} m{}",
                 opts.every,
-                dropped.first().map(|d| format!("; at station {:.3}: {}", d.station, d.reason)).unwrap_or_default()
+                why()
             )));
         }
         moved = good.iter().map(|g| g.2.offset.norm()).fold(0.0, Real::max);
-        if moved >= opts.tolerance && iterations < opts.max_iterations {
+        settled = good.iter().all(|g| g.2.offset.norm() < opts.tolerance_of(g.2.method));
+        if !settled && iterations < opts.max_iterations {
             // Not the last iteration: a slice dropped beyond the first or
             // the last good one keeps the current axis point, so the axis
             // keeps its extent while a poor seed improves (module doc).
@@ -591,7 +621,7 @@ pub fn derive(points: &[Point3], design: Design, opts: &AxisOptions) -> Result<A
         axis = new_axis;
     }
     let against_design = design.alignment.map(|d| against(d, &axis, &kept)).transpose()?;
-    Ok(AsBuilt { alignment: axis, slices: kept, dropped, iterations, moved, converged: moved < opts.tolerance, against_design, points: points.len() })
+    Ok(AsBuilt { alignment: axis, slices: kept, dropped, iterations, moved, converged: settled, against_design, points: points.len() })
 }
 
 /// The axis through `good` in design chainage (module doc, "Stations"):

@@ -6,6 +6,7 @@
 //! command failed (bad input, I/O), 2 for a usage error (from clap).
 
 mod alignment;
+mod axis;
 mod geometry;
 mod monitor;
 mod monitoring;
@@ -52,6 +53,7 @@ enum Command {
     Gauge(monitor::GaugeArgs),
     Unroll(monitor::UnrollArgs),
     Rings(rings::RingsArgs),
+    Axis(axis::AxisArgs),
 }
 
 /// Parses the command line, runs the command and maps the outcome to an exit code.
@@ -86,6 +88,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Gauge(a) => monitor::gauge(a),
         Command::Unroll(a) => monitor::unroll(a),
         Command::Rings(a) => rings::run(a),
+        Command::Axis(a) => axis::run(a),
     }
 }
 

@@ -402,11 +402,93 @@ impl Ctx<'_, '_> {
     }
 }
 
+/// A 3D polyline as a LandXML 1.2 alignment named `name`, readable by
+/// [`parse_landxml`] and by civil and IFC tools: the plan as `Line`s between
+/// the vertices' `(x, y)` (northing first, metres), chainage from the first
+/// vertex's station along them (`staStart`), and the heights as a profile
+/// of `PVI`s at every vertex (tangent grades, no vertical curves). Vertices
+/// closer than 1 mm in plan to the previous one are skipped. A polyline's
+/// chainage is its chord length, within `L³/24R²` per chord of an arc's
+/// (5·10⁻⁷ m for 1 m chords on a 300 m curve), and each vertex is a
+/// direction kink, which [`parse_landxml`]'s reader reads past with a
+/// warning (the piles CSV carries the curve itself).
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for a non-finite vertex or fewer than two
+/// vertices apart in plan.
+pub fn polyline_landxml(name: &str, vertices: &[(f64, crate::math::Point3)]) -> Result<String> {
+    use std::fmt::Write as _;
+    let mut kept: Vec<&(f64, crate::math::Point3)> = Vec::with_capacity(vertices.len());
+    for v in vertices {
+        if !(v.0.is_finite() && v.1.iter().all(|c| c.is_finite())) {
+            return Err(Error::invalid("polyline vertex", format!("{} ({}, {}, {})", v.0, v.1.x, v.1.y, v.1.z), "must be finite"));
+        }
+        if kept.last().map_or(true, |k| (v.1.xy() - k.1.xy()).norm() > 1e-3) {
+            kept.push(v);
+        }
+    }
+    if kept.len() < 2 {
+        return Err(Error::invalid("polyline", kept.len(), "needs two vertices at least 1 mm apart in plan"));
+    }
+    let esc = |t: &str| t.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;");
+    let start = kept[0].0;
+    let mut lines = String::new();
+    let mut pvis = String::new();
+    let mut sta = start;
+    let _ = writeln!(pvis, "          <PVI>{sta:.6} {:.6}</PVI>", kept[0].1.z);
+    for w in kept.windows(2) {
+        let (a, b) = (&w[0].1, &w[1].1);
+        let len = (b.xy() - a.xy()).norm();
+        let _ = writeln!(lines, "        <Line length=\"{len:.6}\"><Start>{:.6} {:.6}</Start><End>{:.6} {:.6}</End></Line>", a.y, a.x, b.y, b.x);
+        sta += len;
+        let _ = writeln!(pvis, "          <PVI>{sta:.6} {:.6}</PVI>", b.z);
+    }
+    let name = esc(name);
+    Ok(format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<LandXML xmlns="http://www.landxml.org/schema/LandXML-1.2" version="1.2">
+  <Units><Metric linearUnit="meter" areaUnit="squareMeter" volumeUnit="cubicMeter" angularUnit="radians" directionUnit="radians"/></Units>
+  <Application name="tunnelscan" version="{}"/>
+  <Alignments name="{name}">
+    <Alignment name="{name}" length="{:.6}" staStart="{start:.6}">
+      <CoordGeom>
+{lines}      </CoordGeom>
+      <Profile name="{name}">
+        <ProfAlign name="{name}">
+{pvis}        </ProfAlign>
+      </Profile>
+    </Alignment>
+  </Alignments>
+</LandXML>
+"#,
+        env!("CARGO_PKG_VERSION"),
+        sta - start
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     const HEAD: &str = r#"<?xml version="1.0"?><LandXML xmlns="http://www.landxml.org/schema/LandXML-1.2" version="1.2">"#;
+
+    #[test]
+    fn a_written_polyline_reads_back() {
+        use crate::math::Point3;
+        let v: Vec<(f64, Point3)> = (0..5).map(|k| (10.0 + k as f64, Point3::new(500_000.0 + k as f64, 6_000_000.0 + 0.1 * (k * k) as f64, 50.0 + 0.03 * k as f64))).collect();
+        let text = polyline_landxml("as-built <1>", &v).unwrap();
+        let a = parse_landxml(&text, Path::new("a.xml")).unwrap();
+        assert_eq!(a.alignments[0].0, "as-built <1>");
+        let l = a.alignments[0].1.as_ref().unwrap();
+        assert_eq!(l.start_station(), 10.0);
+        let al = l.to_alignment(None).unwrap();
+        for (k, (_, p)) in v.iter().enumerate() {
+            let s = 10.0 + v[..=k].windows(2).map(|w| (w[1].1.xy() - w[0].1.xy()).norm()).sum::<f64>();
+            let q = al.position(s.min(al.end())).unwrap();
+            assert!((q - p).norm() < 2e-6, "{k}: {q} vs {p}");
+        }
+        assert!(polyline_landxml("x", &v[..1]).is_err());
+    }
 
     #[test]
     fn reads_lines_arcs_and_profile_with_northing_first() {

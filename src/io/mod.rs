@@ -7,6 +7,7 @@
 //! outputs syncs them together ([`SyncBatch`]).
 
 pub mod alignment;
+pub mod axis;
 pub mod copc;
 pub mod dxf;
 pub mod formats;
