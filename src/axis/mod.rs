@@ -313,8 +313,8 @@ impl AxisOptions {
         if !(0.0..=1.0).contains(&self.min_support) {
             return Err(Error::invalid("min_support", self.min_support, "must be a fraction within 0 ..= 1"));
         }
-        if !self.start_station.is_finite() || self.start_station.abs() > crate::io::MAX_COORDINATE {
-            return Err(Error::invalid("start_station", self.start_station, "must be a finite station within ±1e8 m"));
+        if !self.start_station.is_finite() {
+            return Err(Error::invalid("start_station", self.start_station, "must be a finite station"));
         }
         if let Some(s) = self.profile_station.filter(|s| !s.is_finite()) {
             return Err(Error::invalid("profile_station", s, "must be a finite station"));
@@ -412,6 +412,10 @@ pub struct AsBuilt {
 fn xyz<S: serde::Serializer>(p: &Point3, s: S) -> std::result::Result<S::Ok, S::Error> {
     [p.x, p.y, p.z].serialize(s)
 }
+
+/// A slice's station, its point count, and its axis point and estimate or
+/// why it has none.
+type SliceOutcome = (Real, usize, std::result::Result<(Point3, Estimate), String>);
 
 /// Every point's station and `(u, v)` on `axis` within `reach`, by station.
 type Located = Vec<(Real, Point2)>;
@@ -532,7 +536,7 @@ pub fn derive(points: &[Point3], design: Design, opts: &AxisOptions) -> Result<A
         iterations += 1;
         let located = locate_all(&points, &axis, opts.reach);
         let stations = slice_stations(&axis, design.alignment.is_some(), opts.every);
-        let results: Vec<(Real, usize, std::result::Result<(Point3, Estimate), String>)> = stations
+        let results: Vec<SliceOutcome> = stations
             .par_iter()
             .map(|&s| {
                 let pts = slab(&located, s, half);
