@@ -443,6 +443,38 @@ tunnelscan_status tunnelscan_profile_deviation(const struct tunnelscan_profile *
                                                size_t stride,
                                                double *out);
 
+// Derives the as-built axis of the tunnel in `count` scan points (`double`
+// x, y, z at the start of each `stride`-byte record; 0 = packed) into a new
+// centreline `*out` (free with `tunnelscan_alignment_free`): axis points
+// every `every` metres of station (1.0 is the command line's default),
+// every other option at its default (README "As-built axis"). `design`
+// (the seed and the stations) and `profile` (circle: circle centres; other:
+// the template's offset; NULL: contour centroids) may be NULL.
+//
+// # Safety
+// `xyz` points to `count` records of `stride` bytes; `design` and
+// `profile` are NULL or valid handles; `out` is valid for writes.
+tunnelscan_status tunnelscan_axis_from_points_d(const double *xyz,
+                                                size_t count,
+                                                size_t stride,
+                                                const struct tunnelscan_alignment *design,
+                                                const struct tunnelscan_profile *profile,
+                                                double every,
+                                                struct tunnelscan_alignment **out);
+
+// [`tunnelscan_axis_from_points_d`] for `float` points (PCL's `PointXYZ`:
+// stride 16).
+//
+// # Safety
+// As [`tunnelscan_axis_from_points_d`].
+tunnelscan_status tunnelscan_axis_from_points_f(const float *xyz,
+                                                size_t count,
+                                                size_t stride,
+                                                const struct tunnelscan_alignment *design,
+                                                const struct tunnelscan_profile *profile,
+                                                double every,
+                                                struct tunnelscan_alignment **out);
+
 // Sweeps `profile` along `alignment` in units of `unit_length` metres with arc
 // chord error at most `chord_tolerance` metres (paper Fig. 3) into `*out`.
 //

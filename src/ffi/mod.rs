@@ -20,11 +20,13 @@
 #![allow(non_camel_case_types)]
 
 mod alignment;
+mod axis;
 mod model;
 mod registration;
 mod section;
 
 pub use alignment::*;
+pub use axis::*;
 pub use model::*;
 pub use registration::*;
 pub use section::*;
