@@ -414,6 +414,21 @@ fn rings<'py>(
     Ok(out)
 }
 
+/// The as-built axis of the tunnel in the scan points `xyz` (`(n, 3)`):
+/// an `Alignment` with a point every `every` metres of station; `design`
+/// (the seed and the stations) and `profile` (circle: circle centres;
+/// other: the template's offset; none: contour centroids) are optional
+/// (README "As-built axis").
+#[pyfunction]
+#[pyo3(signature = (xyz, design=None, profile=None, every=1.0))]
+fn axis(py: Python<'_>, xyz: PyReadonlyArray2<'_, f64>, design: Option<&Alignment>, profile: Option<&Profile>, every: f64) -> PyResult<Alignment> {
+    let pts = points(&xyz, "xyz")?;
+    let d = tunnelscan::axis::Design { alignment: design.map(|a| &a.0), profiles: profile.map(|p| &p.0) };
+    let opts = tunnelscan::axis::AxisOptions { every, ..Default::default() };
+    let built = py.allow_threads(|| tunnelscan::axis::derive(&pts, d, &opts)).map_err(err)?;
+    Ok(Alignment(built.alignment))
+}
+
 #[pymodule]
 fn _tunnelscan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TunnelscanError", m.py().get_type::<TunnelscanError>())?;
@@ -425,5 +440,6 @@ fn _tunnelscan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sections, m)?)?;
     m.add_function(wrap_pyfunction!(scan_pass, m)?)?;
     m.add_function(wrap_pyfunction!(rings, m)?)?;
+    m.add_function(wrap_pyfunction!(axis, m)?)?;
     Ok(())
 }

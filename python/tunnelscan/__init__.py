@@ -16,12 +16,13 @@ the Rust buffers (no copy).
 import json as _json
 
 from . import _tunnelscan
-from ._tunnelscan import Alignment, Profile, TunnelscanError, deviation, rings, sweep
+from ._tunnelscan import Alignment, Profile, TunnelscanError, axis, deviation, rings, sweep
 
 __all__ = [
     "Alignment",
     "Profile",
     "TunnelscanError",
+    "axis",
     "deviation",
     "register",
     "rings",

@@ -5,7 +5,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._tunnelscan import Alignment as Alignment, Profile as Profile, TunnelscanError as TunnelscanError
-from ._tunnelscan import deviation as deviation, rings as rings, sweep as sweep
+from ._tunnelscan import axis as axis, deviation as deviation, rings as rings, sweep as sweep
 
 _F64 = npt.NDArray[np.float64]
 
