@@ -133,3 +133,63 @@ fn bad_scans_are_refused_and_nothing_is_written() {
         .collect();
     refused(&ring, "shorter than one");
 }
+
+/// IfcOpenShell's reading of the written LandXML: its `Line` vertices as
+/// horizontal PIs and its `PVI`s as vertical PIs (no curves), laid out by
+/// `ifcopenshell.api.alignment.create_by_pi_method` and evaluated by
+/// `evaluate_representation` at the given distances along.
+const IFC_SCRIPT: &str = r#"
+import sys, json
+import xml.etree.ElementTree as ET
+import ifcopenshell, ifcopenshell.api.alignment as A
+from ifcopenshell.api.alignment.util import evaluate_representation
+ns = {"l": "http://www.landxml.org/schema/LandXML-1.2"}
+root = ET.parse(sys.argv[1]).getroot()
+al = root.find(".//l:Alignment", ns)
+lines = al.findall("./l:CoordGeom/l:Line", ns)
+pts = []
+for i, ln in enumerate(lines):
+    n, e = map(float, ln.find("l:Start", ns).text.split())
+    if i == 0: pts.append((e, n))
+    n, e = map(float, ln.find("l:End", ns).text.split())
+    pts.append((e, n))
+pvis = [tuple(map(float, p.text.split())) for p in al.findall(".//l:PVI", ns)]
+sta0 = float(al.get("staStart"))
+f = ifcopenshell.file(schema="IFC4X3_ADD2")
+f.createIfcProject(ifcopenshell.guid.new(), Name="p")
+vp = [(s - sta0, z) for s, z in pvis]
+a = A.create_by_pi_method(f, "axis", pts, [0.0] * (len(pts) - 2), vp, [0.0] * (len(vp) - 2))
+A.create_representation(f, a)
+c = A.get_curve(a)
+out = []
+for d in json.loads(sys.argv[2]):
+    m = evaluate_representation(c, d)
+    out.append([float(v) for v in m[3, :3]])
+print(json.dumps(out))
+"#;
+
+#[test]
+fn ifcopenshell_lays_out_the_written_landxml_as_this_tool_reads_it() {
+    if !support::python("ifcopenshell") {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let truth = curved_graded(30.0);
+    let profile = Profile::Arch(ArchParams::PAPER);
+    write_las(&d.path().join("s.las"), &scan(&truth, &profile, 23));
+    let o = axis(d.path(), &["--scan", "s.las", "--out", "axis.csv", "--landxml", "axis.xml", "--start-station", "500"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let xml = d.path().join("axis.xml");
+    let ours = read_alignment(&xml, None, None).unwrap().alignment;
+    let along: Vec<Real> = (0..).map(|k| 0.5 * k as Real).take_while(|s| *s <= ours.end() - ours.start()).collect();
+    let out = Command::new("python3").args(["-c", IFC_SCRIPT, xml.to_str().unwrap(), &serde_json::to_string(&along).unwrap()]).output().unwrap();
+    assert!(out.status.success(), "IfcOpenShell: {}", String::from_utf8_lossy(&out.stderr));
+    let theirs: Vec<[Real; 3]> = serde_json::from_slice(&out.stdout).unwrap();
+    let mut worst = 0.0f64;
+    for (s, q) in along.iter().zip(&theirs) {
+        let p = ours.position(ours.start() + s).unwrap();
+        worst = worst.max((p - Point3::from(*q)).norm());
+    }
+    eprintln!("IfcOpenShell vs tunnelscan on the written LandXML: worst {worst:.2e} m at {} points", along.len());
+    assert!(worst < 1e-3, "{worst}");
+}

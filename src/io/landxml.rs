@@ -431,17 +431,32 @@ pub fn polyline_landxml(name: &str, vertices: &[(f64, crate::math::Point3)]) -> 
         return Err(Error::invalid("polyline", kept.len(), "needs two vertices at least 1 mm apart in plan"));
     }
     let esc = |t: &str| t.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;");
-    let start = kept[0].0;
+    // Coordinates as written (µm), so the chainage of every PVI is the one
+    // a reader gets from the written lines' ends.
+    let written = |v: f64| format!("{v:.6}");
+    let plan: Vec<(String, String, f64, f64)> = kept
+        .iter()
+        .map(|k| {
+            let (e, n) = (written(k.1.x), written(k.1.y));
+            let (x, y) = (e.parse().unwrap_or(k.1.x), n.parse().unwrap_or(k.1.y));
+            (e, n, x, y)
+        })
+        .collect();
+    // The chainage a reader sums from the written start and line ends, to
+    // the bit, so each PVI is exactly at its vertex (a grade break a hair
+    // off a direction kink would be a knot of its own).
+    let start_text = written(kept[0].0);
+    let start: f64 = start_text.parse().unwrap_or(kept[0].0);
     let mut lines = String::new();
     let mut pvis = String::new();
     let mut sta = start;
-    let _ = writeln!(pvis, "          <PVI>{sta:.6} {:.6}</PVI>", kept[0].1.z);
-    for w in kept.windows(2) {
-        let (a, b) = (&w[0].1, &w[1].1);
-        let len = (b.xy() - a.xy()).norm();
-        let _ = writeln!(lines, "        <Line length=\"{len:.6}\"><Start>{:.6} {:.6}</Start><End>{:.6} {:.6}</End></Line>", a.y, a.x, b.y, b.x);
+    let _ = writeln!(pvis, "          <PVI>{sta} {:.6}</PVI>", kept[0].1.z);
+    for (w, k) in plan.windows(2).zip(&kept[1..]) {
+        let (a, b) = (&w[0], &w[1]);
+        let len = (b.2 - a.2).hypot(b.3 - a.3);
+        let _ = writeln!(lines, "        <Line length=\"{len:.6}\"><Start>{} {}</Start><End>{} {}</End></Line>", a.1, a.0, b.1, b.0);
         sta += len;
-        let _ = writeln!(pvis, "          <PVI>{sta:.6} {:.6}</PVI>", b.z);
+        let _ = writeln!(pvis, "          <PVI>{sta} {:.6}</PVI>", k.1.z);
     }
     let name = esc(name);
     Ok(format!(
@@ -450,7 +465,7 @@ pub fn polyline_landxml(name: &str, vertices: &[(f64, crate::math::Point3)]) -> 
   <Units><Metric linearUnit="meter" areaUnit="squareMeter" volumeUnit="cubicMeter" angularUnit="radians" directionUnit="radians"/></Units>
   <Application name="tunnelscan" version="{}"/>
   <Alignments name="{name}">
-    <Alignment name="{name}" length="{:.6}" staStart="{start:.6}">
+    <Alignment name="{name}" length="{:.6}" staStart="{start_text}">
       <CoordGeom>
 {lines}      </CoordGeom>
       <Profile name="{name}">
