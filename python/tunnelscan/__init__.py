@@ -16,13 +16,14 @@ the Rust buffers (no copy).
 import json as _json
 
 from . import _tunnelscan
-from ._tunnelscan import LABEL_NONE, Alignment, Profile, TunnelscanError, deviation, ring_labels, rings, sweep
+from ._tunnelscan import LABEL_NONE, Alignment, Profile, TunnelscanError, axis, deviation, ring_labels, rings, sweep
 
 __all__ = [
     "LABEL_NONE",
     "Alignment",
     "Profile",
     "TunnelscanError",
+    "axis",
     "deviation",
     "register",
     "ring_labels",

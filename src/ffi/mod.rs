@@ -20,12 +20,14 @@
 #![allow(non_camel_case_types)]
 
 mod alignment;
+mod axis;
 mod model;
 mod registration;
 mod rings;
 mod section;
 
 pub use alignment::*;
+pub use axis::*;
 pub use model::*;
 pub use registration::*;
 pub use rings::*;
