@@ -2,6 +2,7 @@
 pass over the whole file (the CLI's `deviation` and `section` results), and
 the merge is checked on its own."""
 
+import os
 import shutil
 
 import pytest
@@ -11,7 +12,12 @@ import tunnelscan.dask as tsd
 
 from conftest import cli
 
-distributed = pytest.importorskip("distributed")
+# Under TUNNELSCAN_TEST_DATA=required (.ci/test) a missing dask.distributed
+# fails the run instead of skipping it.
+if os.environ.get("TUNNELSCAN_TEST_DATA") == "required":
+    import distributed
+else:
+    distributed = pytest.importorskip("distributed")
 
 STATIONS = [5.0, 20.0, 35.0, 50.0, 65.0, 80.0, 95.0, 110.0]
 
