@@ -219,6 +219,23 @@ def test_rings_from_a_ring_log_and_labels(tmp_path):
     assert (segment == tunnelscan.LABEL_NONE).sum() == (ring == tunnelscan.LABEL_NONE).sum()
 
 
+def test_axis_from_the_scan_follows_the_simulated_centreline(data, tmp_path):
+    # A scan of the arch along the piles with no deformation: the as-built
+    # axis with the design and the arch template lies on the design axis.
+    scan = tmp_path / "axis_scan.las"
+    cli("simulate", "--piles", data["piles"], "--out", scan, "--pairs", tmp_path / "p.csv", "--truth", tmp_path / "t.json",
+        "--transform", "identity", "--setup-every", "20", "--step-deg", "1.5", "--max-range", "25", "--seed", "3")
+    las = laspy.read(scan)
+    xyz = np.column_stack([las.x, las.y, las.z])
+    design = Alignment.from_file(str(data["piles"]))
+    built = tunnelscan.axis(xyz, design=design, profile=Profile.arch(), every=1.0)
+    assert isinstance(built, Alignment) and built.start < 10.0 and built.end > 110.0
+    for s in range(10, 111, 10):
+        o, g = built.frame(float(s))[0], design.frame(float(s))
+        d = o - g[0]
+        assert abs(d @ g[2]) < 0.002 and abs(d @ g[3]) < 0.002, (s, d @ g[2], d @ g[3])
+
+
 # One bad input per binding: the library's message, raised as TunnelscanError.
 BAD = [
     ("Alignment.from_piles", lambda d: Alignment.from_piles(np.array([[0, 0, 0, 0], [0, 1, 0, 0.0]])), "station"),
@@ -240,6 +257,7 @@ BAD = [
     ("rings log", lambda d: tunnelscan.rings(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), rings=d["dir"] / "nolog.csv"), "nolog.csv"),
     ("ring_labels", lambda d: tunnelscan.ring_labels(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0), "circle"),
     ("ring_labels number", lambda d: tunnelscan.ring_labels(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0, first_ring=-1), "ring number = -1"),
+    ("axis", lambda d: tunnelscan.axis(np.zeros((10, 3))), "fewer than 1000"),
     ("scan_pass range", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), d["scan"], 50.0, 10.0), "from < to"),
 ]
 
