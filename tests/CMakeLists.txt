@@ -6,6 +6,7 @@
 #   c_scan_file, c_scan_file_asan  sections cut from LAS and COPC files against the in-memory routing
 #   c_rings, c_rings_asan          ring fits and Ring/Segment labels against planted ellipses, the
 #                                  `tunnelscan rings` JSON, and the issue's bad inputs
+#   c_axis, c_axis_asan            the as-built axis of a planted off-design circle (and its bad inputs)
 #   install_consumer               cmake --install, then find_package(tunnelscan) and pkg-config consumers
 #   pcl_svd_agreement              tunnelscan_register vs PCL TransformationEstimationSVD (PCL)
 #   pcl_section_filter             tunnelscan::pcl::SectionFilter on a synthetic cloud (PCL)
@@ -53,7 +54,11 @@ tunnelscan_abi_test(test_rings c/test_rings.c)
 tunnelscan_abi_test(test_rings_asan c/test_rings.c ${TUNNELSCAN_ASAN_FLAGS})
 add_test(NAME c_rings COMMAND test_rings "${TUNNELSCAN_TEST_SCRATCH}" "${TUNNELSCAN_CLI}")
 add_test(NAME c_rings_asan COMMAND test_rings_asan "${TUNNELSCAN_TEST_SCRATCH}" "${TUNNELSCAN_CLI}")
-set_tests_properties(c_abi_asan cpp_abi_asan c_bad_input_asan c_scan_file_asan c_rings_asan PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=0")
+tunnelscan_abi_test(test_axis c/test_axis.c)
+tunnelscan_abi_test(test_axis_asan c/test_axis.c ${TUNNELSCAN_ASAN_FLAGS})
+add_test(NAME c_axis COMMAND test_axis)
+add_test(NAME c_axis_asan COMMAND test_axis_asan)
+set_tests_properties(c_abi_asan cpp_abi_asan c_bad_input_asan c_scan_file_asan c_rings_asan c_axis_asan PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=0")
 
 find_program(VALGRIND valgrind)
 if(VALGRIND)
