@@ -6,9 +6,9 @@
 //! columns in any order and case; extra columns are ignored; blank lines and
 //! lines starting with `#` are skipped.
 
-use crate::math::Point3;
+use crate::math::{Point3, Real};
 use crate::rings::layout::{first_unordered, LogRing};
-use crate::rings::{JointStep, RingEpochs, RingReport};
+use crate::rings::{JointKind, JointStep, RingEpochs, RingReport};
 use crate::{Error, Result};
 use std::path::Path;
 
@@ -153,18 +153,36 @@ fn opt(v: Option<f64>) -> String {
     v.map(|v| v.to_string()).unwrap_or_default()
 }
 
+/// Writes `header` and `rows` to `path` as CSV, atomically.
+fn write_table<const N: usize>(path: &Path, header: [&str; N], rows: impl IntoIterator<Item = Vec<String>>) -> Result<()> {
+    super::write_atomic(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        let io = |e: csv::Error| Error::io(path, std::io::Error::other(e.to_string()));
+        out.write_record(header).map_err(io)?;
+        for row in rows {
+            out.write_record(&row).map_err(io)?;
+        }
+        out.flush().map_err(|e| Error::io(path, e))
+    })
+}
+
+/// The cells naming a joint, the first five columns of both joint tables:
+/// kind, ring, next_ring, station, angle_deg.
+fn joint_cells(kind: JointKind, ring: i64, next_ring: Option<i64>, station: Real, angle_deg: Option<Real>) -> Vec<String> {
+    vec![kind.name().to_string(), ring.to_string(), next_ring.map(|n| n.to_string()).unwrap_or_default(), station.to_string(), opt(angle_deg)]
+}
+
 /// Writes the ring table `rows` to `path` atomically (empty cells for
 /// missing values).
 ///
 /// # Errors
 /// [`Error::Io`] on a write failure (`path` is then untouched).
 pub fn write_rings_csv(path: &Path, rows: &[RingReport]) -> Result<()> {
-    super::write_atomic(path, |w| {
-        let mut out = csv::Writer::from_writer(w);
-        let io = |e: csv::Error| Error::io(path, std::io::Error::other(e.to_string()));
-        out.write_record(RING_COLUMNS).map_err(io)?;
-        for r in rows {
-            out.write_record([
+    write_table(
+        path,
+        RING_COLUMNS,
+        rows.iter().map(|r| {
+            vec![
                 r.ring.to_string(),
                 opt(r.station),
                 r.points.to_string(),
@@ -180,11 +198,9 @@ pub fn write_rings_csv(path: &Path, rows: &[RingReport]) -> Result<()> {
                 r.coverage_deg.to_string(),
                 r.fit.unwrap_or("").to_string(),
                 r.reason.clone().unwrap_or_default(),
-            ])
-            .map_err(io)?;
-        }
-        out.flush().map_err(|e| Error::io(path, e))
-    })
+            ]
+        }),
+    )
 }
 
 /// Writes the joint table of `joints` to `path` atomically: one row per
@@ -193,30 +209,14 @@ pub fn write_rings_csv(path: &Path, rows: &[RingReport]) -> Result<()> {
 /// # Errors
 /// [`Error::Io`] on a write failure (`path` is then untouched).
 pub fn write_joints_csv(path: &Path, joints: &[JointStep]) -> Result<()> {
-    super::write_atomic(path, |w| {
-        let mut out = csv::Writer::from_writer(w);
-        let io = |e: csv::Error| Error::io(path, std::io::Error::other(e.to_string()));
-        out.write_record(JOINT_COLUMNS).map_err(io)?;
-        for j in joints {
-            for s in &j.sectors {
-                out.write_record([
-                    j.kind.name().to_string(),
-                    j.ring.to_string(),
-                    j.next_ring.map(|n| n.to_string()).unwrap_or_default(),
-                    j.station.to_string(),
-                    opt(j.angle_deg),
-                    s.from_deg.to_string(),
-                    s.to_deg.to_string(),
-                    opt(s.step),
-                    s.points.to_string(),
-                    opt(j.max_step),
-                    opt(j.max_step_deg),
-                ])
-                .map_err(io)?;
-            }
-        }
-        out.flush().map_err(|e| Error::io(path, e))
-    })
+    let rows = joints.iter().flat_map(|j| {
+        j.sectors.iter().map(move |s| {
+            let mut row = joint_cells(j.kind, j.ring, j.next_ring, j.station, j.angle_deg);
+            row.extend([s.from_deg.to_string(), s.to_deg.to_string(), opt(s.step), s.points.to_string(), opt(j.max_step), opt(j.max_step_deg)]);
+            row
+        })
+    });
+    write_table(path, JOINT_COLUMNS, rows)
 }
 
 /// The columns of `rings_epochs.csv`: one row per ring and later epoch, the
@@ -234,27 +234,22 @@ pub const JOINT_EPOCH_COLUMNS: [&str; 12] =
 /// # Errors
 /// [`Error::Io`] on a write failure (`path` is then untouched).
 pub fn write_ring_epochs_csv(path: &Path, epochs: &RingEpochs) -> Result<()> {
-    super::write_atomic(path, |w| {
-        let mut out = csv::Writer::from_writer(w);
-        let io = |e: csv::Error| Error::io(path, std::io::Error::other(e.to_string()));
-        out.write_record(RING_EPOCH_COLUMNS).map_err(io)?;
-        for r in &epochs.rings {
-            for c in &r.changes {
-                let values = c.values();
-                let mut reasons: Vec<&str> = Vec::new();
-                for reason in values.iter().filter_map(|(_, v)| v.reason.as_deref()) {
-                    if !reasons.contains(&reason) {
-                        reasons.push(reason);
-                    }
+    let rows = epochs.rings.iter().flat_map(|r| {
+        r.changes.iter().map(move |c| {
+            let values = c.values();
+            let mut reasons: Vec<&str> = Vec::new();
+            for reason in values.iter().filter_map(|(_, v)| v.reason.as_deref()) {
+                if !reasons.contains(&reason) {
+                    reasons.push(reason);
                 }
-                let mut row = vec![r.ring.to_string(), opt(r.station), c.epoch.clone()];
-                row.extend(values.iter().map(|(_, v)| opt(v.value)));
-                row.push(reasons.join("; "));
-                out.write_record(row).map_err(io)?;
             }
-        }
-        out.flush().map_err(|e| Error::io(path, e))
-    })
+            let mut row = vec![r.ring.to_string(), opt(r.station), c.epoch.clone()];
+            row.extend(values.iter().map(|(_, v)| opt(v.value)));
+            row.push(reasons.join("; "));
+            row
+        })
+    });
+    write_table(path, RING_EPOCH_COLUMNS, rows)
 }
 
 /// Writes the joint step changes of `epochs` to `path` atomically: one row
@@ -263,33 +258,24 @@ pub fn write_ring_epochs_csv(path: &Path, epochs: &RingEpochs) -> Result<()> {
 /// # Errors
 /// [`Error::Io`] on a write failure (`path` is then untouched).
 pub fn write_joint_epochs_csv(path: &Path, epochs: &RingEpochs) -> Result<()> {
-    super::write_atomic(path, |w| {
-        let mut out = csv::Writer::from_writer(w);
-        let io = |e: csv::Error| Error::io(path, std::io::Error::other(e.to_string()));
-        out.write_record(JOINT_EPOCH_COLUMNS).map_err(io)?;
-        for j in &epochs.joints {
-            for c in &j.changes {
-                for s in &c.sectors {
-                    out.write_record([
-                        j.kind.name().to_string(),
-                        j.ring.to_string(),
-                        j.next_ring.map(|n| n.to_string()).unwrap_or_default(),
-                        j.station.to_string(),
-                        opt(j.angle_deg),
-                        s.from_deg.to_string(),
-                        s.to_deg.to_string(),
-                        c.epoch.clone(),
-                        opt(s.step.value),
-                        s.step.reason.clone().unwrap_or_default(),
-                        opt(c.max_change),
-                        opt(c.max_change_deg),
-                    ])
-                    .map_err(io)?;
-                }
-            }
-        }
-        out.flush().map_err(|e| Error::io(path, e))
-    })
+    let rows = epochs.joints.iter().flat_map(|j| {
+        j.changes.iter().flat_map(move |c| {
+            c.sectors.iter().map(move |s| {
+                let mut row = joint_cells(j.kind, j.ring, j.next_ring, j.station, j.angle_deg);
+                row.extend([
+                    s.from_deg.to_string(),
+                    s.to_deg.to_string(),
+                    c.epoch.clone(),
+                    opt(s.step.value),
+                    s.step.reason.clone().unwrap_or_default(),
+                    opt(c.max_change),
+                    opt(c.max_change_deg),
+                ]);
+                row
+            })
+        })
+    });
+    write_table(path, JOINT_EPOCH_COLUMNS, rows)
 }
 
 #[cfg(test)]
