@@ -281,6 +281,15 @@ impl Design {
         }
     }
 
+    /// Whether some profile of the design has a track bed.
+    pub fn has_track_bed(&self) -> bool {
+        match self {
+            Design::Absent | Design::Drawn(..) => false,
+            Design::Template(p) => p.track_bed().is_some(),
+            Design::Varying(t) => t.profiles().any(|p| p.track_bed().is_some()),
+        }
+    }
+
     /// Whether `(u, v)` at station `s` lies in a circle profile's track-bed
     /// zone ([`Profile::in_track_bed`]): fill, not lining, left out of the
     /// lining statistics.
@@ -316,6 +325,9 @@ pub struct Deviator<'a> {
     plane: Plane,
     max_distance: Real,
     locate: LocateOptions,
+    /// Whether some profile of the design has a track bed (else no point is
+    /// tested for one: the per-point pass pays nothing for it).
+    track_bed: bool,
 }
 
 impl<'a> Deviator<'a> {
@@ -331,12 +343,14 @@ impl<'a> Deviator<'a> {
     }
 
     fn with_design(alignment: std::borrow::Cow<'a, Alignment>, design: Design, plane: Plane) -> Deviator<'a> {
+        let track_bed = design.has_track_bed();
         Deviator {
             alignment,
             design,
             plane,
             max_distance: Real::INFINITY,
             locate: LocateOptions::default(),
+            track_bed,
         }
     }
 
@@ -410,7 +424,7 @@ impl<'a> Deviator<'a> {
     /// ([`Design::in_track_bed`]); false for a flagged one.
     #[inline]
     pub fn in_track_bed(&self, r: &PointResult) -> bool {
-        r.is_located() && self.design.in_track_bed(r.station, &Point2::new(r.lateral, r.vertical))
+        self.track_bed && r.is_located() && self.design.in_track_bed(r.station, &Point2::new(r.lateral, r.vertical))
     }
 
     /// Results for a batch, each point warm-started from the previous one
