@@ -25,6 +25,8 @@
 //! - [`simulate`] — synthetic laser scans with known truth, for tests and the demo;
 //! - [`demo`] — the paper's tunnel with a simulated scan, as a ready project;
 //! - [`project`] — the project file `tunnel.toml`;
+//! - [`pipeline`] — the `run` workflow on a project file, as the command
+//!   line, the C ABI and Python call it;
 //! - [`report`] — the self-contained HTML report;
 //! - [`mesh`] — triangle meshes and their closed-form checks;
 //! - [`io`] — files in and out (CSV, TOML, OBJ, PLY, LAS/LAZ; IFC 4.3 and DXF out);
@@ -46,6 +48,7 @@ pub mod math;
 pub mod mesh;
 pub mod model;
 pub mod monitor;
+pub mod pipeline;
 pub mod profile;
 pub mod project;
 pub mod registration;

@@ -9,7 +9,7 @@ mod alignment;
 mod axis;
 mod geometry;
 mod monitor;
-mod monitoring;
+mod progress;
 mod register;
 mod ring_layout;
 mod rings;
@@ -143,37 +143,21 @@ impl CentrelineArgs {
     }
 }
 
-/// Reads a centreline file, strictly or not, and warns on stderr about each
-/// discontinuity it read past (`tunnelscan::layout::Discontinuity`).
+/// Reads a centreline file, strictly or not, warning on stderr about each
+/// discontinuity it read past.
 fn load_alignment(
     path: &std::path::Path,
     name: Option<&str>,
     elevation: Option<f64>,
     strict: bool,
 ) -> anyhow::Result<tunnelscan::io::alignment::ImportedAlignment> {
-    use tunnelscan::io::alignment::{read_alignment_with, Continuity};
-    let continuity = if strict { Continuity::Strict } else { Continuity::Lenient };
-    let imported = read_alignment_with(path, name, elevation, continuity)?;
-    if let Some(layout) = &imported.layout {
-        for d in layout.discontinuities() {
-            eprintln!(
-                "tunnelscan: warning: {}: alignment `{}` {d}; each element is evaluated from its own start (--strict refuses such a file)",
-                path.display(),
-                layout.name()
-            );
-        }
-    }
-    Ok(imported)
+    Ok(tunnelscan::pipeline::read_alignment(path, name, elevation, strict, &progress::Terminal::new(false))?)
 }
 
 /// The profile table of `--profile PROFILE.toml`, or the paper's
 /// straight-wall arch when none is given.
 fn load_profiles(path: Option<&std::path::Path>) -> anyhow::Result<tunnelscan::profile::ProfileTable> {
-    use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
-    Ok(match path {
-        Some(p) => tunnelscan::io::profile::read_profile(p)?,
-        None => ProfileTable::constant(Profile::Arch(ArchParams::PAPER)),
-    })
+    Ok(tunnelscan::io::profile::read_profiles(path)?)
 }
 
 /// The station-selection flags of every command that cuts sections

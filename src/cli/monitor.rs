@@ -1,11 +1,11 @@
 //! `tunnelscan compare | gauge | unroll`: monitoring over time — epoch
 //! displacements, the clearance gauge and the unrolled deviation map. Glue
 //! over [`tunnelscan::monitor`]; the scans are read by
-//! [`super::monitoring::Reading`] only, the files written by
-//! [`super::monitoring`] (shared with `run`).
+//! [`tunnelscan::pipeline::monitoring::Reading`] only, the files written by
+//! [`tunnelscan::pipeline::monitoring`] (shared with `run`).
 
-use super::monitoring::{map_scale, write_comparison, write_gauge, write_map, Reading, COMPARISON_FILES, GAUGE_FILES};
-use super::rings::RING_EPOCH_FILES;
+use super::progress::Terminal;
+use tunnelscan::pipeline::monitoring::{map_scale, write_comparison, write_gauge, write_map, write_ring_epoch_tables, Reading, COMPARISON_FILES, GAUGE_FILES, RING_EPOCH_FILES};
 use anyhow::Context;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -68,7 +68,8 @@ impl Stations {
     ) -> anyhow::Result<(StationSamples, Option<RingBuffers>)> {
         let slice = self.slice()?;
         let (rings, deviator) = rings.unzip();
-        let read = Reading { alignment, profiles, stations, slice: &slice, deviator, map: None, rings, read: self.read.options(), quiet }.read(scan, None)?;
+        let read = Reading { alignment, profiles, stations, slice: &slice, deviator, map: None, rings, read: self.read.options(), observer: &Terminal::new(quiet) }
+            .read(scan, None)?;
         Ok((StationSamples::from_sections(&read.sections, self.band)?, read.rings))
     }
 }
@@ -191,7 +192,7 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
         epochs.push(samples);
         if let Some(c) = &collector {
             let result = rings::measure(c, &buffers.context("the pass collected no rings")?, &settings)?;
-            super::rings::warn_outside_layout(c, &result);
+            tunnelscan::pipeline::warn_outside_layout(c, &result, &Terminal::new(a.quiet));
             ring_results.push(result);
         }
     }
@@ -203,7 +204,7 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     v["sectors_csv"] = json!(sectors_csv);
     v["stations_csv"] = json!(stations_csv);
     if let Some(re) = &ring_epochs {
-        let (rings_csv, joints_csv) = super::rings::write_ring_epoch_tables(&a.out, re)?;
+        let (rings_csv, joints_csv) = write_ring_epoch_tables(&a.out, re)?;
         let mut r = serde_json::to_value(re)?;
         r["results"] = serde_json::to_value(&ring_results)?;
         r["rings_csv"] = json!(rings_csv);
@@ -390,6 +391,7 @@ pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
     // No sections: the slice only carries the plane.
     let slice = SliceOptions { plane: a.plane.parse::<Plane>()?, ..SliceOptions::default() };
     let deviator = Deviator::new(&alignment, &profiles, slice.plane).with_max_distance(a.extent).context("--extent")?;
+    let terminal = Terminal::new(a.quiet);
     let reading = Reading {
         alignment: &alignment,
         profiles: &profiles,
@@ -399,7 +401,7 @@ pub fn unroll(a: UnrollArgs) -> anyhow::Result<()> {
         map: Some(&empty),
         rings: None,
         read: a.read.options(),
-        quiet: a.quiet,
+        observer: &terminal,
     };
     let map_of = |scan: &Path| -> anyhow::Result<UnrolledMap> { reading.read(scan, None)?.map.context("the pass filled no map") };
     let map = map_of(&a.scan)?;

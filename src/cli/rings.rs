@@ -1,21 +1,16 @@
 //! `tunnelscan rings`: the per-ring fit of a shield tunnel (offsets,
 //! diameters, ovality) and the joint steps, from a scan or a wriggle survey
-//! ([`tunnelscan::rings::workflow`]); and the ring tables' files, which `run`
-//! and `compare` write the same way.
+//! ([`tunnelscan::rings::workflow`]), its tables written as `run` and
+//! `compare` write them ([`tunnelscan::pipeline::monitoring`]).
 
 use anyhow::Context;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use tunnelscan::alignment::Plane;
 use tunnelscan::io;
-use tunnelscan::rings::{self, DesignCircle, FitOptions, JointOptions, RingCollector, RingEpochs, RingSettings, RingsResult, Selection};
+use tunnelscan::pipeline::monitoring::{write_ring_tables, RING_FILES};
+use tunnelscan::rings::{self, DesignCircle, FitOptions, JointOptions, RingSettings, Selection};
 use tunnelscan::scan::{self, Stages};
 use tunnelscan::section::Deviator;
-
-/// The files `rings` (and `run` with `[rings]`) writes into its directory.
-pub(super) const RING_FILES: [&str; 2] = ["rings.csv", "joints.csv"];
-
-/// The files of the ring changes between epochs (`compare` and `run`).
-pub(super) const RING_EPOCH_FILES: [&str; 2] = ["rings_epochs.csv", "joints_epochs.csv"];
 
 /// Fit each segment ring of a shield tunnel and measure the joint steps.
 ///
@@ -164,13 +159,13 @@ pub fn run(a: RingsArgs) -> anyhow::Result<()> {
         (Some(scan_path), None) => {
             let collector = settings.collector(a.layout.layout(&alignment)?, design)?;
             let deviator = Deviator::new(&alignment, &profiles, plane).with_max_distance(design.reach())?;
-            let bar = super::section::progress_bar(scan_path, a.quiet)?;
+            let bar = super::progress::progress_bar(scan_path, a.quiet)?;
             let stages = Stages { deviation: Some(&deviator), rings: Some(&collector), read: a.read.options(), ..Stages::default() };
             let pass = scan::run(scan_path, &stages, None, &|n| bar.set_position(n)).with_context(|| format!("the pass over {}", scan_path.display()))?;
             bar.finish_and_clear();
             let buffers = pass.rings.context("the pass collected no rings")?;
             let result = rings::measure(&collector, &buffers, &settings)?;
-            warn_outside_layout(&collector, &result);
+            tunnelscan::pipeline::warn_outside_layout(&collector, &result, &super::progress::Terminal::new(a.quiet));
             result
         }
         (None, None) => anyhow::bail!("give --scan S.las or --ring-points FILE.csv"),
@@ -178,30 +173,4 @@ pub fn run(a: RingsArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     write_ring_tables(&a.out, &result)?;
     super::print_json(&serde_json::to_value(&result)?)
-}
-
-/// Says on stderr how many located points were beyond the layout's stations.
-pub(super) fn warn_outside_layout(collector: &RingCollector, result: &RingsResult) {
-    if let Some(n) = result.counts.map(|c| c.outside_layout).filter(|&n| n > 0) {
-        let (from, to) = collector.layout.span();
-        eprintln!("tunnelscan: {n} located points are outside the ring layout's stations {from} .. {to} (counted, not fitted)");
-    }
-}
-
-/// Writes `dir/rings.csv` and `dir/joints.csv` ([`RING_FILES`]); returns
-/// their paths.
-pub(super) fn write_ring_tables(dir: &Path, result: &RingsResult) -> anyhow::Result<(PathBuf, PathBuf)> {
-    let (rings_csv, joints_csv) = (dir.join(RING_FILES[0]), dir.join(RING_FILES[1]));
-    io::rings::write_rings_csv(&rings_csv, &result.rings)?;
-    io::rings::write_joints_csv(&joints_csv, &result.joints)?;
-    Ok((rings_csv, joints_csv))
-}
-
-/// Writes `dir/rings_epochs.csv` and `dir/joints_epochs.csv`
-/// ([`RING_EPOCH_FILES`]); returns their paths.
-pub(super) fn write_ring_epoch_tables(dir: &Path, epochs: &RingEpochs) -> anyhow::Result<(PathBuf, PathBuf)> {
-    let (rings_csv, joints_csv) = (dir.join(RING_EPOCH_FILES[0]), dir.join(RING_EPOCH_FILES[1]));
-    io::rings::write_ring_epochs_csv(&rings_csv, epochs)?;
-    io::rings::write_joint_epochs_csv(&joints_csv, epochs)?;
-    Ok((rings_csv, joints_csv))
 }

@@ -1,18 +1,17 @@
 //! `tunnelscan section | deviation`: cross-sections of a scan with the BIM cut
 //! and terrain, and the per-point deviation pass over a whole scan.
 
+use super::progress::progress_bar;
 use anyhow::Context;
 use rayon::prelude::*;
-use serde_json::json;
-use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use tunnelscan::alignment::Plane;
 use tunnelscan::io;
-use tunnelscan::math::Point2;
 use tunnelscan::model::{sweep, SweepOptions};
+use tunnelscan::pipeline::sections::{render_section, station_name, Bim, SectionRender};
 use tunnelscan::scan::{self, Stages};
-use tunnelscan::section::{self, Deviator, Polyline2, SectionCutter, SliceOptions, StatsOptions};
-use tunnelscan::svg::{section_sheet, DeviationScale, SectionLayers, SectionNotes};
+use tunnelscan::section::{self, Deviator, SectionCutter, SliceOptions, StatsOptions};
+use tunnelscan::svg::DeviationScale;
 use tunnelscan::terrain::Terrain;
 
 /// Cut cross-sections at stations: scan, BIM and terrain in one frame.
@@ -130,139 +129,6 @@ pub struct DeviationArgs {
     quiet: bool,
 }
 
-/// A progress bar on stderr over the scan's points, hidden when stderr is not
-/// a terminal or with --quiet.
-pub(super) fn progress_bar(scan: &Path, quiet: bool) -> anyhow::Result<indicatif::ProgressBar> {
-    if quiet || !std::io::stderr().is_terminal() {
-        return Ok(indicatif::ProgressBar::hidden());
-    }
-    let total = tunnelscan::scan::Source::open(scan)?.header().number_of_points();
-    let bar = indicatif::ProgressBar::new(total);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points {per_sec} eta {eta}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    Ok(bar)
-}
-
-fn station_name(s: f64) -> String {
-    format!("{s:.3}")
-}
-
-/// The BIM geometry a section is cut from.
-pub(super) enum Bim {
-    /// The model swept from piles and profile (cut near the station only).
-    Swept(tunnelscan::model::Model),
-    /// A mesh read from a file.
-    Mesh(tunnelscan::mesh::TriMesh),
-}
-
-/// How sections are drawn and counted.
-pub(super) struct SectionRender<'a> {
-    pub(super) bim: &'a Bim,
-    pub(super) terrain: Option<&'a Terrain>,
-    pub(super) extent: f64,
-    pub(super) unit_length: f64,
-    pub(super) plane_name: &'a str,
-    pub(super) stats: &'a StatsOptions,
-    pub(super) scale: DeviationScale,
-    pub(super) out: &'a Path,
-    /// Also write `section_<station>.dxf`.
-    pub(super) dxf: bool,
-}
-
-/// How far from `C(s)` the terrain is cut, metres: far enough to reach the
-/// surface above a deep tunnel (the scan slab keeps its own extent).
-const TERRAIN_EXTENT: f64 = 1000.0;
-
-/// One section's results: statistics, cover, drawing, and its JSON summary.
-pub(super) struct SectionOutput {
-    pub(super) stats: section::SectionStats,
-    pub(super) cover: Option<f64>,
-    pub(super) svg: String,
-    pub(super) json: serde_json::Value,
-}
-
-/// Cuts the BIM and terrain at `sec`, computes its statistics, and writes
-/// `section_<station>.svg` and `.csv` into `r.out`.
-pub(super) fn render_section(sec: &section::Section, r: &SectionRender) -> anyhow::Result<SectionOutput> {
-    let stats = sec.stats(r.stats);
-    let bim_cut: Vec<Polyline2> = match r.bim {
-        Bim::Swept(m) => section::cut_model(m, &sec.frame, r.extent, 2.0 * r.unit_length),
-        Bim::Mesh(m) => section::cut_mesh_within(m, &sec.frame, r.extent),
-    };
-    let (terrain_cut, cover) = match r.terrain {
-        Some(t) => (t.cut(&sec.frame, r.extent.max(TERRAIN_EXTENT)), t.cover(&sec.frame, &sec.profile).depth()),
-        None => (Vec::new(), None),
-    };
-    let name = station_name(sec.station());
-    let pts: Vec<(Point2, f64)> = sec.points.iter().zip(&sec.deviations).map(|(p, &d)| (Point2::new(p.u, p.v), d)).collect();
-    let fmt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:+.3}"));
-    let title = format!("Section at station {} ({} plane)", name, r.plane_name);
-    let subtitle = vec![
-        format!(
-            "{} points counted (±{} m band), {} left out; mean {} m, RMS {} m, max out {} m, max in {} m",
-            stats.points,
-            r.stats.band,
-            stats.left_out,
-            fmt(stats.mean),
-            stats.rms.map_or("–".into(), |x| format!("{x:.3}")),
-            fmt(stats.max_outward),
-            fmt(stats.max_inward)
-        ),
-        format!(
-            "coverage {:.0} % of the contour (largest gap {:.2} m); overbreak {:.3} m², underbreak {:.3} m² ({:.0} % of the area bins dense enough), clear width {} m, crown {} m, cover {} m",
-            100.0 * stats.coverage,
-            stats.largest_gap,
-            stats.overbreak_area,
-            stats.underbreak_area,
-            100.0 * stats.area_coverage,
-            stats.clear_width.map_or("–".into(), |x| format!("{x:.3}")),
-            stats.crown_height.map_or("–".into(), |x| format!("{x:.3}")),
-            cover.map_or("–".into(), |x| format!("{x:.3}"))
-        ),
-    ];
-    let bim_pts: Vec<Vec<Point2>> = bim_cut.iter().map(|p| p.points.clone()).collect();
-    let terrain_pts: Vec<Vec<Point2>> = terrain_cut.iter().map(|p| p.points.clone()).collect();
-    let layers = SectionLayers {
-        profile: &sec.profile,
-        points: &pts,
-        band: r.stats.band,
-        bim: &bim_pts,
-        terrain: &terrain_pts,
-        title: &title,
-        subtitle: &subtitle,
-    };
-    let svg = section_sheet(&layers, &SectionNotes { scale: r.scale, cover });
-    let dxf_path = r.out.join(format!("section_{name}.dxf"));
-    if r.dxf {
-        io::dxf::write_section_dxf(&dxf_path, &layers)?;
-    }
-    let svg_path = r.out.join(format!("section_{name}.svg"));
-    io::write_atomic(&svg_path, |w| w.write_all(svg.as_bytes()).map_err(|e| tunnelscan::Error::io(&svg_path, e)))?;
-    let csv_path = r.out.join(format!("section_{name}.csv"));
-    io::write_atomic(&csv_path, |w| {
-        let err = |e| tunnelscan::Error::io(&csv_path, e);
-        writeln!(w, "u,v,w,deviation").map_err(err)?;
-        for (p, d) in sec.points.iter().zip(&sec.deviations) {
-            writeln!(w, "{},{},{},{}", p.u, p.v, p.w, d).map_err(err)?;
-        }
-        Ok(())
-    })?;
-    let mut json = serde_json::to_value(&stats)?;
-    if let Some(o) = json.as_object_mut() {
-        o.insert("cover".into(), json!(cover));
-        o.insert("bim_cut_polylines".into(), json!(bim_cut.len()));
-        o.insert("terrain_polylines".into(), json!(terrain_cut.len()));
-        o.insert("svg".into(), json!(svg_path));
-        o.insert("csv".into(), json!(csv_path));
-        if r.dxf {
-            o.insert("dxf".into(), json!(dxf_path));
-        }
-    }
-    Ok(SectionOutput { stats, cover, svg, json })
-}
-
 pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     let alignment = a.centreline.alignment()?;
     let profiles = super::load_profiles(a.profile.as_deref())?;
@@ -317,7 +183,7 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     let summaries = sections
         .par_iter()
         .map(|sec| render_section(sec, &render).map(|o| o.json))
-        .collect::<anyhow::Result<Vec<_>>>()?;
+        .collect::<tunnelscan::Result<Vec<_>>>()?;
     super::print_json(&serde_json::Value::Array(summaries))
 }
 

@@ -88,6 +88,19 @@ pub enum VertexOrder {
     Auto,
 }
 
+/// The profile table of a profile file ([`read_profile`]), or the paper's
+/// straight-wall arch ([`ArchParams::PAPER`]) when none is given: how every
+/// command and the project file read `profile`.
+///
+/// # Errors
+/// Those of [`read_profile`].
+pub fn read_profiles(path: Option<&Path>) -> Result<ProfileTable> {
+    match path {
+        Some(p) => read_profile(p),
+        None => Ok(ProfileTable::constant(Profile::Arch(ArchParams::PAPER))),
+    }
+}
+
 /// Reads a profile TOML file into a table of profiles by station, each of
 /// which must surround the centreline ([`CENTRELINE_TOLERANCE`]).
 ///

@@ -1,146 +1,82 @@
-//! `tunnelscan run | demo`: the paper's whole workflow on a project file —
-//! BIM sweep → registration (pairs, optionally ICP) → ONE pass over the scan
-//! (transform, per-point deviation, sections) → report — and the built-in
-//! demo case that generates a project and runs it. Glue only: every step is a
-//! library call.
+//! The `run` workflow as a library: a project file in, every output in a
+//! directory out — BIM sweep → registration (pairs, optionally ICP) → ONE
+//! pass over the scan (transform, per-point deviation, sections, the map and
+//! the rings) → monitoring of later epochs (comparison, clearance gauge,
+//! unrolled maps, ring changes) → drawings and the report — with every output
+//! staged beside the output directory and moved into it only when all
+//! succeeded. The command line (`tunnelscan run | demo`), the C ABI
+//! (`tunnelscan_run_project`) and Python (`tunnelscan.run`) call [`run`]
+//! alike; what the workflow does is written down once, here, and what a
+//! project file may say is [`crate::project`].
+//!
+//! The workflow tells its caller what it is doing through an [`Observer`]
+//! (steps, warnings, progress of the passes); it prints nothing itself.
 
-use super::load_profiles;
-use super::monitoring::{map_scale, write_comparison, write_gauge, write_map, Reading, COMPARISON_FILES, GAUGE_FILES};
-use super::rings::{write_ring_epoch_tables, write_ring_tables, RING_EPOCH_FILES, RING_FILES};
-use super::section::{progress_bar, render_section, Bim, SectionRender};
+pub mod monitoring;
+pub mod sections;
+mod staging;
+
+use crate::alignment::{Alignment, Plane};
+use crate::io;
+use crate::math::{Point2, Real};
+use crate::model::{sweep, SweepOptions};
+use crate::monitor::{check_gauge, compare_epochs, CompareOptions, Gauge, GaugeOptions, StationSamples, UnrolledMap, DEFAULT_BAND};
+use crate::profile::ProfileTable;
+use crate::project::{GaugeSpec, Project, Rings, RingsLayout};
+use crate::registration::{self, IcpOptions, Registration, RegistrationOptions, RobustOptions, Transform};
+use crate::report::{self, AlignmentView, RegistrationSummary, ReportInput, SectionEntry, TruthRow};
+use crate::rings::{self, DesignCircle, LayoutSpec, RingCollector, RingSettings, RingsResult};
+use crate::scan::{self, DeviationSummary, Stages};
+use crate::section::{Deviator, Section, SectionCutter, SliceOptions, StatsOptions};
+use crate::simulate::check::{crown, crown_deformation, registration_error, RegistrationError};
+use crate::simulate::Truth;
+use crate::terrain::Terrain;
 use anyhow::Context;
+use monitoring::{map_scale, write_comparison, write_gauge, write_map, write_ring_epoch_tables, write_ring_tables, Reading, COMPARISON_FILES, GAUGE_FILES, RING_EPOCH_FILES, RING_FILES};
 use rayon::prelude::*;
+use sections::{out_of_tolerance, render_section, write_sections_csv, Bim, SectionOutput, SectionRender};
 use serde_json::{json, Value};
+use staging::Staging;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use tunnelscan::alignment::{Alignment, Plane};
-use tunnelscan::demo::{self, DemoOptions};
-use tunnelscan::io;
-use tunnelscan::math::{Point2, Real};
-use tunnelscan::model::{sweep, SweepOptions};
-use tunnelscan::monitor::{check_gauge, compare_epochs, CompareOptions, Gauge, GaugeOptions, StationSamples, UnrolledMap, DEFAULT_BAND};
-use tunnelscan::profile::ProfileTable;
-use tunnelscan::project::{GaugeSpec, Project, Rings, RingsLayout};
-use tunnelscan::registration::{self, IcpOptions, Registration, RegistrationOptions, RobustOptions, Transform};
-use tunnelscan::rings::{self, DesignCircle, LayoutSpec, RingCollector, RingSettings, RingsResult};
-use tunnelscan::report::{self, AlignmentView, RegistrationSummary, ReportInput, SectionEntry, TruthRow};
-use tunnelscan::scan::{self, DeviationSummary, Stages};
-use tunnelscan::section::{self, Deviator, Section, SectionCutter, SliceOptions, StatsOptions};
-use tunnelscan::simulate::check::{crown, crown_deformation, registration_error, RegistrationError};
-use tunnelscan::simulate::Truth;
-use tunnelscan::terrain::Terrain;
 
-/// Run the whole workflow on a project file: model, registration, per-point
-/// deviation, sections, and (when the project asks) epoch comparison,
-/// clearance gauge and unrolled map; the report.
-///
-/// PROJECT.toml names the inputs (paths relative to it): `piles`, `profile`,
-/// `unit_length`, `scan` (in the scanner's frame), `pairs` (scan↔BIM control
-/// points), `terrain`, optional `truth`, a `[sections]` table (`every`,
-/// `from`, `to`, `at`, `thickness`, `plane`), `[registration]` (`robust`,
-/// `icp`) and `[thresholds]` (`deviation_tolerance`, metres). Monitoring,
-/// optional: `label` (the scan's epoch label); `[[epochs]]` tables, one per
-/// later scan of the same tunnel (`label`, `scan`, `pairs`: its own control
-/// pairs, registered as the first; without, the scan must be in the BIM
-/// frame); `[monitoring]` (`thickness` of the comparison slabs at the section
-/// stations, default 1 m; `sector_deg`, default 10; `min_points`, default 20);
-/// `[gauge]` (`file` = a `u,v` polygon CSV, or `width`, `height`, `chamfer`,
-/// `base` of a rectangle with 45° top chamfers, metres), checked against the
-/// latest epoch; `[unroll]` (`cell_station`, default 1 m; `cell_arc`,
-/// default 0.25 m; `scale_mm`; `pixels`). Shield tunnels, optional: `[rings]`
-/// (the profile a circle): the layout (`width`, `first_station`,
-/// `first_ring`, or `log` = the ring build log), `joints_deg`, the
-/// tolerances `offset_tolerance` (m), `ovality_tolerance`, `step_tolerance`
-/// (m), and `tunnelscan rings`' options by their flag names with
-/// underscores (see `tunnelscan rings --help`). Displacements are later
-/// minus first along the design normal, positive outward; chord and crown changes
-/// negative = closing / settling; clearance negative = intrusion (see
-/// `tunnelscan compare --help`, `gauge --help`, `unroll --help`).
-///
-/// Every input is read and checked first; outputs are written into a
-/// staging directory beside DIR and moved into DIR only when everything
-/// succeeded, so a failed run leaves DIR as it was (not created, no file
-/// replaced). An E57 scan is read whole, every setup with its pose applied.
-/// Each scan is read once (plus a strided sample of it for ICP):
-/// DIR receives `model.ply`, `deviation.las` (the first scan in the BIM
-/// frame, every attribute kept, plus `Station`, `Lateral`, `Vertical`,
-/// `Deviation`), `sections/` (`section_<station>.svg|csv|dxf`),
-/// `sections.csv`, with epochs `compare_sectors.csv` and
-/// `compare_stations.csv`, with a gauge `gauge.csv` and `intrusions.csv`,
-/// with a map `unrolled.png|csv` (deviation of the first epoch) and with
-/// epochs `unrolled_displacement.png|csv` (latest minus first), with
-/// `[rings]` `rings.csv` and `joints.csv` (the first epoch's ring table and
-/// joint steps as `tunnelscan rings` writes them, from the same pass) and
-/// with epochs `rings_epochs.csv` and `joints_epochs.csv` (per ring the
-/// change of each later epoch in diameters, ovality and centre offsets, per
-/// joint sector the step change; see `tunnelscan compare --help`),
-/// `summary.json` (the full record) and `report.html` (one self-contained
-/// page); with --registered also `registered.las` (the scan in the BIM frame
-/// without the extra dimensions, a second pass). Prints a short JSON on
-/// stdout (paths and headline figures, metres: deviation RMS and largest,
-/// largest chord and crown change, least clearance) and the same for a
-/// person on stderr.
-#[derive(Debug, clap::Args)]
-#[command(after_help = "Example:\n  tunnelscan run tunnel.toml --out results/\n  (open results/report.html)")]
-pub struct RunArgs {
-    /// The project file.
-    #[arg(value_name = "PROJECT.toml")]
-    project: PathBuf,
-    /// Output directory (created; files in it are replaced).
-    #[arg(long, value_name = "DIR")]
-    out: PathBuf,
-    /// Also write DIR/registered.las: the scan in the BIM frame with its own
-    /// attributes only (deviation.las holds the same points with the extra
-    /// dimensions; this costs a second pass over the scan).
-    #[arg(long)]
-    registered: bool,
-    /// No progress on stderr.
-    #[arg(long)]
-    quiet: bool,
+/// What a running workflow tells its caller. Every method has a default that
+/// does nothing ([`Silent`]); the command line prints them on stderr, the C
+/// ABI hands them to a callback.
+pub trait Observer: Sync {
+    /// A step of the workflow begins: `step` of `steps`, what it does.
+    fn step(&self, _step: usize, _steps: usize, _what: &str) {}
+    /// Something the user should know that does not stop the run (a design
+    /// file read past a discontinuity, points outside the ring layout).
+    fn warn(&self, _message: &str) {}
+    /// A pass over the scan file `scan` begins.
+    fn pass_begin(&self, _scan: &Path) {}
+    /// The pass has read `points` points so far.
+    fn pass_progress(&self, _points: u64) {}
+    /// The pass has ended.
+    fn pass_end(&self) {}
 }
 
-/// Generate the paper's case and run the whole workflow on it.
-///
-/// The demo is the paper's 515 m road tunnel (straight-wall arch h = 1.56 m,
-/// r = 4.2 m, d = 0.2 m, units of S = 5 m) on a curved (R = 800 m), graded
-/// (1.5 %) alignment under a synthetic hill, scanned by a simulated
-/// terrestrial laser scanner every 10 m (1° steps, 2 mm range noise) in its own
-/// coordinate frame, with a 15 mm crown settlement between stations 240 and
-/// 280, and nine control pairs picked with 1 mm noise; a second epoch scanned
-/// from other setups (every 11 m) in another frame with its own pairs, the
-/// lining moved since by a wall convergence of 8 mm per wall over stations
-/// 200–260 and a crown settlement of 12 mm over 380–420; a 6.4 m × 4.9 m
-/// road gauge and an unrolled map. DIR/input holds the generated project
-/// (tunnel.toml and its files, truth.json and truth_2.json); DIR holds the
-/// results as `tunnelscan run` writes them, with the recovered deformation
-/// compared against the truth in report.html.
-///
-/// With --shield, a metro tunnel instead: 300 m on a straight and a 300 m
-/// radius curve at a 3 % grade, a circle of R = 2.75 m (0.3 m segments) with
-/// a track bed, lined with 1.2 m rings of five segments, their centres
-/// wriggling (±20 mm) and ovalised (to 4 ‰), a squatting zone (rings 58–64,
-/// to 7 ‰), a settled zone (rings 196–206, to 65 mm), a ring standing 8 mm
-/// proud (120), a stepped segment (ring 150), a cable tray and a walkway
-/// hiding parts of the lining, scanned every 10 m; the truth file holds every
-/// ring's planted shape (field `shield`) and tunnel.toml the `[rings]` table.
-#[derive(Debug, clap::Args)]
-#[command(after_help = "Examples:\n  tunnelscan demo --out demo\n  (open demo/report.html)\n  tunnelscan demo --shield --out shield-demo")]
-pub struct DemoArgs {
-    /// Output directory.
-    #[arg(long, value_name = "DIR", default_value = "demo")]
-    out: PathBuf,
-    /// Angular step of the simulated scanner, degrees (smaller = denser scan).
-    #[arg(long, value_name = "DEG", default_value_t = DemoOptions::default().step_deg)]
-    step_deg: Real,
-    /// Seed of the simulated noise and transform.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// The shield tunnel demo (segment rings) instead of the paper's road tunnel.
-    #[arg(long)]
-    shield: bool,
-    /// No progress on stderr.
-    #[arg(long)]
-    quiet: bool,
+/// An [`Observer`] that ignores everything.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Silent;
+
+impl Observer for Silent {}
+
+/// How [`run`] runs beyond what the project file says.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunOptions {
+    /// Also write `registered.las`: the scan in the BIM frame with its own
+    /// attributes only (a second pass over the scan).
+    pub registered: bool,
+}
+
+/// One pass over `scan` through `stages`, its progress told to `observer`.
+fn pass(scan: &Path, stages: &Stages, out: Option<&Path>, observer: &dyn Observer) -> crate::Result<scan::PassSummary> {
+    observer.pass_begin(scan);
+    let result = scan::run(scan, stages, out, &|n| observer.pass_progress(n));
+    observer.pass_end();
+    result
 }
 
 /// Smallest normal-equation eigenvalue, relative to the largest, of a motion
@@ -153,38 +89,6 @@ const ICP_MAX_DISTANCE: Real = 0.01;
 
 /// Most scan points ICP matches in `run` (a strided sample of the scan).
 const ICP_SAMPLE: usize = 100_000;
-
-/// Runs `tunnelscan run`.
-pub fn run(a: RunArgs) -> anyhow::Result<()> {
-    let done = run_project(&a.project, &a.out, a.registered, a.quiet)?;
-    print_summary(&done.headline);
-    super::print_json(&done.headline)
-}
-
-/// Runs `tunnelscan demo`.
-pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
-    let input = a.out.join("input");
-    if a.shield {
-        let opts = demo::ShieldDemoOptions { step_deg: a.step_deg, seed: a.seed, ..demo::ShieldDemoOptions::default() };
-        say(a.quiet, &format!("generating the shield demo case into {}", input.display()));
-        let files = demo::generate_shield(&input, &opts).context("generating the shield demo case")?;
-        let done = run_project(&files.project, &a.out, false, a.quiet)?;
-        print_summary(&done.headline);
-        return super::print_json(&done.headline);
-    }
-    let opts = DemoOptions { step_deg: a.step_deg, seed: a.seed, ..DemoOptions::default() };
-    say(a.quiet, &format!("generating the demo case (two epochs) into {}", input.display()));
-    let files = demo::generate(&input, &opts).context("generating the demo case")?;
-    let done = run_project(&files.project, &a.out, false, a.quiet)?;
-    print_summary(&done.headline);
-    super::print_json(&done.headline)
-}
-
-fn say(quiet: bool, message: &str) {
-    if !quiet {
-        eprintln!("tunnelscan: {message}");
-    }
-}
 
 /// A later epoch, read and checked: its scan, label, and its registration
 /// when it has pairs.
@@ -239,10 +143,10 @@ fn ring_stage(path: &Path, project: &Project, r: &Rings, alignment: &Alignment, 
     Ok(RingStage { collector, settings: r.settings })
 }
 
-fn load(path: &Path) -> anyhow::Result<Inputs> {
+fn load(path: &Path, observer: &dyn Observer) -> anyhow::Result<Inputs> {
     let project = Project::load(path)?;
-    let alignment = super::load_alignment(&project.piles, project.alignment_name.as_deref(), None, project.strict_alignment)?.alignment;
-    let profiles = load_profiles(project.profile.as_deref())?;
+    let alignment = read_alignment(&project.piles, project.alignment_name.as_deref(), None, project.strict_alignment, observer)?.alignment;
+    let profiles = io::profile::read_profiles(project.profile.as_deref())?;
     let pairs = io::pairs::read_pairs(&project.pairs)?;
     let terrain = match &project.terrain {
         Some(p) => Some(Terrain::new(io::mesh::read_mesh(p)?).with_context(|| format!("terrain {}", p.display()))?),
@@ -255,7 +159,7 @@ fn load(path: &Path) -> anyhow::Result<Inputs> {
         .resolve(alignment.start(), alignment.end())
         .with_context(|| format!("{}: [sections]", path.display()))?;
     anyhow::ensure!(!stations.is_empty(), "{}: [sections] gives no station", path.display());
-    tunnelscan::section::stations::check_drawn(stations.len(), 3).with_context(|| format!("{}: [sections]", path.display()))?;
+    crate::section::stations::check_drawn(stations.len(), 3).with_context(|| format!("{}: [sections]", path.display()))?;
     StatsOptions::default().check_sections(stations.len()).with_context(|| format!("{}: [sections]", path.display()))?;
     if !project.epochs.is_empty() {
         let opts = CompareOptions { sector_deg: project.monitoring.sector_deg, ..CompareOptions::default() };
@@ -318,71 +222,6 @@ fn outputs() -> Vec<String> {
     OUTPUTS.iter().map(|n| n.to_string()).chain(monitoring).chain(maps).collect()
 }
 
-/// A directory beside the output directory where a run writes everything;
-/// [`Staging::commit`] syncs its files together ([`io::SyncBatch`]) and moves
-/// them into the output directory at the end, and a run that fails drops it
-/// (removing only what it wrote there), so the output directory is left as
-/// it was found.
-struct Staging {
-    dir: PathBuf,
-    batch: Option<io::SyncBatch>,
-    committed: bool,
-}
-
-impl Staging {
-    /// Creates the staging directory in the nearest existing ancestor of `out`
-    /// (the same file system, so the files move by rename).
-    fn new(out: &Path) -> anyhow::Result<Staging> {
-        let out = if out.is_absolute() { out.to_path_buf() } else { std::env::current_dir()?.join(out) };
-        anyhow::ensure!(!out.exists() || out.is_dir(), "--out {}: exists and is not a directory", out.display());
-        let mut base = out.as_path();
-        while !base.is_dir() {
-            base = base.parent().with_context(|| format!("--out {}: no existing parent directory", out.display()))?;
-        }
-        let name = out.file_name().map_or("out".into(), |n| n.to_string_lossy().into_owned());
-        let dir = base.join(format!(".{name}.tunnelscan-{}", std::process::id()));
-        std::fs::create_dir(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        let batch = io::SyncBatch::open(&dir)?;
-        Ok(Staging { dir, batch: Some(batch), committed: false })
-    }
-
-    /// Syncs every staged file, then moves them into `out` (created if
-    /// missing), replacing files of the same name, and removes the staging
-    /// directory.
-    fn commit(mut self, out: &Path) -> anyhow::Result<()> {
-        fn move_into(from: &Path, to: &Path) -> anyhow::Result<()> {
-            std::fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
-            for entry in std::fs::read_dir(from).with_context(|| format!("reading {}", from.display()))? {
-                let entry = entry?;
-                let target = to.join(entry.file_name());
-                if entry.file_type()?.is_dir() {
-                    move_into(&entry.path(), &target)?;
-                    std::fs::remove_dir(entry.path())?;
-                } else {
-                    std::fs::rename(entry.path(), &target).with_context(|| format!("moving {} to {}", entry.path().display(), target.display()))?;
-                }
-            }
-            Ok(())
-        }
-        if let Some(batch) = self.batch.take() {
-            batch.finish()?;
-        }
-        move_into(&self.dir, out)?;
-        std::fs::remove_dir(&self.dir).with_context(|| format!("removing {}", self.dir.display()))?;
-        self.committed = true;
-        Ok(())
-    }
-}
-
-impl Drop for Staging {
-    fn drop(&mut self) {
-        if !self.committed {
-            // Only this run's own files are in it; an error here leaves them for the user to see.
-            let _ = std::fs::remove_dir_all(&self.dir);
-        }
-    }
-}
-
 /// Rewrites every string of `v` that starts with `from` (a staged path) to
 /// start with `to` (where the file ends up).
 fn relocate(v: &mut Value, from: &Path, to: &Path) {
@@ -398,16 +237,29 @@ fn relocate(v: &mut Value, from: &Path, to: &Path) {
     }
 }
 
-/// What a run produced: the full record (`summary.json`) and the headline
-/// figures printed on stdout.
-struct RunOutcome {
-    headline: Value,
+/// What a run produced: the full record (`summary.json`) and its headline
+/// figures (what the command line prints on stdout), both with the paths of
+/// the files where they ended up.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The full record, as written to `summary.json`.
+    pub summary: Value,
+    /// Where the files are and the headline figures, metres.
+    pub headline: Value,
 }
 
-/// The workflow: checks every input, writes every output into a staging
-/// directory and moves them into `out` only when all succeeded.
-fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> anyhow::Result<RunOutcome> {
-    let inp = load(path)?;
+/// Runs the workflow of the project file `project` into the directory `out`:
+/// checks every input first, writes every output into a staging directory
+/// beside `out` and moves them into `out` only when all succeeded (a failed
+/// run leaves `out` as it was: not created, no file replaced). What `out`
+/// receives is listed in `tunnelscan run --help`.
+///
+/// # Errors
+/// The first input that cannot be read or is invalid (the message names the
+/// file and the key), or the step that failed.
+pub fn run(project: &Path, out: &Path, options: &RunOptions, observer: &dyn Observer) -> anyhow::Result<Outcome> {
+    let path = project;
+    let inp = load(path, observer)?;
     let mut inputs: Vec<(&str, &Path)> = vec![("project", path), ("piles", &inp.project.piles), ("scan", &inp.project.scan), ("pairs", &inp.project.pairs)];
     inputs.extend(inp.project.epochs.iter().map(|e| ("epochs.scan", e.scan.as_path())));
     inputs.extend(inp.project.epochs.iter().filter_map(|e| e.pairs.as_deref().map(|p| ("epochs.pairs", p))));
@@ -431,7 +283,7 @@ fn run_project(path: &Path, out: &Path, write_registered: bool, quiet: bool) -> 
     }
     let staging = Staging::new(out)?;
     let final_out = if out.is_absolute() { out.to_path_buf() } else { std::env::current_dir()?.join(out) };
-    let outcome = work(&inp, path, &staging.dir, &final_out, write_registered, quiet)?;
+    let outcome = work(&inp, path, staging.dir(), &final_out, options.registered, observer)?;
     staging.commit(out)?;
     Ok(outcome)
 }
@@ -444,7 +296,7 @@ fn register_scan(
     pairs: &[registration::ControlPair],
     pairs_path: &Path,
     scan_path: &Path,
-    fine: Option<&tunnelscan::mesh::TriMesh>,
+    fine: Option<&crate::mesh::TriMesh>,
 ) -> anyhow::Result<(Registration, Transform, Value)> {
     let options = RegistrationOptions::default();
     let reg = if p.registration.robust {
@@ -457,7 +309,7 @@ fn register_scan(
         let t = reg.transform;
         return Ok((reg, t, Value::Null));
     };
-    let points = scan::sample(scan_path, ICP_SAMPLE, &tunnelscan::io::formats::ReadOptions::default())?;
+    let points = scan::sample(scan_path, ICP_SAMPLE, &crate::io::formats::ReadOptions::default())?;
     // Only motions the lining determines well are refined: on a gently
     // curved open tube the slide along the axis is observed only through
     // the curvature (eigenvalue ~1e-3 of the largest), where a lining
@@ -503,19 +355,19 @@ fn split(inp: &Inputs, sections: &[Section], map: Option<UnrolledMap>) -> anyhow
 
 /// Everything `run` computes and writes, into `out` (the staging directory).
 /// Paths in the record and the headline are rewritten to `final_out`.
-fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registered: bool, quiet: bool) -> anyhow::Result<RunOutcome> {
+fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registered: bool, observer: &dyn Observer) -> anyhow::Result<Outcome> {
     let p = &inp.project;
     let plane = p.sections.plane;
     std::fs::create_dir_all(out.join("sections")).with_context(|| format!("creating {}", out.display()))?;
     let monitoring = !inp.epochs.is_empty() || inp.gauge.is_some() || inp.map.is_some();
     let steps = if monitoring { 5 } else { 4 };
 
-    say(quiet, &format!("[1/{steps}] sweeping the BIM model in {} m units", p.unit_length));
+    observer.step(1, steps, &format!("sweeping the BIM model in {} m units", p.unit_length));
     let model = sweep(&inp.alignment, &inp.profiles, &SweepOptions { unit_length: p.unit_length, ..SweepOptions::default() })?;
     let model_path = out.join("model.ply");
     io::mesh::write_model(&model_path, &model)?;
 
-    say(quiet, &format!("[2/{steps}] registering the scan from {} control pairs", inp.pairs.len()));
+    observer.step(2, steps, &format!("registering the scan from {} control pairs", inp.pairs.len()));
     // ICP matches against the design surface, not the S-unit model: a
     // unit lofted straight between sections on a curve of radius R sits
     // up to S²/8R inside it (4 mm for S = 5 m, R = 800 m), which would bias
@@ -534,7 +386,7 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
 
     let ring_collector = inp.rings.as_ref().map(|r| &r.collector);
     let ring_note = ring_collector.map_or(String::new(), |c| format!(", {} segment rings", c.layout.rings().len()));
-    say(quiet, &format!("[3/{steps}] one pass over the scan: BIM frame, per-point deviation, {} sections{ring_note}", inp.stations.len()));
+    observer.step(3, steps, &format!("one pass over the scan: BIM frame, per-point deviation, {} sections{ring_note}", inp.stations.len()));
     let deviation_path = out.join("deviation.las");
     // No distance limit: the deviation stage locates every point, the
     // design circle's included.
@@ -547,10 +399,8 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
         rings: ring_collector,
         ..Stages::default()
     };
-    let bar = progress_bar(&p.scan, quiet)?;
-    let mut pass = scan::run(&p.scan, &stages, Some(&deviation_path), &|n| bar.set_position(n))
+    let mut pass = pass(&p.scan, &stages, Some(&deviation_path), observer)
         .with_context(|| format!("the pass over {}", p.scan.display()))?;
-    bar.finish_and_clear();
     let deviation = pass.deviation.context("the pass computed no deviation")?;
     let registered = out.join("registered.las");
     if write_registered {
@@ -562,7 +412,7 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     let mut ring_results: Vec<RingsResult> = Vec::new();
     if let Some(r) = &inp.rings {
         let result = rings::measure(&r.collector, &pass.rings.take().context("the pass collected no rings")?, &r.settings)?;
-        super::rings::warn_outside_layout(&r.collector, &result);
+        warn_outside_layout(&r.collector, &result, observer);
         ring_results.push(result);
     }
     let mut ring_epochs = None;
@@ -570,7 +420,7 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     let mut monitor_json = serde_json::Map::new();
     let mut report_monitor = report::Monitoring::default();
     if monitoring {
-        say(quiet, &format!("[4/{steps}] monitoring: {} later epoch(s), one pass over each", inp.epochs.len()));
+        observer.step(4, steps, &format!("monitoring: {} later epoch(s), one pass over each", inp.epochs.len()));
         let mut data = vec![first];
         let reading = Reading {
             alignment: &inp.alignment,
@@ -580,14 +430,14 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
             deviator: (inp.map.is_some() || ring_collector.is_some()).then_some(&deviator),
             map: inp.map.as_ref(),
             rings: ring_collector,
-            read: tunnelscan::io::formats::ReadOptions::default(),
-            quiet,
+            read: crate::io::formats::ReadOptions::default(),
+            observer,
         };
         for (e, r) in inp.epochs.iter().zip(&epoch_regs) {
             let read = reading.read(&e.scan, r.as_ref().map(|r| &r.1))?;
             if let Some(r) = &inp.rings {
                 let result = rings::measure(&r.collector, &read.rings.context("the pass collected no rings")?, &r.settings)?;
-                super::rings::warn_outside_layout(&r.collector, &result);
+                warn_outside_layout(&r.collector, &result, observer);
                 ring_results.push(result);
             }
             data.push(split(inp, &read.sections, read.map)?.1);
@@ -658,7 +508,7 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
         }
     }
 
-    say(quiet, &format!("[{steps}/{steps}] drawing the sections and writing the report"));
+    observer.step(steps, steps, "drawing the sections and writing the report");
     let stats_opts = StatsOptions::default();
     let bim = Bim::Swept(model);
     let plane_name = match plane {
@@ -672,11 +522,11 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
         unit_length: p.unit_length,
         plane_name,
         stats: &stats_opts,
-        scale: tunnelscan::svg::DeviationScale::new(p.deviation_tolerance)?,
+        scale: crate::svg::DeviationScale::new(p.deviation_tolerance)?,
         out: &out.join("sections"),
         dxf: true,
     };
-    let rendered = sections.par_iter().map(|s| render_section(s, &render)).collect::<anyhow::Result<Vec<_>>>()?;
+    let rendered = sections.par_iter().map(|s| render_section(s, &render)).collect::<crate::Result<Vec<_>>>()?;
     write_sections_csv(&out.join("sections.csv"), &rendered)?;
 
     let truth_rows = match &inp.truth {
@@ -690,7 +540,7 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
                         recovered: c.recovered,
                     })
                 })
-                .collect::<tunnelscan::Result<Vec<_>>>()?,
+                .collect::<crate::Result<Vec<_>>>()?,
         ),
         None => None,
     };
@@ -765,8 +615,8 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     let headline = headline(&summary, &input);
     let summary_path = out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary)?;
-    io::write_atomic(&summary_path, |w| w.write_all(text.as_bytes()).map_err(|e| tunnelscan::Error::io(&summary_path, e)))?;
-    Ok(RunOutcome { headline })
+    io::write_atomic(&summary_path, |w| w.write_all(text.as_bytes()).map_err(|e| crate::Error::io(&summary_path, e)))?;
+    Ok(Outcome { summary, headline })
 }
 
 /// Writes the ring tables (and with epochs their changes) into `out` and
@@ -815,7 +665,7 @@ fn headline(summary: &Value, input: &ReportInput) -> Value {
     let mut convergence = Value::Null;
     let mut settlement = Value::Null;
     if let Some(cmp) = &m.comparison {
-        let change = |pick: fn(&tunnelscan::monitor::StationComparison) -> &Vec<tunnelscan::monitor::Change>| {
+        let change = |pick: fn(&crate::monitor::StationComparison) -> &Vec<crate::monitor::Change>| {
             extreme(cmp.stations.iter().flat_map(|s| pick(s).iter().enumerate().filter_map(move |(e, c)| c.value.map(|v| ((s.station, e + 1), v)))))
                 .map(|((station, e), v)| json!({"station": station, "epoch": cmp.labels[e], "value": v}))
         };
@@ -874,96 +724,11 @@ fn headline(summary: &Value, input: &ReportInput) -> Value {
     h
 }
 
-/// The headline for a person, on stderr.
-fn print_summary(h: &Value) {
-    let mm = |v: &Value| v.as_f64().map_or("–".into(), |x| format!("{:+.1} mm", 1000.0 * x));
-    let mut lines = vec![
-        format!("{} points; deviation RMS {}, largest {}; registration RMS {}", h["points"], mm(&h["rms"]).trim_start_matches('+'), mm(&h["max_deviation"]), mm(&h["registration_rms"]).trim_start_matches('+')),
-        format!("{} sections, {} beyond tolerance", h["sections"], h["out_of_tolerance"].as_array().map_or(0, Vec::len)),
-    ];
-    for (key, what) in [("max_convergence", "largest springline chord change"), ("max_settlement", "largest crown change")] {
-        let c = &h[key];
-        if !c.is_null() {
-            lines.push(format!("{what}: {} at station {} ({})", mm(&c["value"]), c["station"], c["epoch"].as_str().unwrap_or("")));
-        }
-    }
-    let g = &h["worst_clearance"];
-    if !g.is_null() {
-        let n = g["intruding_stations"].as_array().map_or(0, Vec::len);
-        lines.push(format!("gauge: least clearance {} at station {} ({}), {n} station(s) with intrusions", mm(&g["min_clearance"]), g["station"], g["epoch"].as_str().unwrap_or("")));
-    }
-    let r = &h["rings"];
-    if !r.is_null() {
-        let at = |k: &str, unit: fn(f64) -> String| r[k]["value"].as_f64().map_or("–".into(), |v| format!("{} at ring {}", unit(v), r[k]["ring"]));
-        lines.push(format!(
-            "rings: {} fitted of {}, {} beyond tolerance, {} joint(s) with a step beyond tolerance; largest ovality {}, largest centre offset {}",
-            r["fitted"],
-            r["rings"],
-            r["beyond_tolerance"],
-            r["joints_beyond_tolerance"],
-            at("max_ovality", |v| format!("{:.2} ‰", 1000.0 * v)),
-            at("max_offset", |v| format!("{:+.1} mm", 1000.0 * v)),
-        ));
-        if !r["max_diameter_change"].is_null() {
-            let change = |k: &str, unit: fn(f64) -> String| {
-                r[k]["value"].as_f64().map_or("–".into(), |v| format!("{} at ring {} ({})", unit(v), r[k]["ring"], r[k]["epoch"].as_str().unwrap_or("")))
-            };
-            lines.push(format!(
-                "ring changes: largest diameter {}, ovality {}, centre offset {}",
-                change("max_diameter_change", |v| format!("{:+.1} mm", 1000.0 * v)),
-                change("max_ovality_change", |v| format!("{:+.2} ‰", 1000.0 * v)),
-                change("max_offset_change", |v| format!("{:+.1} mm", 1000.0 * v)),
-            ));
-        }
-    }
-    lines.push(format!("report: {}", h["report"].as_str().unwrap_or("")));
-    for l in lines {
-        eprintln!("tunnelscan: {l}");
-    }
-}
-
-fn out_of_tolerance(s: &section::SectionStats, tolerance: Real) -> bool {
-    s.max_outward.is_some_and(|d| d > tolerance) || s.max_inward.is_some_and(|d| -d > tolerance)
-}
-
-fn write_sections_csv(path: &Path, rendered: &[super::section::SectionOutput]) -> anyhow::Result<()> {
-    let opt = |v: Option<Real>| v.map_or(String::new(), |x| x.to_string());
-    io::write_atomic(path, |w| {
-        let err = |e| tunnelscan::Error::io(path, e);
-        writeln!(w, "station,points,left_out,mean,rms,max_outward,max_inward,overbreak_area,underbreak_area,clear_width,crown_height,cover,coverage,largest_gap")
-            .map_err(err)?;
-        for r in rendered {
-            let s = &r.stats;
-            writeln!(
-                w,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                s.station,
-                s.points,
-                s.left_out,
-                opt(s.mean),
-                opt(s.rms),
-                opt(s.max_outward),
-                opt(s.max_inward),
-                s.overbreak_area,
-                s.underbreak_area,
-                opt(s.clear_width),
-                opt(s.crown_height),
-                opt(r.cover),
-                s.coverage,
-                s.largest_gap
-            )
-            .map_err(err)?;
-        }
-        Ok(())
-    })?;
-    Ok(())
-}
-
 fn report_input(
     inp: &Inputs,
     reg: &Registration,
     transform: &Transform,
-    rendered: &[super::section::SectionOutput],
+    rendered: &[SectionOutput],
     truth: Option<&[TruthRow]>,
     error: Option<(&RegistrationError, &RegistrationError)>,
     deviation: &DeviationSummary,
@@ -1048,4 +813,33 @@ fn report_input(
         monitoring: report::Monitoring::default(),
         rings: None,
     })
+}
+
+/// Reads a centreline file, strictly or not, and warns `observer` about each
+/// discontinuity it read past ([`crate::layout::Discontinuity`]).
+///
+/// # Errors
+/// The file's, as [`io::alignment::read_alignment_with`] gives them.
+pub fn read_alignment(path: &Path, name: Option<&str>, elevation: Option<Real>, strict: bool, observer: &dyn Observer) -> crate::Result<io::alignment::ImportedAlignment> {
+    use io::alignment::{read_alignment_with, Continuity};
+    let continuity = if strict { Continuity::Strict } else { Continuity::Lenient };
+    let imported = read_alignment_with(path, name, elevation, continuity)?;
+    if let Some(layout) = &imported.layout {
+        for d in layout.discontinuities() {
+            observer.warn(&format!(
+                "{}: alignment `{}` {d}; each element is evaluated from its own start (--strict refuses such a file)",
+                path.display(),
+                layout.name()
+            ));
+        }
+    }
+    Ok(imported)
+}
+
+/// Tells `observer` how many located points were beyond the layout's stations.
+pub fn warn_outside_layout(collector: &RingCollector, result: &RingsResult, observer: &dyn Observer) {
+    if let Some(n) = result.counts.map(|c| c.outside_layout).filter(|&n| n > 0) {
+        let (from, to) = collector.layout.span();
+        observer.warn(&format!("{n} located points are outside the ring layout's stations {from} .. {to} (counted, not fitted)"));
+    }
 }

@@ -1,24 +1,23 @@
-//! What the monitoring commands (`compare`, `gauge`, `unroll`) and `run`
-//! share: the one way they read a scan's sections (and its map and rings),
-//! and the CSV and PNG files they write. Glue over [`tunnelscan::monitor`] and [`tunnelscan::scan`].
+//! What the monitoring commands (`compare`, `gauge`, `unroll`, `rings`) and
+//! [`super::run`] share: the one way they read a scan's sections (and its map
+//! and rings), and the CSV and PNG files they write.
 
-use anyhow::Context;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use tunnelscan::alignment::Alignment;
-use tunnelscan::io;
-use tunnelscan::math::Real;
-use tunnelscan::monitor::{Cell, ColourScale, EpochComparison, GaugeCheck, UnrolledMap};
-use tunnelscan::profile::ProfileTable;
-use tunnelscan::registration::Transform;
-use tunnelscan::rings::{RingBuffers, RingCollector};
-use tunnelscan::scan::{self, Stages};
-use tunnelscan::section::{Deviator, Section, SectionCutter, SliceOptions};
+use crate::alignment::Alignment;
+use crate::io;
+use crate::math::Real;
+use crate::monitor::{Cell, ColourScale, EpochComparison, GaugeCheck, UnrolledMap};
+use crate::profile::ProfileTable;
+use crate::registration::Transform;
+use crate::rings::{RingBuffers, RingCollector, RingEpochs, RingsResult};
+use crate::scan::Stages;
+use crate::section::{Deviator, Section, SectionCutter, SliceOptions};
 
 /// What the monitoring commands read from one scan: the sections at
 /// `stations`, given an empty map that map filled, and given a ring stage
 /// the rings' points.
-pub(super) struct Reading<'a> {
+pub struct Reading<'a> {
     pub alignment: &'a Alignment,
     pub profiles: &'a ProfileTable,
     /// Section stations (may be empty).
@@ -33,12 +32,13 @@ pub(super) struct Reading<'a> {
     /// The ring stage.
     pub rings: Option<&'a RingCollector>,
     /// How a scan that is not LAS is read (E57 setups).
-    pub read: tunnelscan::io::formats::ReadOptions,
-    pub quiet: bool,
+    pub read: crate::io::formats::ReadOptions,
+    /// Told of the pass's progress.
+    pub observer: &'a dyn super::Observer,
 }
 
 /// What [`Reading::read`] gives.
-pub(super) struct Read {
+pub struct Read {
     pub sections: Vec<Section>,
     pub map: Option<UnrolledMap>,
     pub rings: Option<RingBuffers>,
@@ -49,15 +49,13 @@ impl Reading<'_> {
     /// point first moved by `transform` when given) that cuts the slabs and,
     /// with a map, counts every located point in it at its own station, and
     /// with a ring stage keeps each ring's points.
-    pub(super) fn read(&self, scan: &Path, transform: Option<&Transform>) -> anyhow::Result<Read> {
+    pub fn read(&self, scan: &Path, transform: Option<&Transform>) -> crate::Result<Read> {
         let cutter = match self.stations {
             [] => None,
             stations => Some(SectionCutter::new(self.alignment, stations, self.slice)?),
         };
         let stages = Stages { transform, sections: cutter.as_ref(), deviation: self.deviator, map: self.map, rings: self.rings, read: self.read, ..Stages::default() };
-        let bar = super::section::progress_bar(scan, self.quiet)?;
-        let pass = scan::run(scan, &stages, None, &|n| bar.set_position(n)).with_context(|| format!("reading {}", scan.display()))?;
-        bar.finish_and_clear();
+        let pass = super::pass(scan, &stages, None, self.observer)?;
         let sections = match (&cutter, pass.slabs) {
             (Some(c), Some(slabs)) => c.sections(slabs, self.profiles),
             _ => Vec::new(),
@@ -67,23 +65,29 @@ impl Reading<'_> {
 }
 
 /// A CSV field: the value, or empty for none.
-pub(super) fn csv_opt(v: Option<Real>) -> String {
+pub fn csv_opt(v: Option<Real>) -> String {
     v.map_or(String::new(), |x| x.to_string())
 }
 
 /// The files [`write_comparison`] writes into its directory.
-pub(super) const COMPARISON_FILES: [&str; 2] = ["compare_sectors.csv", "compare_stations.csv"];
+pub const COMPARISON_FILES: [&str; 2] = ["compare_sectors.csv", "compare_stations.csv"];
 /// The files [`write_gauge`] writes into its directory.
-pub(super) const GAUGE_FILES: [&str; 2] = ["gauge.csv", "intrusions.csv"];
+pub const GAUGE_FILES: [&str; 2] = ["gauge.csv", "intrusions.csv"];
+
+/// The files `rings` (and `run` with `[rings]`) writes into its directory.
+pub const RING_FILES: [&str; 2] = ["rings.csv", "joints.csv"];
+
+/// The files of the ring changes between epochs (`compare` and `run`).
+pub const RING_EPOCH_FILES: [&str; 2] = ["rings_epochs.csv", "joints_epochs.csv"];
 
 /// Writes `dir/compare_sectors.csv` (one row per station, sector and later
 /// epoch) and `dir/compare_stations.csv` (one row per station and epoch);
 /// returns their paths.
-pub(super) fn write_comparison(dir: &Path, cmp: &EpochComparison) -> anyhow::Result<(PathBuf, PathBuf)> {
+pub fn write_comparison(dir: &Path, cmp: &EpochComparison) -> crate::Result<(PathBuf, PathBuf)> {
     let labels = &cmp.labels;
     let sectors_csv = dir.join(COMPARISON_FILES[0]);
     io::write_atomic(&sectors_csv, |w| {
-        let err = |e| tunnelscan::Error::io(&sectors_csv, e);
+        let err = |e| crate::Error::io(&sectors_csv, e);
         writeln!(w, "station,from_deg,to_deg,epoch,points_first,points,displacement,reason").map_err(err)?;
         for st in &cmp.stations {
             for s in &st.sectors {
@@ -98,7 +102,7 @@ pub(super) fn write_comparison(dir: &Path, cmp: &EpochComparison) -> anyhow::Res
     })?;
     let stations_csv = dir.join(COMPARISON_FILES[1]);
     io::write_atomic(&stations_csv, |w| {
-        let err = |e| tunnelscan::Error::io(&stations_csv, e);
+        let err = |e| crate::Error::io(&stations_csv, e);
         writeln!(w, "station,epoch,springline_chord,springline_chord_change,crown_height,crown_change").map_err(err)?;
         for st in &cmp.stations {
             for (e, label) in labels.iter().enumerate() {
@@ -114,10 +118,10 @@ pub(super) fn write_comparison(dir: &Path, cmp: &EpochComparison) -> anyhow::Res
 
 /// Writes `dir/gauge.csv` (one row per station) and `dir/intrusions.csv`
 /// (one per intruding point); returns their paths.
-pub(super) fn write_gauge(dir: &Path, checks: &[GaugeCheck]) -> anyhow::Result<(PathBuf, PathBuf)> {
+pub fn write_gauge(dir: &Path, checks: &[GaugeCheck]) -> crate::Result<(PathBuf, PathBuf)> {
     let gauge_csv = dir.join(GAUGE_FILES[0]);
     io::write_atomic(&gauge_csv, |w| {
-        let err = |e| tunnelscan::Error::io(&gauge_csv, e);
+        let err = |e| crate::Error::io(&gauge_csv, e);
         writeln!(w, "station,points,min_clearance,at_deg,intrusions").map_err(err)?;
         for c in checks {
             writeln!(w, "{},{},{},{},{}", c.station, c.points, csv_opt(c.min_clearance), csv_opt(c.at_deg), c.intrusions.len()).map_err(err)?;
@@ -126,7 +130,7 @@ pub(super) fn write_gauge(dir: &Path, checks: &[GaugeCheck]) -> anyhow::Result<(
     })?;
     let intrusions_csv = dir.join(GAUGE_FILES[1]);
     io::write_atomic(&intrusions_csv, |w| {
-        let err = |e| tunnelscan::Error::io(&intrusions_csv, e);
+        let err = |e| crate::Error::io(&intrusions_csv, e);
         writeln!(w, "station,u,v,clearance").map_err(err)?;
         for c in checks {
             for i in &c.intrusions {
@@ -140,10 +144,12 @@ pub(super) fn write_gauge(dir: &Path, checks: &[GaugeCheck]) -> anyhow::Result<(
 
 /// The colour scale of a map: `scale_mm` when given (> 0), else fitted to
 /// the cells.
-pub(super) fn map_scale(scale_mm: Option<Real>, cells: &[Cell]) -> anyhow::Result<ColourScale> {
+pub fn map_scale(scale_mm: Option<Real>, cells: &[Cell]) -> crate::Result<ColourScale> {
     match scale_mm {
         Some(mm) => {
-            anyhow::ensure!(mm.is_finite() && mm > 0.0, "map colour scale {mm} mm: must be > 0");
+            if !(mm.is_finite() && mm > 0.0) {
+                return Err(crate::Error::invalid("map colour scale (mm)", mm, "must be > 0"));
+            }
             Ok(ColourScale { limit: mm / 1000.0 })
         }
         None => Ok(ColourScale::fit(cells)),
@@ -152,10 +158,10 @@ pub(super) fn map_scale(scale_mm: Option<Real>, cells: &[Cell]) -> anyhow::Resul
 
 /// Writes the map image `png` (`pixels` per cell, colour `scale`) and the
 /// cell CSV `station,arc,value,count`.
-pub(super) fn write_map(map: &UnrolledMap, cells: &[Cell], scale: &ColourScale, pixels: usize, png: &Path, csv: &Path) -> anyhow::Result<()> {
+pub fn write_map(map: &UnrolledMap, cells: &[Cell], scale: &ColourScale, pixels: usize, png: &Path, csv: &Path) -> crate::Result<()> {
     io::png::write_png(png, &map.render(cells, pixels, scale)?)?;
     io::write_atomic(csv, |w| {
-        let err = |e| tunnelscan::Error::io(csv, e);
+        let err = |e| crate::Error::io(csv, e);
         writeln!(w, "station,arc,value,count").map_err(err)?;
         for c in cells {
             writeln!(w, "{},{},{},{}", c.station, c.arc, csv_opt(c.value), c.count).map_err(err)?;
@@ -163,4 +169,22 @@ pub(super) fn write_map(map: &UnrolledMap, cells: &[Cell], scale: &ColourScale, 
         Ok(())
     })?;
     Ok(())
+}
+
+/// Writes `dir/rings.csv` and `dir/joints.csv` ([`RING_FILES`]); returns
+/// their paths.
+pub fn write_ring_tables(dir: &Path, result: &RingsResult) -> crate::Result<(PathBuf, PathBuf)> {
+    let (rings_csv, joints_csv) = (dir.join(RING_FILES[0]), dir.join(RING_FILES[1]));
+    io::rings::write_rings_csv(&rings_csv, &result.rings)?;
+    io::rings::write_joints_csv(&joints_csv, &result.joints)?;
+    Ok((rings_csv, joints_csv))
+}
+
+/// Writes `dir/rings_epochs.csv` and `dir/joints_epochs.csv`
+/// ([`RING_EPOCH_FILES`]); returns their paths.
+pub fn write_ring_epoch_tables(dir: &Path, epochs: &RingEpochs) -> crate::Result<(PathBuf, PathBuf)> {
+    let (rings_csv, joints_csv) = (dir.join(RING_EPOCH_FILES[0]), dir.join(RING_EPOCH_FILES[1]));
+    io::rings::write_ring_epochs_csv(&rings_csv, epochs)?;
+    io::rings::write_joint_epochs_csv(&joints_csv, epochs)?;
+    Ok((rings_csv, joints_csv))
 }
