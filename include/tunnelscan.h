@@ -33,6 +33,7 @@
 #ifndef TUNNELSCAN_H
 #define TUNNELSCAN_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #define TUNNELSCAN_VERSION_MAJOR 0
@@ -92,6 +93,31 @@ enum tunnelscan_status
 typedef enum tunnelscan_status tunnelscan_status;
 #else
 typedef uint32_t tunnelscan_status;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// What a run reports to its progress callback (crosses as `uint32_t`).
+enum tunnelscan_run_event
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // A step begins: `step` of `steps`, `message` says what it does.
+  TUNNELSCAN_RUN_STEP = 0,
+  // A warning that does not stop the run, in `message`.
+  TUNNELSCAN_RUN_WARNING = 1,
+  // A pass over a scan file (named in `message`) begins.
+  TUNNELSCAN_RUN_PASS_BEGIN = 2,
+  // The pass has read `points` points.
+  TUNNELSCAN_RUN_PASS_PROGRESS = 3,
+  // The pass has ended.
+  TUNNELSCAN_RUN_PASS_END = 4,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum tunnelscan_run_event tunnelscan_run_event;
+#else
+typedef uint32_t tunnelscan_run_event;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
@@ -206,6 +232,11 @@ typedef struct tunnelscan_ring_layout tunnelscan_ring_layout;
 // `tunnelscan_rings_ring`, `tunnelscan_rings_joint`,
 // `tunnelscan_rings_json`, ...; release with `tunnelscan_rings_free`.
 typedef struct tunnelscan_rings tunnelscan_rings;
+
+// The outcome of a run: its summary (`summary.json`) and headline. Create
+// with `tunnelscan_run_project`, read with `tunnelscan_run_summary_json`
+// and `tunnelscan_run_headline_json`, release with `tunnelscan_run_free`.
+typedef struct tunnelscan_run tunnelscan_run;
 
 // The points of a section slab, owned by the library. Create with
 // `tunnelscan_slab_new_d` / `tunnelscan_slab_new_f`, read with
@@ -445,6 +476,26 @@ typedef struct tunnelscan_ring_counts {
   // Points not located (outside the alignment, too far, not finite).
   uint64_t flagged;
 } tunnelscan_ring_counts;
+
+// Options of `tunnelscan_run_project` beyond what the project file says.
+// Take `tunnelscan_run_options_default()` and change what you need.
+typedef struct tunnelscan_run_options {
+  // Also write `registered.las` (a second pass over the scan).
+  bool registered;
+} tunnelscan_run_options;
+
+// The progress callback of `tunnelscan_run_project`: `user` as given,
+// the event, the step and step count (`TUNNELSCAN_RUN_STEP`), the points
+// read (`TUNNELSCAN_RUN_PASS_PROGRESS`) and a NUL-terminated UTF-8
+// message (never NULL; empty when the event has none), valid during the
+// call only. Calls come one at a time, not necessarily on the calling
+// thread; the callback must not call back into the run.
+typedef void (*tunnelscan_run_progress)(void *user,
+                                        tunnelscan_run_event event,
+                                        uint32_t step,
+                                        uint32_t steps,
+                                        uint64_t points,
+                                        const char *message);
 
 // Where a scan point sits against the design. All four fields are NaN for a
 // point that could not be located (outside the alignment's station range, or
@@ -1187,6 +1238,59 @@ tunnelscan_status tunnelscan_ring_labeller_run_f(struct tunnelscan_ring_labeller
 // # Safety
 // `labeller` is NULL or a live handle, not used afterwards.
 void tunnelscan_ring_labeller_free(struct tunnelscan_ring_labeller *labeller);
+
+// The default run options (those of `tunnelscan run` without flags).
+struct tunnelscan_run_options tunnelscan_run_options_default(void);
+
+// Runs the workflow of the project file `project` (what `tunnelscan run
+// PROJECT --out OUT` does): every input is checked first, every output is
+// staged beside `out` and moved into it only when all succeeded, so a
+// failed run leaves `out` as it was. `options` NULL means
+// `tunnelscan_run_options_default()`; `progress` may be NULL. On success
+// `*out_run` receives the outcome (release with `tunnelscan_run_free`).
+//
+// Fails with the status of the input or step that failed
+// (`TUNNELSCAN_STATUS_IO_ERROR`, `_PARSE_ERROR`, ... naming the file and
+// key; `tunnelscan_last_error` has the message).
+//
+// # Safety
+// `project` and `out` NUL-terminated UTF-8; `options` NULL or valid;
+// `progress` NULL or a function callable with `user`; `out_run` valid.
+tunnelscan_status tunnelscan_run_project(const char *project,
+                                         const char *out,
+                                         const struct tunnelscan_run_options *options,
+                                         tunnelscan_run_progress progress,
+                                         void *user,
+                                         struct tunnelscan_run **out_run);
+
+// The run's summary (the text of `summary.json`, byte for byte), as UTF-8 with a NUL into
+// `buf` of `len` bytes; its length without the NUL to `out_len` (may be
+// NULL). Too small a buffer (or NULL) gets nothing:
+// `TUNNELSCAN_STATUS_BUFFER_TOO_SMALL`, the length still written.
+//
+// # Safety
+// `run` a live handle; `buf` NULL or valid for `len` bytes; `out_len` NULL or valid.
+tunnelscan_status tunnelscan_run_summary_json(const struct tunnelscan_run *run,
+                                              char *buf,
+                                              size_t len,
+                                              size_t *out_len);
+
+// The run's headline (the line `tunnelscan run` prints on stdout: where
+// the files are and the headline figures, metres), as
+// `tunnelscan_run_summary_json` writes the summary.
+//
+// # Safety
+// As `tunnelscan_run_summary_json`.
+tunnelscan_status tunnelscan_run_headline_json(const struct tunnelscan_run *run,
+                                               char *buf,
+                                               size_t len,
+                                               size_t *out_len);
+
+// Releases a run's outcome. NULL is ignored.
+//
+// # Safety
+// `run` is NULL or a live handle, not used afterwards.
+void tunnelscan_run_free(struct tunnelscan_run *run);
 
 // The station, section coordinates and deviation from the design intrados of
 // `count` scan points (`double x, y, z` at the start of each `stride`-byte

@@ -7,6 +7,8 @@
 #   c_rings, c_rings_asan          ring fits and Ring/Segment labels against planted ellipses, the
 #                                  `tunnelscan rings` JSON, and the issue's bad inputs
 #   c_axis, c_axis_asan            the as-built axis of a planted off-design circle (and its bad inputs)
+#   c_run, c_run_asan              tunnelscan_run_project on the demo project against `tunnelscan run`
+#                                  (summary.json, headline and every table identical), progress, bad input
 #   install_consumer               cmake --install, then find_package(tunnelscan) and pkg-config consumers
 #   pcl_svd_agreement              tunnelscan_register vs PCL TransformationEstimationSVD (PCL)
 #   pcl_section_filter             tunnelscan::pcl::SectionFilter on a synthetic cloud (PCL)
@@ -58,6 +60,12 @@ tunnelscan_abi_test(test_axis c/test_axis.c)
 tunnelscan_abi_test(test_axis_asan c/test_axis.c ${TUNNELSCAN_ASAN_FLAGS})
 add_test(NAME c_axis COMMAND test_axis)
 add_test(NAME c_axis_asan COMMAND test_axis_asan)
+
+tunnelscan_abi_test(test_run c/test_run.c)
+tunnelscan_abi_test(test_run_asan c/test_run.c ${TUNNELSCAN_ASAN_FLAGS})
+add_test(NAME c_run COMMAND test_run "${TUNNELSCAN_TEST_SCRATCH}/run" "${TUNNELSCAN_CLI}")
+add_test(NAME c_run_asan COMMAND test_run_asan "${TUNNELSCAN_TEST_SCRATCH}/run-asan" "${TUNNELSCAN_CLI}")
+file(MAKE_DIRECTORY "${TUNNELSCAN_TEST_SCRATCH}/run" "${TUNNELSCAN_TEST_SCRATCH}/run-asan")
 set_tests_properties(c_abi_asan cpp_abi_asan c_bad_input_asan c_scan_file_asan c_rings_asan c_axis_asan PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=0")
 
 find_program(VALGRIND valgrind)

@@ -127,7 +127,7 @@ pub struct DemoArgs {
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let done = pipeline::run(&a.project, &a.out, &RunOptions { registered: a.registered }, &Terminal::new(a.quiet))?;
     print_summary(&done.headline);
-    super::print_json(&done.headline)
+    super::print_line(&done.headline_json())
 }
 
 /// Runs `tunnelscan demo`.
@@ -145,7 +145,7 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
     };
     let done = pipeline::run(&project, &a.out, &RunOptions::default(), &terminal)?;
     print_summary(&done.headline);
-    super::print_json(&done.headline)
+    super::print_line(&done.headline_json())
 }
 
 /// The headline for a person, on stderr.

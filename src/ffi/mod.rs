@@ -24,6 +24,7 @@ mod axis;
 mod model;
 mod registration;
 mod rings;
+mod run;
 mod section;
 
 pub use alignment::*;
@@ -31,6 +32,7 @@ pub use axis::*;
 pub use model::*;
 pub use registration::*;
 pub use rings::*;
+pub use run::*;
 pub use section::*;
 
 use crate::Error;

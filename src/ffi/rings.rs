@@ -674,7 +674,7 @@ pub unsafe extern "C" fn tunnelscan_rings_ring(rings: *const tunnelscan_rings, i
 ///
 /// # Safety
 /// `buf` is NULL or valid for `len` bytes; `out_len` NULL or valid.
-unsafe fn text_out(text: &str, buf: *mut c_char, len: usize, out_len: *mut usize, name: &str) -> FfiResult {
+pub(crate) unsafe fn text_out(text: &str, buf: *mut c_char, len: usize, out_len: *mut usize, name: &str) -> FfiResult {
     if !out_len.is_null() {
         write_out(out_len, text.len());
     }

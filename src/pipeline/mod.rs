@@ -248,6 +248,18 @@ pub struct Outcome {
     pub headline: Value,
 }
 
+impl Outcome {
+    /// The text of `summary.json` (pretty-printed, two-space indents).
+    pub fn summary_json(&self) -> String {
+        format!("{:#}", self.summary)
+    }
+
+    /// The headline as one line of JSON, as `tunnelscan run` prints it.
+    pub fn headline_json(&self) -> String {
+        self.headline.to_string()
+    }
+}
+
 /// Runs the workflow of the project file `project` into the directory `out`:
 /// checks every input first, writes every output into a staging directory
 /// beside `out` and moves them into `out` only when all succeeded (a failed
@@ -612,11 +624,11 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
         summary["rings"] = rings_json(out, r, &ring_results, ring_epochs.as_ref())?;
     }
     relocate(&mut summary, out, final_out);
-    let headline = headline(&summary, &input);
+    let outcome = Outcome { headline: headline(&summary, &input), summary };
     let summary_path = out.join("summary.json");
-    let text = serde_json::to_string_pretty(&summary)?;
+    let text = outcome.summary_json();
     io::write_atomic(&summary_path, |w| w.write_all(text.as_bytes()).map_err(|e| crate::Error::io(&summary_path, e)))?;
-    Ok(Outcome { summary, headline })
+    Ok(outcome)
 }
 
 /// Writes the ring tables (and with epochs their changes) into `out` and
