@@ -925,6 +925,10 @@ impl Layout {
 /// millimetre's tolerance on thousands of kilometres of curves.
 pub const MAX_POLYLINE_VERTICES: usize = 10_000_000;
 
+/// The default largest distance of [`polyline`] from the centreline, metres
+/// (`alignment --wkt-tolerance`): a millimetre, below a survey's own error.
+pub const DEFAULT_POLYLINE_TOLERANCE: Real = 0.001;
+
 /// Vertices `(station, point)` of a polyline through `alignment` that stays
 /// within `tolerance` metres of it (e.g. for a WKT export): at every pile (knot)
 /// and, between two, `n ≥ √(h Δθ / 8 tol)` equal steps, since a chord of length

@@ -69,7 +69,7 @@ mod report;
 mod robust;
 mod surface;
 
-pub use icp::{refine_icp, refine_icp_on, DirectionKind, IcpOptions, IcpReport, UnobservableDirection};
+pub use icp::{refine_icp, refine_icp_on, DirectionKind, IcpOptions, IcpReport, UnobservableDirection, DEFAULT_SAMPLE_POINTS};
 pub use robust::{register_robust, RobustOptions, MAX_CONSENSUS_RESIDUALS};
 pub use surface::{MeshSurface, SurfacePoint};
 

@@ -299,7 +299,7 @@ pub struct Stages<'a> {
 impl Default for Stages<'_> {
     /// No stage: the pass only reads (and copies, given an output).
     fn default() -> Self {
-        Stages { transform: None, deviation: None, band: 0.5, sections: None, range: None, map: None, rings: None, read: ReadOptions::default() }
+        Stages { transform: None, deviation: None, band: crate::section::DEFAULT_BAND, sections: None, range: None, map: None, rings: None, read: ReadOptions::default() }
     }
 }
 

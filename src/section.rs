@@ -72,7 +72,7 @@ pub use cut::{cut_mesh, cut_mesh_within, cut_model, Polyline2};
 pub use multi::{cut_scan, SectionCutter, SlabBuckets};
 pub use region::{Aabb, Region};
 pub use stations::StationList;
-pub use stats::{SectionStats, SectorStats, StatsOptions};
+pub use stats::{SectionStats, SectorStats, StatsOptions, DEFAULT_BAND};
 
 use crate::alignment::{Alignment, Frame, LocateOptions, Plane};
 use crate::math::{Point2, Point3, Real};
@@ -84,7 +84,9 @@ use crate::{Error, Result};
 pub struct SliceOptions {
     /// The cutting plane.
     pub plane: Plane,
-    /// Slab thickness across the plane, metres (default 0.05).
+    /// Slab thickness across the plane, metres (default 0.1: at a terrestrial
+    /// scanner's 1° steps from setups 10 m apart, twice the points of a 5 cm
+    /// slab, while a lining on a 300 m curve moves < 0.01 mm across it).
     pub thickness: Real,
     /// Largest distance from `C(s)` kept, metres (default 50).
     pub extent: Real,
@@ -92,7 +94,7 @@ pub struct SliceOptions {
 
 impl Default for SliceOptions {
     fn default() -> Self {
-        SliceOptions { plane: Plane::Normal, thickness: 0.05, extent: 50.0 }
+        SliceOptions { plane: Plane::Normal, thickness: 0.1, extent: 50.0 }
     }
 }
 

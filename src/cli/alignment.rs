@@ -52,7 +52,7 @@ pub struct AlignmentArgs {
     #[arg(long)]
     wkt: bool,
     /// Largest distance between the WKT polyline and the centreline, metres.
-    #[arg(long, value_name = "M", default_value_t = 0.001)]
+    #[arg(long, value_name = "M", default_value_t = tunnelscan::layout::DEFAULT_POLYLINE_TOLERANCE)]
     wkt_tolerance: f64,
 }
 

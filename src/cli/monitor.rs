@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use tunnelscan::alignment::{Alignment, Plane};
 use tunnelscan::io;
 use tunnelscan::math::Real;
-use tunnelscan::monitor::{check_gauge, compare_epochs, CompareOptions, Gauge, GaugeOptions, StationSamples, UnrolledMap, DEFAULT_BAND};
+use tunnelscan::monitor::{check_gauge, compare_epochs, CompareOptions, Gauge, GaugeOptions, StationSamples, UnrolledMap, DEFAULT_BAND, MONITORING_THICKNESS};
 use tunnelscan::profile::ProfileTable;
 use tunnelscan::rings::{self, DesignCircle, RingBuffers, RingCollector, RingSettings};
 use tunnelscan::section::{Deviator, SliceOptions};
@@ -26,10 +26,10 @@ struct Stations {
     range: super::RangeArgs,
     /// Slab thickness across the section plane, metres: the points of a
     /// station are those within half of it.
-    #[arg(long, value_name = "T", default_value_t = 0.5)]
+    #[arg(long, value_name = "T", default_value_t = MONITORING_THICKNESS)]
     thickness: f64,
     /// Keep points within this distance of the centreline point, metres.
-    #[arg(long, value_name = "M", default_value_t = 50.0)]
+    #[arg(long, value_name = "M", default_value_t = SliceOptions::default().extent)]
     extent: f64,
     /// Cutting plane: `normal` (to the tangent) or `vertical`.
     #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
@@ -134,13 +134,13 @@ pub struct CompareArgs {
     #[command(flatten)]
     ring_layout: super::ring_layout::RingLayoutArgs,
     /// Width of the angular sectors, degrees.
-    #[arg(long, value_name = "DEG", default_value_t = 10.0)]
+    #[arg(long, value_name = "DEG", default_value_t = CompareOptions::default().sector_deg)]
     sector: f64,
     /// Fewest points a sector needs in every epoch for a number.
-    #[arg(long, value_name = "N", default_value_t = 20)]
+    #[arg(long, value_name = "N", default_value_t = CompareOptions::default().min_points)]
     min_points: usize,
     /// Half-height of the springline strip and half-width of the crown strip, metres.
-    #[arg(long, value_name = "M", default_value_t = 0.1)]
+    #[arg(long, value_name = "M", default_value_t = CompareOptions::default().strip)]
     strip: f64,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
@@ -349,7 +349,7 @@ pub struct UnrollArgs {
     #[arg(long, value_name = "M")]
     cell_arc: f64,
     /// Keep points within this distance of the centreline point, metres.
-    #[arg(long, value_name = "M", default_value_t = 50.0)]
+    #[arg(long, value_name = "M", default_value_t = SliceOptions::default().extent)]
     extent: f64,
     /// Cutting plane: `normal` or `vertical`.
     #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
@@ -361,7 +361,7 @@ pub struct UnrollArgs {
     #[arg(long, value_name = "MM")]
     scale_mm: Option<f64>,
     /// Pixels per cell side in the PNG.
-    #[arg(long, value_name = "N", default_value_t = 4)]
+    #[arg(long, value_name = "N", default_value_t = tunnelscan::monitor::DEFAULT_PIXELS)]
     pixels: usize,
     #[command(flatten)]
     read: super::ReadArgs,

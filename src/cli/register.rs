@@ -71,10 +71,10 @@ pub struct RegisterArgs {
     robust: bool,
     /// Smallest outlier threshold, metres (with --robust; also flags
     /// suspicious pairs in a plain fit).
-    #[arg(long, value_name = "METRES", default_value_t = 0.05)]
+    #[arg(long, value_name = "METRES", default_value_t = OutlierRule::default().min_threshold)]
     outlier_floor: f64,
     /// Outlier threshold in robust σ (per axis) of the consensus fit.
-    #[arg(long, value_name = "K", default_value_t = 3.0)]
+    #[arg(long, value_name = "K", default_value_t = OutlierRule::default().sigma_multiplier)]
     outlier_sigmas: f64,
     /// Refine by point-to-plane ICP of --scan against --model.
     #[arg(long, requires_all = ["model", "scan"])]
@@ -87,16 +87,16 @@ pub struct RegisterArgs {
     #[arg(long, value_name = "IN.las", requires = "icp")]
     scan: Option<PathBuf>,
     /// ICP: ignore scan points farther than this from the model, metres.
-    #[arg(long, value_name = "METRES", default_value_t = 0.5)]
+    #[arg(long, value_name = "METRES", default_value_t = IcpOptions::default().max_distance)]
     icp_max_distance: f64,
     /// ICP: iteration cap.
-    #[arg(long, value_name = "N", default_value_t = 50)]
+    #[arg(long, value_name = "N", default_value_t = IcpOptions::default().max_iterations)]
     icp_max_iterations: usize,
     /// ICP: use at most this many scan points (every k-th point is kept).
-    #[arg(long, value_name = "N", default_value_t = 200_000)]
+    #[arg(long, value_name = "N", default_value_t = registration::DEFAULT_SAMPLE_POINTS)]
     icp_max_points: usize,
     /// ICP: sample spacing of the model's search tree, metres.
-    #[arg(long, value_name = "METRES", default_value_t = 0.5)]
+    #[arg(long, value_name = "METRES", default_value_t = IcpOptions::default().sample_spacing)]
     icp_spacing: f64,
     /// Apply the transform to this LAS/LAZ file (every attribute is kept).
     #[arg(long, value_name = "IN.las", requires = "out")]

@@ -113,7 +113,7 @@ pub struct DemoArgs {
     #[arg(long, value_name = "DEG", default_value_t = DemoOptions::default().step_deg)]
     step_deg: Real,
     /// Seed of the simulated noise and transform.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = DemoOptions::default().seed)]
     seed: u64,
     /// The shield tunnel demo (segment rings) instead of the paper's road tunnel.
     #[arg(long)]

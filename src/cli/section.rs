@@ -44,10 +44,10 @@ pub struct SectionArgs {
     #[command(flatten)]
     read: super::ReadArgs,
     /// Slab thickness across the plane, metres.
-    #[arg(long, value_name = "T", default_value_t = 0.05)]
+    #[arg(long, value_name = "T", default_value_t = SliceOptions::default().thickness)]
     thickness: f64,
     /// Keep points within this distance of the centreline point, metres.
-    #[arg(long, value_name = "M", default_value_t = 50.0)]
+    #[arg(long, value_name = "M", default_value_t = SliceOptions::default().extent)]
     extent: f64,
     /// Cutting plane: `normal` (to the tangent, the paper's) or `vertical`.
     #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
@@ -59,13 +59,13 @@ pub struct SectionArgs {
     #[arg(long, value_name = "M.ply")]
     model: Option<PathBuf>,
     /// Unit length S of the swept model when --model is not given, metres.
-    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    #[arg(long, value_name = "S", default_value_t = SweepOptions::default().unit_length)]
     unit_length: f64,
     /// Statistics count points within this distance of the design intrados, metres.
-    #[arg(long, value_name = "M", default_value_t = 0.5)]
+    #[arg(long, value_name = "M", default_value_t = section::DEFAULT_BAND)]
     band: f64,
     /// Width of the reported angular sectors, degrees.
-    #[arg(long, value_name = "DEG", default_value_t = 10.0)]
+    #[arg(long, value_name = "DEG", default_value_t = StatsOptions::default().sector_deg)]
     sector: f64,
     /// Deviation tolerance, metres: the drawings colour deviations on ±2× it
     /// (saturating) and scale the whiskers to it.
@@ -115,10 +115,10 @@ pub struct DeviationArgs {
     #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
     plane: String,
     /// Flag points farther than this from the centreline, metres.
-    #[arg(long, value_name = "D", default_value_t = 50.0)]
+    #[arg(long, value_name = "D", default_value_t = SliceOptions::default().extent)]
     max_distance: f64,
     /// Summary statistics count points within this distance of the intrados, metres.
-    #[arg(long, value_name = "M", default_value_t = 0.5)]
+    #[arg(long, value_name = "M", default_value_t = section::DEFAULT_BAND)]
     band: f64,
     #[command(flatten)]
     range: super::RangeArgs,

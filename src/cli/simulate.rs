@@ -69,7 +69,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "PROFILE.toml")]
     profile: Option<PathBuf>,
     /// Unit length S of the BIM model, metres (the lining is built with a ring at every unit boundary).
-    #[arg(long, value_name = "S", default_value_t = 5.0, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", default_value_t = ScanOptions::default().unit_length, allow_negative_numbers = true)]
     unit_length: f64,
     /// Output scan: `.las` or `.laz`, in the scan frame.
     #[arg(long, value_name = "SCAN.las")]
@@ -81,14 +81,14 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "TRUTH.json")]
     truth: PathBuf,
     /// Station spacing of the scanner setups, metres (the first half a spacing from the start).
-    #[arg(long, value_name = "M", default_value_t = 20.0, allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", default_value_t = ScanOptions::default().setup_every, allow_negative_numbers = true)]
     setup_every: f64,
     /// Scanner height above the floor's centre (the road centreline; a circle profile's track bed or lowest point), metres.
-    #[arg(long, value_name = "M", default_value_t = 1.5, allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", default_value_t = ScanOptions::default().setup_height, allow_negative_numbers = true)]
     setup_height: f64,
     /// Angular step of the ray grid in azimuth and elevation, degrees (at most
     /// 10 million rays per setup, about 0.06°; at most 65535 setups).
-    #[arg(long, value_name = "DEG", default_value_t = 0.5, allow_negative_numbers = true)]
+    #[arg(long, value_name = "DEG", default_value_t = ScanOptions::default().step_h_deg, allow_negative_numbers = true)]
     step_deg: f64,
     /// Azimuth step, degrees (overrides --step-deg).
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
@@ -97,13 +97,13 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     step_v_deg: Option<f64>,
     /// Longest range measured, metres.
-    #[arg(long, value_name = "M", default_value_t = 30.0, allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", default_value_t = ScanOptions::default().max_range, allow_negative_numbers = true)]
     max_range: f64,
     /// Range noise σ along the beam (Gaussian), metres.
-    #[arg(long, value_name = "M", default_value_t = 0.002, allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", default_value_t = ScanOptions::default().range_noise, allow_negative_numbers = true)]
     noise: f64,
     /// Picking noise σ of the control pairs per axis (Gaussian), metres.
-    #[arg(long, value_name = "M", default_value_t = 0.001, allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", default_value_t = SimulationOptions::default().pick_noise, allow_negative_numbers = true)]
     pick_noise: f64,
     /// A deformation of the lining, KIND:FROM:TO:AMPLITUDE[:TAPER] (see below;
     /// amplitude in metres, within ±0.5); repeatable.
@@ -114,7 +114,7 @@ pub struct SimulateArgs {
     #[arg(long, default_value = "random", value_parser = ["identity", "random"])]
     transform: String,
     /// Seed of every random stream (noise, picking, transform, ring wriggle).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = SimulationOptions::default().seed)]
     seed: u64,
     #[command(flatten)]
     layout: super::ring_layout::RingLayoutArgs,

@@ -16,9 +16,15 @@ use crate::math::{Point2, Real};
 use crate::section::Section;
 use crate::{Error, Result};
 
-/// The default band around the design intrados of the counted points, metres
-/// (as [`crate::section::StatsOptions::band`]).
-pub const DEFAULT_BAND: Real = 0.5;
+pub use crate::section::DEFAULT_BAND;
+
+/// The default thickness of the slabs at the monitored stations, metres:
+/// the lining samples that epochs are compared on and the clearance gauge is
+/// checked against (`compare`, `gauge`, and the project file's
+/// `[monitoring] thickness`). A metre holds ten times a section's points, so
+/// every 10° sector has its median in each epoch; deformations shorter than
+/// it along the tunnel are averaged over it.
+pub const MONITORING_THICKNESS: Real = 1.0;
 
 /// One measured point: station, section coordinates and deviation.
 #[derive(Debug, Clone, Copy, PartialEq)]

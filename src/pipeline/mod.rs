@@ -87,8 +87,6 @@ const ICP_OBSERVABILITY: Real = 1e-2;
 /// `run`, metres.
 const ICP_MAX_DISTANCE: Real = 0.01;
 
-/// Most scan points ICP matches in `run` (a strided sample of the scan).
-const ICP_SAMPLE: usize = 100_000;
 
 /// A later epoch, read and checked: its scan, label, and its registration
 /// when it has pairs.
@@ -321,7 +319,7 @@ fn register_scan(
         let t = reg.transform;
         return Ok((reg, t, Value::Null));
     };
-    let points = scan::sample(scan_path, ICP_SAMPLE, &crate::io::formats::ReadOptions::default())?;
+    let points = scan::sample(scan_path, registration::DEFAULT_SAMPLE_POINTS, &crate::io::formats::ReadOptions::default())?;
     // Only motions the lining determines well are refined: on a gently
     // curved open tube the slide along the axis is observed only through
     // the curvature (eigenvalue ~1e-3 of the largest), where a lining

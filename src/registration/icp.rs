@@ -35,6 +35,12 @@ use crate::{Error, Result};
 use nalgebra::{Matrix6, Rotation3, SymmetricEigen, Vector6};
 use rayon::prelude::*;
 
+/// The default number of scan points ICP matches: a strided sample of the
+/// scan (`register --icp-max-points`, and `run`). Beyond ~10⁵ points the
+/// normal equations' precision no longer improves what millimetre pairs and
+/// a lining's own roughness allow, while the matching cost grows linearly.
+pub const DEFAULT_SAMPLE_POINTS: usize = 100_000;
+
 /// Options of [`refine_icp`]; every tolerance and cap is a parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IcpOptions {

@@ -86,9 +86,17 @@ pub struct StatsOptions {
     pub coverage_cell: Real,
 }
 
+/// The default half-width of the band around the design intrados within
+/// which points are counted by the statistics, metres (DESIGN.md, "What a
+/// section holds"): the lining's deformation and the scan's noise are well
+/// inside it, the mountain and the clutter outside. Every command, the
+/// project file, the pass ([`crate::scan::Stages::band`]) and monitoring
+/// take it from here.
+pub const DEFAULT_BAND: Real = 0.5;
+
 impl Default for StatsOptions {
     fn default() -> Self {
-        StatsOptions { band: 0.5, sector_deg: 10.0, area_bin_deg: 1.0, min_bin_points: 3, strip: 0.1, coverage_cell: 0.1 }
+        StatsOptions { band: DEFAULT_BAND, sector_deg: 10.0, area_bin_deg: 1.0, min_bin_points: 3, strip: 0.1, coverage_cell: 0.1 }
     }
 }
 
