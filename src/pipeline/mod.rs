@@ -329,14 +329,7 @@ fn register_scan(
     let icp_options = IcpOptions { observability_threshold: ICP_OBSERVABILITY, max_distance: ICP_MAX_DISTANCE, ..IcpOptions::default() };
     let icp = registration::refine_icp(&points, fine, &reg.transform, &icp_options)
         .with_context(|| format!("ICP of {} against the model", scan_path.display()))?;
-    let json = json!({
-        "iterations": icp.iterations,
-        "correspondences": icp.correspondences,
-        "initial_rms": icp.initial_rms,
-        "rms": icp.rms,
-        "unobservable": icp.unobservable.len(),
-        "warnings": icp.warnings,
-    });
+    let json = icp.report_json(points.len());
     Ok((reg, icp.transform, json))
 }
 
