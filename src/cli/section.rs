@@ -1,16 +1,17 @@
 //! `tunnelscan section | deviation`: cross-sections of a scan with the BIM cut
 //! and terrain, and the per-point deviation pass over a whole scan.
 
-use super::progress::progress_bar;
+use super::progress::{progress_bar, Terminal};
 use anyhow::Context;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use tunnelscan::alignment::Plane;
 use tunnelscan::io;
 use tunnelscan::model::{sweep, SweepOptions};
+use tunnelscan::pipeline::monitoring::Reading;
 use tunnelscan::pipeline::sections::{render_section, station_name, Bim, SectionRender};
 use tunnelscan::scan::{self, Stages};
-use tunnelscan::section::{self, Deviator, SectionCutter, SliceOptions, StatsOptions};
+use tunnelscan::section::{self, Deviator, SliceOptions, StatsOptions};
 use tunnelscan::svg::DeviationScale;
 use tunnelscan::terrain::Terrain;
 
@@ -141,7 +142,7 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     stats_opts.validate().context("--sector/--band")?;
     stats_opts.check_sections(stations.len()).context("--sector")?;
     let slice = SliceOptions { plane, thickness: a.thickness, extent: a.extent };
-    let cutter = SectionCutter::new(&alignment, &stations, &slice)?;
+    slice.validate()?;
     let bim = match &a.model {
         Some(p) => Bim::Mesh(io::mesh::read_mesh(p)?),
         None => Bim::Swept(sweep(&alignment, &profiles, &SweepOptions { unit_length: a.unit_length, ..SweepOptions::default() })?),
@@ -164,11 +165,18 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
         ],
         &named,
     )?;
-    let bar = progress_bar(&a.scan, a.quiet)?;
-    let pass = scan::run(&a.scan, &Stages { sections: Some(&cutter), read: a.read.options(), ..Stages::default() }, None, &|n| bar.set_position(n))
-        .with_context(|| format!("cutting sections from {}", a.scan.display()))?;
-    bar.finish_and_clear();
-    let sections = cutter.sections(pass.slabs.unwrap_or_else(|| cutter.buckets()), &profiles);
+    let reading = Reading {
+        alignment: &alignment,
+        profiles: &profiles,
+        stations: &stations,
+        slice: &slice,
+        deviator: None,
+        map: None,
+        rings: None,
+        read: a.read.options(),
+        observer: &Terminal::new(a.quiet),
+    };
+    let sections = reading.read(&a.scan, None).with_context(|| format!("cutting sections from {}", a.scan.display()))?.sections;
     let render = SectionRender {
         bim: &bim,
         terrain: terrain.as_ref(),

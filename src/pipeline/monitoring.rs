@@ -57,8 +57,8 @@ impl Reading<'_> {
         let stages = Stages { transform, sections: cutter.as_ref(), deviation: self.deviator, map: self.map, rings: self.rings, read: self.read, ..Stages::default() };
         let pass = super::pass(scan, &stages, None, self.observer)?;
         let sections = match (&cutter, pass.slabs) {
-            (Some(c), Some(slabs)) => c.sections(slabs, self.profiles),
-            _ => Vec::new(),
+            (Some(c), slabs) => c.sections(slabs.unwrap_or_else(|| c.buckets()), self.profiles),
+            (None, _) => Vec::new(),
         };
         Ok(Read { sections, map: pass.map, rings: pass.rings })
     }
