@@ -97,10 +97,10 @@
 //! offset for every range, so their records are byte for byte those of a
 //! one-run output by the same writer (`.laz`).
 
-use crate::io::copc::{CopcReader, IndexMap};
+use crate::io::las::copc::{CopcReader, IndexMap};
 use crate::io::formats::{Foreign, Format, ReadOptions};
 use crate::io::las::{header_bounds, output_transforms, quantize, unrepresentable, ExtraDimension, LasReader, LasWriter, LasWriterOptions};
-use crate::io::points::{RawLasReader, RawLasWriter, XyzDecoder};
+use crate::io::las::raw::{RawLasReader, RawLasWriter, XyzDecoder};
 use crate::math::{Point3, Real};
 use crate::monitor::{Sample, UnrolledMap};
 use crate::registration::Transform;

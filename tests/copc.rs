@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 use tunnelscan::alignment::{Alignment, Plane};
-use tunnelscan::io::copc::CopcReader;
+use tunnelscan::io::las::copc::CopcReader;
 use tunnelscan::math::{Point3, Real};
 use tunnelscan::profile::{ArchParams, Profile, ProfileTable};
 use tunnelscan::scan::{self, PassSummary, Source, Stages};
@@ -216,7 +216,7 @@ const BENCH_NODE: i32 = 2048;
 /// meeting a slab is necessary, not sufficient, for this).
 fn nodes_holding_slab_points(copc: &Path, cutter: &SectionCutter) -> usize {
     let mut r = CopcReader::open(copc, None).unwrap().expect("a COPC file");
-    let dec = tunnelscan::io::points::XyzDecoder::for_header(r.header());
+    let dec = tunnelscan::io::las::raw::XyzDecoder::for_header(r.header());
     let (half, extent) = (cutter.half_thickness(), cutter.extent());
     let in_slab = |p: &Point3| {
         cutter.frames().iter().any(|f| {
@@ -475,7 +475,7 @@ fn check_nodes(scan: &Scan) {
     let nodes: Vec<_> = r.nodes().copied().collect();
     let (cube, header) = (r.cube(), r.header().clone());
     let t = header.transforms();
-    let dec = tunnelscan::io::points::XyzDecoder::for_header(&header);
+    let dec = tunnelscan::io::las::raw::XyzDecoder::for_header(&header);
     let mut buf = Vec::new();
     let mut total = 0u64;
     for node in &nodes {

@@ -95,7 +95,7 @@ fn listing(dir: &Path) -> Vec<String> {
 /// then with limits that stop it in the header, early in the points, half
 /// way and in its last bytes.
 /// The message must name the output itself, not its temporary sibling, unless
-/// `temp_named` (the raw LAS writer of `io::points` names its temporary).
+/// `temp_named` (the raw LAS writer of `io::las::raw` names its temporary).
 fn check_full_disk(label: &str, dir: &Path, args: &[&str], out: &Path, temp_named: bool) {
     let o = run(args);
     assert!(o.status.success(), "{label}: {}", String::from_utf8_lossy(&o.stderr));

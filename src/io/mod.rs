@@ -8,7 +8,6 @@
 
 pub mod alignment;
 pub mod axis;
-pub mod copc;
 pub mod dxf;
 pub mod formats;
 pub mod ifc;
@@ -21,7 +20,6 @@ pub mod output;
 pub mod pairs;
 pub mod piles;
 pub mod png;
-pub mod points;
 pub mod profile;
 pub mod rings;
 pub mod step;

@@ -1,6 +1,6 @@
 //! Outputs made durable together: a [`SyncBatch`] open over a directory takes
 //! the per-file sync out of [`write_atomic`](super::write_atomic) and of the
-//! point-cloud writers ([`RawLasWriter`](super::points::RawLasWriter),
+//! point-cloud writers ([`RawLasWriter`](super::las::raw::RawLasWriter),
 //! [`LasWriter`](super::las::LasWriter)) for the files written under it and
 //! syncs them all at once, concurrently, in [`SyncBatch::finish`]. (The raw
 //! writer starts the disk writing as it goes, so little of a scan-sized
@@ -143,7 +143,7 @@ mod tests {
         std::fs::create_dir(&dir).unwrap();
         let header = las::Builder::from((1, 4)).into_header().unwrap();
         let batch = SyncBatch::open(&dir).unwrap();
-        let raw = super::super::points::RawLasWriter::create(&dir.join("raw.las"), &header, &[("Station", "m")], None).unwrap().unwrap();
+        let raw = crate::io::las::raw::RawLasWriter::create(&dir.join("raw.las"), &header, &[("Station", "m")], None).unwrap().unwrap();
         assert_eq!(raw.finish().unwrap(), 0);
         let general = super::super::las::LasWriter::create(&dir.join("general.las"), &header, &Default::default()).unwrap();
         assert_eq!(general.finish().unwrap(), 0);

@@ -1,7 +1,7 @@
 //! The part of space a pass needs, as a union of convex pieces: the sections'
 //! slabs (a box cut to the band around the section plane), or boxes holding
 //! the points whose foot on the centreline lies in a station interval. A spatially indexed scan (COPC,
-//! [`crate::io::copc`]) then reads only the octree nodes that meet the region;
+//! [`crate::io::las::copc`]) then reads only the octree nodes that meet the region;
 //! the pass still tests every point it reads exactly, so a box only has to
 //! contain what the stages keep (conservative), never to equal it.
 //!

@@ -33,7 +33,7 @@ pub mod ply;
 pub mod text;
 
 use crate::io::las::{descriptor, DOUBLE, EXTRA_BYTES_RECORD_ID, EXTRA_BYTES_USER_ID};
-use crate::io::points::XyzDecoder;
+use crate::io::las::raw::XyzDecoder;
 use crate::math::Real;
 use crate::{Error, Result};
 use std::io::Read;

@@ -45,6 +45,9 @@
 //! without a description are described as undocumented bytes (data type 0) so
 //! the offsets of the new fields stay right.
 
+pub mod copc;
+pub mod raw;
+
 use crate::math::{Point3, Real};
 use crate::{Error, Result};
 use std::fs::File;

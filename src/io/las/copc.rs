@@ -38,7 +38,7 @@
 //! decompression from `laz`, and this module parses only the 160-byte info
 //! record and the 32-byte entries, checking every offset against the file.
 
-use crate::io::points::check_transforms;
+use crate::io::las::raw::check_transforms;
 use crate::math::{Point3, Real, Vector3};
 use crate::section::{Aabb, Region};
 use crate::{Error, Result};
@@ -140,7 +140,7 @@ impl CopcReader {
     pub fn open(path: &Path, region: Option<&Region>) -> Result<Option<CopcReader>> {
         let mut file = BufReader::with_capacity(1 << 20, crate::io::open_input(path)?);
         let raw = las::raw::Header::read_from(&mut file).map_err(|e| bad(path, e.to_string()))?;
-        crate::io::points::check_point_count(&raw, path)?;
+        crate::io::las::raw::check_point_count(&raw, path)?;
         let first_point = u64::from(raw.offset_to_point_data);
         file.rewind().map_err(|e| Error::io(path, e))?;
         let header = las::Header::new(&mut file).map_err(|e| bad(path, e.to_string()))?;
