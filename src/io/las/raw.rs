@@ -408,7 +408,7 @@ impl RawLasWriter {
     }
 
     /// Flushes, syncs (or leaves that to an open
-    /// [`SyncBatch`](super::SyncBatch)) and renames into place; returns the
+    /// [`SyncBatch`](crate::io::SyncBatch)) and renames into place; returns the
     /// points written.
     ///
     /// # Errors
