@@ -38,6 +38,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
 
 pub mod cold_start;
+pub mod design;
 use cold_start::ColdStart;
 
 /// A surveyed pile: a station and the centreline point there (world metres).
@@ -248,7 +249,7 @@ impl Alignment {
 
     /// Builds the centreline through `piles` with the given tangents
     /// `m_i = dC/ds` at each pile (e.g. the exact tangents of a design layout,
-    /// [`crate::layout::Layout::to_alignment`]) instead of the default ones.
+    /// [`crate::alignment::design::Layout::to_alignment`]) instead of the default ones.
     ///
     /// # Errors
     /// As [`Alignment::new`], and a tangent count other than the pile count or

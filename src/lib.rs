@@ -7,7 +7,7 @@
 //!   surveyed piles (paper §2.3), its section frames and point location;
 //! - [`axis`] — the as-built axis and profile derived from a scan alone, and
 //!   the built axis against the design;
-//! - [`layout`] — design alignments (lines, arcs, clothoids; grades and vertical
+//! - [`alignment::design`] — design alignments (lines, arcs, clothoids; grades and vertical
 //!   curves) as LandXML and IFC 4.3 deliver them, evaluated exactly;
 //! - [`profile`] — design cross-sections: the straight-wall arch template
 //!   (paper Fig. 8) and user-drawn profiles, possibly varying along the tunnel;
@@ -43,7 +43,6 @@ pub mod demo;
 pub mod error;
 pub mod ffi;
 pub mod io;
-pub mod layout;
 pub mod math;
 pub mod mesh;
 pub mod model;

@@ -307,7 +307,7 @@ pub struct Project {
     /// The alignment to use in a design file holding several (`alignment_name`).
     pub alignment_name: Option<String>,
     /// Refuse a design file's discontinuities (`strict_alignment`, default
-    /// false: `crate::layout`, "Discontinuities").
+    /// false: `crate::alignment::design`, "Discontinuities").
     pub strict_alignment: bool,
     /// Profile TOML (`None`: the paper's straight-wall arch).
     pub profile: Option<PathBuf>,

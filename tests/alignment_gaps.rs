@@ -19,7 +19,7 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use tunnelscan::io::alignment::{read_alignment, read_alignment_with, Continuity};
-use tunnelscan::layout::GAP_BRIDGE;
+use tunnelscan::alignment::design::GAP_BRIDGE;
 
 const X0: f64 = 2_500_000.0;
 const Y0: f64 = 6_700_000.0;

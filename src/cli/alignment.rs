@@ -5,7 +5,7 @@ use anyhow::Context;
 use serde_json::{json, Value};
 use std::path::PathBuf;
 use tunnelscan::io::alignment::ZSource;
-use tunnelscan::layout::{polyline, Layout};
+use tunnelscan::alignment::design::{polyline, Layout};
 
 /// Describe a centreline file: a piles CSV, a LandXML 1.2 or an IFC 4.3 file
 /// (recognised by content).
@@ -52,7 +52,7 @@ pub struct AlignmentArgs {
     #[arg(long)]
     wkt: bool,
     /// Largest distance between the WKT polyline and the centreline, metres.
-    #[arg(long, value_name = "M", default_value_t = tunnelscan::layout::DEFAULT_POLYLINE_TOLERANCE)]
+    #[arg(long, value_name = "M", default_value_t = tunnelscan::alignment::design::DEFAULT_POLYLINE_TOLERANCE)]
     wkt_tolerance: f64,
 }
 

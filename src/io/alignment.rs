@@ -10,13 +10,13 @@
 //! [`AlignmentInfo::z_source`] says which.
 //!
 //! Consecutive elements that do not meet exactly (a position gap, a direction
-//! kink, a curvature jump: `crate::layout`, "Discontinuities") are read past
+//! kink, a curvature jump: `crate::alignment::design`, "Discontinuities") are read past
 //! by default, each element evaluated from its own start, and listed in
 //! [`Layout::discontinuities`] for the caller to warn about;
 //! [`Continuity::Strict`] refuses them instead.
 
 use crate::alignment::Alignment;
-use crate::layout::Layout;
+use crate::alignment::design::Layout;
 use crate::{Error, Result};
 use std::path::Path;
 

@@ -25,7 +25,7 @@
 
 use super::alignment::FileAlignments;
 use super::step::{parse_step, Instance, StepFile, Value};
-use crate::layout::{HorizontalKind, HorizontalSegment, Layout, VerticalKind, VerticalSegment};
+use crate::alignment::design::{HorizontalKind, HorizontalSegment, Layout, VerticalKind, VerticalSegment};
 use crate::{Error, Result};
 use std::path::Path;
 

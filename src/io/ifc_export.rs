@@ -37,7 +37,7 @@
 //!   coordinates, which they are), represented (`Axis`, `Curve3D`) by an
 //!   `IfcIndexedPolyCurve` through the centreline within
 //!   [`IfcOptions::axis_tolerance`] (default 0.1 mm; vertices from
-//!   [`layout::polyline`], which bounds the chord error through each piece's
+//!   [`design::polyline`], which bounds the chord error through each piece's
 //!   turning). Its start and end stations are in a `Tunnelscan_Alignment`
 //!   property set.
 //!   When the centreline came from a design file ([`Layout`]), the alignment
@@ -99,7 +99,7 @@
 mod part21;
 
 use crate::alignment::{Alignment, Plane};
-use crate::layout::{self, HorizontalKind, Layout, VerticalKind};
+use crate::alignment::design::{self, HorizontalKind, Layout, VerticalKind};
 use crate::math::{Point3, Real, Vector3};
 use crate::model::segments::{SegmentModel, SegmentSolid};
 use crate::model::{Model, Unit};
@@ -355,7 +355,7 @@ fn positive_length(v: Real) -> Value {
 /// polyline axis (module doc). `identity` is the shared axis placement at the
 /// origin.
 fn write_alignment(w: &mut Ifc, alignment: &Alignment, identity: Ref, axis_ctx: Ref, tolerance: Real) -> Result<Ref> {
-    let points = layout::polyline(alignment, tolerance)?;
+    let points = design::polyline(alignment, tolerance)?;
     let coords = Value::List(points.iter().map(|(_, p)| Value::reals(&[p.x, p.y, p.z])).collect());
     let list = w.add("IFCCARTESIANPOINTLIST3D", vec![coords, Value::Unset])?;
     let curve = w.add("IFCINDEXEDPOLYCURVE", vec![list.into(), Value::Unset, Value::Bool(false)])?;

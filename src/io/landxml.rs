@@ -32,7 +32,7 @@
 //!   skipped, and of several `ProfAlign`s the first is the design profile.
 
 use super::alignment::FileAlignments;
-use crate::layout::{HorizontalKind, HorizontalSegment, Layout, VerticalKind, VerticalSegment};
+use crate::alignment::design::{HorizontalKind, HorizontalSegment, Layout, VerticalKind, VerticalSegment};
 use crate::{Error, Result};
 use roxmltree::{Document, Node};
 use std::path::Path;

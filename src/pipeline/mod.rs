@@ -819,7 +819,7 @@ fn report_input(
 }
 
 /// Reads a centreline file, strictly or not, and warns `observer` about each
-/// discontinuity it read past ([`crate::layout::Discontinuity`]).
+/// discontinuity it read past ([`crate::alignment::design::Discontinuity`]).
 ///
 /// # Errors
 /// The file's, as [`io::alignment::read_alignment_with`] gives them.

@@ -228,7 +228,7 @@ pub struct PlanPoint {
 
 /// The vertical layout at a station.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ProfilePoint {
+pub struct VerticalPoint {
     /// Height, metres.
     pub height: Real,
     /// Gradient `dz/ds`.
@@ -427,17 +427,17 @@ fn phase_integral(a: Real, b: Real) -> (Real, Real) {
 
 impl VerticalSegment {
     /// Height and gradient at horizontal distance `x` from the start (no range check).
-    pub fn eval(&self, x: Real) -> ProfilePoint {
+    pub fn eval(&self, x: Real) -> VerticalPoint {
         let (z0, g0, r) = (self.start_height, self.start_gradient, self.radius);
         match self.kind {
-            VerticalKind::ConstantGradient => ProfilePoint { height: z0 + g0 * x, gradient: g0 },
-            VerticalKind::ParabolicArc => ProfilePoint { height: z0 + g0 * x + x * x / (2.0 * r), gradient: g0 + x / r },
+            VerticalKind::ConstantGradient => VerticalPoint { height: z0 + g0 * x, gradient: g0 },
+            VerticalKind::ParabolicArc => VerticalPoint { height: z0 + g0 * x + x * x / (2.0 * r), gradient: g0 + x / r },
             VerticalKind::CircularArc => {
                 let sec = (1.0 + g0 * g0).sqrt();
                 let (q0, cos0) = (g0 / sec, 1.0 / sec);
                 let q = q0 + x / r;
                 let root = (1.0 - q * q).sqrt();
-                ProfilePoint { height: z0 + x * (q + q0) / (cos0 + root), gradient: q / root }
+                VerticalPoint { height: z0 + x * (q + q0) / (cos0 + root), gradient: q / root }
             }
         }
     }
@@ -797,7 +797,7 @@ impl Layout {
         self.horizontal[i].eval(s - self.stations[i])
     }
 
-    fn profile_on(&self, s: Real, side: Side) -> Option<ProfilePoint> {
+    fn profile_on(&self, s: Real, side: Side) -> Option<VerticalPoint> {
         if self.vertical.is_empty() {
             return None;
         }
@@ -818,7 +818,7 @@ impl Layout {
     ///
     /// # Errors
     /// [`Error::StationOutOfRange`] outside the vertical layout.
-    pub fn profile(&self, s: Real) -> Result<Option<ProfilePoint>> {
+    pub fn profile(&self, s: Real) -> Result<Option<VerticalPoint>> {
         if let (Some(first), Some(last)) = (self.vertical.first(), self.vertical.last()) {
             self.check(s, (first.start_station, last.end_station()))?;
         }
@@ -829,7 +829,7 @@ impl Layout {
     /// vertical layout, or `elevation` without one.
     fn point_on(&self, s: Real, side: Side, elevation: Real) -> (Point3, Vector3) {
         let plan = self.plan_on(s, side);
-        let z = self.profile_on(s, side).unwrap_or(ProfilePoint { height: elevation, gradient: 0.0 });
+        let z = self.profile_on(s, side).unwrap_or(VerticalPoint { height: elevation, gradient: 0.0 });
         let (sn, cs) = plan.direction.sin_cos();
         (Point3::new(plan.x, plan.y, z.height), Vector3::new(cs, sn, z.gradient))
     }
