@@ -241,6 +241,22 @@ typedef struct tunnelscan_location {
   double distance;
 } tunnelscan_location;
 
+// Where and how thick a section slab is.
+typedef struct tunnelscan_slab_params {
+  // The station of the cut, metres of chainage (within the alignment).
+  double station;
+  // Full thickness of the slab across the cutting plane, metres (> 0):
+  // points with `|w| ≤ thickness / 2` are kept.
+  double thickness;
+  // Points farther than this from `C(station)` within the cutting plane
+  // (`√(u² + v²)`) are left out, metres (> 0; 50 is the usual value), so
+  // that a plane through a curved alignment does not pick up the tunnel
+  // again far away.
+  double extent;
+  // The cutting plane, a `tunnelscan_plane` (`TUNNELSCAN_PLANE_NORMAL` is the paper's).
+  uint32_t plane;
+} tunnelscan_slab_params;
+
 // Sizes and closed-form checks of a model.
 typedef struct tunnelscan_model_info {
   // Number of units.
@@ -496,22 +512,6 @@ typedef struct tunnelscan_section_point {
   double deviation;
 } tunnelscan_section_point;
 
-// Where and how thick a section slab is.
-typedef struct tunnelscan_slab_params {
-  // The station of the cut, metres of chainage (within the alignment).
-  double station;
-  // Full thickness of the slab across the cutting plane, metres (> 0):
-  // points with `|w| ≤ thickness / 2` are kept.
-  double thickness;
-  // Points farther than this from `C(station)` within the cutting plane
-  // (`√(u² + v²)`) are left out, metres (> 0; 50 is the usual value), so
-  // that a plane through a curved alignment does not pick up the tunnel
-  // again far away.
-  double extent;
-  // The cutting plane, a `tunnelscan_plane` (`TUNNELSCAN_PLANE_NORMAL` is the paper's).
-  uint32_t plane;
-} tunnelscan_slab_params;
-
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -684,6 +684,11 @@ tunnelscan_status tunnelscan_axis_from_points_f(const float *xyz,
                                                 const struct tunnelscan_profile *profile,
                                                 double every,
                                                 struct tunnelscan_alignment **out);
+
+// The library's default slab (`SliceOptions::default()`: thickness, extent
+// and cutting plane, those of `tunnelscan section`). `station` has no
+// default and is NaN: set it before use.
+struct tunnelscan_slab_params tunnelscan_slab_params_default(void);
 
 // Sweeps `profile` along `alignment` in units of `unit_length` metres with arc
 // chord error at most `chord_tolerance` metres (paper Fig. 3) into `*out`.

@@ -21,6 +21,7 @@
 
 mod alignment;
 mod axis;
+mod defaults;
 mod model;
 mod registration;
 mod rings;
@@ -28,6 +29,7 @@ mod section;
 
 pub use alignment::*;
 pub use axis::*;
+pub use defaults::*;
 pub use model::*;
 pub use registration::*;
 pub use rings::*;
