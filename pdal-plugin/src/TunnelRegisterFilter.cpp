@@ -5,7 +5,6 @@
 #include <pdal/util/ProgramArgs.hpp>
 
 #include <algorithm>
-#include <fstream>
 #include <iomanip>
 #include <sstream>
 #include <vector>
@@ -27,16 +26,15 @@ namespace
 {
 std::string pairId(const tunnelscan_registration* r, size_t i)
 {
-    char buf[256];
-    size_t n = 0;
-    tunnelscan_registration_pair_id(r, i, buf, sizeof buf, &n);
-    return std::string(buf);
+    return tunnelscan_abi::readString([r, i](char* buf, size_t len, size_t* n)
+        { tunnelscan_registration_pair_id(r, i, buf, len, n); });
 }
 }
 
 struct TunnelRegisterArgs
 {
     std::string pairs;
+    std::string pairsText;
     bool robust = false;
     bool scale = false;
     tunnelscan_abi::Registration registration;
@@ -56,10 +54,12 @@ std::string TunnelRegisterFilter::getName() const
 
 void TunnelRegisterFilter::addArgs(ProgramArgs& args)
 {
-    args.add("pairs", "Control pairs: a CSV file with header "
+    args.add("pairs", "Control pairs CSV file with header "
         "id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z[,weight] (scan = this point "
-        "cloud, BIM = the model's frame), or the same CSV inline with rows "
-        "separated by ';'", m_args->pairs).setPositional();
+        "cloud, BIM = the model's frame)", m_args->pairs).setPositional();
+    args.add("pairs_text", "The control pairs CSV itself instead of a 'pairs' "
+        "file: header and rows as in the file, rows separated by ';' or "
+        "newlines", m_args->pairsText);
     args.add("robust", "Reject gross outliers (mis-picked features) by "
         "consensus before the fit; rejected ids go to metadata", m_args->robust,
         false);
@@ -70,26 +70,22 @@ void TunnelRegisterFilter::addArgs(ProgramArgs& args)
 void TunnelRegisterFilter::initialize()
 {
     TunnelRegisterArgs& a = *m_args;
-    if (a.pairs.empty())
-        throwError("Option 'pairs' is required: a CSV file of control pairs "
-            "or the CSV inline.");
+    if (a.pairs.empty() == a.pairsText.empty())
+        throwError("Give exactly one of option 'pairs' (a CSV file of control "
+            "pairs) or option 'pairs_text' (the CSV inline).");
     const uint32_t flags = (a.scale ? TUNNELSCAN_REGISTER_SCALE : 0u) |
         (a.robust ? TUNNELSCAN_REGISTER_ROBUST : 0u);
     tunnelscan_registration* r = nullptr;
-    tunnelscan_status status = TUNNELSCAN_STATUS_OK;
-    if (std::ifstream(a.pairs).good())
-        status = tunnelscan_register_csv(a.pairs.c_str(), flags, &r);
-    else if (a.pairs.find(',') != std::string::npos)
-    {
-        std::string text = a.pairs;
-        std::replace(text.begin(), text.end(), ';', '\n');
-        status = tunnelscan_register_csv_text(text.c_str(), flags, &r);
-    }
+    if (!a.pairs.empty())
+        tunnelscan_abi::check(tunnelscan_register_csv(a.pairs.c_str(), flags,
+            &r), getName(), "Option 'pairs'");
     else
-        throwError("Option 'pairs': '" + a.pairs + "' is neither a readable "
-            "file nor inline CSV.");
-    if (status != TUNNELSCAN_STATUS_OK)
-        throwError("Option 'pairs': " + tunnelscan_abi::lastError());
+    {
+        std::string text = a.pairsText;
+        std::replace(text.begin(), text.end(), ';', '\n');
+        tunnelscan_abi::check(tunnelscan_register_csv_text(text.c_str(), flags,
+            &r), getName(), "Option 'pairs_text'");
+    }
     a.registration.reset(r);
 }
 
@@ -98,9 +94,8 @@ void TunnelRegisterFilter::ready(PointTableRef)
     const tunnelscan_registration* r = m_args->registration.get();
     double m[16];
     tunnelscan_registration_info info{};
-    if (tunnelscan_registration_matrix(r, m) != TUNNELSCAN_STATUS_OK ||
-        tunnelscan_registration_info_get(r, &info) != TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
+    tunnelscan_abi::check(tunnelscan_registration_matrix(r, m), getName());
+    tunnelscan_abi::check(tunnelscan_registration_info_get(r, &info), getName());
 
     // The matrix as filters.transformation's `matrix` option takes it:
     // 16 numbers, row-major, round-trip precision.
@@ -120,9 +115,8 @@ void TunnelRegisterFilter::ready(PointTableRef)
 
     std::vector<double> norms(info.pairs);
     size_t n = 0;
-    if (tunnelscan_registration_residuals(r, norms.data(), norms.size(), &n) !=
-            TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
+    tunnelscan_abi::check(tunnelscan_registration_residuals(r, norms.data(),
+        norms.size(), &n), getName());
     for (size_t i = 0; i < n; ++i)
     {
         MetadataNode p = meta.addList("residuals");
@@ -130,9 +124,8 @@ void TunnelRegisterFilter::ready(PointTableRef)
         p.add("norm", norms[i]);
     }
     std::vector<size_t> rejected(info.pairs);
-    if (tunnelscan_registration_rejected(r, rejected.data(), rejected.size(),
-            &n) != TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
+    tunnelscan_abi::check(tunnelscan_registration_rejected(r, rejected.data(),
+        rejected.size(), &n), getName());
     for (size_t i = 0; i < n; ++i)
         meta.addList("rejected", pairId(r, rejected[i]));
 }
@@ -144,9 +137,8 @@ void TunnelRegisterFilter::filter(PointView& view)
     {
         const size_t n = std::min<size_t>(tunnelscan_abi::kBatch, view.size() - begin);
         tunnelscan_abi::gatherXyz(view, begin, n, a.xyz);
-        if (tunnelscan_registration_apply_d(a.registration.get(), a.xyz.data(),
-                n, 0) != TUNNELSCAN_STATUS_OK)
-            throwError(tunnelscan_abi::lastError());
+        tunnelscan_abi::check(tunnelscan_registration_apply_d(
+            a.registration.get(), a.xyz.data(), n, 0), getName());
         for (size_t i = 0; i < n; ++i)
         {
             view.setField(Dimension::Id::X, begin + i, a.xyz[3 * i]);
@@ -162,9 +154,8 @@ bool TunnelRegisterFilter::processOne(PointRef& point)
     double p[3] = {point.getFieldAs<double>(Dimension::Id::X),
         point.getFieldAs<double>(Dimension::Id::Y),
         point.getFieldAs<double>(Dimension::Id::Z)};
-    if (tunnelscan_registration_apply_d(m_args->registration.get(), p, 1, 0) !=
-            TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
+    tunnelscan_abi::check(tunnelscan_registration_apply_d(
+        m_args->registration.get(), p, 1, 0), getName());
     point.setField(Dimension::Id::X, p[0]);
     point.setField(Dimension::Id::Y, p[1]);
     point.setField(Dimension::Id::Z, p[2]);

@@ -95,8 +95,8 @@ void TunnelRingFilter::addArgs(ProgramArgs& args)
         "to the left, +u), e.g. [0, 60, 120, 180, 240, 300]; rotated by each "
         "ring's key_deg. Without joints no Segment is given", a.jointsDeg);
     args.add("plane", "Section plane: 'normal' (normal to the centreline "
-        "tangent, the default) or 'vertical'", a.planeName,
-        std::string("normal"));
+        "tangent) or 'vertical'", a.planeName,
+        tunnelscan_abi::planeName(defaults.plane));
     args.add("band", "A point within this radial distance (metres) of the "
         "design circle is on the lining and gets a Segment", a.options.band,
         defaults.band);
@@ -107,14 +107,11 @@ void TunnelRingFilter::addArgs(ProgramArgs& args)
 void TunnelRingFilter::initialize()
 {
     TunnelRingArgs& a = *m_args;
-    if (a.piles.empty() == a.alignmentFile.empty())
-        throwError("Give exactly one of option 'piles' (a CSV of "
-            "station,x,y,z) or option 'alignment' (piles, LandXML or IFC).");
     if (a.profilePath.empty())
         throwError("Option 'profile' (a circle profile TOML) is required.");
-    if (!tunnelscan_abi::parsePlane(a.planeName, a.options.plane))
-        throwError("Option 'plane' must be 'normal' or 'vertical', not '" +
-            a.planeName + "'.");
+    a.options.plane = tunnelscan_abi::parsePlane(getName(), a.planeName);
+    // Which library call builds the layout: a ring build log, or a regular
+    // layout from its first station.
     const bool log = !a.ringsPath.empty();
     if (log == !std::isnan(a.firstStation))
         throwError("Give the ring layout: option 'ring_width' with "
@@ -123,48 +120,37 @@ void TunnelRingFilter::initialize()
     if (!log && std::isnan(a.ringWidth))
         throwError("Option 'first_station' needs option 'ring_width'.");
 
-    tunnelscan_alignment* al = nullptr;
-    const bool piles = !a.piles.empty();
-    const std::string& file = piles ? a.piles : a.alignmentFile;
-    if (tunnelscan_alignment_from_file(file.c_str(), a.alignmentName.empty() ?
-            nullptr : a.alignmentName.c_str(), &al) != TUNNELSCAN_STATUS_OK)
-        throwError(std::string("Option '") + (piles ? "piles" : "alignment") +
-            "': " + tunnelscan_abi::lastError());
-    a.alignment.reset(al);
+    a.alignment = tunnelscan_abi::readAlignment(getName(), a.piles,
+        a.alignmentFile, a.alignmentName);
+    tunnelscan_alignment* al = a.alignment.get();
 
     tunnelscan_profile* p = nullptr;
-    if (tunnelscan_profile_from_toml(a.profilePath.c_str(), &p) !=
-            TUNNELSCAN_STATUS_OK)
-        throwError("Option 'profile': " + tunnelscan_abi::lastError());
+    tunnelscan_abi::check(tunnelscan_profile_from_toml(a.profilePath.c_str(),
+        &p), getName(), "Option 'profile'");
     a.profile.reset(p);
 
     tunnelscan_ring_layout* l = nullptr;
     if (log)
-    {
-        if (tunnelscan_ring_layout_from_csv(a.ringsPath.c_str(), a.ringWidth,
-                a.jointsDeg.data(), a.jointsDeg.size(), &l) !=
-                TUNNELSCAN_STATUS_OK)
-            throwError("Option 'rings': " + tunnelscan_abi::lastError());
-    }
+        tunnelscan_abi::check(tunnelscan_ring_layout_from_csv(
+                a.ringsPath.c_str(), a.ringWidth, a.jointsDeg.data(),
+                a.jointsDeg.size(), &l),
+            getName(), "Option 'rings'");
     else
     {
         // As `tunnelscan rings`: a regular layout runs to the alignment's end.
         double start = 0.0, end = 0.0;
-        if (tunnelscan_alignment_range(al, &start, &end) != TUNNELSCAN_STATUS_OK)
-            throwError(tunnelscan_abi::lastError());
-        if (tunnelscan_ring_layout_new_regular(a.ringWidth, a.firstRing,
-                a.firstStation, std::fmax(end, a.firstStation),
-                a.jointsDeg.data(), a.jointsDeg.size(), &l) !=
-                TUNNELSCAN_STATUS_OK)
-            throwError("Options 'ring_width'/'first_station'/'joints_deg': " +
-                tunnelscan_abi::lastError());
+        tunnelscan_abi::check(tunnelscan_alignment_range(al, &start, &end),
+            getName());
+        tunnelscan_abi::check(tunnelscan_ring_layout_new_regular(a.ringWidth,
+                a.firstRing, a.firstStation, std::fmax(end, a.firstStation),
+                a.jointsDeg.data(), a.jointsDeg.size(), &l),
+            getName(), "Options 'ring_width'/'first_station'/'joints_deg'");
     }
     a.layout.reset(l);
 
     tunnelscan_ring_labeller* labeller = nullptr;
-    if (tunnelscan_ring_labeller_new(al, p, l, &a.options, &labeller) !=
-            TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
+    tunnelscan_abi::check(tunnelscan_ring_labeller_new(al, p, l, &a.options,
+        &labeller), getName());
     a.labeller.reset(labeller);
 }
 
@@ -187,8 +173,7 @@ void TunnelRingFilter::label(size_t n)
         : tunnelscan_rings_label_d(a.alignment.get(), a.profile.get(),
               a.layout.get(), &a.options, a.xyz.data(), n, 0, a.rings.data(),
               a.segments.data(), &ringed);
-    if (status != TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
+    tunnelscan_abi::check(status, getName());
     a.ringed += ringed;
     a.points += n;
 }
@@ -232,8 +217,8 @@ void TunnelRingFilter::done(PointTableRef)
 {
     TunnelRingArgs& a = *m_args;
     size_t count = 0;
-    if (tunnelscan_ring_layout_count(a.layout.get(), &count) != TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
+    tunnelscan_abi::check(tunnelscan_ring_layout_count(a.layout.get(), &count),
+        getName());
     getMetadata().add("points", a.points);
     getMetadata().add("ringed", a.ringed);
     getMetadata().add("segmented", a.segmented);

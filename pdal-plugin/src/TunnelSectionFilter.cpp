@@ -26,15 +26,17 @@ struct TunnelSectionArgs
     std::string piles;
     std::string alignmentFile;
     std::string alignmentName;
+    // The station list as the C ABI's tunnelscan_station_list takes it:
+    // every 0 = no grid, from/to NaN = the alignment's ends.
     std::vector<double> stations;
     double every = 0.0;
     double from = std::nan("");
     double to = std::nan("");
-    double thickness = 0.05;
-    double extent = 50.0;
+    // The library's slab defaults, changed by the options thickness, extent
+    // and plane.
+    tunnelscan_slab_params slabParams = tunnelscan_slab_params_default();
     std::string planeName;
 
-    uint32_t plane = TUNNELSCAN_PLANE_NORMAL;
     tunnelscan_abi::Alignment alignment;
     tunnelscan_abi::Cutter cutter;
 
@@ -71,73 +73,51 @@ void TunnelSectionFilter::addArgs(ProgramArgs& args)
         m_args->alignmentFile);
     args.add("alignment_name", "The alignment to use when the 'alignment' "
         "file holds several", m_args->alignmentName);
+    const tunnelscan_slab_params defaults = tunnelscan_slab_params_default();
     args.add("stations", "Stations (metres of chainage) to cut, e.g. "
-        "[120.5, 250]", m_args->stations);
-    args.add("every", "Cut every this many metres (instead of 'stations'), "
-        "from 'from' to 'to'", m_args->every, 0.0);
+        "[120.5, 250]; may be combined with 'every' (as `tunnelscan section "
+        "--at` with `--every`)", m_args->stations);
+    args.add("every", "Also cut every this many metres, from 'from' to 'to' "
+        "(0: no grid)", m_args->every, 0.0);
     args.add("from", "First station for 'every' (default: the alignment's "
         "start)", m_args->from, std::nan(""));
     args.add("to", "Last station for 'every' (default: the alignment's end)",
         m_args->to, std::nan(""));
     args.add("thickness", "Slab thickness across the section plane, metres",
-        m_args->thickness, 0.05);
+        m_args->slabParams.thickness, defaults.thickness);
     args.add("extent", "Keep only points within this distance (metres) of "
         "the centreline point of the section, so a plane through a curve "
-        "does not pick up the tunnel again far away", m_args->extent, 50.0);
+        "does not pick up the tunnel again far away", m_args->slabParams.extent,
+        defaults.extent);
     args.add("plane", "Section plane: 'normal' (normal to the centreline "
-        "tangent, the default) or 'vertical'", m_args->planeName,
-        std::string("normal"));
+        "tangent) or 'vertical'", m_args->planeName,
+        tunnelscan_abi::planeName(defaults.plane));
 }
 
 void TunnelSectionFilter::initialize()
 {
     TunnelSectionArgs& a = *m_args;
-    if (a.piles.empty() == a.alignmentFile.empty())
-        throwError("Give exactly one of option 'piles' (a CSV of "
-            "station,x,y,z) or option 'alignment' (piles, LandXML or IFC).");
-    if (!tunnelscan_abi::parsePlane(a.planeName, a.plane))
-        throwError("Option 'plane' must be 'normal' or 'vertical', not '" +
-            a.planeName + "'.");
-    if (!(a.thickness > 0.0) || !std::isfinite(a.thickness))
-        throwError("Option 'thickness' must be a finite number > 0.");
-    if (!(a.extent > 0.0) || !std::isfinite(a.extent))
-        throwError("Option 'extent' must be a finite number > 0.");
-    if (a.stations.empty() == (a.every == 0.0))
-        throwError("Give exactly one of option 'stations' (a list) or "
-            "option 'every' (a spacing in metres).");
-    if (!a.stations.empty() && (!std::isnan(a.from) || !std::isnan(a.to)))
-        throwError("Options 'from' and 'to' go with 'every', not with "
-            "'stations'.");
-    if (!(a.every >= 0.0) || !std::isfinite(a.every))
-        throwError("Option 'every' must be a finite number > 0.");
+    a.slabParams.plane = tunnelscan_abi::parsePlane(getName(), a.planeName);
+    a.alignment = tunnelscan_abi::readAlignment(getName(), a.piles,
+        a.alignmentFile, a.alignmentName);
 
-    tunnelscan_alignment* al = nullptr;
-    const bool piles = !a.piles.empty();
-    const std::string& file = piles ? a.piles : a.alignmentFile;
-    if (tunnelscan_alignment_from_file(file.c_str(), a.alignmentName.empty() ?
-            nullptr : a.alignmentName.c_str(), &al) != TUNNELSCAN_STATUS_OK)
-        throwError(std::string("Option '") + (piles ? "piles" : "alignment") +
-            "': " + tunnelscan_abi::lastError());
-    a.alignment.reset(al);
-
-    // The station list has one rule for every front end (the library's
-    // StationList): stations outside the alignment are an error naming them.
+    // The station list and the slab have one rule for every front end (the
+    // library's StationList and SliceOptions): the library checks them and
+    // names the offending option and value.
     const tunnelscan_station_list list{a.stations.data(), a.stations.size(),
         a.every, a.from, a.to};
+    const tunnelscan_slab_params& slab = a.slabParams;
     tunnelscan_cutter* c = nullptr;
-    if (tunnelscan_cutter_new(al, nullptr, &list, a.thickness, a.extent,
-            a.plane, &c) != TUNNELSCAN_STATUS_OK)
-        throwError("Options 'stations'/'every'/'from'/'to': " +
-            tunnelscan_abi::lastError());
+    tunnelscan_abi::check(tunnelscan_cutter_new(a.alignment.get(), nullptr,
+            &list, slab.thickness, slab.extent, slab.plane, &c), getName(),
+        "Options 'stations'/'every'/'from'/'to'/'thickness'/'extent'");
     a.cutter.reset(c);
     size_t count = 0;
-    if (tunnelscan_cutter_count(c, &count) != TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
+    tunnelscan_abi::check(tunnelscan_cutter_count(c, &count), getName());
     a.stations.assign(count, 0.0);
     for (size_t k = 0; k < count; ++k)
-        if (tunnelscan_cutter_station(c, k, &a.stations[k]) !=
-                TUNNELSCAN_STATUS_OK)
-            throwError(tunnelscan_abi::lastError());
+        tunnelscan_abi::check(tunnelscan_cutter_station(c, k, &a.stations[k]),
+            getName());
     a.kept.assign(count, 0);
 }
 
@@ -156,9 +136,8 @@ void TunnelSectionFilter::classify(size_t n)
     TunnelSectionArgs& a = *m_args;
     a.slab.resize(n);
     a.coords.resize(n);
-    if (tunnelscan_cutter_route_d(a.cutter.get(), a.xyz.data(), n, 0,
-            a.slab.data(), a.coords.data()) != TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
+    tunnelscan_abi::check(tunnelscan_cutter_route_d(a.cutter.get(), a.xyz.data(),
+        n, 0, a.slab.data(), a.coords.data()), getName());
 }
 
 bool TunnelSectionFilter::store(PointRef& point, size_t i)

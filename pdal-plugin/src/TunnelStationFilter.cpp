@@ -4,7 +4,6 @@
 #include <pdal/PointView.hpp>
 #include <pdal/util/ProgramArgs.hpp>
 
-#include <cmath>
 #include <limits>
 #include <vector>
 
@@ -28,7 +27,9 @@ struct TunnelStationArgs
     std::string alignmentName;
     std::string profilePath;
     std::string planeName;
-    double maxDistance = 50.0;
+    // Not given: no limit (the library's: a deviator flags no point by
+    // distance unless given one, `INFINITY` in the C ABI).
+    double maxDistance = std::numeric_limits<double>::infinity();
 
     uint32_t plane = TUNNELSCAN_PLANE_NORMAL;
     tunnelscan_abi::Alignment alignment;
@@ -39,8 +40,6 @@ struct TunnelStationArgs
     Dimension::Id vertical = Dimension::Id::Unknown;
     Dimension::Id deviation = Dimension::Id::Unknown;
 
-    // The limit passed to the C ABI: max_distance, or infinity for 0.
-    double limit = std::numeric_limits<double>::infinity();
     // Stream mode: one point per call, the warm start kept in the handle.
     tunnelscan_abi::Deviator cursor;
 
@@ -73,52 +72,34 @@ void TunnelStationFilter::addArgs(ProgramArgs& args)
         "file holds several", m_args->alignmentName);
     args.add("profile", "Design profile TOML (tunnelscan PROFILE.toml); "
         "without it no Deviation is computed", m_args->profilePath);
+    // The library's default cutting plane is its slab's.
     args.add("plane", "Section plane: 'normal' (normal to the centreline "
-        "tangent, the default) or 'vertical'", m_args->planeName,
-        std::string("normal"));
-    args.add("max_distance", "Points farther than this (metres) from the "
-        "centreline get NaN and are counted in metadata 'flagged' (as "
-        "`tunnelscan deviation --max-distance`); 0 = no limit",
-        m_args->maxDistance, 50.0);
+        "tangent) or 'vertical'", m_args->planeName,
+        tunnelscan_abi::planeName(tunnelscan_slab_params_default().plane));
+    args.add("max_distance", "Points farther than this (metres, > 0) from "
+        "the centreline get NaN and are counted in metadata 'flagged' (as "
+        "`tunnelscan deviation --max-distance`); not given: no limit",
+        m_args->maxDistance, std::numeric_limits<double>::infinity());
 }
 
 void TunnelStationFilter::initialize()
 {
-    if (m_args->piles.empty() == m_args->alignmentFile.empty())
-        throwError("Give exactly one of option 'piles' (a CSV of "
-            "station,x,y,z) or option 'alignment' (piles, LandXML or IFC).");
-    if (!tunnelscan_abi::parsePlane(m_args->planeName, m_args->plane))
-        throwError("Option 'plane' must be 'normal' or 'vertical', not '" +
-            m_args->planeName + "'.");
-    if (!(m_args->maxDistance >= 0.0) || !std::isfinite(m_args->maxDistance))
-        throwError("Option 'max_distance' must be a finite number >= 0, not " +
-            std::to_string(m_args->maxDistance) + ".");
-
-    tunnelscan_alignment* a = nullptr;
-    const bool piles = !m_args->piles.empty();
-    const std::string& file = piles ? m_args->piles : m_args->alignmentFile;
-    const std::string& name = m_args->alignmentName;
-    if (tunnelscan_alignment_from_file(file.c_str(),
-            name.empty() ? nullptr : name.c_str(), &a) != TUNNELSCAN_STATUS_OK)
-        throwError(std::string("Option '") + (piles ? "piles" : "alignment") +
-            "': " + tunnelscan_abi::lastError());
-    m_args->alignment.reset(a);
-
-    if (!m_args->profilePath.empty())
+    TunnelStationArgs& a = *m_args;
+    a.plane = tunnelscan_abi::parsePlane(getName(), a.planeName);
+    a.alignment = tunnelscan_abi::readAlignment(getName(), a.piles,
+        a.alignmentFile, a.alignmentName);
+    if (!a.profilePath.empty())
     {
         tunnelscan_profile* p = nullptr;
-        if (tunnelscan_profile_from_toml(m_args->profilePath.c_str(), &p) !=
-                TUNNELSCAN_STATUS_OK)
-            throwError("Option 'profile': " + tunnelscan_abi::lastError());
-        m_args->profile.reset(p);
+        tunnelscan_abi::check(tunnelscan_profile_from_toml(a.profilePath.c_str(),
+            &p), getName(), "Option 'profile'");
+        a.profile.reset(p);
     }
-    if (m_args->maxDistance > 0.0)
-        m_args->limit = m_args->maxDistance;
+    // The library checks max_distance (> 0) and names it.
     tunnelscan_deviator* d = nullptr;
-    if (tunnelscan_deviator_new(m_args->alignment.get(), m_args->profile.get(),
-            m_args->plane, m_args->limit, &d) != TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
-    m_args->cursor.reset(d);
+    tunnelscan_abi::check(tunnelscan_deviator_new(a.alignment.get(),
+        a.profile.get(), a.plane, a.maxDistance, &d), getName());
+    a.cursor.reset(d);
 }
 
 void TunnelStationFilter::addDimensions(PointLayoutPtr layout)
@@ -140,10 +121,9 @@ void TunnelStationFilter::compute(size_t n)
         ? tunnelscan_deviator_run_d(a.cursor.get(), a.xyz.data(), 1, 0,
               a.deviations.data(), &flagged)
         : tunnelscan_deviation_d(a.alignment.get(), a.profile.get(),
-              a.xyz.data(), n, 0, a.plane, a.limit, a.deviations.data(),
+              a.xyz.data(), n, 0, a.plane, a.maxDistance, a.deviations.data(),
               &flagged);
-    if (status != TUNNELSCAN_STATUS_OK)
-        throwError(tunnelscan_abi::lastError());
+    tunnelscan_abi::check(status, getName());
     a.flagged += flagged;
     a.points += n;
 }

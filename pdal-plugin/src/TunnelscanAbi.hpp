@@ -1,14 +1,18 @@
 // Shared glue of the tunnelscan PDAL stages: RAII owners for the C ABI's
-// handles and the translation of a failed status into a stage error that names
-// the option it came from. No geometry lives here; every computation is a call
-// into libtunnelscan (include/tunnelscan.h).
+// handles, the one check of a call's status (a failed call becomes a stage
+// error with the library's whole message and the option it came from), and the
+// parsing of the options every stage shares. No geometry, no defaults and no
+// validation live here: every computation, default and rule is the library's
+// (include/tunnelscan.h).
 #pragma once
 
 #include <tunnelscan.h>
 
 #include <pdal/PointRef.hpp>
 #include <pdal/PointView.hpp>
+#include <pdal/pdal_types.hpp>
 
+#include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,13 +22,38 @@ namespace pdal
 namespace tunnelscan_abi
 {
 
-// The message of the last failed tunnelscan call on this thread.
+// A string the C ABI copies into a caller-owned buffer, read in full: `call(buf,
+// len, &n)` is made once with no buffer to learn the length n, then with n + 1
+// bytes (the protocol of tunnelscan_last_error and tunnelscan_registration_pair_id).
+template <typename Call>
+std::string readString(Call call)
+{
+    size_t n = 0;
+    call(nullptr, 0, &n);
+    std::string s(n + 1, '\0');
+    call(&s[0], s.size(), &n);
+    s.resize(std::min(n, s.size() - 1));
+    return s;
+}
+
+// The message of the last failed tunnelscan call on this thread, in full.
 inline std::string lastError()
 {
-    char buf[1024];
-    size_t n = 0;
-    tunnelscan_last_error(buf, sizeof buf, &n);
-    return std::string(buf);
+    return readString([](char* buf, size_t len, size_t* n)
+        { tunnelscan_last_error(buf, len, n); });
+}
+
+// Every call into libtunnelscan goes through this check: unless `status` is
+// OK it throws the stage's error (as Stage::throwError words it, "<stage>:
+// ") with `context` (the option the input came from, if any) and the
+// library's message, which names the offending value.
+inline void check(tunnelscan_status status, const std::string& stage,
+    const std::string& context = std::string())
+{
+    if (status == TUNNELSCAN_STATUS_OK)
+        return;
+    throw pdal_error(stage + ": " + (context.empty() ? "" : context + ": ") +
+        lastError());
 }
 
 struct AlignmentFree
@@ -66,16 +95,40 @@ using RingLayout = std::unique_ptr<tunnelscan_ring_layout, RingLayoutFree>;
 using RingLabeller = std::unique_ptr<tunnelscan_ring_labeller, RingLabellerFree>;
 
 // Parses the `plane` option: "normal" (the paper's plane, normal to the
-// centreline tangent) or "vertical" (road practice). Returns false otherwise.
-inline bool parsePlane(const std::string& s, uint32_t& out)
+// centreline tangent) or "vertical" (road practice), into a tunnelscan_plane.
+inline uint32_t parsePlane(const std::string& stage, const std::string& s)
 {
     if (s == "normal")
-        out = TUNNELSCAN_PLANE_NORMAL;
-    else if (s == "vertical")
-        out = TUNNELSCAN_PLANE_VERTICAL;
-    else
-        return false;
-    return true;
+        return TUNNELSCAN_PLANE_NORMAL;
+    if (s == "vertical")
+        return TUNNELSCAN_PLANE_VERTICAL;
+    throw pdal_error(stage + ": Option 'plane' must be 'normal' or "
+        "'vertical', not '" + s + "'.");
+}
+
+// The `plane` option's word for a tunnelscan_plane (the inverse of parsePlane),
+// to show the library's default plane as the option's default.
+inline std::string planeName(uint32_t plane)
+{
+    return plane == TUNNELSCAN_PLANE_VERTICAL ? "vertical" : "normal";
+}
+
+// The centreline of the `piles` or `alignment` option (exactly one given; the
+// library reads either file, recognising its format by content), with
+// `alignment_name` choosing among several alignments.
+inline Alignment readAlignment(const std::string& stage, const std::string& piles,
+    const std::string& alignmentFile, const std::string& alignmentName)
+{
+    if (piles.empty() == alignmentFile.empty())
+        throw pdal_error(stage + ": Give exactly one of option 'piles' (a CSV "
+            "of station,x,y,z) or option 'alignment' (piles, LandXML or IFC).");
+    const bool isPiles = !piles.empty();
+    tunnelscan_alignment* a = nullptr;
+    check(tunnelscan_alignment_from_file(isPiles ? piles.c_str() :
+            alignmentFile.c_str(), alignmentName.empty() ? nullptr :
+            alignmentName.c_str(), &a), stage,
+        isPiles ? "Option 'piles'" : "Option 'alignment'");
+    return Alignment(a);
 }
 
 // Points per C ABI call in standard mode.

@@ -86,6 +86,8 @@ CASES = [
     ("station max_distance NaN", faux(), station(piles="@piles.csv", max_distance="nan"), "max_distance"),
     ("station max_distance inf", faux(), station(piles="@piles.csv", max_distance="inf"), "max_distance"),
     ("station max_distance negative", faux(), station(piles="@piles.csv", max_distance=-1), "max_distance"),
+    # 0 is no longer "no limit": the library refuses it (no limit = not given).
+    ("station max_distance 0", faux(), station(piles="@piles.csv", max_distance=0), "max_distance = 0: must be > 0"),
     ("station max_distance not a number", faux(), station(piles="@piles.csv", max_distance="far"), "max_distance"),
     ("station NaN and infinite points", text("@nan_points.txt"), station(piles="@piles.csv", profile="@profile.toml"), None),
     ("station empty cloud", faux(0), station(piles="@piles.csv", profile="@profile.toml"), None),
@@ -93,7 +95,8 @@ CASES = [
     ("station over an existing Station", text("@station_u8.txt"), station(piles="@piles.csv"), None),
     # filters.tunnelsection
     ("section without stations", faux(), section(piles="@piles.csv"), "every"),
-    ("section stations and every", faux(), section(piles="@piles.csv", stations=[10], every=5), "every"),
+    ("section stations and every", faux(), section(piles="@piles.csv", stations=[10], every=5), None),
+    ("section stations, every, from and to", faux(), section(piles="@piles.csv", stations=[10], every=5, **{"from": 20, "to": 40}), None),
     ("section stations outside", faux(), section(piles="@piles.csv", stations=[500]), "500"),
     ("section station NaN", faux(), section(piles="@piles.csv", stations=["nan"]), "stations"),
     ("section stations not numbers", faux(), section(piles="@piles.csv", stations=["ten"]), "stations"),
@@ -119,9 +122,12 @@ CASES = [
     ("register pairs empty file", faux(), register(pairs="@empty.csv"), "empty.csv"),
     ("register two pairs", faux(), register(pairs="@short_pairs.csv"), "pairs"),
     ("register collinear pairs", faux(), register(pairs="@collinear_pairs.csv"), "collinear"),
-    ("register inline with NaN", faux(), register(pairs="id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z;A,0,0,0,nan,0,0;B,1,0,0,1,0,0;C,0,1,0,0,1,0"), "<inline>"),
-    ("register inline header only", faux(), register(pairs="id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z"), "pairs"),
+    ("register pairs and pairs_text", faux(), register(pairs="@pairs.csv", pairs_text=PAIRS), "pairs_text"),
+    ("register inline CSV in pairs", faux(), register(pairs=PAIRS.replace("\n", ";")), "pairs"),
+    ("register inline with NaN", faux(), register(pairs_text="id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z;A,0,0,0,nan,0,0;B,1,0,0,1,0,0;C,0,1,0,0,1,0"), "<inline>"),
+    ("register inline header only", faux(), register(pairs_text="id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z"), "pairs"),
     ("register robust not a bool", faux(), register(pairs="@pairs.csv", robust="maybe"), "robust"),
+    ("register pairs_text with newlines", faux(), register(pairs_text=PAIRS), None),
     ("register NaN and infinite points", text("@nan_points.txt"), register(pairs="@pairs.csv"), None),
     ("register empty cloud", faux(0), register(pairs="@pairs.csv"), None),
 ]

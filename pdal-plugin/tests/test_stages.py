@@ -98,7 +98,7 @@ class Drivers(unittest.TestCase):
         expected = {
             "filters.tunnelstation": ["piles", "profile", "plane", "max_distance"],
             "filters.tunnelsection": ["piles", "stations", "every", "from", "to", "thickness", "extent", "plane"],
-            "filters.tunnelregister": ["pairs", "robust", "scale"],
+            "filters.tunnelregister": ["pairs", "pairs_text", "robust", "scale"],
             "filters.tunnelring": ["piles", "alignment", "profile", "ring_width", "first_station", "first_ring", "rings",
                                    "joints_deg", "plane", "band", "bed_margin"],
         }
@@ -155,6 +155,31 @@ class Station(unittest.TestCase):
             self.assertTrue(np.all(np.hypot(lat[~flagged], ver[~flagged]) <= 100))
             self.assertEqual(meta["stages"]["filters.tunnelstation"]["flagged"], int(flagged.sum()))
             self.assertGreater(flagged.sum(), 0)
+
+    def test_without_max_distance_no_point_is_flagged_and_zero_is_the_librarys_error(self):
+        # The library's default: no limit. A point 2 km off a straight, level
+        # centreline along +x is located (lateral = y, vertical = z); 0 is
+        # refused by the library, which names the option.
+        with tempfile.TemporaryDirectory() as tmp:
+            piles = Path(tmp) / "piles.csv"
+            piles.write_text("station,x,y,z\n0,0,0,0\n100,100,0,0\n")
+            out = Path(tmp) / "out.csv"
+            reader = {"type": "readers.faux", "mode": "ramp", "count": 3, "bounds": "([10,90],[2000,2000],[-5,-5])"}
+            _, meta = pipeline(tmp, [
+                reader,
+                {"type": "filters.tunnelstation", "piles": str(piles)},
+                {"type": "writers.text", "filename": str(out), "order": "X,Station,Lateral,Vertical",
+                 "precision": 9, "keep_unspecified": False},
+            ])
+            rows = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
+            np.testing.assert_allclose(rows[:, 1], rows[:, 0], atol=1e-9)
+            np.testing.assert_allclose(rows[:, 2], 2000.0, atol=1e-9)
+            np.testing.assert_allclose(rows[:, 3], -5.0, atol=1e-9)
+            self.assertEqual(meta["stages"]["filters.tunnelstation"]["flagged"], 0)
+            p, _ = pipeline(tmp, [reader, {"type": "filters.tunnelstation", "piles": str(piles), "max_distance": 0},
+                                  {"type": "writers.null"}], name="zero.json", check=False)
+            self.assertNotEqual(p.returncode, 0)
+            self.assertIn("filters.tunnelstation: invalid max_distance = 0: must be > 0 metres", p.stderr)
 
     def test_faux_reader_through_station_to_text(self):
         with tempfile.TemporaryDirectory() as tmp:
@@ -227,7 +252,7 @@ class Section(unittest.TestCase):
             out = Path(tmp) / "both.csv"
             pipeline(tmp, [
                 str(AUTZEN),
-                {"type": "filters.tunnelstation", "piles": str(piles), "max_distance": 0},
+                {"type": "filters.tunnelstation", "piles": str(piles)},
                 {"type": "filters.tunnelsection", "piles": str(piles), "stations": [300.0], "thickness": 1.0},
                 {"type": "writers.text", "filename": str(out), "order": "Station,SectionStation",
                  "precision": 9, "keep_unspecified": False},
@@ -236,6 +261,33 @@ class Section(unittest.TestCase):
             self.assertGreater(len(got), 10)
             np.testing.assert_allclose(got[:, 1], 300.0)
             self.assertLess(np.max(np.abs(got[:, 0] - 300.0)), 0.5 / (1 - 50.0 / 3000.0) + 1e-6)
+
+    def test_stations_and_every_combine_as_in_the_cli(self):
+        # As `tunnelscan section --at 12.5,30 --every 25 --from 10 --to 60`:
+        # the grid 10, 35, 60 and the listed stations, sorted, 30 once. On a
+        # straight centreline along +x the slab at s keeps the ramp point at
+        # x = s (points 0.1 m apart, slab 0.05 m thick, the library's default).
+        with tempfile.TemporaryDirectory() as tmp:
+            piles = Path(tmp) / "piles.csv"
+            piles.write_text("station,x,y,z\n0,0,0,0\n100,100,0,0\n")
+            out = Path(tmp) / "out.csv"
+            want = [10.0, 12.5, 30.0, 35.0, 60.0]
+            for stream in (False, True):
+                _, meta = pipeline(tmp, [
+                    {"type": "readers.faux", "mode": "ramp", "count": 1001, "bounds": "([0,100],[1,1],[2,2])"},
+                    {"type": "filters.tunnelsection", "piles": str(piles), "stations": [30.0, 12.5], "every": 25.0,
+                     "from": 10.0, "to": 60.0},
+                    {"type": "writers.text", "filename": str(out), "order": "X,SectionStation,SectionU,SectionV,SectionIndex",
+                     "precision": 9, "keep_unspecified": False},
+                ], stream=stream, name=f"combined-{stream}.json")
+                rows = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
+                np.testing.assert_allclose(rows[:, 1], want, atol=1e-9)
+                np.testing.assert_allclose(rows[:, 0], want, atol=1e-9)
+                np.testing.assert_allclose(rows[:, 2:4], [[1.0, 2.0]] * len(want), atol=1e-9)
+                np.testing.assert_array_equal(rows[:, 4], np.arange(len(want)))
+                sections = meta["stages"]["filters.tunnelsection"]["sections"]
+                self.assertEqual([x["station"] for x in sections], want)
+                self.assertEqual([x["points"] for x in sections], [1] * len(want))
 
     def test_bad_options_fail_with_a_message_naming_the_option(self):
         with tempfile.TemporaryDirectory() as tmp:
@@ -474,7 +526,7 @@ class Register(unittest.TestCase):
             out = Path(tmp) / "out.csv"
             _, meta = pipeline(tmp, [
                 {"type": "readers.faux", "mode": "constant", "count": 2, "bounds": "([1,1],[1,1],[1,1])"},
-                {"type": "filters.tunnelregister", "pairs": ";".join(rows)},
+                {"type": "filters.tunnelregister", "pairs_text": ";".join(rows)},
                 {"type": "writers.text", "filename": str(out), "order": "X,Y,Z", "precision": 9,
                  "keep_unspecified": False},
             ])
