@@ -56,7 +56,7 @@ void TunnelRegisterFilter::addArgs(ProgramArgs& args)
 {
     args.add("pairs", "Control pairs CSV file with header "
         "id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z[,weight] (scan = this point "
-        "cloud, BIM = the model's frame)", m_args->pairs).setPositional();
+        "cloud, BIM = the model's frame)", m_args->pairs).setOptionalPositional();
     args.add("pairs_text", "The control pairs CSV itself instead of a 'pairs' "
         "file: header and rows as in the file, rows separated by ';' or "
         "newlines", m_args->pairsText);

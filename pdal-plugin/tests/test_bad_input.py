@@ -42,6 +42,8 @@ FILES = {
     "sectionindex.txt": "X,Y,Z,SectionIndex\n10,0,1,-7.5\n20,1,2,9.25\n",
 }
 
+LONG_PATH = "/".join(["d" * 250] * 5) + "/missing.csv"
+
 
 def faux(count=5):
     return {"type": "readers.faux", "mode": "ramp", "count": count, "bounds": "([1,99],[-3,3],[0,5])"}
@@ -77,6 +79,9 @@ CASES = [
     ("station one pile", faux(), station(piles="@one_pile.csv"), "one_pile.csv"),
     ("station NaN pile", faux(), station(piles="@nan_pile.csv"), "nan_pile.csv"),
     ("station 1e12 m of station", faux(), station(piles="@span.csv"), "span.csv"),
+    # The library's message is read in full (no fixed buffer): a 1300-character
+    # path is named to its end.
+    ("station piles path of 1300 characters", faux(), station(piles="@" + LONG_PATH), LONG_PATH),
     ("station alignment name absent", faux(), station(alignment="@piles.csv", alignment_name="Nope"), "Nope"),
     ("station profile missing", faux(), station(piles="@piles.csv", profile="@missing.toml"), "missing.toml"),
     ("station profile garbage", faux(), station(piles="@piles.csv", profile="@bad_profile.toml"), "bad_profile.toml"),
