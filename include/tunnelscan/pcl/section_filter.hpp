@@ -74,10 +74,12 @@ class SectionFilter : public ::pcl::Filter<PointT> {
   /// The station of the cut, metres of chainage.
   void setStation(double station) { params_.station = station; }
   double getStation() const { return params_.station; }
-  /// Full slab thickness across the cutting plane, metres (> 0; default 0.1).
+  /// Full slab thickness across the cutting plane, metres (> 0; default the
+  /// library's, `tunnelscan_slab_params_default()`: 0.1).
   void setThickness(double thickness) { params_.thickness = thickness; }
   double getThickness() const { return params_.thickness; }
-  /// Largest distance from C(station) of a kept point, metres (default 50).
+  /// Largest distance from C(station) of a kept point, metres (default the
+  /// library's: 50).
   void setExtent(double extent) { params_.extent = extent; }
   double getExtent() const { return params_.extent; }
   /// The cutting plane (default Plane::Normal).
@@ -163,7 +165,14 @@ class SectionFilter : public ::pcl::Filter<PointT> {
 
   const tunnelscan_alignment *alignment_ = nullptr;
   const tunnelscan_profile *profile_ = nullptr;
-  tunnelscan_slab_params params_{0.0, 0.1, 50.0, TUNNELSCAN_PLANE_NORMAL};
+  /// The library's default slab (`tunnelscan_slab_params_default()`), at station 0.
+  static tunnelscan_slab_params defaultParams() {
+    tunnelscan_slab_params p = tunnelscan_slab_params_default();
+    p.station = 0.0;
+    return p;
+  }
+
+  tunnelscan_slab_params params_ = defaultParams();
   std::vector<SectionPoint> section_;
   ::pcl::Indices kept_;
 };
