@@ -741,6 +741,11 @@ tunnelscan_status tunnelscan_axis_from_points_f(const float *xyz,
 // default and is NaN: set it before use.
 struct tunnelscan_slab_params tunnelscan_slab_params_default(void);
 
+// The library's default largest distance from the centreline of a point
+// the per-point deviation locates, metres (`DEFAULT_MAX_DISTANCE`, that of
+// `tunnelscan deviation --max-distance`); farther points are flagged.
+double tunnelscan_max_distance_default(void);
+
 // Sweeps `profile` along `alignment` in units of `unit_length` metres with arc
 // chord error at most `chord_tolerance` metres (paper Fig. 3) into `*out`.
 //

@@ -316,6 +316,14 @@ impl Design {
     }
 }
 
+/// The default largest distance from the centreline of a point the
+/// per-point deviation locates, metres (`deviation --max-distance`, the PDAL
+/// stage's `max_distance`, Python's `deviation`): the reach of a tunnel
+/// scan. A point beyond it (the mountain over the portal, another tunnel of
+/// the project) is flagged instead of being given a far-away station.
+/// [`Deviator::new`] itself sets no limit until told ([`Deviator::with_max_distance`]).
+pub const DEFAULT_MAX_DISTANCE: Real = 50.0;
+
 /// Per-point station, offsets and deviation against an alignment and design,
 /// reusable across batches and threads (it is `Sync`). It borrows its
 /// alignment, or owns a copy ([`Deviator::owned`], for handles such as the C

@@ -29,7 +29,7 @@ struct TunnelStationArgs
     std::string planeName;
     // Not given: no limit (the library's: a deviator flags no point by
     // distance unless given one, `INFINITY` in the C ABI).
-    double maxDistance = std::numeric_limits<double>::infinity();
+    double maxDistance = tunnelscan_max_distance_default();
 
     uint32_t plane = TUNNELSCAN_PLANE_NORMAL;
     tunnelscan_abi::Alignment alignment;
@@ -78,8 +78,8 @@ void TunnelStationFilter::addArgs(ProgramArgs& args)
         tunnelscan_abi::planeName(tunnelscan_slab_params_default().plane));
     args.add("max_distance", "Points farther than this (metres, > 0) from "
         "the centreline get NaN and are counted in metadata 'flagged' (as "
-        "`tunnelscan deviation --max-distance`); not given: no limit",
-        m_args->maxDistance, std::numeric_limits<double>::infinity());
+        "`tunnelscan deviation --max-distance`, whose default it takes)",
+        m_args->maxDistance, tunnelscan_max_distance_default());
 }
 
 void TunnelStationFilter::initialize()

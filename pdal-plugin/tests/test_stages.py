@@ -156,18 +156,23 @@ class Station(unittest.TestCase):
             self.assertEqual(meta["stages"]["filters.tunnelstation"]["flagged"], int(flagged.sum()))
             self.assertGreater(flagged.sum(), 0)
 
-    def test_without_max_distance_no_point_is_flagged_and_zero_is_the_librarys_error(self):
-        # The library's default: no limit. A point 2 km off a straight, level
-        # centreline along +x is located (lateral = y, vertical = z); 0 is
-        # refused by the library, which names the option.
+    def test_max_distance_defaults_to_the_librarys_and_zero_is_the_librarys_error(self):
+        # Without the option the stage takes the library's default (50 m, as
+        # `tunnelscan deviation`): points 2 km off a straight, level
+        # centreline along +x are flagged; with a limit beyond them they are
+        # located (lateral = y, vertical = z); 0 is refused by the library,
+        # which names the option.
         with tempfile.TemporaryDirectory() as tmp:
             piles = Path(tmp) / "piles.csv"
             piles.write_text("station,x,y,z\n0,0,0,0\n100,100,0,0\n")
             out = Path(tmp) / "out.csv"
             reader = {"type": "readers.faux", "mode": "ramp", "count": 3, "bounds": "([10,90],[2000,2000],[-5,-5])"}
+            _, meta = pipeline(tmp, [reader, {"type": "filters.tunnelstation", "piles": str(piles)}, {"type": "writers.null"}],
+                               name="default.json")
+            self.assertEqual(meta["stages"]["filters.tunnelstation"]["flagged"], 3)
             _, meta = pipeline(tmp, [
                 reader,
-                {"type": "filters.tunnelstation", "piles": str(piles)},
+                {"type": "filters.tunnelstation", "piles": str(piles), "max_distance": 3000},
                 {"type": "writers.text", "filename": str(out), "order": "X,Station,Lateral,Vertical",
                  "precision": 9, "keep_unspecified": False},
             ])

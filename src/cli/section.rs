@@ -116,7 +116,7 @@ pub struct DeviationArgs {
     #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
     plane: String,
     /// Flag points farther than this from the centreline, metres.
-    #[arg(long, value_name = "D", default_value_t = SliceOptions::default().extent)]
+    #[arg(long, value_name = "D", default_value_t = section::DEFAULT_MAX_DISTANCE)]
     max_distance: f64,
     /// Summary statistics count points within this distance of the intrados, metres.
     #[arg(long, value_name = "M", default_value_t = section::DEFAULT_BAND)]

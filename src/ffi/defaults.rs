@@ -19,6 +19,14 @@ pub extern "C" fn tunnelscan_slab_params_default() -> tunnelscan_slab_params {
     tunnelscan_slab_params { station: f64::NAN, thickness, extent, plane: plane as u32 }
 }
 
+/// The library's default largest distance from the centreline of a point
+/// the per-point deviation locates, metres (`DEFAULT_MAX_DISTANCE`, that of
+/// `tunnelscan deviation --max-distance`); farther points are flagged.
+#[no_mangle]
+pub extern "C" fn tunnelscan_max_distance_default() -> f64 {
+    crate::section::DEFAULT_MAX_DISTANCE
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
