@@ -20,7 +20,7 @@ pub struct RingLayoutArgs {
     #[arg(long, value_name = "S", allow_hyphen_values = true, requires = "ring_width", conflicts_with = "rings")]
     pub first_station: Option<f64>,
     /// Number of the first ring (regular layout).
-    #[arg(long, value_name = "N", default_value_t = 1, allow_hyphen_values = true)]
+    #[arg(long, value_name = "N", default_value_t = tunnelscan::rings::DEFAULT_FIRST_RING, allow_hyphen_values = true)]
     pub first_ring: i64,
     /// Ring build log CSV `ring,station[,key_deg]`.
     #[arg(long, value_name = "R.csv")]

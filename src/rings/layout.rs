@@ -89,6 +89,10 @@ fn check_joints(joints_deg: &[Real]) -> Result<Vec<Real>> {
     Ok(j)
 }
 
+/// The number of a regular layout's first ring when none is given
+/// (`--first-ring`, the project file's `[rings] first_ring`).
+pub const DEFAULT_FIRST_RING: i64 = 1;
+
 /// How a drive's rings are given (module doc): a regular layout, or a ring
 /// build log.
 #[derive(Debug, Clone, PartialEq)]

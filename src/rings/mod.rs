@@ -43,7 +43,7 @@ pub use collect::{RingBuffers, RingCollector, RingCounts, RingPoint, Selection};
 pub use epochs::{compare_rings, JointChange, JointChanges, RingChange, RingChanges, RingEpochs, SectorChange};
 pub use fit::{fit_ring, Ellipse, FitKind, FitOptions, RingFit, RingMeasures};
 pub use joints::{ring_joint_steps, segment_joint_steps, JointKind, JointOptions, JointStep, Sector};
-pub use layout::{LayoutSpec, LogRing, Ring, RingLayout};
+pub use layout::{LayoutSpec, LogRing, Ring, RingLayout, DEFAULT_FIRST_RING};
 pub use survey::{survey_ring, SurveyRing};
 pub use workflow::{measure, measure_survey, BeyondTolerance, RingSettings, RingsResult, Tolerances};
 
