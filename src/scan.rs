@@ -56,6 +56,9 @@
 //! A reader thread reads the next chunk while one is computed, and a writer
 //! thread writes the previous one.
 //!
+//! The deviations of points already in memory ([`deviations`]) are computed
+//! in the same blocks, so they are the pass's to the bit.
+//!
 //! # Output
 //! At most one file: every input record with its `X, Y, Z` rewritten when
 //! there is a transform, plus the four [`DIMENSIONS`] (`double` extra bytes)
@@ -109,7 +112,7 @@ use crate::rings::{RingBuffers, RingCollector};
 use crate::section::{Aabb, Deviator, PointResult, Region, SectionCutter, SlabBuckets};
 use crate::{Error, Result};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::mpsc::sync_channel;
 
@@ -117,6 +120,20 @@ use std::sync::mpsc::sync_channel;
 pub const CHUNK_POINTS: usize = 1 << 16;
 /// Points per parallel block within a chunk.
 pub const BLOCK_POINTS: usize = 1 << 14;
+
+/// The result of each of `points`, in order, computed as the pass does
+/// (module doc, "Stages"): in parallel blocks of [`BLOCK_POINTS`], each
+/// warm-started from its own first point ([`Deviator::batch`]). The pass's
+/// chunks hold whole blocks, so for the points of a scan in file order the
+/// results are the pass's to the bit.
+pub fn deviations(deviator: &Deviator, points: &[Point3]) -> Vec<PointResult> {
+    let mut out = vec![PointResult::FLAGGED; points.len()];
+    points.par_chunks(BLOCK_POINTS).zip(out.par_chunks_mut(BLOCK_POINTS)).for_each_init(Vec::new, |results, (block, out)| {
+        deviator.batch(block, results);
+        out.copy_from_slice(results);
+    });
+    out
+}
 
 /// The extra dimensions written with a deviation stage, in order.
 pub const DIMENSIONS: [(&str, &str); 4] = [
@@ -278,7 +295,7 @@ pub struct Stages<'a> {
     /// Per-point station, offsets and deviation.
     pub deviation: Option<&'a Deviator<'a>>,
     /// Half-width of the band around the intrados of the points counted in
-    /// the deviation summary, metres (default 0.5).
+    /// the deviation summary, metres (default [`crate::section::DEFAULT_BAND`]).
     pub band: Real,
     /// Sections whose slabs collect points.
     pub sections: Option<&'a SectionCutter>,
@@ -382,7 +399,7 @@ impl StationRange {
 }
 
 /// Summary of the deviation stage.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DeviationSummary {
     /// Points read (and written); with a station range, the points in it.
     pub points: u64,
@@ -405,6 +422,57 @@ pub struct DeviationSummary {
     pub raw_path: bool,
     /// Points the reader skipped as invalid ([`PassSummary::skipped`]).
     pub skipped_invalid: u64,
+}
+
+impl DeviationSummary {
+    /// The summary of a whole scan from the summaries of its station
+    /// partitions (module doc, "Station partitions"), as one pass over the
+    /// scan gives it: the counts added (`outside_range` is then the scan's
+    /// points no part kept), the extremes folded, the mean and RMS weighted
+    /// by `in_band` (equal to the one pass's to rounding: sums of another
+    /// grouping). The parts' order does not matter.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] when `parts` is empty, or when they are
+    /// not the partitions of one scan: their `points + outside_range`
+    /// differ, or they keep more points than the scan has.
+    ///
+    /// # Examples
+    /// ```
+    /// use tunnelscan::scan::DeviationSummary;
+    /// let part = |points, outside_range, mean: f64, hi: f64| DeviationSummary {
+    ///     points, outside_range, flagged: 0, in_band: points, mean: Some(mean), rms: Some(mean.abs()),
+    ///     max_outward: Some(hi), max_inward: Some(0.0), raw_path: true, skipped_invalid: 0,
+    /// };
+    /// let m = DeviationSummary::merge(&[part(1, 3, 0.4, 0.4), part(3, 1, 0.2, 0.3)]).unwrap();
+    /// assert_eq!((m.points, m.outside_range, m.in_band, m.max_outward), (4, 0, 4, Some(0.4)));
+    /// assert!((m.mean.unwrap() - 0.25).abs() < 1e-15);
+    /// ```
+    pub fn merge(parts: &[DeviationSummary]) -> Result<DeviationSummary> {
+        let first = parts.first().ok_or_else(|| Error::invalid("deviation summaries", "none", "give at least one to merge"))?;
+        let read = |p: &DeviationSummary| p.points.checked_add(p.outside_range);
+        let scanned = read(first).unwrap_or(u64::MAX);
+        let mut acc = Acc::EMPTY;
+        for (k, p) in parts.iter().enumerate() {
+            let value = || format!("{} points + {} outside the range, {} flagged, {} in the band", p.points, p.outside_range, p.flagged, p.in_band);
+            if read(p) != Some(scanned) {
+                return Err(Error::invalid(format!("deviation summary {k}"), value(), format!("must be a partition of the scan of summary 0 ({scanned} points)")));
+            }
+            // Flagged and counted points are disjoint sets of the part's
+            // points (so no sum below overflows).
+            if p.flagged.checked_add(p.in_band).map_or(true, |n| n > p.points) {
+                return Err(Error::invalid(format!("deviation summary {k}"), value(), "must have flagged + in_band ≤ points"));
+            }
+            acc = acc.merge(Acc::of(p));
+        }
+        let points = parts.iter().try_fold(0u64, |n, p| n.checked_add(p.points)).filter(|&n| n <= scanned);
+        let points = points.ok_or_else(|| Error::invalid("deviation summaries", "their points", format!("must not overlap: they keep more than the scan's {scanned}")))?;
+        acc.outside = scanned - points;
+        let raw_path = parts.iter().all(|p| p.raw_path);
+        // Every part read the whole scan: the same points skipped.
+        let skipped_invalid = parts.iter().map(|p| p.skipped_invalid).max().unwrap_or(0);
+        Ok(DeviationSummary { skipped_invalid, ..acc.summary(scanned, raw_path) })
+    }
 }
 
 /// What a pass read, computed and wrote.
@@ -468,6 +536,20 @@ impl Acc {
             self.sq += r.deviation * r.deviation;
             self.hi = self.hi.max(r.deviation);
             self.lo = self.lo.min(r.deviation);
+        }
+    }
+
+    /// The sums behind `s` (mean × n, RMS² × n), for merging summaries.
+    fn of(s: &DeviationSummary) -> Acc {
+        let n = s.in_band as Real;
+        Acc {
+            outside: s.outside_range,
+            flagged: s.flagged,
+            n: s.in_band,
+            sum: s.mean.map_or(0.0, |m| m * n),
+            sq: s.rms.map_or(0.0, |r| r * r * n),
+            hi: s.max_outward.unwrap_or(Real::NEG_INFINITY),
+            lo: s.max_inward.unwrap_or(Real::INFINITY),
         }
     }
 
