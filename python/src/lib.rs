@@ -1,32 +1,29 @@
 //! `tunnelscan._tunnelscan`: the Python bindings of the tunnelscan library.
 //! Glue only — every number comes from the `tunnelscan` crate: arrays cross
 //! as numpy arrays (read in place when C-contiguous `float64`, results handed
-//! to numpy without a copy), [`tunnelscan::Error`] becomes
-//! `tunnelscan.TunnelscanError` with the library's message, and the GIL is
-//! released around every call that walks points or files.
+//! to numpy without a copy), other results are the library's serialised
+//! values as Python objects ([`values`]), [`tunnelscan::Error`] becomes the
+//! exception of its kind ([`errors`]) with the library's message, every
+//! default argument is the library's default, and the GIL is released around
+//! every call that walks points or files.
 
+mod errors;
+mod values;
+
+use errors::{err, err_in, invalid};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 use tunnelscan::alignment::{Pile, Plane};
+use tunnelscan::axis::AxisOptions;
 use tunnelscan::math::{Point3, Real};
+use tunnelscan::model::SweepOptions;
 use tunnelscan::profile::{ArchParams, ProfileTable};
 use tunnelscan::registration::{ControlPair, RegistrationOptions};
-use tunnelscan::scan::{Stages, StationRange};
+use tunnelscan::scan::{DeviationSummary, Stages, StationRange};
 use tunnelscan::section::{Deviator, SectionCutter, SliceOptions, StatsOptions};
-
-pyo3::create_exception!(_tunnelscan, TunnelscanError, PyValueError, "An error of the tunnelscan library (bad input, I/O); the message names the input.");
-
-/// The one conversion of the library's errors.
-fn err(e: tunnelscan::Error) -> PyErr {
-    TunnelscanError::new_err(e.to_string())
-}
-
-fn invalid(name: &str, value: impl std::fmt::Display, why: &str) -> PyErr {
-    err(tunnelscan::Error::invalid(name, value, why))
-}
+use values::{from_py, to_py};
 
 fn plane(name: &str) -> PyResult<Plane> {
     name.parse().map_err(err)
@@ -54,7 +51,7 @@ fn points(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Point3>> {
 /// `(n, k)` float64 array from rows, without a copy.
 fn array2<'py>(py: Python<'py>, data: Vec<f64>, k: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let n = data.len() / k;
-    Ok(numpy::ndarray::Array2::from_shape_vec((n, k), data).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py))
+    Ok(numpy::ndarray::Array2::from_shape_vec((n, k), data).map_err(|e| invalid("result", n, &e.to_string()))?.into_pyarray(py))
 }
 
 /// A centreline: from piles or a design file (LandXML 1.2, IFC 4.3).
@@ -84,7 +81,7 @@ impl Alignment {
         let a = py.allow_threads(|| read_alignment_with(&path, name.as_deref(), elevation, continuity)).map_err(err)?;
         for d in a.layout.iter().flat_map(|l| l.discontinuities()) {
             let message = format!("{}: alignment `{}` {d}; each element is evaluated from its own start", path.display(), a.info.name);
-            let message = std::ffi::CString::new(message).map_err(|e| PyValueError::new_err(e.to_string()))?;
+            let message = std::ffi::CString::new(message).map_err(|e| invalid("warning", "text", &e.to_string()))?;
             PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &message, 1)?;
         }
         Ok(Alignment(a.alignment))
@@ -138,9 +135,14 @@ struct Profile(ProfileTable);
 
 #[pymethods]
 impl Profile {
-    /// The straight-wall arch (defaults: the paper's h=1.56 r=4.2 l=7.0 d=0.2).
+    /// The straight-wall arch (defaults: the paper's, `ArchParams::PAPER`).
     #[staticmethod]
-    #[pyo3(signature = (wall_height=1.56, arch_radius=4.2, road_width=7.0, lining_thickness=0.2))]
+    #[pyo3(signature = (
+        wall_height=ArchParams::PAPER.wall_height,
+        arch_radius=ArchParams::PAPER.arch_radius,
+        road_width=ArchParams::PAPER.road_width,
+        lining_thickness=ArchParams::PAPER.lining_thickness,
+    ))]
     fn arch(wall_height: f64, arch_radius: f64, road_width: f64, lining_thickness: f64) -> PyResult<Profile> {
         let p = ArchParams { wall_height, arch_radius, road_width, lining_thickness };
         p.validate().map_err(err)?;
@@ -166,27 +168,32 @@ type MeshArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<u32>>);
 
 /// The BIM sweep: `(vertices (n, 3) float64, triangles (m, 3) uint32)`.
 #[pyfunction]
-#[pyo3(signature = (alignment, profile, unit_length=5.0))]
+#[pyo3(signature = (alignment, profile, unit_length=SweepOptions::default().unit_length))]
 fn sweep<'py>(py: Python<'py>, alignment: &Alignment, profile: &Profile, unit_length: f64) -> PyResult<MeshArrays<'py>> {
-    let opts = tunnelscan::model::SweepOptions { unit_length, ..Default::default() };
+    let opts = SweepOptions { unit_length, ..Default::default() };
     let m = py.allow_threads(|| tunnelscan::model::sweep(&alignment.0, &profile.0, &opts)).map_err(err)?;
     let v: Vec<f64> = m.mesh.vertices.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
     let t: Vec<u32> = m.mesh.triangles.iter().flatten().copied().collect();
     let n = t.len() / 3;
-    let tris = numpy::ndarray::Array2::from_shape_vec((n, 3), t).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let tris = numpy::ndarray::Array2::from_shape_vec((n, 3), t).map_err(|e| invalid("triangles", n, &e.to_string()))?;
     Ok((array2(py, v, 3)?, tris.into_pyarray(py)))
 }
 
-/// Scan→BIM registration from pairs: `(4×4 matrix, report JSON)`.
+/// Scan→BIM registration from control pairs (Kabsch/Umeyama with the
+/// reflection fix): `(matrix, report)`, the 4×4 row-major matrix (the layout
+/// of PDAL's `filters.transformation`) and the report of `tunnelscan
+/// register` as a dict with its keys (`matrix`, `rms`, `max_residual`,
+/// `sigma0`, `dof`, `det`, `residuals`, `conditioning`, `warnings`, ...);
+/// pairs are identified by their row numbers `"0"`, `"1"`, ...
 #[pyfunction]
-#[pyo3(signature = (scan, bim, weights=None, scale=false))]
+#[pyo3(signature = (scan, bim, weights=None, scale=RegistrationOptions::default().estimate_scale))]
 fn register<'py>(
     py: Python<'py>,
     scan: PyReadonlyArray2<'py, f64>,
     bim: PyReadonlyArray2<'py, f64>,
     weights: Option<PyReadonlyArray1<'py, f64>>,
     scale: bool,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, String)> {
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyAny>)> {
     let (s, b) = (points(&scan, "scan")?, points(&bim, "bim")?);
     if s.len() != b.len() {
         return Err(invalid("bim", b.len(), &format!("must have as many points as scan ({})", s.len())));
@@ -212,8 +219,8 @@ fn register<'py>(
     let options = RegistrationOptions { estimate_scale: scale, ..Default::default() };
     let reg = py.allow_threads(|| tunnelscan::registration::register(&pairs, &options)).map_err(err)?;
     // The report of `tunnelscan register` (the pairs' ids are their indices).
-    let report = reg.report_json();
-    array2(py, reg.transform.to_pdal_matrix().to_vec(), 4).map(|m| (m, report.to_string()))
+    let report = to_py(py, &reg.report_json())?;
+    Ok((array2(py, reg.transform.to_pdal_matrix().to_vec(), 4)?, report))
 }
 
 fn deviator<'a>(alignment: &'a Alignment, profile: &Profile, plane: &str, max_distance: f64) -> PyResult<Deviator<'a>> {
@@ -221,26 +228,16 @@ fn deviator<'a>(alignment: &'a Alignment, profile: &Profile, plane: &str, max_di
 }
 
 /// `(n, 4)` rows `station, lateral, vertical, deviation` (+ outside the
-/// intrados; NaN for a flagged point).
+/// intrados; NaN for a flagged point: no foot on the centreline, or farther
+/// than `max_distance` from it, by default the sections' extent as for
+/// `tunnelscan deviation`), as the file pass computes them
+/// (`tunnelscan::scan::deviations`).
 #[pyfunction]
-#[pyo3(signature = (alignment, profile, xyz, plane="normal", max_distance=50.0))]
+#[pyo3(signature = (alignment, profile, xyz, plane="normal", max_distance=SliceOptions::default().extent))]
 fn deviation<'py>(py: Python<'py>, alignment: &Alignment, profile: &Profile, xyz: PyReadonlyArray2<'py, f64>, plane: &str, max_distance: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let pts = points(&xyz, "xyz")?;
     let d = deviator(alignment, profile, plane, max_distance)?;
-    // In the pass's blocks (each warm-started from its own first point), in
-    // parallel, so the values are the file pass's to the bit.
-    let out = py.allow_threads(|| {
-        use rayon::prelude::*;
-        let blocks: Vec<Vec<f64>> = pts
-            .par_chunks(tunnelscan::scan::BLOCK_POINTS)
-            .map(|block| {
-                let mut results = Vec::new();
-                d.batch(block, &mut results);
-                results.iter().flat_map(|r| [r.station, r.lateral, r.vertical, r.deviation]).collect()
-            })
-            .collect();
-        blocks.concat()
-    });
+    let out = py.allow_threads(|| tunnelscan::scan::deviations(&d, &pts).iter().flat_map(|r| [r.station, r.lateral, r.vertical, r.deviation]).collect());
     array2(py, out, 4)
 }
 
@@ -256,48 +253,62 @@ fn stats_opts(band: f64, sector: f64) -> PyResult<StatsOptions> {
     Ok(o)
 }
 
-/// The sections of the `(n, 3)` points at `stations`: a JSON array of their
-/// statistics (the `section` command's fields).
+/// The sections of the `(n, 3)` points at `stations`: the statistics of
+/// each (the `section` command's per-section fields), one dict per station.
 #[pyfunction]
-#[pyo3(signature = (alignment, profile, xyz, stations, thickness=0.05, extent=50.0, plane="normal", band=0.5, sector=10.0))]
+#[pyo3(signature = (
+    alignment, profile, xyz, stations,
+    thickness=SliceOptions::default().thickness,
+    extent=SliceOptions::default().extent,
+    plane="normal",
+    band=tunnelscan::section::DEFAULT_BAND,
+    sector=StatsOptions::default().sector_deg,
+))]
 #[allow(clippy::too_many_arguments)]
-fn sections(
-    py: Python<'_>,
+fn sections<'py>(
+    py: Python<'py>,
     alignment: &Alignment,
     profile: &Profile,
     xyz: PyReadonlyArray2<'_, f64>,
-    stations: PyReadonlyArray1<'_, f64>,
+    stations: Vec<f64>,
     thickness: f64,
     extent: f64,
     plane: &str,
     band: f64,
     sector: f64,
-) -> PyResult<String> {
+) -> PyResult<Bound<'py, PyAny>> {
     let pts = points(&xyz, "xyz")?;
-    let st = stations.as_array().to_vec();
     let (sl, so) = (slice(plane, thickness, extent)?, stats_opts(band, sector)?);
-    py.allow_threads(|| -> tunnelscan::Result<String> {
-        so.check_sections(st.len())?;
-        let secs = tunnelscan::section::cut_scan(&alignment.0, &profile.0, &st, &sl, &pts)?;
-        Ok(stats_json(&secs, &so))
-    })
-    .map_err(err)
-}
-
-fn stats_json(secs: &[tunnelscan::section::Section], so: &StatsOptions) -> String {
-    serde_json::Value::Array(secs.iter().map(|s| serde_json::to_value(s.stats(so)).unwrap_or(serde_json::Value::Null)).collect()).to_string()
+    let stats = py
+        .allow_threads(|| -> tunnelscan::Result<_> {
+            so.check_sections(stations.len())?;
+            let secs = tunnelscan::section::cut_scan(&alignment.0, &profile.0, &stations, &sl, &pts)?;
+            Ok(secs.iter().map(|s| s.stats(&so)).collect::<Vec<_>>())
+        })
+        .map_err(err)?;
+    to_py(py, &stats)
 }
 
 /// One pass over a LAS/LAZ file (the CLI's pass) restricted to the station
-/// range `[range_from, range_to)` (`tunnelscan::scan::StationRange`): the
-/// deviation summary, and with `stations` the statistics of the sections of
-/// the range; with `out` the per-point LAS/LAZ. Returns a JSON object
-/// `{"deviation", "sections", "points_read"}`.
+/// range `[range_from, range_to)` (`tunnelscan::scan::StationRange`: closed
+/// at the alignment's end; flagged points go with the range holding the
+/// alignment's start), as `tunnelscan deviation --range` and `tunnelscan
+/// section --range` do: the deviation summary, and with `stations` the
+/// statistics of the sections of the range; with `out` the range's per-point
+/// LAS/LAZ. Returns `{"deviation": summary, "sections": [stats of the
+/// stations in the range], "points_read": n}`.
 #[pyfunction]
-#[pyo3(signature = (alignment, profile, path, range_from=None, range_to=None, stations=None, out=None, plane="normal", max_distance=50.0, band=0.5, thickness=0.05, extent=50.0, sector=10.0))]
+#[pyo3(signature = (
+    alignment, profile, path, range_from=None, range_to=None, stations=None, out=None, plane="normal",
+    max_distance=SliceOptions::default().extent,
+    band=tunnelscan::section::DEFAULT_BAND,
+    thickness=SliceOptions::default().thickness,
+    extent=SliceOptions::default().extent,
+    sector=StatsOptions::default().sector_deg,
+))]
 #[allow(clippy::too_many_arguments)]
-fn scan_pass(
-    py: Python<'_>,
+fn scan_pass<'py>(
+    py: Python<'py>,
     alignment: &Alignment,
     profile: &Profile,
     path: PathBuf,
@@ -311,25 +322,39 @@ fn scan_pass(
     thickness: f64,
     extent: f64,
     sector: f64,
-) -> PyResult<String> {
+) -> PyResult<Bound<'py, PyDict>> {
     let a = &alignment.0;
     let range = StationRange::new(range_from, range_to, a.start(), a.end()).map_err(err)?;
     let d = deviator(alignment, profile, plane, max_distance)?;
     let (sl, so) = (slice(plane, thickness, extent)?, stats_opts(band, sector)?);
-    py.allow_threads(|| -> tunnelscan::Result<String> {
+    let (pass, stats) = py.allow_threads(|| -> tunnelscan::Result<_> {
         let st: Vec<Real> = stations.unwrap_or_default().into_iter().filter(|&s| range.contains(s)).collect();
         so.check_sections(st.len())?;
         let cutter = if st.is_empty() { None } else { Some(SectionCutter::new(a, &st, &sl)?) };
         let stages = Stages { deviation: Some(&d), band, range: Some(&range), sections: cutter.as_ref(), ..Stages::default() };
-        let pass = tunnelscan::scan::run(&path, &stages, out.as_deref(), &|_| ())?;
-        let secs = match (&cutter, pass.slabs) {
+        let mut pass = tunnelscan::scan::run(&path, &stages, out.as_deref(), &|_| ())?;
+        let secs = match (&cutter, pass.slabs.take()) {
             (Some(c), Some(slabs)) => c.sections(slabs, &profile.0),
             _ => Vec::new(),
         };
-        let deviation = serde_json::to_value(pass.deviation).unwrap_or(serde_json::Value::Null);
-        Ok(format!("{{\"deviation\":{deviation},\"sections\":{},\"points_read\":{}}}", stats_json(&secs, &so), pass.points))
+        Ok((pass, secs.iter().map(|s| s.stats(&so)).collect::<Vec<_>>()))
     })
-    .map_err(err)
+    .map_err(err)?;
+    let out = PyDict::new(py);
+    out.set_item("deviation", to_py(py, &pass.deviation)?)?;
+    out.set_item("sections", to_py(py, &stats)?)?;
+    out.set_item("points_read", pass.points)?;
+    Ok(out)
+}
+
+/// The deviation summary of a whole scan from those of its station
+/// partitions (`scan_pass`'s `"deviation"` dicts; `tunnelscan::scan::
+/// DeviationSummary::merge`): counts added, extremes folded, mean and RMS
+/// weighted by the counted points.
+#[pyfunction]
+fn merge_deviation_summaries<'py>(py: Python<'py>, summaries: Vec<Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
+    let parts: Vec<DeviationSummary> = summaries.iter().enumerate().map(|(k, s)| from_py(s, &format!("summaries[{k}]"))).collect::<PyResult<_>>()?;
+    to_py(py, &DeviationSummary::merge(&parts).map_err(err)?)
 }
 
 /// A float column of the ring table: its value in a row, if any.
@@ -357,7 +382,7 @@ fn ring_layout(
         _ => return Err(invalid("ring layout", "incomplete", "give ring_width and first_station (a regular layout), or rings (a ring build log CSV)")),
     };
     spec.layout(alignment.0.end(), &joints).map_err(|e| match &rings {
-        Some(path) => TunnelscanError::new_err(format!("the ring log {}: {e}", path.display())),
+        Some(path) => err_in(e, format!("the ring log {}", path.display())),
         None => err(e),
     })
 }
@@ -545,18 +570,17 @@ fn ring_labels<'py>(
 /// other: the template's offset; none: contour centroids) are optional
 /// (README "As-built axis").
 #[pyfunction]
-#[pyo3(signature = (xyz, design=None, profile=None, every=1.0))]
+#[pyo3(signature = (xyz, design=None, profile=None, every=AxisOptions::default().every))]
 fn axis(py: Python<'_>, xyz: PyReadonlyArray2<'_, f64>, design: Option<&Alignment>, profile: Option<&Profile>, every: f64) -> PyResult<Alignment> {
     let pts = points(&xyz, "xyz")?;
     let d = tunnelscan::axis::Design { alignment: design.map(|a| &a.0), profiles: profile.map(|p| &p.0) };
-    let opts = tunnelscan::axis::AxisOptions { every, ..Default::default() };
+    let opts = AxisOptions { every, ..Default::default() };
     let built = py.allow_threads(|| tunnelscan::axis::derive(&pts, d, &opts)).map_err(err)?;
     Ok(Alignment(built.alignment))
 }
 
 #[pymodule]
 fn _tunnelscan(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add("TunnelscanError", m.py().get_type::<TunnelscanError>())?;
     m.add_class::<Alignment>()?;
     m.add_class::<Profile>()?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
@@ -564,6 +588,7 @@ fn _tunnelscan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(deviation, m)?)?;
     m.add_function(wrap_pyfunction!(sections, m)?)?;
     m.add_function(wrap_pyfunction!(scan_pass, m)?)?;
+    m.add_function(wrap_pyfunction!(merge_deviation_summaries, m)?)?;
     m.add_function(wrap_pyfunction!(rings, m)?)?;
     m.add_function(wrap_pyfunction!(ring_labels, m)?)?;
     m.add("LABEL_NONE", tunnelscan::rings::labels::NO_LABEL)?;

@@ -1,14 +1,17 @@
-"""Every binding against the tunnelscan CLI on the same inputs, and a bad
-input per binding (a TunnelscanError with the library's message, no crash)."""
+"""Every binding against the tunnelscan CLI on the same inputs, its results
+as Python objects, and a bad input per binding (the exception of the
+library's kind of error with the library's message, no crash)."""
 
 import csv
+import pickle
 
 import laspy
 import numpy as np
 import pytest
 
 import tunnelscan
-from tunnelscan import Alignment, Profile, TunnelscanError
+from tunnelscan import (Alignment, DegenerateError, InvalidParameterError, IoError, LasError, NoConvergenceError,
+                        OutsideAlignmentError, ParseError, Profile, StationOutOfRangeError, TunnelscanError)
 
 from conftest import cli
 
@@ -236,34 +239,116 @@ def test_axis_from_the_scan_follows_the_simulated_centreline(data, tmp_path):
         assert abs(d @ g[2]) < 0.002 and abs(d @ g[3]) < 0.002, (s, d @ g[2], d @ g[3])
 
 
-# One bad input per binding: the library's message, raised as TunnelscanError.
+def test_results_are_python_objects(data, tmp_path):
+    # The library's serialised values, as the CLI's JSON reads back: dicts,
+    # lists, floats, ints, bools and None, not JSON text.
+    with open(data["pairs"]) as f:
+        rows = list(csv.DictReader(f))
+    scan = np.array([[float(r[f"scan_{k}"]) for k in "xyz"] for r in rows])
+    bim = np.array([[float(r[f"bim_{k}"]) for k in "xyz"] for r in rows])
+    m, report = tunnelscan.register(scan, bim)
+    assert isinstance(report, dict) and type(report["rms"]) is float and type(report["dof"]) is int
+    assert report["matrix"] == m.ravel().tolist() and isinstance(report["residuals"], list)
+    assert {type(r) for r in report["residuals"]} == {dict} and type(report["warnings"]) is list
+    a, p = Alignment.from_file(data["piles"]), Profile.arch()
+    # Stations as a list as well as an array.
+    secs = tunnelscan.sections(a, p, sample_points(data["scan"], every=3), [25.0, 61.5])
+    assert isinstance(secs, list) and [type(s) for s in secs] == [dict, dict]
+    assert type(secs[0]["station"]) is float and type(secs[0]["points"]) is int and secs[0]["station"] == 25.0
+    r = tunnelscan.scan_pass(a, p, data["scan"], stations=[25.0])
+    assert sorted(r) == ["deviation", "points_read", "sections"]
+    assert type(r["points_read"]) is int and r["points_read"] == len(laspy.read(data["scan"]).x)
+    d = r["deviation"]
+    assert type(d["points"]) is int and type(d["mean"]) is float and type(d["raw_path"]) is bool and d["outside_range"] == 0
+    assert r["sections"][0]["station"] == 25.0
+    # A summary with no point counted (all flagged: farther than 1 mm from
+    # the centreline) has None (JSON null) statistics.
+    far = tunnelscan.scan_pass(a, p, data["scan"], max_distance=1e-3)["deviation"]
+    assert far["in_band"] == 0 and far["flagged"] == far["points"] and far["mean"] is None and far["max_outward"] is None
+
+
+def test_merge_of_summaries_is_the_whole_scan_summary(data):
+    # The library's merge of three range passes against the one pass.
+    a, p = Alignment.from_file(data["piles"]), Profile.arch()
+    one = tunnelscan.scan_pass(a, p, data["scan"])["deviation"]
+    parts = [tunnelscan.scan_pass(a, p, data["scan"], lo, hi)["deviation"] for lo, hi in [(None, 30.0), (30.0, 70.0), (70.0, None)]]
+    m = tunnelscan.merge_deviation_summaries(parts)
+    assert sorted(m) == sorted(one)
+    for key in ("points", "outside_range", "flagged", "in_band", "max_outward", "max_inward", "raw_path", "skipped_invalid"):
+        assert m[key] == one[key], key
+    assert m["mean"] == pytest.approx(one["mean"], rel=1e-12, abs=1e-15)
+    assert m["rms"] == pytest.approx(one["rms"], rel=1e-12)
+    # The order of the parts does not matter; a tuple is a sequence too.
+    assert tunnelscan.merge_deviation_summaries(tuple(reversed(parts)))["in_band"] == one["in_band"]
+    with pytest.raises(InvalidParameterError, match="at least one"):
+        tunnelscan.merge_deviation_summaries([])
+    with pytest.raises(InvalidParameterError, match=r"summaries\[1\].*outside_range"):
+        tunnelscan.merge_deviation_summaries([parts[0], {k: v for k, v in parts[1].items() if k != "outside_range"}])
+    with pytest.raises(InvalidParameterError, match="overlap"):
+        tunnelscan.merge_deviation_summaries([one, one])
+
+
+KINDS = [IoError, ParseError, InvalidParameterError, StationOutOfRangeError, OutsideAlignmentError, DegenerateError,
+         NoConvergenceError, LasError]
+
+
+def test_exception_classes_mirror_the_library_error_kinds():
+    # One class per variant of tunnelscan::Error, all TunnelscanErrors and so
+    # ValueErrors (what every error was before); a file's error is an OSError too.
+    assert len(set(KINDS)) == 8
+    for k in KINDS:
+        assert issubclass(k, TunnelscanError) and issubclass(k, ValueError) and k.__module__ == "tunnelscan.errors", k
+    assert issubclass(IoError, OSError) and not issubclass(ParseError, OSError)
+    assert sorted(tunnelscan.errors.__all__) == sorted([k.__name__ for k in KINDS] + ["TunnelscanError"])
+    # Dask ships a worker's exception back pickled: class and message survive.
+    with pytest.raises(IoError) as e:
+        Profile.from_file("/nonexistent/p.toml")
+    back = pickle.loads(pickle.dumps(e.value))
+    assert type(back) is IoError and str(back) == str(e.value) and "/nonexistent/p.toml" in str(back)
+
+
+def text(d, name, content):
+    """A file of ``content`` in the session's directory."""
+    path = d["dir"] / name
+    path.write_text(content)
+    return path
+
+
+# One bad input per binding: the library's message, raised as the exception
+# of its kind of error (tunnelscan::Error's variant).
 BAD = [
-    ("Alignment.from_piles", lambda d: Alignment.from_piles(np.array([[0, 0, 0, 0], [0, 1, 0, 0.0]])), "station"),
-    ("Alignment.from_piles shape", lambda d: Alignment.from_piles(np.zeros((3, 3))), "(n, 4)"),
-    ("Alignment.from_file", lambda d: Alignment.from_file(d["dir"] / "missing.csv"), "missing.csv"),
-    ("Alignment.locate", lambda d: Alignment.from_file(d["piles"]).locate(np.zeros((2, 2))), "(n, 3)"),
-    ("Alignment.frame", lambda d: Alignment.from_file(d["piles"]).frame(1e6), "1000000"),
-    ("Alignment.frame plane", lambda d: Alignment.from_file(d["piles"]).frame(1.0, "sideways"), "sideways"),
-    ("Profile.arch", lambda d: Profile.arch(lining_thickness=9.0), "lining_thickness"),
-    ("Profile.from_file", lambda d: Profile.from_file(d["dir"] / "nope.toml"), "nope.toml"),
-    ("sweep", lambda d: tunnelscan.sweep(Alignment.from_file(d["piles"]), Profile.arch(), unit_length=-1.0), "unit"),
-    ("register", lambda d: tunnelscan.register(np.zeros((2, 3)), np.zeros((2, 3))), "pair"),
-    ("register lengths", lambda d: tunnelscan.register(np.zeros((4, 3)), np.zeros((3, 3))), "as many points"),
-    ("deviation", lambda d: tunnelscan.deviation(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((4, 3)), max_distance=-1.0), "max_distance"),
-    ("sections", lambda d: tunnelscan.sections(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), np.array([999.0])), "999"),
-    ("scan_pass", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), d["dir"] / "none.las"), "none.las"),
-    ("rings", lambda d: tunnelscan.rings(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0), "circle"),
-    ("rings layout", lambda d: tunnelscan.rings(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3))), "ring_width"),
-    ("rings log", lambda d: tunnelscan.rings(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), rings=d["dir"] / "nolog.csv"), "nolog.csv"),
-    ("ring_labels", lambda d: tunnelscan.ring_labels(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0), "circle"),
-    ("ring_labels number", lambda d: tunnelscan.ring_labels(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0, first_ring=-1), "ring number = -1"),
-    ("axis", lambda d: tunnelscan.axis(np.zeros((10, 3))), "fewer than 1000"),
-    ("scan_pass range", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), d["scan"], 50.0, 10.0), "from < to"),
+    ("Alignment.from_piles", lambda d: Alignment.from_piles(np.array([[0, 0, 0, 0], [0, 1, 0, 0.0]])), InvalidParameterError, "station"),
+    ("Alignment.from_piles shape", lambda d: Alignment.from_piles(np.zeros((3, 3))), InvalidParameterError, "(n, 4)"),
+    ("Alignment.from_file", lambda d: Alignment.from_file(d["dir"] / "missing.csv"), IoError, "missing.csv"),
+    ("Alignment.locate", lambda d: Alignment.from_file(d["piles"]).locate(np.zeros((2, 2))), InvalidParameterError, "(n, 3)"),
+    ("Alignment.frame", lambda d: Alignment.from_file(d["piles"]).frame(1e6), StationOutOfRangeError, "1000000"),
+    ("Alignment.frame plane", lambda d: Alignment.from_file(d["piles"]).frame(1.0, "sideways"), InvalidParameterError, "sideways"),
+    ("Profile.arch", lambda d: Profile.arch(lining_thickness=9.0), InvalidParameterError, "lining_thickness"),
+    ("Profile.from_file", lambda d: Profile.from_file(d["dir"] / "nope.toml"), IoError, "nope.toml"),
+    ("sweep", lambda d: tunnelscan.sweep(Alignment.from_file(d["piles"]), Profile.arch(), unit_length=-1.0), InvalidParameterError, "unit"),
+    ("register", lambda d: tunnelscan.register(np.zeros((2, 3)), np.zeros((2, 3))), InvalidParameterError, "pair"),
+    ("register lengths", lambda d: tunnelscan.register(np.zeros((4, 3)), np.zeros((3, 3))), InvalidParameterError, "as many points"),
+    ("deviation", lambda d: tunnelscan.deviation(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((4, 3)), max_distance=-1.0), InvalidParameterError, "max_distance"),
+    ("sections", lambda d: tunnelscan.sections(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), np.array([999.0])), StationOutOfRangeError, "999"),
+    ("scan_pass", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), d["dir"] / "none.las"), IoError, "none.las"),
+    ("rings", lambda d: tunnelscan.rings(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0), InvalidParameterError, "circle"),
+    ("rings layout", lambda d: tunnelscan.rings(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3))), InvalidParameterError, "ring_width"),
+    ("rings log", lambda d: tunnelscan.rings(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), rings=d["dir"] / "nolog.csv"), IoError, "nolog.csv"),
+    ("ring_labels", lambda d: tunnelscan.ring_labels(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0), InvalidParameterError, "circle"),
+    ("ring_labels number", lambda d: tunnelscan.ring_labels(Alignment.from_file(d["piles"]), Profile.arch(), np.zeros((1, 3)), 1.2, 0.0, first_ring=-1), InvalidParameterError, "ring number = -1"),
+    ("axis", lambda d: tunnelscan.axis(np.zeros((10, 3))), DegenerateError, "fewer than 1000"),
+    ("scan_pass range", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), d["scan"], 50.0, 10.0), InvalidParameterError, "from < to"),
+    ("Alignment.from_file CSV", lambda d: Alignment.from_file(text(d, "bad.csv", "station,x,y,z\n0,a,0,0\n")), ParseError, "bad.csv, line 2"),
+    ("Profile.from_file TOML", lambda d: Profile.from_file(text(d, "bad.toml", "kind = [")), ParseError, "bad.toml, line 1"),
+    ("Alignment.locate outside", lambda d: Alignment.from_file(d["piles"]).locate(np.array([[0.0, 0.0, 0.0]])), OutsideAlignmentError, "outside the alignment"),
+    ("register collinear", lambda d: tunnelscan.register(np.outer([0.0, 1.0, 2.0], [1, 2, 3]), np.outer([0.0, 1.0, 2.0], [1, 2, 3])), DegenerateError, "collinear"),
+    ("scan_pass LAS", lambda d: tunnelscan.scan_pass(Alignment.from_file(d["piles"]), Profile.arch(), text(d, "bad.las", "LASF" + "\0" * 300)), LasError, "bad.las"),
 ]
 
 
-@pytest.mark.parametrize("name,call,says", BAD, ids=[b[0] for b in BAD])
-def test_bad_input_raises_the_library_message(data, name, call, says):
+@pytest.mark.parametrize("name,call,kind,says", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_raises_the_library_message(data, name, call, kind, says):
     with pytest.raises(TunnelscanError) as e:
         call(data)
+    assert type(e.value) is kind, (type(e.value), str(e.value))
     assert says in str(e.value), str(e.value)

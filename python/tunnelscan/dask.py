@@ -5,7 +5,8 @@ file and a station range ``[range_from, range_to)`` — and every worker runs
 the Rust pass (:func:`tunnelscan.scan_pass`) on it, reading the file itself:
 nothing but the description and the small JSON result crosses the network.
 The merge (:func:`merge`) is a pure function of the partitions' results, in
-partition order.
+partition order; the deviation summaries are merged by the library's one
+merge (:func:`tunnelscan.merge_deviation_summaries`).
 
 The range rule is the library's (``tunnelscan::scan::StationRange``): ranges
 are half-open, the last one closed at the alignment's end; a point belongs to
@@ -44,18 +45,25 @@ class Job:
     """What every partition computes (the options of ``tunnelscan
     deviation``/``section``): the alignment and profile files (``None``: the
     paper's arch), the stations of the sections, and, optionally, where
-    per-point outputs go (``out_dir``: ``<stem>.<k>.laz`` per partition)."""
+    per-point outputs go (``out_dir``: ``<stem>.<k>.laz`` per partition).
+    The options of :func:`tunnelscan.scan_pass` left ``None`` are the
+    library's defaults."""
 
     alignment: str
     profile: Optional[str] = None
     stations: Sequence[float] = field(default_factory=tuple)
     out_dir: Optional[str] = None
-    plane: str = "normal"
-    max_distance: float = 50.0
-    band: float = 0.5
-    thickness: float = 0.05
-    extent: float = 50.0
-    sector: float = 10.0
+    plane: Optional[str] = None
+    max_distance: Optional[float] = None
+    band: Optional[float] = None
+    thickness: Optional[float] = None
+    extent: Optional[float] = None
+    sector: Optional[float] = None
+
+    def options(self) -> Dict[str, Any]:
+        """The keyword arguments of :func:`tunnelscan.scan_pass` that are set."""
+        names = ("plane", "max_distance", "band", "thickness", "extent", "sector")
+        return {k: getattr(self, k) for k in names if getattr(self, k) is not None}
 
 
 @dataclass(frozen=True)
@@ -76,7 +84,7 @@ def partitions(scans: Sequence[str], job: Job, bounds: Sequence[float]) -> List[
     last open above, so every point of a file is in exactly one partition."""
     b = [float(x) for x in bounds]
     if len(b) < 2 or any(x >= y for x, y in zip(b, b[1:])):
-        raise tunnelscan.TunnelscanError(f"bounds {list(bounds)}: give at least two strictly increasing stations")
+        raise tunnelscan.InvalidParameterError(f"invalid bounds = {list(bounds)}: must be at least two strictly increasing stations")
     ranges = [(None if k == 0 else b[k], None if k == len(b) - 2 else b[k + 1]) for k in range(len(b) - 1)]
     return [Partition(str(s), k, lo, hi, job) for s in scans for k, (lo, hi) in enumerate(ranges)]
 
@@ -93,40 +101,18 @@ def run_partition(p: Partition) -> Dict[str, Any]:
         stem = os.path.splitext(os.path.basename(p.scan))[0]
         out = os.path.join(j.out_dir, f"{stem}.{p.index}.laz")
     r = tunnelscan.scan_pass(alignment, profile, p.scan, p.range_from, p.range_to, stations=list(j.stations), out=out,
-                             plane=j.plane, max_distance=j.max_distance, band=j.band, thickness=j.thickness,
-                             extent=j.extent, sector=j.sector)
+                             **j.options())
     r["partition"] = {"scan": p.scan, "index": p.index, "range_from": p.range_from, "range_to": p.range_to, "out": out}
     return r
 
 
 def merge(results: Sequence[Dict[str, Any]]) -> Dict[str, Any]:
     """Merges the results of one file's partitions, in partition order: the
-    deviation summaries (counts added, extremes folded, mean and RMS weighted
-    by the counted points) and the sections concatenated."""
-    devs = [r["deviation"] for r in results]
-    n = sum(d["in_band"] for d in devs)
-
-    def weighted(key, square=False):
-        if n == 0:
-            return None
-        s = sum((d[key] ** 2 if square else d[key]) * d["in_band"] for d in devs if d[key] is not None)
-        return (s / n) ** 0.5 if square else s / n
-
-    def fold(key, f):
-        v = [d[key] for d in devs if d[key] is not None]
-        return f(v) if v else None
-
-    deviation = {
-        "points": sum(d["points"] for d in devs),
-        "flagged": sum(d["flagged"] for d in devs),
-        "in_band": n,
-        "mean": weighted("mean"),
-        "rms": weighted("rms", square=True),
-        "max_outward": fold("max_outward", max),
-        "max_inward": fold("max_inward", min),
-    }
+    deviation summaries by the library (:func:`tunnelscan.merge_deviation_summaries`:
+    the whole file's summary, with the keys of one pass's) and the sections
+    concatenated."""
     return {
-        "deviation": deviation,
+        "deviation": tunnelscan.merge_deviation_summaries([r["deviation"] for r in results]),
         "sections": [s for r in results for s in r["sections"]],
         "outputs": [r["partition"]["out"] for r in results if r["partition"]["out"]],
     }
