@@ -11,6 +11,7 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use tunnelscan::io::las::LasReader;
+use tunnelscan::scan::DeviationSummary;
 
 const BIN: &str = env!("CARGO_BIN_EXE_tunnelscan");
 /// The demo's centreline from station 100 to 220 (straight, then the curve).
@@ -105,23 +106,32 @@ fn deviation_parts_are_the_one_run_records_of_their_ranges() {
         assert!(got == expected[k], "part {range}: {} records, the one run has {} in it", got.len() / len, expected[k].len() / len);
         parts.push(v);
     }
-    let sum = |key: &str| parts.iter().map(|p| p[key].as_u64().unwrap()).sum::<u64>();
-    for key in ["points", "flagged", "in_band"] {
-        assert_eq!(sum(key), one[key].as_u64().unwrap(), "{key}");
-    }
     let total = one["points"].as_u64().unwrap();
     for p in &parts {
         assert_eq!(p["points"].as_u64().unwrap() + p["outside_range"].as_u64().unwrap(), total);
     }
     assert_eq!(parts[1]["flagged"], 0);
     assert_eq!(parts[2]["flagged"], 0);
-    let fold = |key: &str, f: fn(f64, f64) -> f64| parts.iter().filter_map(|p| p[key].as_f64()).reduce(f).unwrap();
-    assert_eq!(fold("max_outward", f64::max), one["max_outward"].as_f64().unwrap());
-    assert_eq!(fold("max_inward", f64::min), one["max_inward"].as_f64().unwrap());
+    // The library's one merge of the parts' summaries is the one run's.
+    let summary = |v: &Value| serde_json::from_value::<DeviationSummary>(v.clone()).unwrap();
+    let one = summary(&one);
+    let merged = DeviationSummary::merge(&parts.iter().map(summary).collect::<Vec<_>>()).unwrap();
+    assert_eq!((merged.points, merged.outside_range, merged.flagged, merged.in_band), (one.points, 0, one.flagged, one.in_band));
+    assert_eq!((merged.max_outward, merged.max_inward), (one.max_outward, one.max_inward));
+    assert_eq!((merged.raw_path, merged.skipped_invalid), (one.raw_path, one.skipped_invalid));
     // Sums of different groupings: equal to rounding only.
-    let n: f64 = parts.iter().map(|p| p["in_band"].as_f64().unwrap()).sum();
-    let mean = parts.iter().map(|p| p["mean"].as_f64().unwrap() * p["in_band"].as_f64().unwrap()).sum::<f64>() / n;
-    assert!((mean - one["mean"].as_f64().unwrap()).abs() < 1e-12, "{mean} vs {}", one["mean"]);
+    let (mean, one_mean) = (merged.mean.unwrap(), one.mean.unwrap());
+    assert!((mean - one_mean).abs() < 1e-12, "{mean} vs {one_mean}");
+    let (rms, one_rms) = (merged.rms.unwrap(), one.rms.unwrap());
+    assert!((rms - one_rms).abs() < 1e-12 * one_rms, "{rms} vs {one_rms}");
+    // Parts of different scans, or overlapping parts, are refused.
+    let mut other = summary(&parts[1]);
+    other.outside_range += 1;
+    let e = DeviationSummary::merge(&[summary(&parts[0]), other]).unwrap_err().to_string();
+    assert!(e.contains("deviation summary 1") && e.contains(&format!("{total} points")), "{e}");
+    let copies = (total / parts[1]["points"].as_u64().unwrap() + 1) as usize;
+    let e = DeviationSummary::merge(&vec![summary(&parts[1]); copies]).unwrap_err();
+    assert!(e.to_string().contains("overlap"), "{e}");
 }
 
 /// The files a command wrote into `dir`, by name.
