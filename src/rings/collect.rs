@@ -103,13 +103,26 @@ pub struct RingCounts {
     pub flagged: u64,
 }
 
-/// One block's collected points, each with its ring's index, and counts.
+/// One block's collected points in the block's order, as runs of points of
+/// one ring (a scan sweeps ring by ring), and counts.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RingBatch {
-    /// `(ring index, point)`, in the block's order.
-    pub points: Vec<(u32, RingPoint)>,
+    /// The points.
+    pub points: Vec<RingPoint>,
+    /// `(ring index, count)` of each run of `points`, in order.
+    pub runs: Vec<(usize, usize)>,
     /// Counts of the block's points.
     pub counts: RingCounts,
+}
+
+impl RingBatch {
+    fn push(&mut self, ring: usize, p: RingPoint) {
+        match self.runs.last_mut() {
+            Some((i, n)) if *i == ring => *n += 1,
+            _ => self.runs.push((ring, 1)),
+        }
+        self.points.push(p);
+    }
 }
 
 /// Why a point is not collected (module doc).
@@ -144,10 +157,13 @@ impl RingCounts {
 impl RingBuffers {
     /// Appends a block's points (of the same layout), in order.
     pub fn append(&mut self, batch: RingBatch) {
-        for (i, p) in batch.points {
-            if let Some(buf) = self.rings.get_mut(i as usize) {
-                buf.push(p);
+        let mut rest = batch.points.as_slice();
+        for &(i, n) in &batch.runs {
+            let (run, after) = rest.split_at(n.min(rest.len()));
+            if let Some(buf) = self.rings.get_mut(i) {
+                buf.extend_from_slice(run);
             }
+            rest = after;
         }
         self.counts.add(&batch.counts);
     }
@@ -179,8 +195,6 @@ impl RingCollector {
         RingBuffers { rings: vec![Vec::new(); self.layout.rings().len()], counts: RingCounts::default() }
     }
 
-    /// The ring index and compact form of a point at `station`, `uv`, or
-    /// why it is left out.
     /// Why the section point `uv` is not on the lining: outside the band of
     /// the design intrados, or on the track bed; `None` when it is.
     fn off_lining(&self, uv: &Point2) -> Option<Left> {
@@ -199,12 +213,22 @@ impl RingCollector {
         self.off_lining(uv).is_none()
     }
 
-    fn place(&self, station: Real, uv: Point2) -> Result<(usize, RingPoint), Left> {
+    /// The ring index and compact form of a point at `station`, `uv`, or
+    /// why it is left out. `hint` is the ring of the point before (points
+    /// come ring by ring): tried first, then [`RingLayout::index_at`]; the
+    /// rings are contiguous, so a station within the hinted ring's faces is
+    /// in no other.
+    fn place(&self, station: Real, uv: Point2, hint: &mut usize) -> Result<(usize, RingPoint), Left> {
         if !(station.is_finite() && uv.x.is_finite() && uv.y.is_finite()) {
             return Err(Left::Flagged);
         }
-        let i = self.layout.index_at(station).ok_or(Left::OutsideLayout)?;
-        let ring = self.layout.rings().get(i).ok_or(Left::OutsideLayout)?;
+        let rings = self.layout.rings();
+        let i = match rings.get(*hint) {
+            Some(r) if r.start <= station && station < r.end => *hint,
+            _ => self.layout.index_at(station).ok_or(Left::OutsideLayout)?,
+        };
+        let ring = rings.get(i).ok_or(Left::OutsideLayout)?;
+        *hint = i;
         if let Some(left) = self.off_lining(&uv) {
             return Err(left);
         }
@@ -213,7 +237,7 @@ impl RingCollector {
 
     /// Collects one point given by its station and section coordinates.
     pub fn add(&self, station: Real, uv: Point2, out: &mut RingBuffers) {
-        let placed = self.place(station, uv);
+        let placed = self.place(station, uv, &mut 0);
         out.counts.count(&placed);
         if let Ok((i, p)) = placed {
             if let Some(buf) = out.rings.get_mut(i) {
@@ -225,11 +249,12 @@ impl RingCollector {
     /// Collects the points of a block of the pass.
     pub fn collect(&self, results: &[PointResult]) -> RingBatch {
         let mut batch = RingBatch::default();
+        let mut hint = 0;
         for r in results {
-            let placed = self.place(r.station, Point2::new(r.lateral, r.vertical));
+            let placed = self.place(r.station, Point2::new(r.lateral, r.vertical), &mut hint);
             batch.counts.count(&placed);
             if let Ok((i, p)) = placed {
-                batch.points.push((i as u32, p));
+                batch.push(i, p);
             }
         }
         batch

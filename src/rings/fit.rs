@@ -41,16 +41,20 @@
 //!    The inliers are chosen again from the refined fit and it is refined
 //!    once more. The circle's residual `|pᵢ − c| − r` is its exact
 //!    orthogonal distance.
-//! 4. **Subsample, then every point**: steps 1–3 (and the choice between
-//!    ellipse and circle) run on a subsample of at most
+//! 4. **Subsamples, then every point once**: steps 1–3 (and the choice
+//!    between ellipse and circle) run on a subsample of at most
 //!    [`FitOptions::refine_points`] points, one drawn at random from each of
 //!    as many equal runs of the points; the chosen shape is then refined once
-//!    more by step 3 on all its inliers among all the points (within the
-//!    last round's distance) and its inliers and RMS taken from all points.
-//!    The subsample only finds the inliers and a start within the noise of
-//!    the minimum; the reported fit is the least-squares fit of all inliers,
-//!    as without it, at a fixed cost per ring plus a few passes over its
-//!    points.
+//!    more by step 3 on its inliers (within the last round's distance) among
+//!    a second such subsample of at most [`POLISH_POINTS`] points (or
+//!    `refine_points`, if more), and its inliers, their RMS and their
+//!    coverage are taken in one pass over all the points. The cost per ring
+//!    is bounded plus one pass over its points; a ring of no more points
+//!    than the subsample is fitted on all of them. The subsample's fit
+//!    differs from the least-squares fit of all inliers by its sampling
+//!    noise, `σ √(2/N)` in the centre for noise `σ` and `N` points (0.05 mm
+//!    for 2 mm noise and 4000 points, a twentieth of the millimetre the
+//!    reports resolve).
 //!
 //! # Fallbacks
 //! An ellipse needs at least [`FitOptions::min_ellipse_points`] points (20)
@@ -310,10 +314,7 @@ impl RingFit {
 /// ```
 pub fn fit_ring(points: &[Point2], design: &DesignCircle, opts: &FitOptions) -> RingFit {
     let pts: Vec<Point2> = points.iter().copied().filter(|p| p.x.is_finite() && p.y.is_finite()).collect();
-    let coverage = |pts: &[Point2]| {
-        let mut angles: Vec<Real> = pts.iter().map(|p| design.angle_deg(p)).collect();
-        super::coverage_deg(&mut angles)
-    };
+    let coverage = |pts: &[Point2]| coverage_of(pts, design);
     let n = pts.len();
     let sub = subsample(&pts, opts.refine_points, opts.seed);
     let sub = sub.as_deref().unwrap_or(&pts);
@@ -337,13 +338,10 @@ pub fn fit_ring(points: &[Point2], design: &DesignCircle, opts: &FitOptions) -> 
                     format!("the ellipse keeps {kept} of {} points within {} m, fewer than the circle's {circle_kept}", sub.len(), opts.inlier_distance)
                 }
                 _ => match polish(fitted, &pts, sub.len() == n, design, opts, &ELLIPSE) {
-                    Ok(fitted) => {
-                        let cover = coverage(&fitted.inliers);
-                        match too_little(fitted.inliers.len(), cover, "inliers") {
-                            None => return finish(FitKind::Ellipse, None, fitted, design, n, cover),
-                            Some(r) => r,
-                        }
-                    }
+                    Ok(fitted) => match too_little(fitted.points, fitted.coverage, "inliers") {
+                        None => return finish(FitKind::Ellipse, None, fitted, design, n),
+                        Some(r) => r,
+                    },
                     Err(why) => format!("ellipse fit failed ({why})"),
                 },
             },
@@ -352,13 +350,20 @@ pub fn fit_ring(points: &[Point2], design: &DesignCircle, opts: &FitOptions) -> 
         Some(r) => r,
     };
     match circle.and_then(|c| polish(c, &pts, sub.len() == n, design, opts, &CIRCLE)) {
-        Ok(fitted) => {
-            let cover = coverage(&fitted.inliers);
-            finish(FitKind::Circle, Some(reason), fitted, design, n, cover)
-        }
+        Ok(fitted) => finish(FitKind::Circle, Some(reason), fitted, design, n),
         Err(why) => RingFit::empty(n, coverage(&pts), why),
     }
 }
+
+/// The coverage of `pts` around the design centre ([`super::coverage_deg`]).
+fn coverage_of(pts: &[Point2], design: &DesignCircle) -> Real {
+    let mut angles: Vec<Real> = pts.iter().map(|p| design.angle_deg(p)).collect();
+    super::coverage_deg(&mut angles)
+}
+
+/// The most points of a ring the final refinement runs on (module doc,
+/// step 4).
+pub const POLISH_POINTS: usize = 4000;
 
 /// At most `m` of `pts` (module doc, step 4): one at random from each of `m`
 /// equal runs; `None` when there are no more than `m`.
@@ -378,29 +383,79 @@ fn subsample(pts: &[Point2], m: usize, seed: u64) -> Option<Vec<Point2>> {
     )
 }
 
-/// The final refinement over all points `pts` of a fit on their subsample
+/// The reported fit (module doc, step 4): the shape, its inliers among all
+/// points, their RMS radial residual and their coverage.
+#[derive(Debug, Clone, Copy)]
+struct Final {
+    shape: Ellipse,
+    points: usize,
+    rms: Real,
+    coverage: Real,
+}
+
+/// The final refinement of a fit on the subsample of all points `pts`
 /// (module doc, step 4); `fitted` itself when the subsample was all of them.
-fn polish(fitted: Fitted, pts: &[Point2], whole: bool, design: &DesignCircle, opts: &FitOptions, st: &Stage) -> Result<Fitted, String> {
+fn polish(fitted: Fitted, pts: &[Point2], whole: bool, design: &DesignCircle, opts: &FitOptions, st: &Stage) -> Result<Final, String> {
     if whole {
-        return Ok(fitted);
+        let coverage = coverage_of(&fitted.inliers, design);
+        return Ok(Final { shape: fitted.shape, points: fitted.inliers.len(), rms: fitted.rms, coverage });
     }
-    let inl = inliers_of(&fitted.shape, pts, fitted.threshold);
-    (st.enough)(&inl, opts)?;
+    let sub = subsample(pts, POLISH_POINTS.max(opts.refine_points), opts.seed);
+    let inl = inliers_of(&fitted.shape, sub.as_deref().unwrap_or(pts), fitted.threshold);
+    (st.enough)(inl.len(), &|| non_collinear(&inl), opts)?;
     let e = (st.geometric)(&fitted.shape, &inl, opts.max_refine_iterations).ok_or("the geometric refinement did not converge")?;
     if !plausible(&e, design, opts) {
         return Err(format!("the refined {} is implausible", st.what));
     }
-    let inliers = inliers_of(&e, pts, fitted.threshold);
-    (st.enough)(&inliers, opts)?;
-    let rms = rms(&e, &inliers);
-    Ok(Fitted { shape: e, inliers, rms, ..fitted })
+    let s = InlierPass::over(&e, pts, fitted.threshold, design);
+    (st.enough)(s.points, &|| s.non_collinear(), opts)?;
+    let rms = (s.sum_sq / s.points.max(1) as Real).sqrt();
+    let coverage = s.coverage.deg().unwrap_or_else(|| coverage_of(&inliers_of(&e, pts, fitted.threshold), design));
+    Ok(Final { shape: e, points: s.points, rms, coverage })
 }
 
-/// The fit of `kind` from a robust fit's `(shape, inliers, rms)`; `coverage`
-/// is the inliers'.
-fn finish(kind: FitKind, reason: Option<String>, fitted: Fitted, design: &DesignCircle, selected: usize, coverage: Real) -> RingFit {
+/// One pass over a ring's points gathering what is reported of a shape's
+/// inliers (within `threshold` of it) without keeping them: their count,
+/// their sum of squared radial residuals (summed in the points' order, as
+/// [`rms`]), their angles' [`super::Coverage`] and their moments about
+/// the shape's centre (for [`non_collinear`]).
+struct InlierPass {
+    points: usize,
+    sum_sq: Real,
+    coverage: super::Coverage,
+    sum: Vector2,
+    sum_outer: Matrix2<Real>,
+}
+
+impl InlierPass {
+    fn over(e: &Ellipse, pts: &[Point2], threshold: Real, design: &DesignCircle) -> InlierPass {
+        let res = e.residuals();
+        let mut s = InlierPass { points: 0, sum_sq: 0.0, coverage: super::Coverage::new(), sum: Vector2::zeros(), sum_outer: Matrix2::zeros() };
+        for p in pts {
+            let r = res.of(p);
+            if r.abs() <= threshold {
+                s.points += 1;
+                s.sum_sq += r.powi(2);
+                s.coverage.add(design.angle_deg(p));
+                let d = p - e.centre;
+                s.sum += d;
+                s.sum_outer += d * d.transpose();
+            }
+        }
+        s
+    }
+
+    /// [`non_collinear`] of the inliers, from their moments.
+    fn non_collinear(&self) -> bool {
+        let n = self.points as Real;
+        self.points >= 3 && spread_is_planar(&(self.sum_outer - self.sum * self.sum.transpose() / n))
+    }
+}
+
+/// The fit of `kind` from its final refinement.
+fn finish(kind: FitKind, reason: Option<String>, fitted: Final, design: &DesignCircle, selected: usize) -> RingFit {
     let ellipse = kind == FitKind::Ellipse;
-    let (e, rms, inliers) = (fitted.shape, fitted.rms, fitted.inliers.len());
+    let (e, rms, inliers) = (fitted.shape, fitted.rms, fitted.points);
     let measures = RingMeasures {
         offset_u: e.centre.x - design.centre.x,
         offset_v: e.centre.y - design.centre.y,
@@ -412,7 +467,7 @@ fn finish(kind: FitKind, reason: Option<String>, fitted: Fitted, design: &Design
         ovality: ellipse.then(|| 2.0 * (e.semi_major - e.semi_minor) / design.diameter()),
         rms,
     };
-    RingFit { kind: Some(kind), reason, shape: Some(e), measures: Some(measures), selected, points: inliers, coverage_deg: coverage }
+    RingFit { kind: Some(kind), reason, shape: Some(e), measures: Some(measures), selected, points: inliers, coverage_deg: fitted.coverage }
 }
 
 /// Centre and scale of Hartley's normalisation: the mean and the RMS
@@ -502,6 +557,12 @@ fn non_collinear(pts: &[Point2]) -> bool {
         let d = p.coords - m;
         a + d * d.transpose()
     });
+    spread_is_planar(&cov)
+}
+
+/// Whether a scatter matrix `Σ (p − m)(p − m)ᵀ` spreads in two directions:
+/// its smaller eigenvalue above `1e-12` of the larger.
+fn spread_is_planar(cov: &Matrix2<Real>) -> bool {
     let e = cov.symmetric_eigen().eigenvalues;
     let (lo, hi) = (e.min(), e.max());
     hi > 0.0 && lo > 1e-12 * hi
@@ -630,14 +691,15 @@ fn kasa_ellipse(s: &[Point2]) -> Option<Ellipse> {
     kasa_circle(s).map(|(c, r)| Ellipse::circle(c, r))
 }
 
-/// Whether the inliers suffice for an ellipse, else why not.
-fn enough_for_ellipse(inl: &[Point2], opts: &FitOptions) -> Result<(), String> {
-    (inl.len() >= opts.min_ellipse_points).then_some(()).ok_or_else(|| format!("{} inliers, fewer than {}", inl.len(), opts.min_ellipse_points))
+/// Whether `n` inliers suffice for an ellipse, else why not.
+fn enough_for_ellipse(n: usize, _: &dyn Fn() -> bool, opts: &FitOptions) -> Result<(), String> {
+    (n >= opts.min_ellipse_points).then_some(()).ok_or_else(|| format!("{n} inliers, fewer than {}", opts.min_ellipse_points))
 }
 
-/// Whether the inliers suffice for a circle, else why not.
-fn enough_for_circle(inl: &[Point2], _: &FitOptions) -> Result<(), String> {
-    non_collinear(inl).then_some(()).ok_or_else(|| format!("{} inliers, too few for a circle (at least 3 not on one line)", inl.len()))
+/// Whether `n` inliers suffice for a circle (`non_collinear`: whether 3 of
+/// them are not on one line), else why not.
+fn enough_for_circle(n: usize, non_collinear: &dyn Fn() -> bool, _: &FitOptions) -> Result<(), String> {
+    non_collinear().then_some(()).ok_or_else(|| format!("{n} inliers, too few for a circle (at least 3 not on one line)"))
 }
 
 /// The ellipse's fits (module doc, steps 2 and 3).
@@ -662,8 +724,9 @@ struct Stage {
     algebraic: fn(&[Point2]) -> Option<Ellipse>,
     /// The geometric refinement.
     geometric: fn(&Ellipse, &[Point2], usize) -> Option<Ellipse>,
-    /// Whether the inliers suffice, else why not.
-    enough: fn(&[Point2], &FitOptions) -> Result<(), String>,
+    /// Whether so many inliers suffice (given whether they are not all on
+    /// one line), else why not.
+    enough: fn(usize, &dyn Fn() -> bool, &FitOptions) -> Result<(), String>,
     /// The shape's name, for messages.
     what: &'static str,
 }
@@ -690,7 +753,7 @@ fn refine_robust(mut e: Ellipse, pts: &[Point2], widen: Real, design: &DesignCir
     let mut kept = 0;
     for round in 0..2 + SCALE_ROUNDS {
         let inl = inliers_of(&e, pts, threshold);
-        (st.enough)(&inl, opts)?;
+        (st.enough)(inl.len(), &|| non_collinear(&inl), opts)?;
         if round >= 2 && inl.len() == last {
             break;
         }
@@ -713,7 +776,7 @@ fn refine_robust(mut e: Ellipse, pts: &[Point2], widen: Real, design: &DesignCir
         threshold = if round == 0 { d } else { (3.0 * scale).clamp(MIN_SCALE_THRESHOLD.min(d), d) };
     }
     let inliers = inliers_of(&e, pts, threshold);
-    (st.enough)(&inliers, opts)?;
+    (st.enough)(inliers.len(), &|| non_collinear(&inliers), opts)?;
     let rms = rms(&e, &inliers);
     Ok(Fitted { shape: e, inliers, rms, threshold, kept })
 }

@@ -200,28 +200,37 @@ pub fn segment_joint_steps(c: &RingCollector, buffers: &RingBuffers, opts: &Join
     opts.validate()?;
     let deg = |metres: Real| (metres / c.design.radius).to_degrees();
     let (g, w) = (deg(opts.gap), deg(opts.window));
+    // A point's angle only when its direction is within the windows' reach
+    // of a joint's (`(p − c)·d ≥ |p − c| cos reach`, as in
+    // [`RingCollector::fit_points`]), the reach widened beyond rounding so
+    // that the test in degrees decides alone; all points past a half turn.
+    let reach = (g + w).to_radians() * (1.0 + 1e-6) + 1e-6;
+    let cos_reach = if reach < std::f64::consts::PI { reach.cos() } else { -2.0 };
     let per_ring = |(ring, points): (&Ring, &Vec<RingPoint>)| -> Vec<JointStep> {
         let (lo, hi) = (c.selection.face_margin, ring.width() - c.selection.face_margin);
-        // Each point's angle and radial distance once, for all the ring's joints.
-        let inside: Vec<(Real, Real)> = points
-            .iter()
-            .filter(|p| (p.ds as Real) >= lo && (p.ds as Real) <= hi)
-            .map(|p| {
-                let uv = p.uv();
-                (c.design.angle_deg(&uv), c.design.radial(&uv))
-            })
-            .collect();
-        let mut out = Vec::new();
-        for theta in c.layout.ring_joints_deg(ring) {
-            let (mut larger, mut smaller) = (Vec::new(), Vec::new());
-            for &(angle, radial) in &inside {
-                let d = wrap_deg(angle - theta);
-                if d > g && d <= g + w {
+        let joints = c.layout.ring_joints_deg(ring);
+        let dirs: Vec<_> = joints.iter().map(|&j| crate::profile::angle_direction(j)).collect();
+        // Per joint the radial distances beside it: (larger angle, smaller angle).
+        let mut sides: Vec<(Vec<Real>, Vec<Real>)> = vec![(Vec::new(), Vec::new()); joints.len()];
+        for p in points.iter().filter(|p| (p.ds as Real) >= lo && (p.ds as Real) <= hi) {
+            let uv = p.uv();
+            let q = uv - c.design.centre;
+            let radial = q.norm();
+            let mut angle = None;
+            for ((&theta, d), (larger, smaller)) in joints.iter().zip(&dirs).zip(sides.iter_mut()) {
+                if q.dot(d) < radial * cos_reach {
+                    continue;
+                }
+                let off = wrap_deg(*angle.get_or_insert_with(|| c.design.angle_deg(&uv)) - theta);
+                if off > g && off <= g + w {
                     larger.push(radial);
-                } else if d < -g && d >= -g - w {
+                } else if off < -g && off >= -g - w {
                     smaller.push(radial);
                 }
             }
+        }
+        let mut out = Vec::new();
+        for (theta, (mut larger, mut smaller)) in joints.into_iter().zip(sides) {
             let sector = Sector {
                 from_deg: wrap_deg(theta - g - w),
                 to_deg: wrap_deg(theta + g + w),

@@ -142,11 +142,25 @@ impl DesignCircle {
 
 /// `deg` wrapped into `(−180, 180]`.
 pub fn wrap_deg(deg: Real) -> Real {
-    let w = deg.rem_euclid(360.0);
+    let w = turn_deg(deg);
     if w > 180.0 {
         w - 360.0
     } else {
         w
+    }
+}
+
+/// `deg.rem_euclid(360.0)`, bit for bit, without the division for the
+/// angles met here (`|deg| < 360`, where `deg % 360 = deg` exactly).
+fn turn_deg(deg: Real) -> Real {
+    if deg.abs() < 360.0 {
+        if deg < 0.0 {
+            deg + 360.0
+        } else {
+            deg
+        }
+    } else {
+        deg.rem_euclid(360.0)
     }
 }
 
@@ -157,7 +171,7 @@ pub fn wrap_deg(deg: Real) -> Real {
 /// `Σc²/Σc`), so that sparse clutter (a few cable points around an otherwise
 /// empty part of the ring) does not count as coverage, while few points
 /// spread evenly (a survey's 8) all do. 0 for fewer than two distinct
-/// angles. Reorders `angles`.
+/// angles. Reorders `angles` only when [`Coverage::deg`] cannot tell.
 ///
 /// # Examples
 /// ```
@@ -167,25 +181,109 @@ pub fn wrap_deg(deg: Real) -> Real {
 /// // 50 points a degree over 0°..100°, a stray point at 200°: 100° covered.
 /// let mut a: Vec<f64> = (0..5000).map(|k| k as f64 * 0.02).chain([200.0]).collect();
 /// assert!((coverage_deg(&mut a) - 100.0).abs() < 0.1);
+/// // All around: the gap is inside a bin, found by sorting.
+/// let mut a: Vec<f64> = (0..3600).map(|k| k as f64 * 0.1).collect();
+/// assert!((coverage_deg(&mut a) - 359.9).abs() < 1e-9);
 /// ```
 pub fn coverage_deg(angles: &mut [Real]) -> Real {
-    const SECTOR: Real = 5.0;
-    let mut counts = [0u64; 72];
-    for a in angles.iter_mut() {
-        *a = a.rem_euclid(360.0);
-        if let Some(c) = counts.get_mut((*a / SECTOR) as usize) {
-            *c += 1;
-        }
+    let mut c = Coverage::new();
+    angles.iter().for_each(|&a| c.add(a));
+    if let Some(deg) = c.deg() {
+        return deg;
     }
-    let (sum, sq) = counts.iter().fold((0u64, 0u64), |(s, q), &c| (s + c, q + c * c));
-    // A sector is dense when 4c ≥ Σc²/Σc.
-    let dense = |a: &Real| counts.get((*a / SECTOR) as usize).is_some_and(|&c| 4 * c * sum >= sq);
-    let mut kept: Vec<Real> = angles.iter().copied().filter(dense).collect();
+    for a in angles.iter_mut() {
+        *a = turn_deg(*a);
+    }
+    let dense = c.dense();
+    let mut kept: Vec<Real> = angles.iter().copied().filter(|&a| dense.get(Coverage::sector(a)).is_some_and(|d| *d)).collect();
     kept.sort_by(Real::total_cmp);
     let (Some(&first), Some(&last)) = (kept.first(), kept.last()) else { return 0.0 };
     let wrap = first + 360.0 - last;
     let gap = kept.windows(2).map(|w| w[1] - w[0]).fold(wrap, Real::max);
     (360.0 - gap).max(0.0)
+}
+
+/// [`coverage_deg`] gathered one angle at a time, without keeping the
+/// angles: per 5° sector its count, per bin of [`Coverage::BIN_DEG`] inside
+/// it the least and the largest angle. The gaps between the bins' extremes
+/// are gaps between consecutive angles; a gap inside a bin is at most the
+/// bin's span, so when the largest gap between bins is at least every kept
+/// bin's span it is the largest gap of all, the same number the sorted
+/// angles give ([`Coverage::deg`]); otherwise (points all around, a gap
+/// narrower than a bin) only the sorted angles can tell.
+#[derive(Debug, Clone)]
+pub struct Coverage {
+    counts: [u64; Coverage::SECTORS],
+    /// `(least, largest)` angle in `[0, 360)` of each bin, sector by sector.
+    bins: Vec<(Real, Real)>,
+}
+
+impl Default for Coverage {
+    fn default() -> Self {
+        Coverage::new()
+    }
+}
+
+impl Coverage {
+    /// The width of the sectors whose density decides which angles count, degrees.
+    pub const SECTOR_DEG: Real = 5.0;
+    /// The width of the bins inside a sector, degrees.
+    pub const BIN_DEG: Real = 0.25;
+    const SECTORS: usize = 72;
+    const BINS_PER_SECTOR: usize = 20;
+
+    /// No angles yet.
+    pub fn new() -> Coverage {
+        Coverage { counts: [0; Coverage::SECTORS], bins: vec![(Real::INFINITY, Real::NEG_INFINITY); Coverage::SECTORS * Coverage::BINS_PER_SECTOR] }
+    }
+
+    /// The sector of the angle `a` in `[0, 360]` (72 for 360 itself, which
+    /// no sector holds: a tiny negative angle turned by 360°).
+    fn sector(a: Real) -> usize {
+        (a / Coverage::SECTOR_DEG) as usize
+    }
+
+    /// Adds the angle `deg` (degrees, any range).
+    pub fn add(&mut self, deg: Real) {
+        let a = turn_deg(deg);
+        let s = Coverage::sector(a);
+        let Some(c) = self.counts.get_mut(s) else { return };
+        *c += 1;
+        // Below 0 (a rounded quotient at the sector's start) saturates to bin 0.
+        let b = (((a - s as Real * Coverage::SECTOR_DEG) / Coverage::BIN_DEG) as usize).min(Coverage::BINS_PER_SECTOR - 1);
+        let bin = &mut self.bins[s * Coverage::BINS_PER_SECTOR + b];
+        *bin = (bin.0.min(a), bin.1.max(a));
+    }
+
+    /// Which sectors are dense ([`coverage_deg`]: `4c ≥ Σc²/Σc`).
+    fn dense(&self) -> [bool; Coverage::SECTORS] {
+        let (sum, sq) = self.counts.iter().fold((0u64, 0u64), |(s, q), &c| (s + c, q + c * c));
+        self.counts.map(|c| c > 0 && 4 * c * sum >= sq)
+    }
+
+    /// The coverage of the angles added ([`coverage_deg`]), degrees; `None`
+    /// when a gap inside a bin could be the largest (the type's doc).
+    pub fn deg(&self) -> Option<Real> {
+        let dense = self.dense();
+        let kept = self
+            .bins
+            .chunks_exact(Coverage::BINS_PER_SECTOR)
+            .zip(dense)
+            .filter(|(_, d)| *d)
+            .flat_map(|(bins, _)| bins.iter().filter(|b| b.0 <= b.1));
+        let (mut first, mut last, mut gap, mut span): (Option<Real>, Real, Real, Real) = (None, 0.0, 0.0, 0.0);
+        for &(lo, hi) in kept {
+            match first {
+                None => first = Some(lo),
+                Some(_) => gap = gap.max(lo - last),
+            }
+            last = hi;
+            span = span.max(hi - lo);
+        }
+        let Some(first) = first else { return Some(0.0) };
+        let gap = gap.max(first + 360.0 - last);
+        (gap >= span).then(|| (360.0 - gap).max(0.0))
+    }
 }
 
 /// One row of the ring table (DESIGN.md "Shield tunnels"; README "Shield
