@@ -313,7 +313,9 @@ impl RingFit {
 /// assert!((m.offset_u - 0.01).abs() < 1e-9 && (m.diameter_h - 5.52).abs() < 1e-9 && (m.diameter_v - 5.48).abs() < 1e-9);
 /// ```
 pub fn fit_ring(points: &[Point2], design: &DesignCircle, opts: &FitOptions) -> RingFit {
-    let pts: Vec<Point2> = points.iter().copied().filter(|p| p.x.is_finite() && p.y.is_finite()).collect();
+    let finite = |p: &Point2| p.x.is_finite() && p.y.is_finite();
+    let pts: std::borrow::Cow<[Point2]> =
+        if points.iter().all(finite) { points.into() } else { points.iter().copied().filter(finite).collect::<Vec<_>>().into() };
     let coverage = |pts: &[Point2]| coverage_of(pts, design);
     let n = pts.len();
     let sub = subsample(&pts, opts.refine_points, opts.seed);
@@ -407,7 +409,7 @@ fn polish(fitted: Fitted, pts: &[Point2], whole: bool, design: &DesignCircle, op
     if !plausible(&e, design, opts) {
         return Err(format!("the refined {} is implausible", st.what));
     }
-    let s = InlierPass::over(&e, pts, fitted.threshold, design);
+    let s = InlierPass::over(&e, pts, fitted.threshold, design, st.spread);
     (st.enough)(s.points, &|| s.non_collinear(), opts)?;
     let rms = (s.sum_sq / s.points.max(1) as Real).sqrt();
     let coverage = s.coverage.deg().unwrap_or_else(|| coverage_of(&inliers_of(&e, pts, fitted.threshold), design));
@@ -417,8 +419,8 @@ fn polish(fitted: Fitted, pts: &[Point2], whole: bool, design: &DesignCircle, op
 /// One pass over a ring's points gathering what is reported of a shape's
 /// inliers (within `threshold` of it) without keeping them: their count,
 /// their sum of squared radial residuals (summed in the points' order, as
-/// [`rms`]), their angles' [`super::Coverage`] and their moments about
-/// the shape's centre (for [`non_collinear`]).
+/// [`rms`]), their angles' [`super::Coverage`] and, with `spread`, their
+/// moments about the shape's centre (for [`non_collinear`]).
 struct InlierPass {
     points: usize,
     sum_sq: Real,
@@ -428,7 +430,7 @@ struct InlierPass {
 }
 
 impl InlierPass {
-    fn over(e: &Ellipse, pts: &[Point2], threshold: Real, design: &DesignCircle) -> InlierPass {
+    fn over(e: &Ellipse, pts: &[Point2], threshold: Real, design: &DesignCircle, spread: bool) -> InlierPass {
         let res = e.residuals();
         let mut s = InlierPass { points: 0, sum_sq: 0.0, coverage: super::Coverage::new(), sum: Vector2::zeros(), sum_outer: Matrix2::zeros() };
         for p in pts {
@@ -437,15 +439,18 @@ impl InlierPass {
                 s.points += 1;
                 s.sum_sq += r.powi(2);
                 s.coverage.add(design.angle_deg(p));
-                let d = p - e.centre;
-                s.sum += d;
-                s.sum_outer += d * d.transpose();
+                if spread {
+                    let d = p - e.centre;
+                    s.sum += d;
+                    s.sum_outer += d * d.transpose();
+                }
             }
         }
         s
     }
 
-    /// [`non_collinear`] of the inliers, from their moments.
+    /// [`non_collinear`] of the inliers, from their moments (gathered with
+    /// `spread`).
     fn non_collinear(&self) -> bool {
         let n = self.points as Real;
         self.points >= 3 && spread_is_planar(&(self.sum_outer - self.sum * self.sum.transpose() / n))
@@ -703,10 +708,10 @@ fn enough_for_circle(n: usize, non_collinear: &dyn Fn() -> bool, _: &FitOptions)
 }
 
 /// The ellipse's fits (module doc, steps 2 and 3).
-const ELLIPSE: Stage = Stage { algebraic: direct_ellipse, geometric: refine_ellipse, enough: enough_for_ellipse, what: "ellipse" };
+const ELLIPSE: Stage = Stage { algebraic: direct_ellipse, geometric: refine_ellipse, enough: enough_for_ellipse, spread: false, what: "ellipse" };
 
 /// The circle's fits (module doc, steps 2 and 3).
-const CIRCLE: Stage = Stage { algebraic: kasa_ellipse, geometric: refine_circle, enough: enough_for_circle, what: "circle" };
+const CIRCLE: Stage = Stage { algebraic: kasa_ellipse, geometric: refine_circle, enough: enough_for_circle, spread: true, what: "circle" };
 
 /// The robust circle (module doc): the circle (as an ellipse), its inliers
 /// and RMS; the reason when there is none.
@@ -727,6 +732,8 @@ struct Stage {
     /// Whether so many inliers suffice (given whether they are not all on
     /// one line), else why not.
     enough: fn(usize, &dyn Fn() -> bool, &FitOptions) -> Result<(), String>,
+    /// Whether `enough` asks whether the inliers are on one line.
+    spread: bool,
     /// The shape's name, for messages.
     what: &'static str,
 }
@@ -797,16 +804,26 @@ fn levenberg_marquardt<const N: usize>(
     model: impl Fn(&SVector<Real, N>, &Point2) -> (Real, SVector<Real, N>),
 ) -> Option<SVector<Real, N>> {
     // One pass gives the cost and the normal equations at `x`: those of an
-    // accepted step are the next iteration's.
+    // accepted step are the next iteration's. `JᵀJ` is summed on and above
+    // its diagonal and mirrored (`gᵢgⱼ = gⱼgᵢ`: the same sums).
     let eval = |x: &SVector<Real, N>| {
         let mut jtj = SMatrix::<Real, N, N>::zeros();
         let mut jtr = SVector::<Real, N>::zeros();
         let mut c = 0.0;
         for p in pts {
             let (r, g) = model(x, p);
-            jtj += g * g.transpose();
+            for j in 0..N {
+                for i in 0..=j {
+                    jtj[(i, j)] += g[i] * g[j];
+                }
+            }
             jtr += g * r;
             c += r * r;
+        }
+        for j in 0..N {
+            for i in 0..j {
+                jtj[(j, i)] = jtj[(i, j)];
+            }
         }
         (c, jtj, jtr)
     };

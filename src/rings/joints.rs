@@ -200,12 +200,21 @@ pub fn segment_joint_steps(c: &RingCollector, buffers: &RingBuffers, opts: &Join
     opts.validate()?;
     let deg = |metres: Real| (metres / c.design.radius).to_degrees();
     let (g, w) = (deg(opts.gap), deg(opts.window));
-    // A point's angle only when its direction is within the windows' reach
-    // of a joint's (`(p − c)·d ≥ |p − c| cos reach`, as in
-    // [`RingCollector::fit_points`]), the reach widened beyond rounding so
-    // that the test in degrees decides alone; all points past a half turn.
+    // A point's angle and radial distance only when its direction `q` is
+    // within the windows' reach of a joint's `d` (`q·d ≥ |q| cos reach`, as
+    // in [`RingCollector::fit_points`]; squared below a quarter turn), the
+    // reach widened beyond rounding so that the test in degrees decides
+    // alone; all points past a half turn.
     let reach = (g + w).to_radians() * (1.0 + 1e-6) + 1e-6;
     let cos_reach = if reach < std::f64::consts::PI { reach.cos() } else { -2.0 };
+    let near = |q: &crate::math::Vector2, d: &crate::math::Vector2| {
+        let dot = q.dot(d);
+        if cos_reach >= 0.0 {
+            dot >= 0.0 && dot * dot >= q.norm_squared() * cos_reach * cos_reach
+        } else {
+            dot >= q.norm() * cos_reach
+        }
+    };
     let per_ring = |(ring, points): (&Ring, &Vec<RingPoint>)| -> Vec<JointStep> {
         let (lo, hi) = (c.selection.face_margin, ring.width() - c.selection.face_margin);
         let joints = c.layout.ring_joints_deg(ring);
@@ -215,17 +224,16 @@ pub fn segment_joint_steps(c: &RingCollector, buffers: &RingBuffers, opts: &Join
         for p in points.iter().filter(|p| (p.ds as Real) >= lo && (p.ds as Real) <= hi) {
             let uv = p.uv();
             let q = uv - c.design.centre;
-            let radial = q.norm();
             let mut angle = None;
             for ((&theta, d), (larger, smaller)) in joints.iter().zip(&dirs).zip(sides.iter_mut()) {
-                if q.dot(d) < radial * cos_reach {
+                if !near(&q, d) {
                     continue;
                 }
                 let off = wrap_deg(*angle.get_or_insert_with(|| c.design.angle_deg(&uv)) - theta);
                 if off > g && off <= g + w {
-                    larger.push(radial);
+                    larger.push(c.design.radial(&uv));
                 } else if off < -g && off >= -g - w {
-                    smaller.push(radial);
+                    smaller.push(c.design.radial(&uv));
                 }
             }
         }

@@ -231,6 +231,7 @@ impl Coverage {
     pub const BIN_DEG: Real = 0.25;
     const SECTORS: usize = 72;
     const BINS_PER_SECTOR: usize = 20;
+    const BINS_PER_DEG: Real = 1.0 / Coverage::BIN_DEG;
 
     /// No angles yet.
     pub fn new() -> Coverage {
@@ -250,7 +251,7 @@ impl Coverage {
         let Some(c) = self.counts.get_mut(s) else { return };
         *c += 1;
         // Below 0 (a rounded quotient at the sector's start) saturates to bin 0.
-        let b = (((a - s as Real * Coverage::SECTOR_DEG) / Coverage::BIN_DEG) as usize).min(Coverage::BINS_PER_SECTOR - 1);
+        let b = (((a - s as Real * Coverage::SECTOR_DEG) * Coverage::BINS_PER_DEG) as usize).min(Coverage::BINS_PER_SECTOR - 1);
         let bin = &mut self.bins[s * Coverage::BINS_PER_SECTOR + b];
         *bin = (bin.0.min(a), bin.1.max(a));
     }
