@@ -404,13 +404,13 @@ fn polish(fitted: Fitted, pts: &[Point2], whole: bool, design: &DesignCircle, op
     }
     let sub = subsample(pts, POLISH_POINTS.max(opts.refine_points), opts.seed);
     let inl = inliers_of(&fitted.shape, sub.as_deref().unwrap_or(pts), fitted.threshold);
-    (st.enough)(inl.len(), &|| non_collinear(&inl), opts)?;
+    st.enough(inl.len(), || non_collinear(&inl), opts)?;
     let e = (st.geometric)(&fitted.shape, &inl, opts.max_refine_iterations).ok_or("the geometric refinement did not converge")?;
     if !plausible(&e, design, opts) {
         return Err(format!("the refined {} is implausible", st.what));
     }
     let s = InlierPass::over(&e, pts, fitted.threshold, design, st.spread);
-    (st.enough)(s.points, &|| s.non_collinear(), opts)?;
+    st.enough(s.points, || s.non_collinear(), opts)?;
     let rms = (s.sum_sq / s.points.max(1) as Real).sqrt();
     let coverage = s.coverage.deg().unwrap_or_else(|| coverage_of(&inliers_of(&e, pts, fitted.threshold), design));
     Ok(Final { shape: e, points: s.points, rms, coverage })
@@ -696,22 +696,11 @@ fn kasa_ellipse(s: &[Point2]) -> Option<Ellipse> {
     kasa_circle(s).map(|(c, r)| Ellipse::circle(c, r))
 }
 
-/// Whether `n` inliers suffice for an ellipse, else why not.
-fn enough_for_ellipse(n: usize, _: &dyn Fn() -> bool, opts: &FitOptions) -> Result<(), String> {
-    (n >= opts.min_ellipse_points).then_some(()).ok_or_else(|| format!("{n} inliers, fewer than {}", opts.min_ellipse_points))
-}
-
-/// Whether `n` inliers suffice for a circle (`non_collinear`: whether 3 of
-/// them are not on one line), else why not.
-fn enough_for_circle(n: usize, non_collinear: &dyn Fn() -> bool, _: &FitOptions) -> Result<(), String> {
-    non_collinear().then_some(()).ok_or_else(|| format!("{n} inliers, too few for a circle (at least 3 not on one line)"))
-}
-
 /// The ellipse's fits (module doc, steps 2 and 3).
-const ELLIPSE: Stage = Stage { algebraic: direct_ellipse, geometric: refine_ellipse, enough: enough_for_ellipse, spread: false, what: "ellipse" };
+const ELLIPSE: Stage = Stage { algebraic: direct_ellipse, geometric: refine_ellipse, spread: false, what: "ellipse" };
 
 /// The circle's fits (module doc, steps 2 and 3).
-const CIRCLE: Stage = Stage { algebraic: kasa_ellipse, geometric: refine_circle, enough: enough_for_circle, spread: true, what: "circle" };
+const CIRCLE: Stage = Stage { algebraic: kasa_ellipse, geometric: refine_circle, spread: true, what: "circle" };
 
 /// The robust circle (module doc): the circle (as an ellipse), its inliers
 /// and RMS; the reason when there is none.
@@ -729,13 +718,23 @@ struct Stage {
     algebraic: fn(&[Point2]) -> Option<Ellipse>,
     /// The geometric refinement.
     geometric: fn(&Ellipse, &[Point2], usize) -> Option<Ellipse>,
-    /// Whether so many inliers suffice (given whether they are not all on
-    /// one line), else why not.
-    enough: fn(usize, &dyn Fn() -> bool, &FitOptions) -> Result<(), String>,
-    /// Whether `enough` asks whether the inliers are on one line.
+    /// Whether its inliers must not be on one line (a circle's), rather
+    /// than at least [`FitOptions::min_ellipse_points`] (an ellipse's).
     spread: bool,
     /// The shape's name, for messages.
     what: &'static str,
+}
+
+impl Stage {
+    /// Whether `n` inliers suffice (`non_collinear`: whether 3 of them are
+    /// not on one line, asked of a circle's only), else why not.
+    fn enough(&self, n: usize, non_collinear: impl FnOnce() -> bool, opts: &FitOptions) -> Result<(), String> {
+        if self.spread {
+            non_collinear().then_some(()).ok_or_else(|| format!("{n} inliers, too few for a circle (at least 3 not on one line)"))
+        } else {
+            (n >= opts.min_ellipse_points).then_some(()).ok_or_else(|| format!("{n} inliers, fewer than {}", opts.min_ellipse_points))
+        }
+    }
 }
 
 /// The least inlier distance of the robust refinement's rounds at the noise's
@@ -760,7 +759,7 @@ fn refine_robust(mut e: Ellipse, pts: &[Point2], widen: Real, design: &DesignCir
     let mut kept = 0;
     for round in 0..2 + SCALE_ROUNDS {
         let inl = inliers_of(&e, pts, threshold);
-        (st.enough)(inl.len(), &|| non_collinear(&inl), opts)?;
+        st.enough(inl.len(), || non_collinear(&inl), opts)?;
         if round >= 2 && inl.len() == last {
             break;
         }
@@ -783,7 +782,7 @@ fn refine_robust(mut e: Ellipse, pts: &[Point2], widen: Real, design: &DesignCir
         threshold = if round == 0 { d } else { (3.0 * scale).clamp(MIN_SCALE_THRESHOLD.min(d), d) };
     }
     let inliers = inliers_of(&e, pts, threshold);
-    (st.enough)(inliers.len(), &|| non_collinear(&inliers), opts)?;
+    st.enough(inliers.len(), || non_collinear(&inliers), opts)?;
     let rms = rms(&e, &inliers);
     Ok(Fitted { shape: e, inliers, rms, threshold, kept })
 }
