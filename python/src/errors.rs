@@ -29,6 +29,19 @@ pub(crate) fn err_in(e: Error, context: impl std::fmt::Display) -> PyErr {
     raise(&e, message)
 }
 
+/// A workflow's error (what [`tunnelscan::pipeline::run`] returns: the
+/// chain of what it was doing down to the library's error) as the exception
+/// of the library error's kind (the first in the chain; a project file's own
+/// value without one is an `InvalidParameterError`), with the whole chain as
+/// its message.
+pub(crate) fn err_chain(e: &anyhow::Error) -> PyErr {
+    let message = format!("{e:#}");
+    match e.chain().find_map(|c| c.downcast_ref::<Error>()) {
+        Some(kind) => raise(kind, message),
+        None => InvalidParameterError::new_err(message),
+    }
+}
+
 /// [`Error::InvalidParameter`] as its exception: a check of the bindings'
 /// own (an array's shape, matching lengths).
 pub(crate) fn invalid(name: &str, value: impl std::fmt::Display, why: &str) -> PyErr {

@@ -20,6 +20,7 @@ use tunnelscan::axis::AxisOptions;
 use tunnelscan::math::{Point3, Real};
 use tunnelscan::model::SweepOptions;
 use tunnelscan::profile::{ArchParams, ProfileTable};
+use tunnelscan::pipeline::{self, Observer, RunOptions, Silent};
 use tunnelscan::registration::{ControlPair, RegistrationOptions};
 use tunnelscan::scan::{DeviationSummary, Stages, StationRange};
 use tunnelscan::section::{Deviator, SectionCutter, SliceOptions, StatsOptions};
@@ -233,7 +234,7 @@ fn deviator<'a>(alignment: &'a Alignment, profile: &Profile, plane: &str, max_di
 /// `tunnelscan deviation`), as the file pass computes them
 /// (`tunnelscan::scan::deviations`).
 #[pyfunction]
-#[pyo3(signature = (alignment, profile, xyz, plane="normal", max_distance=SliceOptions::default().extent))]
+#[pyo3(signature = (alignment, profile, xyz, plane="normal", max_distance=tunnelscan::section::DEFAULT_MAX_DISTANCE))]
 fn deviation<'py>(py: Python<'py>, alignment: &Alignment, profile: &Profile, xyz: PyReadonlyArray2<'py, f64>, plane: &str, max_distance: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let pts = points(&xyz, "xyz")?;
     let d = deviator(alignment, profile, plane, max_distance)?;
@@ -300,7 +301,7 @@ fn sections<'py>(
 #[pyfunction]
 #[pyo3(signature = (
     alignment, profile, path, range_from=None, range_to=None, stations=None, out=None, plane="normal",
-    max_distance=SliceOptions::default().extent,
+    max_distance=tunnelscan::section::DEFAULT_MAX_DISTANCE,
     band=tunnelscan::section::DEFAULT_BAND,
     thickness=SliceOptions::default().thickness,
     extent=SliceOptions::default().extent,
@@ -425,7 +426,7 @@ fn ring_stage<'a>(
 /// sector: `joint` int64 index into `joints`, `from_deg`, `to_deg`, `step`
 /// float64, `points` int64) and `counts` (a dict of ints).
 #[pyfunction]
-#[pyo3(signature = (alignment, profile, xyz, ring_width=None, first_station=None, first_ring=1, joints_deg=None, rings=None, plane="normal", band=None, bed_margin=None, face_margin=None, joint_margin=None, inlier_distance=None, ellipse_min_points=None, ellipse_min_coverage=None, seed=None, sector=None, joint_window=None, joint_gap=None, joint_min_points=None))]
+#[pyo3(signature = (alignment, profile, xyz, ring_width=None, first_station=None, first_ring=tunnelscan::rings::DEFAULT_FIRST_RING, joints_deg=None, rings=None, plane="normal", band=None, bed_margin=None, face_margin=None, joint_margin=None, inlier_distance=None, ellipse_min_points=None, ellipse_min_coverage=None, seed=None, sector=None, joint_window=None, joint_gap=None, joint_min_points=None))]
 #[allow(clippy::too_many_arguments)]
 fn rings<'py>(
     py: Python<'py>,
@@ -539,7 +540,7 @@ type LabelArrays<'py> = (Bound<'py, PyArray1<u32>>, Bound<'py, PyArray1<u32>>);
 /// above the track bed) its segment in that ring (from 1); `LABEL_NONE`
 /// where there is none.
 #[pyfunction]
-#[pyo3(signature = (alignment, profile, xyz, ring_width=None, first_station=None, first_ring=1, joints_deg=None, rings=None, plane="normal", band=None, bed_margin=None))]
+#[pyo3(signature = (alignment, profile, xyz, ring_width=None, first_station=None, first_ring=tunnelscan::rings::DEFAULT_FIRST_RING, joints_deg=None, rings=None, plane="normal", band=None, bed_margin=None))]
 #[allow(clippy::too_many_arguments)]
 fn ring_labels<'py>(
     py: Python<'py>,
@@ -579,6 +580,62 @@ fn axis(py: Python<'_>, xyz: PyReadonlyArray2<'_, f64>, design: Option<&Alignmen
     Ok(Alignment(built.alignment))
 }
 
+/// The progress callback of [`run`] as the workflow's observer: each event
+/// is `callback(event, step, steps, points, message)` under the GIL; an
+/// exception the callback raises is reported as unraisable (it does not stop
+/// the run).
+struct PyObserver<'a> {
+    callback: &'a Py<PyAny>,
+}
+
+impl PyObserver<'_> {
+    fn call(&self, event: &str, step: usize, steps: usize, points: u64, message: &str) {
+        Python::with_gil(|py| {
+            if let Err(e) = self.callback.call1(py, (event, step, steps, points, message)) {
+                e.write_unraisable(py, Some(self.callback.bind(py)));
+            }
+        });
+    }
+}
+
+impl Observer for PyObserver<'_> {
+    fn step(&self, step: usize, steps: usize, what: &str) {
+        self.call("step", step, steps, 0, what);
+    }
+    fn warn(&self, message: &str) {
+        self.call("warning", 0, 0, 0, message);
+    }
+    fn pass_begin(&self, scan: &std::path::Path) {
+        self.call("pass_begin", 0, 0, 0, &scan.display().to_string());
+    }
+    fn pass_progress(&self, points: u64) {
+        self.call("pass_progress", 0, 0, points, "");
+    }
+    fn pass_end(&self) {
+        self.call("pass_end", 0, 0, 0, "");
+    }
+}
+
+/// The whole workflow of a project file, as `tunnelscan run PROJECT --out
+/// OUT` runs it ([`tunnelscan::pipeline::run`]): `out` receives the same
+/// files, staged and moved in only when all succeeded. Returns the summary
+/// (`summary.json`) as a dict. `progress`, if given, is called as
+/// `progress(event, step, steps, points, message)` with `event` one of
+/// `"step"`, `"warning"`, `"pass_begin"`, `"pass_progress"`, `"pass_end"`.
+/// The GIL is released while the workflow runs.
+#[pyfunction]
+#[pyo3(signature = (project, out, registered=RunOptions::default().registered, progress=None))]
+fn run<'py>(py: Python<'py>, project: PathBuf, out: PathBuf, registered: bool, progress: Option<Py<PyAny>>) -> PyResult<Bound<'py, PyAny>> {
+    let options = RunOptions { registered };
+    let outcome = py
+        .allow_threads(|| match &progress {
+            Some(callback) => pipeline::run(&project, &out, &options, &PyObserver { callback }),
+            None => pipeline::run(&project, &out, &options, &Silent),
+        })
+        .map_err(|e| errors::err_chain(&e))?;
+    to_py(py, &outcome.summary)
+}
+
 #[pymodule]
 fn _tunnelscan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Alignment>()?;
@@ -593,5 +650,6 @@ fn _tunnelscan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ring_labels, m)?)?;
     m.add("LABEL_NONE", tunnelscan::rings::labels::NO_LABEL)?;
     m.add_function(wrap_pyfunction!(axis, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
     Ok(())
 }

@@ -1,4 +1,5 @@
-"""tunnelscan from Python: the Rust library's centreline, profile, sweep,
+"""tunnelscan from Python: the whole workflow of a project file (:func:`run`,
+what ``tunnelscan run`` does), and the Rust library's centreline, profile, sweep,
 registration, deviation, sections and shield-tunnel ring fits and
 Ring/Segment labels on numpy arrays, and the one pass over a LAS/LAZ file
 restricted to a station range (the unit of work of :mod:`tunnelscan.dask`)
@@ -24,7 +25,7 @@ library's message.
 from .errors import (DegenerateError, InvalidParameterError, IoError, LasError, NoConvergenceError, OutsideAlignmentError,
                      ParseError, StationOutOfRangeError, TunnelscanError)
 from ._tunnelscan import (LABEL_NONE, Alignment, Profile, axis, deviation, merge_deviation_summaries, register, ring_labels,
-                          rings, scan_pass, sections, sweep)
+                          rings, run, scan_pass, sections, sweep)
 
 __all__ = [
     "LABEL_NONE",
@@ -45,6 +46,7 @@ __all__ = [
     "register",
     "ring_labels",
     "rings",
+    "run",
     "scan_pass",
     "sections",
     "sweep",

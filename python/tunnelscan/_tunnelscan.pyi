@@ -1,5 +1,5 @@
 from os import PathLike
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -55,4 +55,6 @@ def ring_labels(alignment: Alignment, profile: Profile, xyz: _F64, ring_width: O
                 first_station: Optional[float] = None, first_ring: int = 1, joints_deg: Optional[Sequence[float]] = None,
                 rings: Optional[_Path] = None, plane: str = "normal", band: Optional[float] = None, bed_margin: Optional[float] = None
                 ) -> Tuple[npt.NDArray[np.uint32], npt.NDArray[np.uint32]]: ...
+def run(project: _Path, out: _Path, registered: bool = False,
+        progress: Optional[Callable[[str, int, int, int, str], None]] = None) -> Dict[str, Any]: ...
 def axis(xyz: _F64, design: Optional[Alignment] = None, profile: Optional[Profile] = None, every: float = ...) -> Alignment: ...
