@@ -17,7 +17,8 @@ const CORE: [&str; 11] = ["alignment", "profile", "model", "registration", "sect
 /// The module's file and every file of its submodules.
 fn sources(module: &str) -> Vec<PathBuf> {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut out = vec![src.join(format!("{module}.rs"))];
+    let file = src.join(format!("{module}.rs"));
+    let mut out = if file.is_file() { vec![file] } else { vec![src.join(module).join("mod.rs")] };
     let dir = src.join(module);
     if dir.is_dir() {
         let mut stack = vec![dir];
@@ -26,7 +27,7 @@ fn sources(module: &str) -> Vec<PathBuf> {
                 let p = e.unwrap().path();
                 if p.is_dir() {
                     stack.push(p);
-                } else if p.extension().is_some_and(|x| x == "rs") {
+                } else if p.extension().is_some_and(|x| x == "rs") && p != out[0] {
                     out.push(p);
                 }
             }
@@ -41,7 +42,7 @@ fn the_geometry_core_imports_no_file_io() {
     let mut found = Vec::new();
     for module in CORE {
         let files = sources(module);
-        assert!(files[0].is_file(), "src/{module}.rs is missing: update the list of core modules");
+        assert!(files[0].is_file(), "src/{module}.rs (or src/{module}/mod.rs) is missing: update the list of core modules");
         for file in files {
             let text = std::fs::read_to_string(&file).unwrap();
             for (n, line) in text.lines().enumerate() {

@@ -6,13 +6,13 @@
 //! # Reading
 //! [`Source::open`] chooses, in this one place, how records are read:
 //! uncompressed LAS without EVLRs as raw bytes straight from the file
-//! ([`RawLasReader`]), COPC by octree node ([`CopcReader`]), anything else
-//! (LAZ) through the `las` crate ([`LasReader::read_records`]). Either way a
+//! ([`RawLasReader`](crate::io::las::raw::RawLasReader)), COPC by octree node ([`CopcReader`](crate::io::las::copc::CopcReader)), anything else
+//! (LAZ) through the `las` crate ([`LasReader::read_records`](crate::io::las::LasReader::read_records)). Either way a
 //! chunk is the file's own point records, decoded by an [`XyzDecoder`].
 //!
 //! A file that is not LAS (recognised by content: E57, PCD, PLY, text;
 //! [`crate::io::formats`]) is read by its format's reader and turned into LAS
-//! records chunk by chunk ([`Foreign`]: point format 0 or 2, intensity and
+//! records chunk by chunk ([`Foreign`](crate::io::formats::Foreign): point format 0 or 2, intensity and
 //! colour in their LAS fields, other attributes as extra bytes, 0.1 mm
 //! quantum), so every stage and writer below works on it unchanged. Its
 //! header's point count is the file's declared one (or 0), so unless the
@@ -63,12 +63,12 @@
 //! At most one file: every input record with its `X, Y, Z` rewritten when
 //! there is a transform, plus the four [`DIMENSIONS`] (`double` extra bytes)
 //! when there is a deviation stage. From uncompressed LAS to uncompressed LAS,
-//! when the input's extra bytes allow it, [`RawLasWriter`] takes whole records
+//! when the input's extra bytes allow it, [`RawLasWriter`](crate::io::las::raw::RawLasWriter) takes whole records
 //! built in the parallel blocks: copied byte for byte (the input's scale and
 //! offset kept), with `X, Y, Z` quantized in the block under the output scale
 //! and offset when there is a transform (the general writer's policy,
-//! [`output_transforms`]: offsets near the transformed data). Otherwise
-//! [`LasWriter`] writes them point by point (LAZ by extension). Either writes a
+//! [`output_transforms`](crate::io::las::output_transforms): offsets near the transformed data). Otherwise
+//! [`LasWriter`](crate::io::las::LasWriter) writes them point by point (LAZ by extension). Either writes a
 //! temporary file renamed into place at the end.
 //!
 //! # Flagged points
@@ -95,24 +95,34 @@
 //! of the one-run output that falls in it; concatenating them in range order
 //! gives the one-run output when the scan's points come in range order (a
 //! scan tiled or sorted along the alignment), and the same records in range
-//! order otherwise. With a range the output is written by [`LasWriter`]
+//! order otherwise. With a range the output is written by [`LasWriter`](crate::io::las::LasWriter)
 //! (the point count is known only at the end), under the same scale and
 //! offset for every range, so their records are byte for byte those of a
 //! one-run output by the same writer (`.laz`).
 
-use crate::io::las::copc::{CopcReader, IndexMap};
-use crate::io::formats::{Foreign, Format, ReadOptions};
-use crate::io::las::{header_bounds, output_transforms, quantize, unrepresentable, ExtraDimension, LasReader, LasWriter, LasWriterOptions};
-use crate::io::las::raw::{RawLasReader, RawLasWriter, XyzDecoder};
+mod range;
+mod sink;
+mod source;
+mod summary;
+
+pub use range::StationRange;
+use sink::Sink;
+pub use source::Source;
+use summary::Acc;
+pub use summary::{DeviationSummary, PassSummary};
+
+use crate::io::las::copc::IndexMap;
+use crate::io::formats::ReadOptions;
+use crate::io::las::{quantize, unrepresentable};
+use crate::io::las::raw::XyzDecoder;
 use crate::math::{Point3, Real};
 use crate::monitor::{Sample, UnrolledMap};
 use crate::registration::Transform;
 use crate::rings::collect::RingBatch;
-use crate::rings::{RingBuffers, RingCollector};
-use crate::section::{Aabb, Deviator, PointResult, Region, SectionCutter, SlabBuckets};
+use crate::rings::RingCollector;
+use crate::section::{Deviator, PointResult, Region, SectionCutter, SlabBuckets};
 use crate::{Error, Result};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::mpsc::sync_channel;
 
@@ -142,150 +152,6 @@ pub const DIMENSIONS: [(&str, &str); 4] = [
     ("Vertical", "v, section up axis (m)"),
     ("Deviation", "from design intrados, + out (m)"),
 ];
-
-/// A scan file opened for the pass (module doc, "Reading").
-#[derive(Debug)]
-pub enum Source {
-    /// Uncompressed LAS read as raw records.
-    Raw(RawLasReader),
-    /// COPC, by octree node.
-    Copc(CopcReader, XyzDecoder),
-    /// Anything else, through the `las` crate.
-    Las(LasReader, XyzDecoder),
-    /// A point cloud that is not LAS, as LAS records (module doc).
-    Foreign(Foreign),
-}
-
-impl Source {
-    /// Opens `path` (LAS, LAZ or COPC, by content) to read every record.
-    ///
-    /// # Errors
-    /// [`Error::Io`] if it cannot be opened, [`Error::Las`] for an invalid or
-    /// truncated file.
-    pub fn open(path: &Path) -> Result<Source> {
-        Source::open_within(path, None)
-    }
-
-    /// Opens `path` to read at least the records in `region` (module doc,
-    /// "Reading part of a COPC file"): a COPC file only the nodes that meet
-    /// it, any other file every record.
-    ///
-    /// # Errors
-    /// As [`Source::open`].
-    pub fn open_within(path: &Path, region: Option<&Region>) -> Result<Source> {
-        Source::open_with(path, region, &ReadOptions::default())
-    }
-
-    /// [`Source::open_within`] with the options of the formats that are not
-    /// LAS (module doc).
-    ///
-    /// # Errors
-    /// As [`Source::open`], and the foreign format's reader's.
-    pub fn open_with(path: &Path, region: Option<&Region>, options: &ReadOptions) -> Result<Source> {
-        match crate::io::formats::sniff(path)? {
-            Format::Las => {}
-            format => return Ok(Source::Foreign(crate::io::formats::open(path, format, options)?)),
-        }
-        if let Some(raw) = RawLasReader::open(path)? {
-            return Ok(Source::Raw(raw));
-        }
-        if let Some(copc) = CopcReader::open(path, region)? {
-            let decoder = XyzDecoder::for_header(copc.header());
-            return Ok(Source::Copc(copc, decoder));
-        }
-        let reader = LasReader::open(path)?;
-        let decoder = XyzDecoder::for_header(reader.header());
-        Ok(Source::Las(reader, decoder))
-    }
-
-    /// The file's header.
-    pub fn header(&self) -> &las::Header {
-        match self {
-            Source::Raw(r) => r.header(),
-            Source::Copc(r, _) => r.header(),
-            Source::Las(r, _) => r.header(),
-            Source::Foreign(r) => r.header(),
-        }
-    }
-
-    /// The decoder of the records' world coordinates.
-    pub fn decoder(&self) -> XyzDecoder {
-        match self {
-            Source::Raw(r) => r.decoder(),
-            Source::Copc(_, d) | Source::Las(_, d) => *d,
-            Source::Foreign(r) => r.decoder(),
-        }
-    }
-
-    /// Whether records are read raw from the file.
-    pub fn is_raw(&self) -> bool {
-        matches!(self, Source::Raw(_))
-    }
-
-    /// Whether the header's point count is the number of records that will
-    /// be read (a foreign format's may be an upper bound, or 0 when unknown).
-    pub fn count_is_exact(&self) -> bool {
-        match self {
-            Source::Foreign(r) => r.count_is_exact(),
-            _ => true,
-        }
-    }
-
-    /// Points skipped as invalid so far (a foreign format's reader).
-    pub fn skipped(&self) -> u64 {
-        match self {
-            Source::Foreign(r) => r.skipped(),
-            _ => 0,
-        }
-    }
-
-    /// Replaces `buf` with the next (up to) `max` records and returns how many
-    /// were read: 0 at the end.
-    ///
-    /// # Errors
-    /// [`Error::Io`]/[`Error::Las`] on a read failure or corrupt record.
-    pub fn read_chunk(&mut self, max: usize, buf: &mut Vec<u8>) -> Result<usize> {
-        match self {
-            Source::Raw(r) => r.read_chunk(max, buf),
-            Source::Copc(r, _) => r.read_chunk(max, buf),
-            Source::Las(r, d) => {
-                let records = r.read_records(max)?;
-                buf.clear();
-                buf.extend_from_slice(records.raw_bytes());
-                Ok(buf.len() / d.record_len())
-            }
-            Source::Foreign(r) => r.read_chunk(max, buf),
-        }
-    }
-
-    /// Bytes read from the file so far, where the reader counts them (the
-    /// raw path; a COPC file's point chunks); `None` for the `las` crate's
-    /// path.
-    pub fn bytes_read(&self) -> Option<u64> {
-        match self {
-            Source::Raw(r) => Some(r.bytes_read()),
-            Source::Copc(r, _) => Some(r.bytes_read()),
-            Source::Las(..) | Source::Foreign(_) => None,
-        }
-    }
-
-    /// The file index of each record read, when records are not read in
-    /// file order from the first (part of a COPC file).
-    pub fn index_map(&self) -> Option<&IndexMap> {
-        match self {
-            Source::Copc(r, _) if !r.index_map().is_identity() => Some(r.index_map()),
-            _ => None,
-        }
-    }
-
-    /// `(nodes chosen, nodes with points)` of a COPC file.
-    pub fn copc_nodes(&self) -> Option<(usize, usize)> {
-        match self {
-            Source::Copc(r, _) => Some((r.nodes().count(), r.total_nodes())),
-            _ => None,
-        }
-    }
-}
 
 /// What the pass computes (module doc, "Stages").
 #[derive(Debug, Clone, Copy)]
@@ -317,320 +183,6 @@ impl Default for Stages<'_> {
     /// No stage: the pass only reads (and copies, given an output).
     fn default() -> Self {
         Stages { transform: None, deviation: None, band: crate::section::DEFAULT_BAND, sections: None, range: None, map: None, rings: None, read: ReadOptions::default() }
-    }
-}
-
-/// A station range of a partitioned job (module doc, "Station partitions"):
-/// `[from, to)` on an alignment from `start` to `end`, closed at `end`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StationRange {
-    from: Real,
-    to: Real,
-    flagged: bool,
-}
-
-impl StationRange {
-    /// The range `[from, to)` (an end not given is the alignment's) on an
-    /// alignment from `start` to `end`.
-    ///
-    /// # Errors
-    /// [`Error::InvalidParameter`] when an end is not finite or `from ≥ to`.
-    ///
-    /// # Examples
-    /// ```
-    /// use tunnelscan::scan::StationRange;
-    /// let (a, b) = (StationRange::new(None, Some(100.0), 0.0, 250.0).unwrap(), StationRange::new(Some(100.0), None, 0.0, 250.0).unwrap());
-    /// assert!(a.contains(99.999) && !a.contains(100.0) && b.contains(100.0) && b.contains(250.0));
-    /// assert!(a.keeps_flagged() && !b.keeps_flagged());
-    /// ```
-    pub fn new(from: Option<Real>, to: Option<Real>, start: Real, end: Real) -> Result<StationRange> {
-        for (name, v) in [("range from", from), ("range to", to)] {
-            if let Some(v) = v.filter(|v| !v.is_finite()) {
-                return Err(Error::invalid(name, v, "must be a finite station (metres)"));
-            }
-        }
-        let lo = from.unwrap_or(Real::NEG_INFINITY);
-        let hi = to.unwrap_or(Real::INFINITY);
-        if lo >= hi {
-            return Err(Error::invalid("range", format!("{lo}..{hi}"), "must have from < to (stations, metres)"));
-        }
-        // Closed at the alignment's end: a `to` at or past it takes everything up to it.
-        let to = if hi >= end { Real::INFINITY } else { hi };
-        Ok(StationRange { from: lo, to, flagged: lo <= start && start < to })
-    }
-
-    /// Parses `FROM..TO`, either end optional (`100..200`, `..200`, `100..`).
-    ///
-    /// # Errors
-    /// [`Error::InvalidParameter`] naming the text when it has no `..` or an
-    /// end is not a number.
-    pub fn parse(text: &str) -> Result<(Option<Real>, Option<Real>)> {
-        let bad = |why: &str| Error::invalid("range", format!("`{text}`"), why.to_string());
-        let (a, b) = text.split_once("..").ok_or_else(|| bad("must be FROM..TO (stations in metres, either end may be left out)"))?;
-        let end = |s: &str| -> Result<Option<Real>> {
-            let s = s.trim();
-            if s.is_empty() {
-                return Ok(None);
-            }
-            s.parse::<Real>().map(Some).map_err(|_| bad(&format!("`{s}` is not a station")))
-        };
-        Ok((end(a)?, end(b)?))
-    }
-
-    /// Whether station `s` (of a located point or a section) is in the range.
-    pub fn contains(&self, s: Real) -> bool {
-        s >= self.from && s < self.to
-    }
-
-    /// Whether the flagged points (no station) belong to this range: the
-    /// range holding the alignment's start.
-    pub fn keeps_flagged(&self) -> bool {
-        self.flagged
-    }
-
-    /// Whether a point with this result belongs to the range.
-    pub fn keeps(&self, r: &PointResult) -> bool {
-        if r.is_located() {
-            self.contains(r.station)
-        } else {
-            self.flagged
-        }
-    }
-}
-
-/// Summary of the deviation stage.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct DeviationSummary {
-    /// Points read (and written); with a station range, the points in it.
-    pub points: u64,
-    /// Points read and left out by the station range (0 without one).
-    pub outside_range: u64,
-    /// Points flagged (NaN values): outside the stations or too far.
-    pub flagged: u64,
-    /// Located points within the band, a circle profile's track-bed zone
-    /// left out (the ones the statistics count).
-    pub in_band: u64,
-    /// Mean deviation of the counted points, metres.
-    pub mean: Option<Real>,
-    /// RMS deviation of the counted points, metres.
-    pub rms: Option<Real>,
-    /// `max(0, largest deviation)`, metres.
-    pub max_outward: Option<Real>,
-    /// `min(0, smallest deviation)`, metres.
-    pub max_inward: Option<Real>,
-    /// Whether records were read raw from the file.
-    pub raw_path: bool,
-    /// Points the reader skipped as invalid ([`PassSummary::skipped`]).
-    pub skipped_invalid: u64,
-}
-
-impl DeviationSummary {
-    /// The summary of a whole scan from the summaries of its station
-    /// partitions (module doc, "Station partitions"), as one pass over the
-    /// scan gives it: the counts added (`outside_range` is then the scan's
-    /// points no part kept), the extremes folded, the mean and RMS weighted
-    /// by `in_band` (equal to the one pass's to rounding: sums of another
-    /// grouping). The parts' order does not matter.
-    ///
-    /// # Errors
-    /// [`Error::InvalidParameter`] when `parts` is empty, or when they are
-    /// not the partitions of one scan: their `points + outside_range`
-    /// differ, or they keep more points than the scan has.
-    ///
-    /// # Examples
-    /// ```
-    /// use tunnelscan::scan::DeviationSummary;
-    /// let part = |points, outside_range, mean: f64, hi: f64| DeviationSummary {
-    ///     points, outside_range, flagged: 0, in_band: points, mean: Some(mean), rms: Some(mean.abs()),
-    ///     max_outward: Some(hi), max_inward: Some(0.0), raw_path: true, skipped_invalid: 0,
-    /// };
-    /// let m = DeviationSummary::merge(&[part(1, 3, 0.4, 0.4), part(3, 1, 0.2, 0.3)]).unwrap();
-    /// assert_eq!((m.points, m.outside_range, m.in_band, m.max_outward), (4, 0, 4, Some(0.4)));
-    /// assert!((m.mean.unwrap() - 0.25).abs() < 1e-15);
-    /// ```
-    pub fn merge(parts: &[DeviationSummary]) -> Result<DeviationSummary> {
-        let first = parts.first().ok_or_else(|| Error::invalid("deviation summaries", "none", "give at least one to merge"))?;
-        let read = |p: &DeviationSummary| p.points.checked_add(p.outside_range);
-        let scanned = read(first).unwrap_or(u64::MAX);
-        let mut acc = Acc::EMPTY;
-        for (k, p) in parts.iter().enumerate() {
-            let value = || format!("{} points + {} outside the range, {} flagged, {} in the band", p.points, p.outside_range, p.flagged, p.in_band);
-            if read(p) != Some(scanned) {
-                return Err(Error::invalid(format!("deviation summary {k}"), value(), format!("must be a partition of the scan of summary 0 ({scanned} points)")));
-            }
-            // Flagged and counted points are disjoint sets of the part's
-            // points (so no sum below overflows).
-            if p.flagged.checked_add(p.in_band).map_or(true, |n| n > p.points) {
-                return Err(Error::invalid(format!("deviation summary {k}"), value(), "must have flagged + in_band ≤ points"));
-            }
-            acc = acc.merge(Acc::of(p));
-        }
-        let points = parts.iter().try_fold(0u64, |n, p| n.checked_add(p.points)).filter(|&n| n <= scanned);
-        let points = points.ok_or_else(|| Error::invalid("deviation summaries", "their points", format!("must not overlap: they keep more than the scan's {scanned}")))?;
-        acc.outside = scanned - points;
-        let raw_path = parts.iter().all(|p| p.raw_path);
-        // Every part read the whole scan: the same points skipped.
-        let skipped_invalid = parts.iter().map(|p| p.skipped_invalid).max().unwrap_or(0);
-        Ok(DeviationSummary { skipped_invalid, ..acc.summary(scanned, raw_path) })
-    }
-}
-
-/// What a pass read, computed and wrote.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PassSummary {
-    /// Points read.
-    pub points: u64,
-    /// Points written (0 without an output).
-    pub written: u64,
-    /// The deviation stage's summary.
-    pub deviation: Option<DeviationSummary>,
-    /// The sections' slab points, in scan order per section.
-    pub slabs: Option<SlabBuckets>,
-    /// The map stage's grid with every located point of the scan counted.
-    pub map: Option<UnrolledMap>,
-    /// The ring stage's points per ring, and the points it left out.
-    pub rings: Option<RingBuffers>,
-    /// Whether records were read raw from the file.
-    pub raw_read: bool,
-    /// Whether the output records were copied byte for byte (raw writer).
-    pub raw_write: bool,
-    /// Bytes read from the scan file, where counted (the raw path, COPC).
-    pub bytes_read: Option<u64>,
-    /// Records decoded from the scan file: all of them, except for a COPC
-    /// file read by region (module doc).
-    pub decoded: u64,
-    /// Point records in the scan file (its header's count).
-    pub file_points: u64,
-    /// `(nodes read, nodes with points)` for a COPC file.
-    pub copc_nodes: Option<(usize, usize)>,
-    /// Points a foreign format's reader skipped as invalid (E57's invalid
-    /// flags, PCD's NaN points; module doc, "Reading").
-    pub skipped: u64,
-    /// The output's scale and offset per axis.
-    pub output_transforms: Option<las::Vector<las::Transform>>,
-}
-
-/// Running sums of the deviation summary.
-#[derive(Debug, Clone, Copy)]
-struct Acc {
-    outside: u64,
-    flagged: u64,
-    n: u64,
-    sum: Real,
-    sq: Real,
-    hi: Real,
-    lo: Real,
-}
-
-impl Acc {
-    const EMPTY: Acc = Acc { outside: 0, flagged: 0, n: 0, sum: 0.0, sq: 0.0, hi: Real::NEG_INFINITY, lo: Real::INFINITY };
-
-    /// Counts `r`; `bed`: it lies in a circle's track-bed zone (located, not
-    /// lining: left out of the statistics, as the sections' are).
-    fn add(&mut self, r: &PointResult, band: Real, bed: bool) {
-        if !r.is_located() {
-            self.flagged += 1;
-        } else if r.deviation.abs() <= band && !bed {
-            self.n += 1;
-            self.sum += r.deviation;
-            self.sq += r.deviation * r.deviation;
-            self.hi = self.hi.max(r.deviation);
-            self.lo = self.lo.min(r.deviation);
-        }
-    }
-
-    /// The sums behind `s` (mean × n, RMS² × n), for merging summaries.
-    fn of(s: &DeviationSummary) -> Acc {
-        let n = s.in_band as Real;
-        Acc {
-            outside: s.outside_range,
-            flagged: s.flagged,
-            n: s.in_band,
-            sum: s.mean.map_or(0.0, |m| m * n),
-            sq: s.rms.map_or(0.0, |r| r * r * n),
-            hi: s.max_outward.unwrap_or(Real::NEG_INFINITY),
-            lo: s.max_inward.unwrap_or(Real::INFINITY),
-        }
-    }
-
-    fn merge(self, o: Acc) -> Acc {
-        Acc {
-            outside: self.outside + o.outside,
-            flagged: self.flagged + o.flagged,
-            n: self.n + o.n,
-            sum: self.sum + o.sum,
-            sq: self.sq + o.sq,
-            hi: self.hi.max(o.hi),
-            lo: self.lo.min(o.lo),
-        }
-    }
-
-    fn summary(&self, points: u64, raw_path: bool) -> DeviationSummary {
-        let some = |v: Real| (self.n > 0).then_some(v);
-        DeviationSummary {
-            points: points - self.outside,
-            outside_range: self.outside,
-            flagged: self.flagged,
-            in_band: self.n,
-            mean: some(self.sum / self.n as Real),
-            rms: some((self.sq / self.n as Real).sqrt()),
-            max_outward: some(self.hi.max(0.0)),
-            max_inward: some(self.lo.min(0.0)),
-            raw_path,
-            skipped_invalid: 0,
-        }
-    }
-}
-
-/// The output writer (module doc, "Output").
-enum Sink {
-    Raw(RawLasWriter),
-    Las(LasWriter),
-}
-
-impl Sink {
-    fn create(path: &Path, header: &las::Header, counted: bool, stages: &Stages) -> Result<Sink> {
-        let transform = stages.transform;
-        let dims: &[(&str, &str)] = if stages.deviation.is_some() { &DIMENSIONS } else { &[] };
-        let laz = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
-        let bounds = header_bounds(header).map(|(lo, hi)| match transform {
-            Some(t) => {
-                let b = Aabb::new(lo, hi).transformed(t);
-                (b.min, b.max)
-            }
-            None => (lo, hi),
-        });
-        let options = LasWriterOptions {
-            extra_dimensions: dims.iter().map(|(n, d)| ExtraDimension::new(*n, *d)).collect(),
-            bounds,
-            ..LasWriterOptions::default()
-        };
-        // The raw writer copies the input's point count: not for a range,
-        // nor for a count that is not exact (module doc, "Reading").
-        if stages.range.is_none() && counted && !laz && !header.point_format().is_compressed {
-            let transforms = match transform {
-                Some(_) => Some(output_transforms(header.transforms(), bounds, options.finest_scale)?),
-                None => None,
-            };
-            if let Some(w) = RawLasWriter::create(path, header, dims, transforms)? {
-                return Ok(Sink::Raw(w));
-            }
-        }
-        Ok(Sink::Las(LasWriter::create(path, header, &options)?))
-    }
-
-    fn transforms(&self, input: &las::Header) -> las::Vector<las::Transform> {
-        match self {
-            Sink::Raw(w) => w.transforms(input),
-            Sink::Las(w) => *w.transforms(),
-        }
-    }
-
-    fn finish(self) -> Result<u64> {
-        match self {
-            Sink::Raw(w) => w.finish(),
-            Sink::Las(w) => w.finish(),
-        }
     }
 }
 
