@@ -89,6 +89,9 @@ pub(crate) fn set_last_error(message: String) {
     LAST_ERROR.with(|e| *e.borrow_mut() = message);
 }
 
+/// The status of a library error. Exhaustive on purpose (`Error` is
+/// `#[non_exhaustive]` only outside the crate): a new variant does not compile
+/// until it is given its status here, a new code if no existing one fits.
 pub(crate) fn status_of(err: &Error) -> tunnelscan_status {
     use tunnelscan_status::*;
     match err {
@@ -99,9 +102,6 @@ pub(crate) fn status_of(err: &Error) -> tunnelscan_status {
         Error::Degenerate(_) => TUNNELSCAN_STATUS_DEGENERATE,
         Error::NoConvergence { .. } => TUNNELSCAN_STATUS_NO_CONVERGENCE,
         Error::Las { .. } => TUNNELSCAN_STATUS_LAS_ERROR,
-        // Variants added later map here until they get their own code.
-        #[allow(unreachable_patterns)]
-        _ => TUNNELSCAN_STATUS_INVALID_PARAMETER,
     }
 }
 
