@@ -2,8 +2,8 @@
 //! `locate` and per-point deviation.
 
 use super::{
-    boundary, free_box, invalid, null, path_arg, check_size, read_points, slice_arg, to_boxed_ptr, try_ref, write_out, Castable, Failure,
-    tunnelscan_plane, tunnelscan_status,
+    boundary, free_box, invalid, null, path_arg, read_points, read_records, slice_arg, to_boxed_ptr, try_ref, Castable, Coord, Failure, Out,
+    OutArray, tunnelscan_plane, tunnelscan_status,
 };
 use crate::alignment::{Alignment, LocateOptions, Pile, Plane};
 use crate::math::{Point2, Point3};
@@ -85,11 +85,9 @@ pub unsafe extern "C" fn tunnelscan_alignment_from_piles_csv(
 ) -> tunnelscan_status {
     boundary(|| {
         let path = path_arg(path, "path")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let a = crate::io::piles::read_alignment(&path)?;
-        write_out(out, to_boxed_ptr::<tunnelscan_alignment>(a));
+        out.write(to_boxed_ptr::<tunnelscan_alignment>(a));
         Ok(())
     })
 }
@@ -114,11 +112,9 @@ pub unsafe extern "C" fn tunnelscan_alignment_from_file(
     boundary(|| {
         let path = path_arg(path, "path")?;
         let name = if name.is_null() { None } else { Some(path_arg(name, "name")?.to_string_lossy().into_owned()) };
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let a = crate::io::alignment::read_alignment(&path, name.as_deref(), None)?.alignment;
-        write_out(out, to_boxed_ptr::<tunnelscan_alignment>(a));
+        out.write(to_boxed_ptr::<tunnelscan_alignment>(a));
         Ok(())
     })
 }
@@ -139,9 +135,7 @@ pub unsafe extern "C" fn tunnelscan_alignment_from_arrays(
         if stations.is_null() {
             return Err(null("stations"));
         }
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let points = read_points(xyz, count, 0, "xyz")?;
         let s = slice_arg(stations, count, "stations")?;
         let limit = crate::io::MAX_COORDINATE;
@@ -158,7 +152,7 @@ pub unsafe extern "C" fn tunnelscan_alignment_from_arrays(
         }
         let piles = s.iter().zip(points).map(|(&station, point)| Pile { station, point }).collect();
         let a = Alignment::new(piles)?;
-        write_out(out, to_boxed_ptr::<tunnelscan_alignment>(a));
+        out.write(to_boxed_ptr::<tunnelscan_alignment>(a));
         Ok(())
     })
 }
@@ -184,11 +178,9 @@ pub unsafe extern "C" fn tunnelscan_alignment_range(
 ) -> tunnelscan_status {
     boundary(|| {
         let a = try_ref(alignment, "alignment")?;
-        if out_start.is_null() || out_end.is_null() {
-            return Err(null(if out_start.is_null() { "out_start" } else { "out_end" }));
-        }
-        write_out(out_start, a.start());
-        write_out(out_end, a.end());
+        let (out_start, out_end) = (Out::required(out_start, "out_start")?, Out::required(out_end, "out_end")?);
+        out_start.write(a.start());
+        out_end.write(a.end());
         Ok(())
     })
 }
@@ -206,22 +198,17 @@ pub unsafe extern "C" fn tunnelscan_alignment_frame(
 ) -> tunnelscan_status {
     boundary(|| {
         let a = try_ref(alignment, "alignment")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let f = a.frame(station, plane_arg(plane)?)?;
         let v = |v: crate::math::Vector3| [v.x, v.y, v.z];
-        write_out(
-            out,
-            tunnelscan_frame {
-                station: f.station,
-                origin: [f.origin.x, f.origin.y, f.origin.z],
-                tangent: v(f.tangent),
-                lateral: v(f.lateral),
-                up: v(f.up),
-                normal: v(f.normal),
-            },
-        );
+        out.write(tunnelscan_frame {
+            station: f.station,
+            origin: [f.origin.x, f.origin.y, f.origin.z],
+            tangent: v(f.tangent),
+            lateral: v(f.lateral),
+            up: v(f.up),
+            normal: v(f.normal),
+        });
         Ok(())
     })
 }
@@ -243,7 +230,7 @@ fn locate_all(a: &Alignment, points: &[Point3], plane: Plane, out: &mut [tunnels
     located
 }
 
-unsafe fn locate_strided<T: super::Coord>(
+unsafe fn locate_strided<T: Coord>(
     alignment: *const tunnelscan_alignment,
     xyz: *const T,
     count: usize,
@@ -256,17 +243,12 @@ unsafe fn locate_strided<T: super::Coord>(
         let a = try_ref(alignment, "alignment")?;
         let plane = plane_arg(plane)?;
         let points = read_points(xyz, count, stride, "xyz")?;
-        if out.is_null() && count > 0 {
-            return Err(null("out"));
-        }
+        let out = OutArray::new(out, count, "out")?;
+        let out_located = Out::optional(out_located, "out_located")?;
         let mut results = vec![tunnelscan_location::default(); count];
         let located = locate_all(a, &points, plane, &mut results);
-        if count > 0 {
-            std::ptr::copy_nonoverlapping(results.as_ptr(), out, count);
-        }
-        if !out_located.is_null() {
-            write_out(out_located, located);
-        }
+        out.copy_from(&results);
+        out_located.write(located);
         Ok(())
     })
 }
@@ -317,11 +299,9 @@ pub unsafe extern "C" fn tunnelscan_alignment_locate_f(
 pub unsafe extern "C" fn tunnelscan_profile_from_toml(path: *const c_char, out: *mut *mut tunnelscan_profile) -> tunnelscan_status {
     boundary(|| {
         let path = path_arg(path, "path")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let t = crate::io::profile::read_profile(&path)?;
-        write_out(out, to_boxed_ptr::<tunnelscan_profile>(t));
+        out.write(to_boxed_ptr::<tunnelscan_profile>(t));
         Ok(())
     })
 }
@@ -341,12 +321,10 @@ pub unsafe extern "C" fn tunnelscan_profile_new_arch(
     out: *mut *mut tunnelscan_profile,
 ) -> tunnelscan_status {
     boundary(|| {
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let p = ArchParams { wall_height: h, arch_radius: r, road_width: l, lining_thickness: d };
         p.validate()?;
-        write_out(out, to_boxed_ptr::<tunnelscan_profile>(ProfileTable::constant(Profile::Arch(p))));
+        out.write(to_boxed_ptr::<tunnelscan_profile>(ProfileTable::constant(Profile::Arch(p))));
         Ok(())
     })
 }
@@ -379,26 +357,13 @@ pub unsafe extern "C" fn tunnelscan_profile_deviation(
         if count == 0 {
             return Ok(());
         }
-        if uv.is_null() {
-            return Err(null("uv"));
-        }
-        if out.is_null() {
-            return Err(null("out"));
-        }
-        let stride = if stride == 0 { 16 } else { stride };
-        if stride < 16 || stride % 8 != 0 {
-            return Err(invalid(format!("stride {stride} of `uv` is below 16 bytes or misaligned")));
-        }
-        check_size(count, stride, "uv")?;
+        let uv = read_records::<f64, 2, _>(uv, count, stride, "uv", |[u, v]| Point2::new(u, v))?;
+        let out = OutArray::new(out, count, "out")?;
         if !station.is_finite() {
             return Err(invalid(format!("station {station} is not a finite number")));
         }
         let p = t.at(station);
-        let base = uv.cast::<u8>();
-        for i in 0..count {
-            let q = base.add(i * stride).cast::<f64>();
-            *out.add(i) = p.deviation(&Point2::new(*q, *q.add(1)));
-        }
+        out.copy_from(&uv.iter().map(|q| p.deviation(q)).collect::<Vec<_>>());
         Ok(())
     })
 }

@@ -1,7 +1,7 @@
 //! C ABI of the as-built axis ([`crate::axis`]): the axis of a tunnel's
 //! scan points as a new centreline handle.
 
-use super::{boundary, null, read_points, to_boxed_ptr, try_ref, write_out, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status, Coord};
+use super::{boundary, opt_ref, read_points, to_boxed_ptr, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status, Coord, Out};
 use crate::axis::{derive, AxisOptions, Design};
 
 unsafe fn axis_strided<T: Coord>(
@@ -14,15 +14,12 @@ unsafe fn axis_strided<T: Coord>(
     out: *mut *mut tunnelscan_alignment,
 ) -> tunnelscan_status {
     boundary(|| {
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let points = read_points(xyz, count, stride, "xyz")?;
-        let alignment = if design.is_null() { None } else { Some(try_ref(design, "design")?) };
-        let profiles = if profile.is_null() { None } else { Some(try_ref(profile, "profile")?) };
+        let (alignment, profiles) = (opt_ref(design), opt_ref(profile));
         let opts = AxisOptions { every, ..AxisOptions::default() };
         let built = derive(&points, Design { alignment, profiles }, &opts)?;
-        write_out(out, to_boxed_ptr::<tunnelscan_alignment>(built.alignment));
+        out.write(to_boxed_ptr::<tunnelscan_alignment>(built.alignment));
         Ok(())
     })
 }
@@ -88,7 +85,7 @@ mod tests {
         let mut out = std::ptr::null_mut();
         let s = unsafe { tunnelscan_axis_from_points_d(xyz.as_ptr(), xyz.len() / 3, 0, std::ptr::null(), std::ptr::null(), 1.0, &mut out) };
         assert_eq!(s, tunnelscan_status::TUNNELSCAN_STATUS_OK);
-        let a = unsafe { try_ref(out, "out") }.ok().unwrap();
+        let a = unsafe { opt_ref(out) }.unwrap();
         let p = a.position((a.start() + a.end()) / 2.0).unwrap();
         assert!((p - Point3::new(p.x, 2.0, 5.0)).norm() < 1e-3, "{p}");
         unsafe { tunnelscan_alignment_free(out) };

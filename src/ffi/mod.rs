@@ -9,8 +9,12 @@
 //!   trait ties each handle to its Rust type and fixes that C owns it as a
 //!   `Box`.
 //! - Every fallible call returns a [`tunnelscan_status`]; out-parameters are
-//!   written only on success. [`tunnelscan_last_error`] copies the calling
-//!   thread's last message into a caller-owned buffer.
+//!   written only on success. Each is checked once, before any work, by
+//!   `Out` (one value; required or optional) or `OutArray` (`count`
+//!   entries), and input arrays by the strided-array check behind
+//!   `read_points` / `read_records` (NULL, stride, alignment, size).
+//!   [`tunnelscan_last_error`] copies the calling thread's last message into
+//!   a caller-owned buffer.
 //! - No panic crosses the boundary: it becomes `TUNNELSCAN_STATUS_PANIC`.
 //! - Point arrays are pointer + count + byte stride, in `double` (`_d`) and
 //!   `float` (`_f`) variants, so PDAL (doubles) and PCL (`PointXYZ`: floats
@@ -167,15 +171,104 @@ pub(crate) unsafe fn free_box<C: Castable>(ptr: *mut C) {
 /// # Safety
 /// `ptr` is NULL or a live handle of type `C`.
 pub(crate) unsafe fn try_ref<'a, C: Castable>(ptr: *const C, name: &str) -> Result<&'a C::Rust, Failure> {
-    ptr.cast::<C::Rust>().as_ref().ok_or_else(|| null(name))
+    opt_ref(ptr).ok_or_else(|| null(name))
 }
 
-/// Writes `value` through the out-pointer `out` (checked non-NULL first by the caller).
+/// The value behind an optional handle (NULL: `None`).
 ///
 /// # Safety
-/// `out` is valid for writes.
-pub(crate) unsafe fn write_out<T>(out: *mut T, value: T) {
-    out.write(value);
+/// `ptr` is NULL or a live handle of type `C`.
+pub(crate) unsafe fn opt_ref<'a, C: Castable>(ptr: *const C) -> Option<&'a C::Rust> {
+    ptr.cast::<C::Rust>().as_ref()
+}
+
+/// # Safety
+/// `ptr` is NULL or a live handle of type `C` that nothing else uses during the call.
+pub(crate) unsafe fn try_mut<'a, C: Castable>(ptr: *mut C, name: &str) -> Result<&'a mut C::Rust, Failure> {
+    ptr.cast::<C::Rust>().as_mut().ok_or_else(|| null(name))
+}
+
+/// Refuses a pointer that is not aligned for `T`.
+fn check_aligned<T>(ptr: *const T, name: &str) -> Result<(), Failure> {
+    if (ptr as usize) % std::mem::align_of::<T>() != 0 {
+        return Err(invalid(format!("`{name}` is not aligned for its element type")));
+    }
+    Ok(())
+}
+
+/// An out-parameter, checked once at the top of an export and written on
+/// success. Made by [`Out::required`] (NULL is refused, naming it) or
+/// [`Out::optional`] (NULL: the value is not wanted and not written).
+pub(crate) struct Out<T>(*mut T);
+
+impl<T> Out<T> {
+    /// The out-parameter `ptr` named `name`, which must not be NULL.
+    pub(crate) fn required(ptr: *mut T, name: &str) -> Result<Self, Failure> {
+        if ptr.is_null() {
+            return Err(null(name));
+        }
+        Self::optional(ptr, name)
+    }
+
+    /// The out-parameter `ptr` named `name`, which may be NULL.
+    pub(crate) fn optional(ptr: *mut T, name: &str) -> Result<Self, Failure> {
+        check_aligned(ptr, name)?;
+        Ok(Out(ptr))
+    }
+
+    /// Writes `value` (nothing for an optional NULL).
+    ///
+    /// # Safety
+    /// The pointer is NULL or valid for writes.
+    pub(crate) unsafe fn write(&self, value: T) {
+        if !self.0.is_null() {
+            self.0.write(value);
+        }
+    }
+}
+
+/// An out-array of `len` entries (`T out[len]`), checked once at the top of an
+/// export and written on success; NULL is refused unless `len` is 0.
+pub(crate) struct OutArray<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+impl<T> OutArray<T> {
+    /// The out-array `ptr` of `len` entries named `name`.
+    pub(crate) fn new(ptr: *mut T, len: usize, name: &str) -> Result<Self, Failure> {
+        if len > 0 {
+            if ptr.is_null() {
+                return Err(null(name));
+            }
+            check_aligned(ptr, name)?;
+            check_size(len, std::mem::size_of::<T>(), name)?;
+        }
+        Ok(OutArray { ptr, len })
+    }
+
+    /// Writes entry `k` (< `len`).
+    ///
+    /// # Safety
+    /// The array is valid for `len` writes.
+    pub(crate) unsafe fn set(&self, k: usize, value: T) {
+        assert!(k < self.len, "entry {k} of an out-array of {}", self.len);
+        self.ptr.add(k).write(value);
+    }
+
+    /// Copies `items` (exactly `len` of them) into the array.
+    ///
+    /// # Safety
+    /// The array is valid for `len` writes and does not overlap `items`.
+    pub(crate) unsafe fn copy_from(&self, items: &[T])
+    where
+        T: Copy,
+    {
+        assert_eq!(items.len(), self.len, "items for an out-array of {}", self.len);
+        if self.len > 0 {
+            std::ptr::copy_nonoverlapping(items.as_ptr(), self.ptr, self.len);
+        }
+    }
 }
 
 /// A UTF-8 path from a C string.
@@ -209,21 +302,32 @@ impl Coord for f32 {
 }
 
 /// Checks a strided array (`count` records of `stride` bytes, each starting
-/// with three `T`; `stride` 0 means packed) and returns the effective stride.
-fn check_strided<T>(ptr: *const T, count: usize, stride: usize, name: &str) -> Result<usize, Failure> {
+/// with `N` values of `T`; `stride` 0 means packed): not NULL unless empty, a
+/// stride that holds the record and keeps every record aligned, an aligned
+/// start and a size that fits in memory. Returns the effective stride.
+fn check_strided<T, const N: usize>(ptr: *const T, count: usize, stride: usize, name: &str) -> Result<usize, Failure> {
     if count > 0 && ptr.is_null() {
         return Err(null(name));
     }
-    let min = 3 * std::mem::size_of::<T>();
+    let min = N * std::mem::size_of::<T>();
     let stride = if stride == 0 { min } else { stride };
     if stride < min || stride % std::mem::align_of::<T>() != 0 {
         return Err(invalid(format!("stride {stride} of `{name}` is below {min} bytes or not a multiple of {}", std::mem::align_of::<T>())));
     }
-    if count > 0 && (ptr as usize) % std::mem::align_of::<T>() != 0 {
-        return Err(invalid(format!("`{name}` is not aligned for its element type")));
+    if count > 0 {
+        check_aligned(ptr, name)?;
     }
     check_size(count, stride, name)?;
     Ok(stride)
+}
+
+/// The first `N` values of record `i` of a strided array, in `f64`.
+///
+/// # Safety
+/// The array was checked by [`check_strided`] with this `stride` and holds more than `i` records.
+unsafe fn record<T: Coord, const N: usize>(ptr: *const T, stride: usize, i: usize) -> [f64; N] {
+    let p = ptr.cast::<u8>().add(i * stride).cast::<T>();
+    std::array::from_fn(|k| (*p.add(k)).into())
 }
 
 /// Refuses `count` records of `size` bytes that no array can hold (more than
@@ -247,11 +351,25 @@ pub(crate) unsafe fn slice_arg<'a, T>(ptr: *const T, count: usize, name: &str) -
     if ptr.is_null() {
         return Err(null(name));
     }
-    if (ptr as usize) % std::mem::align_of::<T>() != 0 {
-        return Err(invalid(format!("`{name}` is not aligned for its element type")));
-    }
+    check_aligned(ptr, name)?;
     check_size(count, std::mem::size_of::<T>(), name)?;
     Ok(std::slice::from_raw_parts(ptr, count))
+}
+
+/// Reads `count` records of `N` values from a strided array of `T` (`double`
+/// or `float`), each made into a `P` by `make`.
+///
+/// # Safety
+/// `ptr` points to `count` records of `stride` bytes, each starting with `N` values of `T`.
+pub(crate) unsafe fn read_records<T: Coord, const N: usize, P>(
+    ptr: *const T,
+    count: usize,
+    stride: usize,
+    name: &str,
+    make: impl Fn([f64; N]) -> P,
+) -> Result<Vec<P>, Failure> {
+    let stride = check_strided::<T, N>(ptr, count, stride, name)?;
+    Ok((0..count).map(|i| make(record(ptr, stride, i))).collect())
 }
 
 /// Reads `count` points `xyz` from a strided array of `T` (`double` or `float`).
@@ -264,17 +382,7 @@ pub(crate) unsafe fn read_points<T: Coord>(
     stride: usize,
     name: &str,
 ) -> Result<Vec<crate::math::Point3>, Failure> {
-    let stride = check_strided(ptr, count, stride, name)?;
-    if count == 0 {
-        return Ok(Vec::new());
-    }
-    let base = ptr.cast::<u8>();
-    Ok((0..count)
-        .map(|i| {
-            let p = base.add(i * stride).cast::<T>();
-            crate::math::Point3::new((*p).into(), (*p.add(1)).into(), (*p.add(2)).into())
-        })
-        .collect())
+    read_records::<T, 3, _>(ptr, count, stride, name, |[x, y, z]| crate::math::Point3::new(x, y, z))
 }
 
 /// Replaces each of `count` strided points by `f(point)` (computed in `f64`,
@@ -289,14 +397,14 @@ pub(crate) unsafe fn map_points_in_place<T: Coord>(
     name: &str,
     f: impl Fn(&crate::math::Point3) -> crate::math::Point3,
 ) -> FfiResult {
-    let stride = check_strided(ptr, count, stride, name)?;
-    let base = ptr.cast::<u8>();
+    let stride = check_strided::<T, 3>(ptr, count, stride, name)?;
     for i in 0..count {
-        let p = base.add(i * stride).cast::<T>();
-        let q = f(&crate::math::Point3::new((*p).into(), (*p.add(1)).into(), (*p.add(2)).into()));
-        *p = T::from_f64(q.x);
-        *p.add(1) = T::from_f64(q.y);
-        *p.add(2) = T::from_f64(q.z);
+        let [x, y, z] = record::<T, 3>(ptr, stride, i);
+        let q = f(&crate::math::Point3::new(x, y, z));
+        let p = ptr.cast::<u8>().add(i * stride).cast::<T>();
+        for (k, v) in [q.x, q.y, q.z].into_iter().enumerate() {
+            p.add(k).write(T::from_f64(v));
+        }
     }
     Ok(())
 }
@@ -308,8 +416,8 @@ pub(crate) unsafe fn map_points_in_place<T: Coord>(
 ///
 /// # Safety
 /// `buf` is NULL or valid for `capacity` writes; `out_count` is valid for writes.
-pub(crate) unsafe fn copy_to_buffer<T: Copy>(items: &[T], buf: *mut T, capacity: usize, out_count: *mut usize, name: &str) -> FfiResult {
-    write_out(out_count, items.len());
+pub(crate) unsafe fn copy_to_buffer<T: Copy>(items: &[T], buf: *mut T, capacity: usize, out_count: &Out<usize>, name: &str) -> FfiResult {
+    out_count.write(items.len());
     if items.is_empty() {
         return Ok(());
     }
@@ -319,7 +427,7 @@ pub(crate) unsafe fn copy_to_buffer<T: Copy>(items: &[T], buf: *mut T, capacity:
             format!("`{name}` holds {capacity} entries but {} are needed (written to the count out-parameter)", items.len()),
         ));
     }
-    std::ptr::copy_nonoverlapping(items.as_ptr(), buf, items.len());
+    OutArray::new(buf, items.len(), name)?.copy_from(items);
     Ok(())
 }
 
@@ -350,8 +458,10 @@ pub unsafe extern "C" fn tunnelscan_last_error(buf: *mut c_char, len: usize, out
 /// # Safety
 /// `buf` is valid for `len` bytes (it may be NULL when `len` is 0).
 pub(crate) unsafe fn copy_str(msg: &str, buf: *mut c_char, len: usize, out_n: *mut usize) -> tunnelscan_status {
-    if !out_n.is_null() {
-        *out_n = msg.len();
+    // Outside `boundary`: a failure here must not replace the message being read.
+    match Out::optional(out_n, "out_n") {
+        Ok(out_n) => out_n.write(msg.len()),
+        Err(Failure(status, _)) => return status,
     }
     if len == 0 || buf.is_null() {
         return if msg.is_empty() { tunnelscan_status::TUNNELSCAN_STATUS_OK } else { tunnelscan_status::TUNNELSCAN_STATUS_BUFFER_TOO_SMALL };

@@ -1,6 +1,6 @@
 //! C ABI of the BIM sweep: build the model, read its mesh and units.
 
-use super::{boundary, free_box, null, path_arg, to_boxed_ptr, try_ref, write_out, Castable, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status};
+use super::{boundary, free_box, path_arg, to_boxed_ptr, try_ref, Castable, Out, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status};
 use crate::model::{sweep, Model, SweepOptions};
 use std::ffi::c_char;
 
@@ -70,11 +70,9 @@ pub unsafe extern "C" fn tunnelscan_model_sweep(
     boundary(|| {
         let a = try_ref(alignment, "alignment")?;
         let p = try_ref(profile, "profile")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let m = sweep(a, p, &SweepOptions { unit_length, chord_tolerance })?;
-        write_out(out, to_boxed_ptr::<tunnelscan_model>(m));
+        out.write(to_boxed_ptr::<tunnelscan_model>(m));
         Ok(())
     })
 }
@@ -97,21 +95,16 @@ pub unsafe extern "C" fn tunnelscan_model_free(model: *mut tunnelscan_model) {
 pub unsafe extern "C" fn tunnelscan_model_info_get(model: *const tunnelscan_model, out: *mut tunnelscan_model_info) -> tunnelscan_status {
     boundary(|| {
         let m = try_ref(model, "model")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
-        write_out(
-            out,
-            tunnelscan_model_info {
-                units: m.units.len(),
-                vertices: m.mesh.vertices.len(),
-                triangles: m.mesh.triangles.len(),
-                ring_len: m.ring_len,
-                length: m.length(),
-                volume: m.mesh.volume(),
-                watertight: m.mesh.is_watertight() as u32,
-            },
-        );
+        let out = Out::required(out, "out")?;
+        out.write(tunnelscan_model_info {
+            units: m.units.len(),
+            vertices: m.mesh.vertices.len(),
+            triangles: m.mesh.triangles.len(),
+            ring_len: m.ring_len,
+            length: m.length(),
+            volume: m.mesh.volume(),
+            watertight: m.mesh.is_watertight() as u32,
+        });
         Ok(())
     })
 }
@@ -133,21 +126,15 @@ pub unsafe extern "C" fn tunnelscan_model_mesh(
 ) -> tunnelscan_status {
     boundary(|| {
         let m = try_ref(model, "model")?;
-        for (p, name) in [
-            (out_xyz.is_null(), "out_xyz"),
-            (out_vertices.is_null(), "out_vertices"),
-            (out_triangles.is_null(), "out_triangles"),
-            (out_triangle_count.is_null(), "out_triangle_count"),
-        ] {
-            if p {
-                return Err(null(name));
-            }
-        }
+        let out_xyz = Out::required(out_xyz, "out_xyz")?;
+        let out_vertices = Out::required(out_vertices, "out_vertices")?;
+        let out_triangles = Out::required(out_triangles, "out_triangles")?;
+        let out_triangle_count = Out::required(out_triangle_count, "out_triangle_count")?;
         // nalgebra's Point3<f64> is `#[repr(C)]` over [f64; 3].
-        write_out(out_xyz, m.mesh.vertices.as_ptr().cast::<f64>());
-        write_out(out_vertices, m.mesh.vertices.len());
-        write_out(out_triangles, m.mesh.triangles.as_ptr().cast::<u32>());
-        write_out(out_triangle_count, m.mesh.triangles.len());
+        out_xyz.write(m.mesh.vertices.as_ptr().cast::<f64>());
+        out_vertices.write(m.mesh.vertices.len());
+        out_triangles.write(m.mesh.triangles.as_ptr().cast::<u32>());
+        out_triangle_count.write(m.mesh.triangles.len());
         Ok(())
     })
 }
@@ -160,22 +147,17 @@ pub unsafe extern "C" fn tunnelscan_model_mesh(
 pub unsafe extern "C" fn tunnelscan_model_unit(model: *const tunnelscan_model, index: usize, out: *mut tunnelscan_unit) -> tunnelscan_status {
     boundary(|| {
         let m = try_ref(model, "model")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let u = m.units.get(index).ok_or_else(|| super::invalid(format!("unit index {index} is out of range (the model has {} units)", m.units.len())))?;
-        write_out(
-            out,
-            tunnelscan_unit {
-                index: u.index,
-                start: u.start,
-                end: u.end,
-                first_vertex: u.vertices.start,
-                vertex_count: u.vertices.len(),
-                first_triangle: u.triangles.start,
-                triangle_count: u.triangles.len(),
-            },
-        );
+        out.write(tunnelscan_unit {
+            index: u.index,
+            start: u.start,
+            end: u.end,
+            first_vertex: u.vertices.start,
+            vertex_count: u.vertices.len(),
+            first_triangle: u.triangles.start,
+            triangle_count: u.triangles.len(),
+        });
         Ok(())
     })
 }

@@ -5,8 +5,8 @@ use std::ffi::{c_char, CStr};
 use std::path::Path;
 
 use super::{
-    boundary, copy_str, copy_to_buffer, path_arg, free_box, invalid, map_points_in_place, null, read_points, slice_arg, to_boxed_ptr, try_ref, write_out,
-    Castable, Coord, FfiResult, tunnelscan_status,
+    boundary, copy_str, copy_to_buffer, path_arg, free_box, invalid, map_points_in_place, null, read_points, slice_arg, to_boxed_ptr, try_ref,
+    Castable, Coord, FfiResult, Out, OutArray, tunnelscan_status,
 };
 use crate::io::pairs::{parse_pairs, read_pairs};
 use crate::math::Real;
@@ -97,16 +97,14 @@ unsafe fn register_strided<T: Coord>(
     out: *mut *mut tunnelscan_registration,
 ) -> tunnelscan_status {
     boundary(|| {
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         check_flags(flags)?;
         let scan = read_points(scan, count, scan_stride, "scan")?;
         let bim = read_points(bim, count, bim_stride, "bim")?;
         let weights: Option<&[Real]> = if weights.is_null() { None } else { Some(slice_arg(weights, count, "weights")?) };
         if flags & TUNNELSCAN_REGISTER_ROBUST == 0 {
             let fit = register_points(&scan, &bim, weights, &options(flags))?;
-            write_out(out, to_boxed_ptr::<tunnelscan_registration>(Held::Arrays(fit)));
+            out.write(to_boxed_ptr::<tunnelscan_registration>(Held::Arrays(fit)));
             return Ok(());
         }
         // Pair ids are the 0-based indices, so messages and rejections name them.
@@ -117,19 +115,19 @@ unsafe fn register_strided<T: Coord>(
                 p.weight = w;
             }
         }
-        fit(&pairs, flags, out)
+        fit(&pairs, flags, &out)
     })
 }
 
-/// Checks `flags`, fits `pairs` and writes the handle to `out` (not NULL).
-unsafe fn fit(pairs: &[ControlPair], flags: u32, out: *mut *mut tunnelscan_registration) -> FfiResult {
+/// Fits `pairs` as `flags` (checked) say and writes the handle to `out`.
+unsafe fn fit(pairs: &[ControlPair], flags: u32, out: &Out<*mut tunnelscan_registration>) -> FfiResult {
     let options = options(flags);
     let reg = if flags & TUNNELSCAN_REGISTER_ROBUST != 0 {
         register_robust(pairs, &options, &RobustOptions::default())?
     } else {
         register(pairs, &options)?
     };
-    write_out(out, to_boxed_ptr::<tunnelscan_registration>(Held::Pairs(reg)));
+    out.write(to_boxed_ptr::<tunnelscan_registration>(Held::Pairs(reg)));
     Ok(())
 }
 
@@ -155,11 +153,9 @@ fn check_flags(flags: u32) -> FfiResult {
 pub unsafe extern "C" fn tunnelscan_register_csv(path: *const c_char, flags: u32, out: *mut *mut tunnelscan_registration) -> tunnelscan_status {
     boundary(|| {
         let path = path_arg(path, "path")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         check_flags(flags)?;
-        fit(&read_pairs(&path)?, flags, out)
+        fit(&read_pairs(&path)?, flags, &out)
     })
 }
 
@@ -175,11 +171,9 @@ pub unsafe extern "C" fn tunnelscan_register_csv_text(text: *const c_char, flags
             return Err(null("text"));
         }
         let text = CStr::from_ptr(text).to_str().map_err(|_| invalid("`text` is not valid UTF-8"))?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         check_flags(flags)?;
-        fit(&parse_pairs(text, Path::new("<inline>"))?, flags, out)
+        fit(&parse_pairs(text, Path::new("<inline>"))?, flags, &out)
     })
 }
 
@@ -285,10 +279,8 @@ pub unsafe extern "C" fn tunnelscan_registration_free(registration: *mut tunnels
 pub unsafe extern "C" fn tunnelscan_registration_matrix(registration: *const tunnelscan_registration, out: *mut f64) -> tunnelscan_status {
     boundary(|| {
         let r = try_ref(registration, "registration")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
-        std::ptr::copy_nonoverlapping(r.transform().to_pdal_matrix().as_ptr(), out, 16);
+        let out = OutArray::new(out, 16, "out")?;
+        out.copy_from(&r.transform().to_pdal_matrix());
         Ok(())
     })
 }
@@ -304,9 +296,7 @@ pub unsafe extern "C" fn tunnelscan_registration_info_get(
 ) -> tunnelscan_status {
     boundary(|| {
         let r = try_ref(registration, "registration")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let info = match r {
             Held::Arrays(f) => tunnelscan_registration_info {
                 pairs: f.residual_norms.len(),
@@ -333,7 +323,7 @@ pub unsafe extern "C" fn tunnelscan_registration_info_get(
                 weak_roll: (r.conditioning.verdict == Verdict::WeakRoll) as u32,
             },
         };
-        write_out(out, info);
+        out.write(info);
         Ok(())
     })
 }
@@ -355,14 +345,12 @@ pub unsafe extern "C" fn tunnelscan_registration_residuals(
 ) -> tunnelscan_status {
     boundary(|| {
         let r = try_ref(registration, "registration")?;
-        if out_count.is_null() {
-            return Err(null("out_count"));
-        }
+        let out_count = Out::required(out_count, "out_count")?;
         match r {
-            Held::Arrays(f) => copy_to_buffer(&f.residual_norms, out, capacity, out_count, "out"),
+            Held::Arrays(f) => copy_to_buffer(&f.residual_norms, out, capacity, &out_count, "out"),
             Held::Pairs(reg) => {
                 let norms: Vec<f64> = reg.residuals.iter().map(|p| p.norm).collect();
-                copy_to_buffer(&norms, out, capacity, out_count, "out")
+                copy_to_buffer(&norms, out, capacity, &out_count, "out")
             }
         }
     })
@@ -384,14 +372,12 @@ pub unsafe extern "C" fn tunnelscan_registration_rejected(
 ) -> tunnelscan_status {
     boundary(|| {
         let r = try_ref(registration, "registration")?;
-        if out_count.is_null() {
-            return Err(null("out_count"));
-        }
+        let out_count = Out::required(out_count, "out_count")?;
         let ids: Vec<usize> = match r {
             Held::Arrays(_) => Vec::new(),
             Held::Pairs(reg) => reg.residuals.iter().enumerate().filter(|(_, p)| !p.inlier).map(|(i, _)| i).collect(),
         };
-        copy_to_buffer(&ids, out, capacity, out_count, "out")
+        copy_to_buffer(&ids, out, capacity, &out_count, "out")
     })
 }
 

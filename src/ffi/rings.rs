@@ -13,8 +13,8 @@
 
 use super::alignment::plane_arg;
 use super::{
-    boundary, copy_to_buffer, free_box, invalid, null, path_arg, read_points, slice_arg, to_boxed_ptr, try_ref, write_out, Castable, Coord,
-    Failure, FfiResult, tunnelscan_alignment, tunnelscan_plane, tunnelscan_profile, tunnelscan_status,
+    boundary, copy_to_buffer, free_box, invalid, path_arg, read_points, slice_arg, to_boxed_ptr, try_mut, try_ref, Castable, Coord, Failure,
+    FfiResult, Out, OutArray, tunnelscan_alignment, tunnelscan_plane, tunnelscan_profile, tunnelscan_status,
 };
 use crate::alignment::{Alignment, Plane};
 use crate::profile::{CircleParams, Profile, ProfileTable};
@@ -220,19 +220,17 @@ pub unsafe extern "C" fn tunnelscan_profile_new_circle(
     out: *mut *mut tunnelscan_profile,
 ) -> tunnelscan_status {
     boundary(|| {
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let c = CircleParams { radius, lining_thickness, centre_height, invert: (!invert.is_nan()).then_some(invert) };
         c.validate()?;
-        write_out(out, to_boxed_ptr::<tunnelscan_profile>(ProfileTable::constant(Profile::Circle(c))));
+        out.write(to_boxed_ptr::<tunnelscan_profile>(ProfileTable::constant(Profile::Circle(c))));
         Ok(())
     })
 }
 
 /// Writes a new layout handle to `out` (checked non-NULL by the caller).
-unsafe fn layout_out(out: *mut *mut tunnelscan_ring_layout, layout: RingLayout) -> FfiResult {
-    write_out(out, to_boxed_ptr::<tunnelscan_ring_layout>(layout));
+unsafe fn layout_out(out: &Out<*mut tunnelscan_ring_layout>, layout: RingLayout) -> FfiResult {
+    out.write(to_boxed_ptr::<tunnelscan_ring_layout>(layout));
     Ok(())
 }
 
@@ -261,10 +259,8 @@ pub unsafe extern "C" fn tunnelscan_ring_layout_new_regular(
 ) -> tunnelscan_status {
     boundary(|| {
         let joints = slice_arg(joints_deg, joint_count, "joints_deg")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
-        layout_out(out, RingLayout::regular(width, first_ring, first_station, last_station, joints)?)
+        let out = Out::required(out, "out")?;
+        layout_out(&out, RingLayout::regular(width, first_ring, first_station, last_station, joints)?)
     })
 }
 
@@ -299,12 +295,10 @@ pub unsafe extern "C" fn tunnelscan_ring_layout_from_arrays(
         let st = slice_arg(stations, count, "stations")?;
         let keys = if key_deg.is_null() { None } else { Some(slice_arg(key_deg, count, "key_deg")?) };
         let joints = slice_arg(joints_deg, joint_count, "joints_deg")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let log: Vec<LogRing> =
             (0..count).map(|i| LogRing { number: numbers[i], station: st[i], key_deg: keys.map(|k| k[i]) }).collect();
-        layout_out(out, RingLayout::from_log(&log, (!nominal_width.is_nan()).then_some(nominal_width), joints)?)
+        layout_out(&out, RingLayout::from_log(&log, (!nominal_width.is_nan()).then_some(nominal_width), joints)?)
     })
 }
 
@@ -328,13 +322,11 @@ pub unsafe extern "C" fn tunnelscan_ring_layout_from_csv(
     boundary(|| {
         let path = path_arg(path, "path")?;
         let joints = slice_arg(joints_deg, joint_count, "joints_deg")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let log = crate::io::rings::read_ring_log(&path)?;
         let layout = RingLayout::from_log(&log, (!nominal_width.is_nan()).then_some(nominal_width), joints)
             .map_err(|e| invalid(format!("the ring log {}: {e}", path.display())))?;
-        layout_out(out, layout)
+        layout_out(&out, layout)
     })
 }
 
@@ -346,10 +338,7 @@ pub unsafe extern "C" fn tunnelscan_ring_layout_from_csv(
 pub unsafe extern "C" fn tunnelscan_ring_layout_count(layout: *const tunnelscan_ring_layout, out_count: *mut usize) -> tunnelscan_status {
     boundary(|| {
         let l = try_ref(layout, "layout")?;
-        if out_count.is_null() {
-            return Err(null("out_count"));
-        }
-        write_out(out_count, l.rings().len());
+        Out::required(out_count, "out_count")?.write(l.rings().len());
         Ok(())
     })
 }
@@ -362,11 +351,9 @@ pub unsafe extern "C" fn tunnelscan_ring_layout_count(layout: *const tunnelscan_
 pub unsafe extern "C" fn tunnelscan_ring_layout_ring(layout: *const tunnelscan_ring_layout, index: usize, out: *mut tunnelscan_ring) -> tunnelscan_status {
     boundary(|| {
         let l = try_ref(layout, "layout")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let r = l.rings().get(index).ok_or_else(|| invalid(format!("ring index {index} is out of range (the layout has {} rings)", l.rings().len())))?;
-        write_out(out, tunnelscan_ring { number: r.number, start: r.start, end: r.end, key_deg: r.key_deg });
+        out.write(tunnelscan_ring { number: r.number, start: r.start, end: r.end, key_deg: r.key_deg });
         Ok(())
     })
 }
@@ -562,13 +549,11 @@ unsafe fn fit_strided<T: Coord>(
     let table = try_ref(profile, "profile")?;
     let layout = try_ref(layout, "layout")?;
     let settings = settings_arg(options)?;
-    if out.is_null() {
-        return Err(null("out"));
-    }
+    let out = Out::required(out, "out")?;
     let points = read_points(xyz, count, stride, "xyz")?;
     let (collector, deviator) = ring_stage(a, table, layout, &settings)?;
     let result = measure(&collector, &collector.collect_points(&deviator, &points), &settings.rings)?;
-    write_out(out, to_boxed_ptr::<tunnelscan_rings>(result));
+    out.write(to_boxed_ptr::<tunnelscan_rings>(result));
     Ok(())
 }
 
@@ -632,12 +617,9 @@ pub unsafe extern "C" fn tunnelscan_rings_fit_f(
 pub unsafe extern "C" fn tunnelscan_rings_count(rings: *const tunnelscan_rings, out_rings: *mut usize, out_joints: *mut usize) -> tunnelscan_status {
     boundary(|| {
         let r = try_ref(rings, "rings")?;
-        if !out_rings.is_null() {
-            write_out(out_rings, r.rings.len());
-        }
-        if !out_joints.is_null() {
-            write_out(out_joints, r.joints.len());
-        }
+        let (out_rings, out_joints) = (Out::optional(out_rings, "out_rings")?, Out::optional(out_joints, "out_joints")?);
+        out_rings.write(r.rings.len());
+        out_joints.write(r.joints.len());
         Ok(())
     })
 }
@@ -658,11 +640,9 @@ fn index_of<T>(items: &[T], index: usize, what: &str) -> Result<usize, Failure> 
 pub unsafe extern "C" fn tunnelscan_rings_ring(rings: *const tunnelscan_rings, index: usize, out: *mut tunnelscan_ring_fit) -> tunnelscan_status {
     boundary(|| {
         let r = try_ref(rings, "rings")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let i = index_of(&r.rings, index, "ring")?;
-        write_out(out, (&r.rings[i]).into());
+        out.write((&r.rings[i]).into());
         Ok(())
     })
 }
@@ -675,9 +655,7 @@ pub unsafe extern "C" fn tunnelscan_rings_ring(rings: *const tunnelscan_rings, i
 /// # Safety
 /// `buf` is NULL or valid for `len` bytes; `out_len` NULL or valid.
 pub(crate) unsafe fn text_out(text: &str, buf: *mut c_char, len: usize, out_len: *mut usize, name: &str) -> FfiResult {
-    if !out_len.is_null() {
-        write_out(out_len, text.len());
-    }
+    Out::optional(out_len, "out_len")?.write(text.len());
     if buf.is_null() || len <= text.len() {
         return Err(Failure(
             tunnelscan_status::TUNNELSCAN_STATUS_BUFFER_TOO_SMALL,
@@ -720,11 +698,9 @@ pub unsafe extern "C" fn tunnelscan_rings_reason(
 pub unsafe extern "C" fn tunnelscan_rings_joint(rings: *const tunnelscan_rings, index: usize, out: *mut tunnelscan_joint_step) -> tunnelscan_status {
     boundary(|| {
         let r = try_ref(rings, "rings")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let i = index_of(&r.joints, index, "joint")?;
-        write_out(out, (&r.joints[i]).into());
+        out.write((&r.joints[i]).into());
         Ok(())
     })
 }
@@ -746,16 +722,14 @@ pub unsafe extern "C" fn tunnelscan_rings_joint_sectors(
 ) -> tunnelscan_status {
     boundary(|| {
         let r = try_ref(rings, "rings")?;
-        if out_count.is_null() {
-            return Err(null("out_count"));
-        }
+        let out_count = Out::required(out_count, "out_count")?;
         let i = index_of(&r.joints, index, "joint")?;
         let sectors: Vec<tunnelscan_joint_sector> = r.joints[i]
             .sectors
             .iter()
             .map(|s| tunnelscan_joint_sector { from_deg: s.from_deg, to_deg: s.to_deg, step: nan(s.step), points: s.points })
             .collect();
-        copy_to_buffer(&sectors, out, capacity, out_count, "out")
+        copy_to_buffer(&sectors, out, capacity, &out_count, "out")
     })
 }
 
@@ -767,14 +741,9 @@ pub unsafe extern "C" fn tunnelscan_rings_joint_sectors(
 pub unsafe extern "C" fn tunnelscan_rings_counts(rings: *const tunnelscan_rings, out: *mut tunnelscan_ring_counts) -> tunnelscan_status {
     boundary(|| {
         let r = try_ref(rings, "rings")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let c = r.counts.unwrap_or_default();
-        write_out(
-            out,
-            tunnelscan_ring_counts { kept: c.kept, outside_layout: c.outside_layout, outside_band: c.outside_band, on_bed: c.on_bed, flagged: c.flagged },
-        );
+        out.write(tunnelscan_ring_counts { kept: c.kept, outside_layout: c.outside_layout, outside_band: c.outside_band, on_bed: c.on_bed, flagged: c.flagged });
         Ok(())
     })
 }
@@ -806,29 +775,31 @@ pub unsafe extern "C" fn tunnelscan_rings_free(rings: *mut tunnelscan_rings) {
     free_box(rings);
 }
 
-/// Writes `labels` into the caller's arrays; returns the number with a ring.
-///
-/// # Safety
-/// `out_ring` and `out_segment` valid for `labels.len()` writes.
-unsafe fn write_labels(labels: impl Iterator<Item = Label>, out_ring: *mut u32, out_segment: *mut u32) -> usize {
-    let mut ringed = 0;
-    for (k, l) in labels.enumerate() {
-        ringed += usize::from(l.ring.is_some());
-        let (ring, segment) = l.dimensions();
-        write_out(out_ring.add(k), ring);
-        write_out(out_segment.add(k), segment);
-    }
-    ringed
+/// The two label arrays of `count` entries a labelling call writes.
+struct LabelOutputs {
+    ring: OutArray<u32>,
+    segment: OutArray<u32>,
 }
 
-fn check_label_outputs(count: usize, out_ring: *mut u32, out_segment: *mut u32) -> FfiResult {
-    if count > 0 && out_ring.is_null() {
-        return Err(null("out_ring"));
+impl LabelOutputs {
+    fn new(count: usize, out_ring: *mut u32, out_segment: *mut u32) -> Result<Self, Failure> {
+        Ok(LabelOutputs { ring: OutArray::new(out_ring, count, "out_ring")?, segment: OutArray::new(out_segment, count, "out_segment")? })
     }
-    if count > 0 && out_segment.is_null() {
-        return Err(null("out_segment"));
+
+    /// Writes `labels` (at most `count`); returns the number with a ring.
+    ///
+    /// # Safety
+    /// The arrays are valid for `count` writes.
+    unsafe fn write(&self, labels: impl Iterator<Item = Label>) -> usize {
+        let mut ringed = 0;
+        for (k, l) in labels.enumerate() {
+            ringed += usize::from(l.ring.is_some());
+            let (ring, segment) = l.dimensions();
+            self.ring.set(k, ring);
+            self.segment.set(k, segment);
+        }
+        ringed
     }
-    Ok(())
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -850,13 +821,11 @@ unsafe fn label_strided<T: Coord>(
     let settings = settings_arg(options)?;
     check_dimension_numbers(layout)?;
     let points = read_points(xyz, count, stride, "xyz")?;
-    check_label_outputs(count, out_ring, out_segment)?;
+    let out = LabelOutputs::new(count, out_ring, out_segment)?;
+    let out_labelled = Out::optional(out_labelled, "out_labelled")?;
     let (collector, deviator) = ring_stage(a, table, layout, &settings)?;
     let labels = collector.label_points(&deviator, &points);
-    let ringed = write_labels(labels.into_iter(), out_ring, out_segment);
-    if !out_labelled.is_null() {
-        write_out(out_labelled, ringed);
-    }
+    out_labelled.write(out.write(labels.into_iter()));
     Ok(())
 }
 
@@ -957,12 +926,10 @@ pub unsafe extern "C" fn tunnelscan_ring_labeller_new(
         let layout = try_ref(layout, "layout")?;
         let settings = settings_arg(options)?;
         check_dimension_numbers(layout)?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let collector = collector_of(table, layout, &settings)?;
         let deviator = Deviator::owned(a.clone(), Some(table), settings.plane).with_max_distance(collector.design.reach())?;
-        write_out(out, to_boxed_ptr::<tunnelscan_ring_labeller>(Labeller { collector, deviator, hint: None }));
+        out.write(to_boxed_ptr::<tunnelscan_ring_labeller>(Labeller { collector, deviator, hint: None }));
         Ok(())
     })
 }
@@ -977,15 +944,13 @@ unsafe fn labeller_run<T: Coord>(
     out_labelled: *mut usize,
 ) -> tunnelscan_status {
     boundary(|| {
-        let l = labeller.cast::<Labeller>().as_mut().ok_or_else(|| null("labeller"))?;
+        let l = try_mut(labeller, "labeller")?;
         let points = read_points(xyz, count, stride, "xyz")?;
-        check_label_outputs(count, out_ring, out_segment)?;
+        let out = LabelOutputs::new(count, out_ring, out_segment)?;
+        let out_labelled = Out::optional(out_labelled, "out_labelled")?;
         let Labeller { collector, deviator, hint } = l;
         let labels = points.iter().map(|p| collector.label_result(&deviator.next(p, hint)));
-        let ringed = write_labels(labels, out_ring, out_segment);
-        if !out_labelled.is_null() {
-            write_out(out_labelled, ringed);
-        }
+        out_labelled.write(out.write(labels));
         Ok(())
     })
 }

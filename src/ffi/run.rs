@@ -3,7 +3,7 @@
 //! the summary and headline as JSON, progress through a callback.
 
 use super::rings::text_out;
-use super::{boundary, free_box, null, path_arg, to_boxed_ptr, try_ref, write_out, Castable, Failure};
+use super::{boundary, free_box, path_arg, to_boxed_ptr, try_ref, Castable, Failure, Out};
 use crate::pipeline::{self, Observer, RunOptions};
 use std::ffi::{c_char, c_void, CString};
 use std::path::Path;
@@ -144,9 +144,7 @@ pub unsafe extern "C" fn tunnelscan_run_project(
     boundary(|| {
         let project = path_arg(project, "project")?;
         let out = path_arg(out, "out")?;
-        if out_run.is_null() {
-            return Err(null("out_run"));
-        }
+        let out_run = Out::required(out_run, "out_run")?;
         let options = options.as_ref().map_or_else(RunOptions::default, |o| RunOptions::from(*o));
         let done = match progress {
             Some(f) => pipeline::run(&project, &out, &options, &Callback { f, user }),
@@ -154,7 +152,7 @@ pub unsafe extern "C" fn tunnelscan_run_project(
         }
         .map_err(|e| failure(&e))?;
         let record = RunRecord { summary: done.summary_json(), headline: done.headline_json() };
-        write_out(out_run, to_boxed_ptr::<tunnelscan_run>(record));
+        out_run.write(to_boxed_ptr::<tunnelscan_run>(record));
         Ok(())
     })
 }

@@ -14,8 +14,8 @@
 //! pass ([`crate::scan::run`]; a COPC file is read by octree node).
 
 use super::{
-    boundary, copy_to_buffer, free_box, invalid, null, path_arg, read_points, slice_arg, to_boxed_ptr, try_ref, write_out,
-    Castable, Coord, Failure, FfiResult, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status,
+    boundary, copy_to_buffer, free_box, invalid, null, opt_ref, path_arg, read_points, slice_arg, to_boxed_ptr, try_mut, try_ref, Castable,
+    Coord, Failure, FfiResult, Out, OutArray, tunnelscan_alignment, tunnelscan_profile, tunnelscan_status,
 };
 use super::alignment::plane_arg;
 use crate::alignment::Alignment;
@@ -149,7 +149,7 @@ unsafe fn deviator_of<'a>(
     max_distance: f64,
 ) -> Result<Deviator<'a>, Failure> {
     let plane = plane_arg(plane)?;
-    let d = match profile.cast::<ProfileTable>().as_ref() {
+    let d = match opt_ref(profile) {
         Some(t) => Deviator::new(a, t, plane),
         None => Deviator::owned(a.clone(), None, plane),
     };
@@ -172,9 +172,8 @@ unsafe fn deviation_strided<T: Coord>(
         let a = try_ref(alignment, "alignment")?;
         let deviator = deviator_of(a, profile, plane, max_distance)?;
         let points = read_points(xyz, count, stride, "xyz")?;
-        if out.is_null() && count > 0 {
-            return Err(null("out"));
-        }
+        let out = OutArray::new(out, count, "out")?;
+        let out_flagged = Out::optional(out_flagged, "out_flagged")?;
         // Points per parallel chunk. Each chunk warm-starts from its own first
         // point; the located station does not depend on the hint (to the
         // locator's 1e-9 m tolerance), so the results are those of one
@@ -182,12 +181,8 @@ unsafe fn deviation_strided<T: Coord>(
         const CHUNK: usize = 16384;
         let mut results = vec![tunnelscan_point_deviation::default(); count];
         let flagged = deviate_all(&deviator, &points, CHUNK, &mut results);
-        if count > 0 {
-            std::ptr::copy_nonoverlapping(results.as_ptr(), out, count);
-        }
-        if !out_flagged.is_null() {
-            write_out(out_flagged, flagged);
-        }
+        out.copy_from(&results);
+        out_flagged.write(flagged);
         Ok(())
     })
 }
@@ -278,12 +273,9 @@ pub unsafe extern "C" fn tunnelscan_deviator_new(
 ) -> tunnelscan_status {
     boundary(|| {
         let a = try_ref(alignment, "alignment")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
-        let table = profile.cast::<ProfileTable>().as_ref();
-        let deviator = Deviator::owned(a.clone(), table, plane_arg(plane)?).with_max_distance(max_distance)?;
-        write_out(out, to_boxed_ptr::<tunnelscan_deviator>(Cursor { deviator, hint: None }));
+        let out = Out::required(out, "out")?;
+        let deviator = Deviator::owned(a.clone(), opt_ref(profile), plane_arg(plane)?).with_max_distance(max_distance)?;
+        out.write(to_boxed_ptr::<tunnelscan_deviator>(Cursor { deviator, hint: None }));
         Ok(())
     })
 }
@@ -297,20 +289,17 @@ unsafe fn cursor_run<T: Coord>(
     out_flagged: *mut usize,
 ) -> tunnelscan_status {
     boundary(|| {
-        let c = cursor.cast::<Cursor>().as_mut().ok_or_else(|| null("deviator"))?;
+        let c = try_mut(cursor, "deviator")?;
         let points = read_points(xyz, count, stride, "xyz")?;
-        if out.is_null() && count > 0 {
-            return Err(null("out"));
-        }
+        let out = OutArray::new(out, count, "out")?;
+        let out_flagged = Out::optional(out_flagged, "out_flagged")?;
         let mut flagged = 0;
         for (k, p) in points.iter().enumerate() {
             let r = c.deviator.next(p, &mut c.hint);
             flagged += usize::from(!r.is_located());
-            write_out(out.add(k), (&r).into());
+            out.set(k, (&r).into());
         }
-        if !out_flagged.is_null() {
-            write_out(out_flagged, flagged);
-        }
+        out_flagged.write(flagged);
         Ok(())
     })
 }
@@ -417,9 +406,7 @@ pub unsafe extern "C" fn tunnelscan_cutter_new(
     boundary(|| {
         let a = try_ref(alignment, "alignment")?;
         let list = list.as_ref().ok_or_else(|| null("list"))?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let at = slice_arg(list.at, list.at_count, "list.at")?.to_vec();
         let stations = StationList {
             at,
@@ -430,8 +417,8 @@ pub unsafe extern "C" fn tunnelscan_cutter_new(
         .resolve(a.start(), a.end())?;
         let opts = SliceOptions { plane: plane_arg(plane)?, thickness, extent };
         let cutter = SectionCutter::new(a, &stations, &opts)?;
-        let design = profile.cast::<ProfileTable>().as_ref().map_or(Design::Absent, Design::new);
-        write_out(out, to_boxed_ptr::<tunnelscan_cutter>(Cutter { cutter, stations, design }));
+        let design = opt_ref(profile).map_or(Design::Absent, Design::new);
+        out.write(to_boxed_ptr::<tunnelscan_cutter>(Cutter { cutter, stations, design }));
         Ok(())
     })
 }
@@ -444,10 +431,7 @@ pub unsafe extern "C" fn tunnelscan_cutter_new(
 pub unsafe extern "C" fn tunnelscan_cutter_count(cutter: *const tunnelscan_cutter, out: *mut usize) -> tunnelscan_status {
     boundary(|| {
         let c = try_ref(cutter, "cutter")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
-        write_out(out, c.stations.len());
+        Out::required(out, "out")?.write(c.stations.len());
         Ok(())
     })
 }
@@ -464,13 +448,11 @@ pub unsafe extern "C" fn tunnelscan_cutter_station(
 ) -> tunnelscan_status {
     boundary(|| {
         let c = try_ref(cutter, "cutter")?;
-        if out.is_null() {
-            return Err(null("out"));
-        }
+        let out = Out::required(out, "out")?;
         let s = c.stations.get(index).ok_or_else(|| {
             invalid(format!("section index {index} is out of range: the cutter has {} sections", c.stations.len()))
         })?;
-        write_out(out, *s);
+        out.write(*s);
         Ok(())
     })
 }
@@ -486,9 +468,7 @@ unsafe fn route_strided<T: Coord>(
     boundary(|| {
         let c = try_ref(cutter, "cutter")?;
         let points = read_points(xyz, count, stride, "xyz")?;
-        if count > 0 && (out_section.is_null() || out_points.is_null()) {
-            return Err(null(if out_section.is_null() { "out_section" } else { "out_points" }));
-        }
+        let (out_section, out_points) = (OutArray::new(out_section, count, "out_section")?, OutArray::new(out_points, count, "out_points")?);
         let mut buckets = c.cutter.buckets();
         c.cutter.route(&points, 0, &mut buckets);
         let mut section = vec![-1i64; count];
@@ -505,10 +485,8 @@ unsafe fn route_strided<T: Coord>(
                 }
             }
         }
-        if count > 0 {
-            std::ptr::copy_nonoverlapping(section.as_ptr(), out_section, count);
-            std::ptr::copy_nonoverlapping(coords.as_ptr(), out_points, count);
-        }
+        out_section.copy_from(&section);
+        out_points.copy_from(&coords);
         Ok(())
     })
 }
@@ -579,9 +557,8 @@ pub unsafe extern "C" fn tunnelscan_cutter_scan_file(
     boundary(|| {
         let c = try_ref(cutter, "cutter")?;
         let path = path_arg(path, "path")?;
-        if out_slabs.is_null() {
-            return Err(null("out_slabs"));
-        }
+        let out_slabs = OutArray::new(out_slabs, capacity, "out_slabs")?;
+        let out_decoded = Out::optional(out_decoded, "out_decoded")?;
         let n = c.stations.len();
         if capacity < n {
             return Err(invalid(format!("out_slabs holds {capacity} handles but the cutter has {n} sections")));
@@ -590,11 +567,9 @@ pub unsafe extern "C" fn tunnelscan_cutter_scan_file(
         let pass = crate::scan::run(&path, &stages, None, &|_| ())?;
         let buckets = pass.slabs.unwrap_or_else(|| c.cutter.buckets());
         for (k, (points, station)) in buckets.points.iter().zip(&c.stations).enumerate() {
-            write_out(out_slabs.add(k), to_boxed_ptr::<tunnelscan_slab>(Slab::from_points(points, *station, &c.design)));
+            out_slabs.set(k, to_boxed_ptr::<tunnelscan_slab>(Slab::from_points(points, *station, &c.design)));
         }
-        if !out_decoded.is_null() {
-            write_out(out_decoded, pass.decoded);
-        }
+        out_decoded.write(pass.decoded);
         Ok(())
     })
 }
@@ -627,10 +602,9 @@ unsafe fn slab_of<T: Coord>(
     stride: usize,
 ) -> Result<Slab, Failure> {
     let a = try_ref(alignment, "alignment")?;
-    let table = if profile.is_null() { None } else { Some(try_ref(profile, "profile")?) };
     let params = params.as_ref().ok_or_else(|| null("params"))?;
     let points = read_points(xyz, count, stride, "xyz")?;
-    cut_slab(a, table, params, &points)
+    cut_slab(a, opt_ref(profile), params, &points)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -646,20 +620,18 @@ unsafe fn extract_strided<T: Coord>(
     capacity: usize,
     out_count: *mut usize,
 ) -> FfiResult {
-    if out_count.is_null() {
-        return Err(null("out_count"));
-    }
+    let out_count = Out::required(out_count, "out_count")?;
     let slab = slab_of(alignment, profile, params, xyz, count, stride)?;
     let n = slab.indices.len();
     if n > 0 && (out_indices.is_null() || out_points.is_null() || capacity < n) {
-        write_out(out_count, n);
+        out_count.write(n);
         return Err(Failure(
             tunnelscan_status::TUNNELSCAN_STATUS_BUFFER_TOO_SMALL,
             format!("the slab holds {n} points but the buffers hold {capacity} (the count was written to out_count)"),
         ));
     }
-    copy_to_buffer(&slab.indices, out_indices, capacity, out_count, "out_indices")?;
-    copy_to_buffer(&slab.points, out_points, capacity, out_count, "out_points")
+    copy_to_buffer(&slab.indices, out_indices, capacity, &out_count, "out_indices")?;
+    copy_to_buffer(&slab.points, out_points, capacity, &out_count, "out_points")
 }
 
 /// Cuts the section slab `params` out of `count` points (`double x, y, z` at
@@ -724,11 +696,9 @@ unsafe fn new_strided<T: Coord>(
     stride: usize,
     out: *mut *mut tunnelscan_slab,
 ) -> FfiResult {
-    if out.is_null() {
-        return Err(null("out"));
-    }
+    let out = Out::required(out, "out")?;
     let slab = slab_of(alignment, profile, params, xyz, count, stride)?;
-    write_out(out, to_boxed_ptr::<tunnelscan_slab>(slab));
+    out.write(to_boxed_ptr::<tunnelscan_slab>(slab));
     Ok(())
 }
 
@@ -784,15 +754,13 @@ pub unsafe extern "C" fn tunnelscan_slab_get(
 ) -> tunnelscan_status {
     boundary(|| {
         let s = try_ref(slab, "slab")?;
-        for (p, name) in [(out_indices.is_null(), "out_indices"), (out_points.is_null(), "out_points"), (out_count.is_null(), "out_count")] {
-            if p {
-                return Err(null(name));
-            }
-        }
+        let out_indices = Out::required(out_indices, "out_indices")?;
+        let out_points = Out::required(out_points, "out_points")?;
+        let out_count = Out::required(out_count, "out_count")?;
         let empty = s.indices.is_empty();
-        write_out(out_indices, if empty { std::ptr::null() } else { s.indices.as_ptr() });
-        write_out(out_points, if empty { std::ptr::null() } else { s.points.as_ptr() });
-        write_out(out_count, s.indices.len());
+        out_indices.write(if empty { std::ptr::null() } else { s.indices.as_ptr() });
+        out_points.write(if empty { std::ptr::null() } else { s.points.as_ptr() });
+        out_count.write(s.indices.len());
         Ok(())
     })
 }

@@ -144,6 +144,13 @@ static tunnelscan_status range_null_out(void) {
   double s0;
   return tunnelscan_alignment_range(line, &s0, NULL);
 }
+/* A pointer one byte past an aligned one (made through an integer, which is
+ * implementation-defined, not a misaligned cast). */
+static void *misaligned(void *p) { return (void *)((uintptr_t)p + 1); }
+static tunnelscan_status range_misaligned_out(void) {
+  double s[3];
+  return tunnelscan_alignment_range(line, (double *)misaligned(s), &s[2]);
+}
 static tunnelscan_status frame_nan_station(void) {
   tunnelscan_frame f;
   return tunnelscan_alignment_frame(line, NAN, TUNNELSCAN_PLANE_NORMAL, &f);
@@ -224,6 +231,15 @@ static tunnelscan_status deviation_of_profile_nan_station(void) {
 static tunnelscan_status deviation_of_profile_null_out(void) {
   const double uv[2] = {0, 5};
   return tunnelscan_profile_deviation(arch, 10, uv, 1, 0, NULL);
+}
+static tunnelscan_status deviation_of_profile_misaligned_uv(void) {
+  double uv[3] = {0, 5, 0}, d;
+  return tunnelscan_profile_deviation(arch, 10, (const double *)misaligned(uv), 1, 0, &d);
+}
+static tunnelscan_status deviation_of_profile_short_stride(void) {
+  const double uv[4] = {0, 5, 0, 6};
+  double d[2];
+  return tunnelscan_profile_deviation(arch, 10, uv, 2, 8, d);
 }
 static tunnelscan_status model_result(tunnelscan_status s, tunnelscan_model *m) {
   if (m) {
@@ -504,6 +520,7 @@ static const bad_case cases[] = {
     CASE(arrays_absurd_count, INVALID_PARAMETER, "xyz"),
     CASE(range_null_alignment, NULL_ARGUMENT, "alignment"),
     CASE(range_null_out, NULL_ARGUMENT, "out"),
+    CASE(range_misaligned_out, INVALID_PARAMETER, "out_start"),
     CASE(frame_nan_station, OUT_OF_RANGE, "station NaN"),
     CASE(frame_station_outside, OUT_OF_RANGE, "station"),
     CASE(frame_bad_plane, INVALID_PARAMETER, "plane"),
@@ -522,6 +539,8 @@ static const bad_case cases[] = {
     CASE(arch_null_out, NULL_ARGUMENT, "out"),
     CASE(deviation_of_profile_nan_station, INVALID_PARAMETER, "station"),
     CASE(deviation_of_profile_null_out, NULL_ARGUMENT, "out"),
+    CASE(deviation_of_profile_misaligned_uv, INVALID_PARAMETER, "uv"),
+    CASE(deviation_of_profile_short_stride, INVALID_PARAMETER, "stride 8 of `uv`"),
     CASE(sweep_tiny_units, INVALID_PARAMETER, "unit_length"),
     CASE(sweep_nan_unit, INVALID_PARAMETER, "unit_length"),
     CASE(sweep_zero_tolerance, INVALID_PARAMETER, "tolerance"),
