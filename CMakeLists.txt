@@ -38,15 +38,33 @@ set(TUNNELSCAN_STATIC_LIB "${TUNNELSCAN_CARGO_TARGET_DIR}/release/${CMAKE_STATIC
 set(TUNNELSCAN_CLI "${TUNNELSCAN_CARGO_TARGET_DIR}/release/tunnelscan${CMAKE_EXECUTABLE_SUFFIX}")
 file(GLOB_RECURSE TUNNELSCAN_RUST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.rs")
 
+# The tests of the panic boundary link a second copy of the library built with
+# the cargo feature `debug-panic` (it adds tunnelscan_debug_force_panic, which
+# the installed library and header do not have). Both builds share the target
+# directory, so only the crate itself is compiled twice; they run in one
+# command, the test copy first, so that the library cargo leaves in release/
+# (the one linked and installed) is always the plain build.
+set(TUNNELSCAN_TEST_STATIC_LIB "${CMAKE_BINARY_DIR}/debug-panic/${CMAKE_STATIC_LIBRARY_PREFIX}tunnelscan${CMAKE_STATIC_LIBRARY_SUFFIX}")
+set(TUNNELSCAN_CARGO_LIBS "${TUNNELSCAN_STATIC_LIB}")
+set(TUNNELSCAN_TEST_LIB_COMMANDS)
+if(TUNNELSCAN_BUILD_TESTS)
+  list(APPEND TUNNELSCAN_CARGO_LIBS "${TUNNELSCAN_TEST_STATIC_LIB}")
+  set(TUNNELSCAN_TEST_LIB_COMMANDS
+    COMMAND "${CMAKE_COMMAND}" -E env "CARGO_TARGET_DIR=${TUNNELSCAN_CARGO_TARGET_DIR}"
+            "${CARGO}" build --release --lib --locked --features debug-panic
+    COMMAND "${CMAKE_COMMAND}" -E copy "${TUNNELSCAN_STATIC_LIB}" "${TUNNELSCAN_TEST_STATIC_LIB}")
+endif()
+
 add_custom_command(
-  OUTPUT "${TUNNELSCAN_STATIC_LIB}" "${TUNNELSCAN_CLI}"
+  OUTPUT ${TUNNELSCAN_CARGO_LIBS} "${TUNNELSCAN_CLI}"
+  ${TUNNELSCAN_TEST_LIB_COMMANDS}
   COMMAND "${CMAKE_COMMAND}" -E env "CARGO_TARGET_DIR=${TUNNELSCAN_CARGO_TARGET_DIR}"
           "${CARGO}" build --release --lib --bins --locked
   WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
   DEPENDS ${TUNNELSCAN_RUST_SOURCES} "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml" "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.lock"
-  COMMENT "cargo build --release (libtunnelscan.a, the tunnelscan CLI)"
+  COMMENT "cargo build --release (libtunnelscan.a, the tunnelscan CLI; with the tests, the debug-panic copy)"
   USES_TERMINAL)
-add_custom_target(tunnelscan_cargo ALL DEPENDS "${TUNNELSCAN_STATIC_LIB}")
+add_custom_target(tunnelscan_cargo ALL DEPENDS ${TUNNELSCAN_CARGO_LIBS})
 
 # The native libraries a Rust static library needs on Linux
 # (`cargo rustc -- --print native-static-libs`).
@@ -59,6 +77,15 @@ set_target_properties(tunnelscan PROPERTIES
   INTERFACE_LINK_LIBRARIES "${TUNNELSCAN_NATIVE_LIBS}")
 add_dependencies(tunnelscan tunnelscan_cargo)
 add_library(tunnelscan::tunnelscan ALIAS tunnelscan)
+if(TUNNELSCAN_BUILD_TESTS)
+  # Test-only: the library with tunnelscan_debug_force_panic (never installed).
+  add_library(tunnelscan_debug_panic STATIC IMPORTED GLOBAL)
+  set_target_properties(tunnelscan_debug_panic PROPERTIES
+    IMPORTED_LOCATION "${TUNNELSCAN_TEST_STATIC_LIB}"
+    INTERFACE_INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/include"
+    INTERFACE_LINK_LIBRARIES "${TUNNELSCAN_NATIVE_LIBS}")
+  add_dependencies(tunnelscan_debug_panic tunnelscan_cargo)
+endif()
 
 # Install: lib, headers, CMake package and pkg-config file.
 install(FILES "${TUNNELSCAN_STATIC_LIB}" DESTINATION "${CMAKE_INSTALL_LIBDIR}")

@@ -581,10 +581,6 @@ const char *tunnelscan_version(void);
 // `buf` is valid for `len` bytes (it may be NULL when `len` is 0).
 tunnelscan_status tunnelscan_last_error(char *buf, size_t len, size_t *out_n);
 
-// Always fails with `TUNNELSCAN_STATUS_PANIC` after an internal panic, so
-// bindings can test that internal errors become a status (never an abort).
-tunnelscan_status tunnelscan_debug_force_panic(void);
-
 // Reads a piles CSV (`station,x,y,z`) and builds the centreline into `*out`.
 //
 // # Safety

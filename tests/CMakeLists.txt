@@ -1,5 +1,6 @@
 # C and C++ tests of the C ABI, run by ctest:
-#   c_abi, cpp_abi                 every export, closed forms and error paths
+#   c_abi, cpp_abi                 every export, closed forms and error paths (linked with the
+#                                  test copy of the library that has tunnelscan_debug_force_panic)
 #   c_abi_asan, cpp_abi_asan       the same under AddressSanitizer (leaks included)
 #   c_abi_valgrind, cpp_abi_valgrind, c_rings_valgrind  under valgrind memcheck (when installed)
 #   c_bad_input, c_bad_input_asan  the bad-input table (NULL, NaN, empty, absurd sizes, bad files)
@@ -19,9 +20,17 @@ set(TUNNELSCAN_TEST_SCRATCH "${CMAKE_CURRENT_BINARY_DIR}/scratch")
 file(MAKE_DIRECTORY "${TUNNELSCAN_TEST_SCRATCH}")
 set(TUNNELSCAN_ASAN_FLAGS -fsanitize=address -fno-omit-frame-pointer)
 
+# tunnelscan_abi_test(<name> <source> [DEBUG_PANIC] [<compile and link flag>...]):
+# DEBUG_PANIC links the test copy of the library that exports
+# tunnelscan_debug_force_panic (cargo feature debug-panic; see ../CMakeLists.txt).
 function(tunnelscan_abi_test name source)
+  cmake_parse_arguments(ARG "DEBUG_PANIC" "" "" ${ARGN})
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE tunnelscan::tunnelscan)
+  if(ARG_DEBUG_PANIC)
+    target_link_libraries(${name} PRIVATE tunnelscan_debug_panic)
+  else()
+    target_link_libraries(${name} PRIVATE tunnelscan::tunnelscan)
+  endif()
   target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/c")
   if(source MATCHES "\\.c$")
     set_target_properties(${name} PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
@@ -29,16 +38,16 @@ function(tunnelscan_abi_test name source)
     set_target_properties(${name} PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
   endif()
   target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic -Werror)
-  foreach(flag IN LISTS ARGN)
+  foreach(flag IN LISTS ARG_UNPARSED_ARGUMENTS)
     target_compile_options(${name} PRIVATE ${flag})
     target_link_options(${name} PRIVATE ${flag})
   endforeach()
 endfunction()
 
-tunnelscan_abi_test(test_abi c/test_abi.c)
-tunnelscan_abi_test(test_abi_asan c/test_abi.c ${TUNNELSCAN_ASAN_FLAGS})
-tunnelscan_abi_test(test_abi_cpp cpp/test_abi.cpp)
-tunnelscan_abi_test(test_abi_cpp_asan cpp/test_abi.cpp ${TUNNELSCAN_ASAN_FLAGS})
+tunnelscan_abi_test(test_abi c/test_abi.c DEBUG_PANIC)
+tunnelscan_abi_test(test_abi_asan c/test_abi.c DEBUG_PANIC ${TUNNELSCAN_ASAN_FLAGS})
+tunnelscan_abi_test(test_abi_cpp cpp/test_abi.cpp DEBUG_PANIC)
+tunnelscan_abi_test(test_abi_cpp_asan cpp/test_abi.cpp DEBUG_PANIC ${TUNNELSCAN_ASAN_FLAGS})
 
 add_test(NAME c_abi COMMAND test_abi "${TUNNELSCAN_TEST_SCRATCH}")
 add_test(NAME c_abi_asan COMMAND test_abi_asan "${TUNNELSCAN_TEST_SCRATCH}")

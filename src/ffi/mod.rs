@@ -476,7 +476,10 @@ pub(crate) unsafe fn copy_str(msg: &str, buf: *mut c_char, len: usize, out_n: *m
 }
 
 /// Always fails with `TUNNELSCAN_STATUS_PANIC` after an internal panic, so
-/// bindings can test that internal errors become a status (never an abort).
+/// tests can check that internal errors become a status (never an abort).
+/// Test-only: exported with the cargo feature `debug-panic` (the C/C++ tests'
+/// copy of the library), absent from the installed library and header.
+#[cfg(any(test, feature = "debug-panic"))]
 #[no_mangle]
 pub extern "C" fn tunnelscan_debug_force_panic() -> tunnelscan_status {
     boundary(|| panic!("forced by tunnelscan_debug_force_panic"))
@@ -524,7 +527,8 @@ mod tests {
     }
 
     /// The version macros of the committed header (written by cbindgen.toml)
-    /// and the CMake project version must follow Cargo.toml.
+    /// and the CMake project version must follow Cargo.toml; the header has
+    /// no test-only export.
     #[test]
     fn header_and_cmake_versions_match_cargo_toml() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -539,6 +543,7 @@ mod tests {
         }
         let string = format!("#define TUNNELSCAN_VERSION_STRING \"{}\"", env!("CARGO_PKG_VERSION"));
         assert!(header.contains(&string), "include/tunnelscan.h lacks `{string}`");
+        assert!(!header.contains("tunnelscan_debug_force_panic"), "include/tunnelscan.h declares the test-only tunnelscan_debug_force_panic");
         let cmake = std::fs::read_to_string(root.join("CMakeLists.txt")).unwrap();
         let project = format!("project(tunnelscan VERSION {} ", env!("CARGO_PKG_VERSION"));
         assert!(cmake.contains(&project), "CMakeLists.txt lacks `{project}`");

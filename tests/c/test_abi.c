@@ -11,6 +11,10 @@
 
 #include <stdint.h>
 
+/* Exported only by the test copy of the library (cargo feature debug-panic),
+ * so not declared in the installed header. */
+tunnelscan_status tunnelscan_debug_force_panic(void);
+
 static const double A = 4.0, H = 1.56;
 
 static void write_file(const char *path, const char *text) {

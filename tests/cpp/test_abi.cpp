@@ -16,6 +16,10 @@
 #include <string>
 #include <vector>
 
+// Exported only by the test copy of the library (cargo feature debug-panic),
+// so not declared in the installed header.
+extern "C" tunnelscan_status tunnelscan_debug_force_panic(void);
+
 namespace {
 
 int failures = 0;
