@@ -29,7 +29,7 @@ mod model;
 mod registration;
 mod rings;
 mod run;
-mod section;
+mod slab;
 
 pub use alignment::*;
 pub use axis::*;
@@ -37,7 +37,7 @@ pub use model::*;
 pub use registration::*;
 pub use rings::*;
 pub use run::*;
-pub use section::*;
+pub use slab::*;
 
 use crate::Error;
 use std::cell::RefCell;
