@@ -272,6 +272,56 @@ typedef struct tunnelscan_location {
   double distance;
 } tunnelscan_location;
 
+// Which stations to cut: `at_count` explicit stations at `at` (may be NULL
+// when 0) and, when `every` > 0, a grid `from, from + every, … ≤ to`
+// (`from`/`to` NaN: the alignment's ends). Stations outside the alignment
+// (beyond 1e-6 m) are an error naming them; the result is sorted, with
+// stations closer than 1 mm merged (the crate's `StationList`).
+typedef struct tunnelscan_station_list {
+  // Explicit stations, metres (NULL when `at_count` is 0).
+  const double *at;
+  // Number of explicit stations.
+  size_t at_count;
+  // Grid spacing, metres; 0 for no grid.
+  double every;
+  // First grid station, metres; NaN for the alignment's start.
+  double from;
+  // Last grid station, metres; NaN for the alignment's end.
+  double to;
+} tunnelscan_station_list;
+
+// A point of a section slab in the section frame at the slab's station.
+typedef struct tunnelscan_section_point {
+  // Lateral coordinate `u`, positive left of increasing station, metres.
+  double u;
+  // Up coordinate `v` in the cutting plane, metres above `C(station)`.
+  double v;
+  // Signed distance from the cutting plane along its normal (positive
+  // towards increasing station), metres.
+  double w;
+  // Signed distance of `(u, v)` from the design intrados at the slab's
+  // station, positive outside; NaN when no profile was given.
+  double deviation;
+} tunnelscan_section_point;
+
+// Where a scan point sits against the design. All four fields are NaN for a
+// point that could not be located (outside the alignment's station range, or
+// non-finite).
+typedef struct tunnelscan_point_deviation {
+  // The station whose section plane holds the point, metres of chainage.
+  double station;
+  // Lateral coordinate `u`, positive left of increasing station, metres
+  // (the LAS/PDAL dimension `Lateral`).
+  double u;
+  // Up coordinate `v` in the section plane, metres above the road
+  // centreline point `C(station)` (the LAS/PDAL dimension `Vertical`).
+  double v;
+  // Signed distance from the design intrados at that station, metres:
+  // positive outside (overbreak), negative inside (underbreak, intrusion);
+  // NaN when no profile was given.
+  double deviation;
+} tunnelscan_point_deviation;
+
 // Sizes and closed-form checks of a model.
 typedef struct tunnelscan_model_info {
   // Number of units.
@@ -497,56 +547,6 @@ typedef void (*tunnelscan_run_progress)(void *user,
                                         uint64_t points,
                                         const char *message);
 
-// Where a scan point sits against the design. All four fields are NaN for a
-// point that could not be located (outside the alignment's station range, or
-// non-finite).
-typedef struct tunnelscan_point_deviation {
-  // The station whose section plane holds the point, metres of chainage.
-  double station;
-  // Lateral coordinate `u`, positive left of increasing station, metres
-  // (the LAS/PDAL dimension `Lateral`).
-  double u;
-  // Up coordinate `v` in the section plane, metres above the road
-  // centreline point `C(station)` (the LAS/PDAL dimension `Vertical`).
-  double v;
-  // Signed distance from the design intrados at that station, metres:
-  // positive outside (overbreak), negative inside (underbreak, intrusion);
-  // NaN when no profile was given.
-  double deviation;
-} tunnelscan_point_deviation;
-
-// Which stations to cut: `at_count` explicit stations at `at` (may be NULL
-// when 0) and, when `every` > 0, a grid `from, from + every, … ≤ to`
-// (`from`/`to` NaN: the alignment's ends). Stations outside the alignment
-// (beyond 1e-6 m) are an error naming them; the result is sorted, with
-// stations closer than 1 mm merged (the crate's `StationList`).
-typedef struct tunnelscan_station_list {
-  // Explicit stations, metres (NULL when `at_count` is 0).
-  const double *at;
-  // Number of explicit stations.
-  size_t at_count;
-  // Grid spacing, metres; 0 for no grid.
-  double every;
-  // First grid station, metres; NaN for the alignment's start.
-  double from;
-  // Last grid station, metres; NaN for the alignment's end.
-  double to;
-} tunnelscan_station_list;
-
-// A point of a section slab in the section frame at the slab's station.
-typedef struct tunnelscan_section_point {
-  // Lateral coordinate `u`, positive left of increasing station, metres.
-  double u;
-  // Up coordinate `v` in the cutting plane, metres above `C(station)`.
-  double v;
-  // Signed distance from the cutting plane along its normal (positive
-  // towards increasing station), metres.
-  double w;
-  // Signed distance of `(u, v)` from the design intrados at the slab's
-  // station, positive outside; NaN when no profile was given.
-  double deviation;
-} tunnelscan_section_point;
-
 // Where and how thick a section slab is.
 typedef struct tunnelscan_slab_params {
   // The station of the cut, metres of chainage (within the alignment).
@@ -731,6 +731,174 @@ tunnelscan_status tunnelscan_axis_from_points_f(const float *xyz,
                                                 const struct tunnelscan_profile *profile,
                                                 double every,
                                                 struct tunnelscan_alignment **out);
+
+// Creates the slabs at the stations of `list`, `thickness` and `extent`
+// metres and the cutting `plane` (as in `tunnelscan_slab_params`); `profile`
+// may be NULL (deviations NaN). Sections are numbered 0, 1, … in increasing
+// station (`tunnelscan_cutter_station`).
+//
+// # Safety
+// Handles NULL or live; `list` valid, its `at` valid for `at_count`
+// doubles; `out` valid.
+tunnelscan_status tunnelscan_cutter_new(const struct tunnelscan_alignment *alignment,
+                                        const struct tunnelscan_profile *profile,
+                                        const struct tunnelscan_station_list *list,
+                                        double thickness,
+                                        double extent,
+                                        uint32_t plane,
+                                        struct tunnelscan_cutter **out);
+
+// The number of sections of `cutter` into `*out`.
+//
+// # Safety
+// `cutter` a live handle; `out` valid.
+tunnelscan_status tunnelscan_cutter_count(const struct tunnelscan_cutter *cutter, size_t *out);
+
+// The station of section `index` into `*out`.
+//
+// # Safety
+// `cutter` a live handle; `out` valid.
+tunnelscan_status tunnelscan_cutter_station(const struct tunnelscan_cutter *cutter,
+                                            size_t index,
+                                            double *out);
+
+// Routes `count` points (`double x, y, z` at the start of each
+// `stride`-byte record, 0 = packed) to the cutter's slabs: `out_section[i]`
+// is the index of the lowest-station section whose slab holds point `i`, or
+// -1, and `out_points[i]` its section coordinates there (NaN for -1).
+//
+// # Safety
+// `cutter` a live handle; `xyz` holds `count` records; both outputs hold
+// `count` entries.
+tunnelscan_status tunnelscan_cutter_route_d(const struct tunnelscan_cutter *cutter,
+                                            const double *xyz,
+                                            size_t count,
+                                            size_t stride,
+                                            int64_t *out_section,
+                                            struct tunnelscan_section_point *out_points);
+
+// As `tunnelscan_cutter_route_d` for `float` coordinates.
+//
+// # Safety
+// As `tunnelscan_cutter_route_d`.
+tunnelscan_status tunnelscan_cutter_route_f(const struct tunnelscan_cutter *cutter,
+                                            const float *xyz,
+                                            size_t count,
+                                            size_t stride,
+                                            int64_t *out_section,
+                                            struct tunnelscan_section_point *out_points);
+
+// Cuts the cutter's sections from the scan file at `path` (LAS, LAZ or
+// COPC) in one pass of the library's scan reader, as the CLI's `section`
+// does: of a COPC file only the octree nodes that meet the slabs are read.
+// `out_slabs[k]` (the array holds `capacity` handles, at least the
+// cutter's count) receives the slab of section `k`: the 0-based index of
+// each of its points among the file's records (ascending) and its section
+// coordinates, with its deviation when the cutter has a profile. Release
+// each with `tunnelscan_slab_free`. `*out_decoded` (may be NULL) receives
+// the number of point records decoded: all of a LAS or LAZ file, those of
+// the nodes read of a COPC file.
+//
+// Fails with `TUNNELSCAN_STATUS_IO_ERROR` for a file that cannot be read and
+// `TUNNELSCAN_STATUS_LAS_ERROR` for one that is not a valid LAS/LAZ/COPC
+// file, both naming it; nothing is written then.
+//
+// # Safety
+// `cutter` a live handle; `path` NULL or a NUL-terminated string;
+// `out_slabs` NULL or valid for `capacity` handles; `out_decoded` NULL or
+// valid.
+tunnelscan_status tunnelscan_cutter_scan_file(const struct tunnelscan_cutter *cutter,
+                                              const char *path,
+                                              struct tunnelscan_slab **out_slabs,
+                                              size_t capacity,
+                                              uint64_t *out_decoded);
+
+// Releases a cutter. NULL is ignored.
+//
+// # Safety
+// `cutter` is NULL or a live handle, not used afterwards.
+void tunnelscan_cutter_free(struct tunnelscan_cutter *cutter);
+
+// The station, section coordinates and deviation from the design intrados of
+// `count` scan points (`double x, y, z` at the start of each `stride`-byte
+// record, 0 = packed) into `out[count]`, using the cutting `plane` (a
+// `tunnelscan_plane`). `profile` may be NULL: points are then located only
+// (deviation NaN). Points that cannot be located, and points farther than
+// `max_distance` metres from `C(station)` (`INFINITY`: no limit; must be
+// positive), get NaN in all four fields and are counted in `*out_flagged` (may be
+// NULL). The results do not depend on the order of the points (to 1e-9 m),
+// but scan order is fastest: each point's search starts from the previous
+// point's station. Batches of more than 16384 points are processed in
+// parallel. For one point at a time, use a `tunnelscan_deviator`.
+//
+// # Safety
+// `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.
+tunnelscan_status tunnelscan_deviation_d(const struct tunnelscan_alignment *alignment,
+                                         const struct tunnelscan_profile *profile,
+                                         const double *xyz,
+                                         size_t count,
+                                         size_t stride,
+                                         uint32_t plane,
+                                         double max_distance,
+                                         struct tunnelscan_point_deviation *out,
+                                         size_t *out_flagged);
+
+// As `tunnelscan_deviation_d` for `float` coordinates (e.g. PCL `PointXYZ`,
+// stride 16).
+//
+// # Safety
+// As `tunnelscan_deviation_d`.
+tunnelscan_status tunnelscan_deviation_f(const struct tunnelscan_alignment *alignment,
+                                         const struct tunnelscan_profile *profile,
+                                         const float *xyz,
+                                         size_t count,
+                                         size_t stride,
+                                         uint32_t plane,
+                                         double max_distance,
+                                         struct tunnelscan_point_deviation *out,
+                                         size_t *out_flagged);
+
+// Creates a deviator over copies of `alignment` and `profile` (NULL: locate
+// only, deviations NaN), the cutting `plane` and `max_distance` as in
+// `tunnelscan_deviation_d`. The handles may be freed afterwards.
+//
+// # Safety
+// `alignment` and `profile` are NULL or live handles; `out` valid.
+tunnelscan_status tunnelscan_deviator_new(const struct tunnelscan_alignment *alignment,
+                                          const struct tunnelscan_profile *profile,
+                                          uint32_t plane,
+                                          double max_distance,
+                                          struct tunnelscan_deviator **out);
+
+// As `tunnelscan_deviation_d`, on the calling thread, each point's search
+// starting from the previous located point's station, also across calls.
+//
+// # Safety
+// `deviator` is a live handle not used by another thread during the call;
+// `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.
+tunnelscan_status tunnelscan_deviator_run_d(struct tunnelscan_deviator *deviator,
+                                            const double *xyz,
+                                            size_t count,
+                                            size_t stride,
+                                            struct tunnelscan_point_deviation *out,
+                                            size_t *out_flagged);
+
+// As `tunnelscan_deviator_run_d` for `float` coordinates.
+//
+// # Safety
+// As `tunnelscan_deviator_run_d`.
+tunnelscan_status tunnelscan_deviator_run_f(struct tunnelscan_deviator *deviator,
+                                            const float *xyz,
+                                            size_t count,
+                                            size_t stride,
+                                            struct tunnelscan_point_deviation *out,
+                                            size_t *out_flagged);
+
+// Releases a deviator. NULL is ignored.
+//
+// # Safety
+// `deviator` is NULL or a live handle, not used afterwards.
+void tunnelscan_deviator_free(struct tunnelscan_deviator *deviator);
 
 // Sweeps `profile` along `alignment` in units of `unit_length` metres with arc
 // chord error at most `chord_tolerance` metres (paper Fig. 3) into `*out`.
@@ -1287,174 +1455,6 @@ tunnelscan_status tunnelscan_run_headline_json(const struct tunnelscan_run *run,
 // # Safety
 // `run` is NULL or a live handle, not used afterwards.
 void tunnelscan_run_free(struct tunnelscan_run *run);
-
-// The station, section coordinates and deviation from the design intrados of
-// `count` scan points (`double x, y, z` at the start of each `stride`-byte
-// record, 0 = packed) into `out[count]`, using the cutting `plane` (a
-// `tunnelscan_plane`). `profile` may be NULL: points are then located only
-// (deviation NaN). Points that cannot be located, and points farther than
-// `max_distance` metres from `C(station)` (`INFINITY`: no limit; must be
-// positive), get NaN in all four fields and are counted in `*out_flagged` (may be
-// NULL). The results do not depend on the order of the points (to 1e-9 m),
-// but scan order is fastest: each point's search starts from the previous
-// point's station. Batches of more than 16384 points are processed in
-// parallel. For one point at a time, use a `tunnelscan_deviator`.
-//
-// # Safety
-// `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.
-tunnelscan_status tunnelscan_deviation_d(const struct tunnelscan_alignment *alignment,
-                                         const struct tunnelscan_profile *profile,
-                                         const double *xyz,
-                                         size_t count,
-                                         size_t stride,
-                                         uint32_t plane,
-                                         double max_distance,
-                                         struct tunnelscan_point_deviation *out,
-                                         size_t *out_flagged);
-
-// As `tunnelscan_deviation_d` for `float` coordinates (e.g. PCL `PointXYZ`,
-// stride 16).
-//
-// # Safety
-// As `tunnelscan_deviation_d`.
-tunnelscan_status tunnelscan_deviation_f(const struct tunnelscan_alignment *alignment,
-                                         const struct tunnelscan_profile *profile,
-                                         const float *xyz,
-                                         size_t count,
-                                         size_t stride,
-                                         uint32_t plane,
-                                         double max_distance,
-                                         struct tunnelscan_point_deviation *out,
-                                         size_t *out_flagged);
-
-// Creates a deviator over copies of `alignment` and `profile` (NULL: locate
-// only, deviations NaN), the cutting `plane` and `max_distance` as in
-// `tunnelscan_deviation_d`. The handles may be freed afterwards.
-//
-// # Safety
-// `alignment` and `profile` are NULL or live handles; `out` valid.
-tunnelscan_status tunnelscan_deviator_new(const struct tunnelscan_alignment *alignment,
-                                          const struct tunnelscan_profile *profile,
-                                          uint32_t plane,
-                                          double max_distance,
-                                          struct tunnelscan_deviator **out);
-
-// As `tunnelscan_deviation_d`, on the calling thread, each point's search
-// starting from the previous located point's station, also across calls.
-//
-// # Safety
-// `deviator` is a live handle not used by another thread during the call;
-// `xyz` holds `count` records of `stride` bytes; `out` holds `count` entries.
-tunnelscan_status tunnelscan_deviator_run_d(struct tunnelscan_deviator *deviator,
-                                            const double *xyz,
-                                            size_t count,
-                                            size_t stride,
-                                            struct tunnelscan_point_deviation *out,
-                                            size_t *out_flagged);
-
-// As `tunnelscan_deviator_run_d` for `float` coordinates.
-//
-// # Safety
-// As `tunnelscan_deviator_run_d`.
-tunnelscan_status tunnelscan_deviator_run_f(struct tunnelscan_deviator *deviator,
-                                            const float *xyz,
-                                            size_t count,
-                                            size_t stride,
-                                            struct tunnelscan_point_deviation *out,
-                                            size_t *out_flagged);
-
-// Releases a deviator. NULL is ignored.
-//
-// # Safety
-// `deviator` is NULL or a live handle, not used afterwards.
-void tunnelscan_deviator_free(struct tunnelscan_deviator *deviator);
-
-// Creates the slabs at the stations of `list`, `thickness` and `extent`
-// metres and the cutting `plane` (as in `tunnelscan_slab_params`); `profile`
-// may be NULL (deviations NaN). Sections are numbered 0, 1, … in increasing
-// station (`tunnelscan_cutter_station`).
-//
-// # Safety
-// Handles NULL or live; `list` valid, its `at` valid for `at_count`
-// doubles; `out` valid.
-tunnelscan_status tunnelscan_cutter_new(const struct tunnelscan_alignment *alignment,
-                                        const struct tunnelscan_profile *profile,
-                                        const struct tunnelscan_station_list *list,
-                                        double thickness,
-                                        double extent,
-                                        uint32_t plane,
-                                        struct tunnelscan_cutter **out);
-
-// The number of sections of `cutter` into `*out`.
-//
-// # Safety
-// `cutter` a live handle; `out` valid.
-tunnelscan_status tunnelscan_cutter_count(const struct tunnelscan_cutter *cutter, size_t *out);
-
-// The station of section `index` into `*out`.
-//
-// # Safety
-// `cutter` a live handle; `out` valid.
-tunnelscan_status tunnelscan_cutter_station(const struct tunnelscan_cutter *cutter,
-                                            size_t index,
-                                            double *out);
-
-// Routes `count` points (`double x, y, z` at the start of each
-// `stride`-byte record, 0 = packed) to the cutter's slabs: `out_section[i]`
-// is the index of the lowest-station section whose slab holds point `i`, or
-// -1, and `out_points[i]` its section coordinates there (NaN for -1).
-//
-// # Safety
-// `cutter` a live handle; `xyz` holds `count` records; both outputs hold
-// `count` entries.
-tunnelscan_status tunnelscan_cutter_route_d(const struct tunnelscan_cutter *cutter,
-                                            const double *xyz,
-                                            size_t count,
-                                            size_t stride,
-                                            int64_t *out_section,
-                                            struct tunnelscan_section_point *out_points);
-
-// As `tunnelscan_cutter_route_d` for `float` coordinates.
-//
-// # Safety
-// As `tunnelscan_cutter_route_d`.
-tunnelscan_status tunnelscan_cutter_route_f(const struct tunnelscan_cutter *cutter,
-                                            const float *xyz,
-                                            size_t count,
-                                            size_t stride,
-                                            int64_t *out_section,
-                                            struct tunnelscan_section_point *out_points);
-
-// Cuts the cutter's sections from the scan file at `path` (LAS, LAZ or
-// COPC) in one pass of the library's scan reader, as the CLI's `section`
-// does: of a COPC file only the octree nodes that meet the slabs are read.
-// `out_slabs[k]` (the array holds `capacity` handles, at least the
-// cutter's count) receives the slab of section `k`: the 0-based index of
-// each of its points among the file's records (ascending) and its section
-// coordinates, with its deviation when the cutter has a profile. Release
-// each with `tunnelscan_slab_free`. `*out_decoded` (may be NULL) receives
-// the number of point records decoded: all of a LAS or LAZ file, those of
-// the nodes read of a COPC file.
-//
-// Fails with `TUNNELSCAN_STATUS_IO_ERROR` for a file that cannot be read and
-// `TUNNELSCAN_STATUS_LAS_ERROR` for one that is not a valid LAS/LAZ/COPC
-// file, both naming it; nothing is written then.
-//
-// # Safety
-// `cutter` a live handle; `path` NULL or a NUL-terminated string;
-// `out_slabs` NULL or valid for `capacity` handles; `out_decoded` NULL or
-// valid.
-tunnelscan_status tunnelscan_cutter_scan_file(const struct tunnelscan_cutter *cutter,
-                                              const char *path,
-                                              struct tunnelscan_slab **out_slabs,
-                                              size_t capacity,
-                                              uint64_t *out_decoded);
-
-// Releases a cutter. NULL is ignored.
-//
-// # Safety
-// `cutter` is NULL or a live handle, not used afterwards.
-void tunnelscan_cutter_free(struct tunnelscan_cutter *cutter);
 
 // Cuts the section slab `params` out of `count` points (`double x, y, z` at
 // the start of each `stride`-byte record, 0 = packed) into caller buffers of

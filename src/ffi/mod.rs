@@ -25,6 +25,9 @@
 
 mod alignment;
 mod axis;
+mod cutter;
+mod deviation;
+mod deviator;
 mod model;
 mod registration;
 mod rings;
@@ -33,6 +36,9 @@ mod slab;
 
 pub use alignment::*;
 pub use axis::*;
+pub use cutter::*;
+pub use deviation::*;
+pub use deviator::*;
 pub use model::*;
 pub use registration::*;
 pub use rings::*;
