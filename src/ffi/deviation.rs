@@ -1,7 +1,7 @@
 //! C ABI of the deviation of every scan point from the design (station, `u`,
 //! `v`, deviation) in one batch call: glue over [`crate::section`]'s
-//! [`Deviator`] (warm-started locate), run in parallel over chunks of 16384
-//! points. One point at a time with the warm start kept between calls is the
+//! [`Deviator`] (warm-started locate), run in parallel by the library's one
+//! parallel deviation ([`crate::scan::deviations`], the scan pass's blocks). One point at a time with the warm start kept between calls is the
 //! `tunnelscan_deviator` handle (`ffi/deviator.rs`).
 
 use super::alignment::plane_arg;
@@ -9,7 +9,6 @@ use super::{boundary, opt_ref, read_points, try_ref, Coord, Failure, Out, OutArr
 use crate::alignment::Alignment;
 use crate::math::Point3;
 use crate::section::{Deviator, PointResult};
-use rayon::prelude::*;
 
 /// Where a scan point sits against the design. All four fields are NaN for a
 /// point that could not be located (outside the alignment's station range, or
@@ -37,28 +36,15 @@ impl From<&PointResult> for tunnelscan_point_deviation {
     }
 }
 
-/// Writes the result of each of `points` into `out` (same length), one
-/// warm-started pass reusing the buffer `results`; returns the number flagged.
-fn deviate_chunk(deviator: &Deviator, points: &[Point3], out: &mut [tunnelscan_point_deviation], results: &mut Vec<PointResult>) -> usize {
-    let flagged = deviator.batch(points, results);
-    for (o, r) in out.iter_mut().zip(results.iter()) {
+/// Writes the result of each of `points` into `out` (same length): the
+/// library's one parallel deviation ([`crate::scan::deviations`], the scan
+/// pass's blocks); returns the number flagged.
+fn deviate_all(deviator: &Deviator, points: &[Point3], out: &mut [tunnelscan_point_deviation]) -> usize {
+    let results = crate::scan::deviations(deviator, points);
+    for (o, r) in out.iter_mut().zip(&results) {
         *o = r.into();
     }
-    flagged
-}
-
-/// Writes the result of each of `points` into `out` (same length); returns
-/// the number flagged. In parallel over chunks of `chunk` points when there is
-/// more than one; a single chunk runs on the calling thread.
-fn deviate_all(deviator: &Deviator, points: &[Point3], chunk: usize, out: &mut [tunnelscan_point_deviation]) -> usize {
-    if points.len() <= chunk {
-        return deviate_chunk(deviator, points, out, &mut Vec::new());
-    }
-    points
-        .par_chunks(chunk)
-        .zip(out.par_chunks_mut(chunk))
-        .map_init(Vec::new, |results, (p, o)| deviate_chunk(deviator, p, o, results))
-        .sum()
+    results.iter().filter(|r| !r.is_located()).count()
 }
 
 /// The deviator of a profile handle that may be NULL (located only).
@@ -94,13 +80,11 @@ unsafe fn deviation_strided<T: Coord>(
         let points = read_points(xyz, count, stride, "xyz")?;
         let out = OutArray::new(out, count, "out")?;
         let out_flagged = Out::optional(out_flagged, "out_flagged")?;
-        // Points per parallel chunk. Each chunk warm-starts from its own first
-        // point; the located station does not depend on the hint (to the
-        // locator's 1e-9 m tolerance), so the results are those of one
-        // sequential pass.
-        const CHUNK: usize = 16384;
+        // Each parallel block warm-starts from its own first point; the
+        // located station does not depend on the hint (to the locator's
+        // 1e-9 m tolerance), so the results are those of one sequential pass.
         let mut results = vec![tunnelscan_point_deviation::default(); count];
-        let flagged = deviate_all(&deviator, &points, CHUNK, &mut results);
+        let flagged = deviate_all(&deviator, &points, &mut results);
         out.copy_from(&results);
         out_flagged.write(flagged);
         Ok(())
@@ -195,7 +179,7 @@ mod tests {
         let table = ProfileTable::constant(Profile::Arch(ArchParams::PAPER));
         let points = [Point3::new(30.0, 4.2, 1.0), Point3::new(-5.0, 0.0, 0.0), Point3::new(f64::NAN, 0.0, 0.0)];
         let mut out = [tunnelscan_point_deviation::default(); 3];
-        assert_eq!(deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 16384, &mut out), 2);
+        assert_eq!(deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, &mut out), 2);
         assert!((out[0].station - 30.0).abs() < 1e-9 && (out[0].deviation - 0.2).abs() < 1e-9);
         assert!(out[1].deviation.is_nan() && out[2].station.is_nan());
     }
@@ -212,12 +196,12 @@ mod tests {
             let cold: Vec<Option<(f64, f64, f64)>> =
                 points.iter().map(|p| a.locate(p, plane).ok().map(|l| (l.station, l.lateral, l.vertical))).collect();
             assert_eq!(cold.iter().filter(|c| c.is_none()).count(), 3);
-            // (batch range, chunk): one sequential chunk, parallel chunks, a
-            // short batch, the shortest Deviator batch, the flagged tail.
-            for (range, chunk) in [(0..n, n), (0..n, 1000), (0..n, 37), (5000..5010, 16384), (5000..5064, 16384), (n - 70..n, 16384)] {
+            // Batch ranges: all of it (parallel blocks), a short batch, the
+            // shortest Deviator batch, the flagged tail.
+            for range in [0..n, 5000..5010, 5000..5064, n - 70..n] {
                 let mut out = vec![tunnelscan_point_deviation::default(); range.len()];
                 let expected = &cold[range.clone()];
-                let flagged = deviate_all(&Deviator::new(&a, &table, plane), &points[range.clone()], chunk, &mut out);
+                let flagged = deviate_all(&Deviator::new(&a, &table, plane), &points[range.clone()], &mut out);
                 assert_eq!(flagged, expected.iter().filter(|c| c.is_none()).count());
                 for (i, (o, c)) in out.iter().zip(expected).enumerate() {
                     match c {
@@ -225,7 +209,7 @@ mod tests {
                         Some((s, u, v)) => {
                             let d = table.at(*s).deviation(&Point2::new(*u, *v));
                             let err = [o.station - s, o.u - u, o.v - v, o.deviation - d];
-                            assert!(err.iter().all(|e| e.abs() <= 1e-9), "point {i} of {range:?}, chunk {chunk}: {err:?}");
+                            assert!(err.iter().all(|e| e.abs() <= 1e-9), "point {i} of {range:?}: {err:?}");
                         }
                     }
                 }
@@ -233,10 +217,10 @@ mod tests {
         }
         // Reversed order: the same answers, point by point.
         let mut forward = vec![tunnelscan_point_deviation::default(); n];
-        deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 500, &mut forward);
+        deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, &mut forward);
         points.reverse();
         let mut out = vec![tunnelscan_point_deviation::default(); n];
-        deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, 500, &mut out);
+        deviate_all(&Deviator::new(&a, &table, Plane::Normal), &points, &mut out);
         for (f, r) in forward.iter().zip(out.iter().rev()) {
             assert!(f.station.is_nan() && r.station.is_nan() || (f.station - r.station).abs() <= 1e-9);
         }
