@@ -1,7 +1,9 @@
 //! The as-built axis and profile of a tunnel from its scan alone: for old
 //! tunnels and mines without design data, and for the built axis against
 //! the design. This module is geometry: it takes the scan's points in memory
-//! (`io::axis` reads them) and reads no files.
+//! (`io::axis` reads them) and reads no files. [`workflow`] makes it a stage
+//! of a workflow: the axis, optionally the as-built profile, and their record
+//! (what `tunnelscan axis` prints, and `run` takes for `[axis] from_scan`).
 //!
 //! # Seed
 //! With a design alignment, the design is the first estimate. Without one
@@ -113,6 +115,7 @@
 pub mod centre;
 pub mod contour;
 pub mod seed;
+pub mod workflow;
 
 pub use centre::{Estimate, Method};
 

@@ -2,7 +2,6 @@
 //! scan alone, and with a design the built axis against it.
 
 use anyhow::Context;
-use serde_json::json;
 use std::path::PathBuf;
 use tunnelscan::axis::{self, AxisOptions, Design};
 use tunnelscan::io;
@@ -200,22 +199,5 @@ pub fn run(a: AxisArgs) -> anyhow::Result<()> {
         files.push((v.as_path(), text));
     }
     io::axis::write_together(&files)?;
-    let al = &built.alignment;
-    super::print_json(&json!({
-        "axis": {
-            "start": al.start(),
-            "end": al.end(),
-            "length": al.horizontal_length(al.start(), al.end())?,
-            "slices": built.slices.len(),
-            "dropped": built.dropped.len(),
-            "iterations": built.iterations,
-            "moved": built.moved,
-            "converged": built.converged,
-            "points": built.points,
-        },
-        "slices": built.slices,
-        "dropped": built.dropped,
-        "against_design": built.against_design,
-        "profile": profile.as_ref().map(|p| json!({ "vertices": p.intrados_vertices().len(), "lining_thickness": p.thickness() })),
-    }))
+    super::print_json(&serde_json::to_value(axis::workflow::Record::new(&built, profile.as_ref())?)?)
 }

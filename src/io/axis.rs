@@ -2,29 +2,23 @@
 //! piles CSV (`station,x,y,z`, what every command takes as `--alignment`),
 //! the as-built profile as a polyline profile TOML and its `u v` vertex
 //! file (what `profile` and every command read), and the one call that
-//! derives both from a scan file ([`from_scan`], for `axis` and `run`).
+//! derives both from a scan file ([`from_scan`], for `run`'s
+//! `[axis] from_scan`).
 //! All outputs of one command are staged and renamed together
 //! ([`write_together`]).
 
 use super::output::Staged;
 use crate::alignment::Alignment;
-use crate::axis::{self, AsBuilt, AxisOptions, Design};
+use crate::axis::workflow::{self, Derived, FromScan};
+use crate::axis::{AxisOptions, Design};
 use crate::io::formats::ReadOptions;
 use crate::math::Point3;
 use crate::profile::PolylineProfile;
+use crate::registration::Transform;
 use crate::{Error, Result};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-
-/// The axis and the as-built profile of a scan ([`from_scan`]).
-#[derive(Debug, Clone)]
-pub struct ScanAxis {
-    /// The derived axis.
-    pub axis: AsBuilt,
-    /// The as-built profile about it.
-    pub profile: PolylineProfile,
-}
 
 /// The scan's points for the axis: an even stride through the file, at
 /// most [`AxisOptions::max_points`] ([`crate::scan::sample`]).
@@ -35,17 +29,18 @@ pub fn read_points(path: &Path, read: &ReadOptions, opts: &AxisOptions) -> Resul
     crate::scan::sample(path, opts.max_points, read)
 }
 
-/// The as-built axis and profile of the scan in `path` against `design`
-/// ([`axis::derive`], [`axis::built_profile`]): the one call `run` makes for
-/// `[axis] from_scan = true`.
+/// The axis stage of a run ([`workflow::run`]) on the scan in `path`, its
+/// points moved by `transform` first (the registration of a scan not in the
+/// frame of the design or of its own axis).
 ///
 /// # Errors
-/// As [`read_points`], [`axis::derive`] and [`axis::built_profile`].
-pub fn from_scan(path: &Path, read: &ReadOptions, design: Design, opts: &AxisOptions) -> Result<ScanAxis> {
-    let points = read_points(path, read, opts)?;
-    let axis = axis::derive(&points, design, opts)?;
-    let profile = axis::built_profile(&points, &axis, design, opts)?;
-    Ok(ScanAxis { axis, profile })
+/// As [`read_points`] and [`workflow::run`].
+pub fn from_scan(path: &Path, read: &ReadOptions, transform: Option<&Transform>, design: Design, settings: &FromScan) -> Result<Derived> {
+    let mut points = read_points(path, read, &settings.options)?;
+    if let Some(t) = transform {
+        points.iter_mut().for_each(|p| *p = t.apply(p));
+    }
+    workflow::run(&points, design, settings)
 }
 
 /// The axis's piles CSV: `station,x,y,z`, one row per pile, every number
