@@ -4,7 +4,10 @@
 //! It holds, in order: the inputs; the registration (scan→BIM matrix,
 //! per-pair residuals, RMS, σ₀, rejected pairs, warnings); the alignment in
 //! plan and long section (road, crown and terrain lines against station,
-//! vertically exaggerated) with the section stations marked; a summary table
+//! vertically exaggerated) with the section stations marked and, for an
+//! axis derived from the scan against a design, the as-built axis's lateral
+//! and vertical offsets from the design axis along the station (a chart in
+//! millimetres, [`AlignmentView::built_axis`]); a summary table
 //! of every section; each section's drawing (SVG rendered by the caller,
 //! embedded as is) with its statistics; for a simulated scan, the
 //! recovered deformation against the truth; and, when monitored
@@ -29,6 +32,7 @@
 mod chart;
 
 use crate::alignment::Alignment;
+use crate::axis::DesignOffset;
 use crate::io::write_atomic;
 use crate::monitor::{Cell, ColourScale, EpochComparison, GaugeCheck};
 use crate::math::{Point2, Real};
@@ -112,6 +116,10 @@ pub struct AlignmentView {
     pub terrain: Vec<Point2>,
     /// Marked stations with their plan position, `(station, (x, y))`: the sections.
     pub marks: Vec<(Real, Point2)>,
+    /// The as-built axis against the design (an axis derived from the scan
+    /// with a design alignment, [`crate::axis::DesignOffset`]), per slice;
+    /// `None`: no chart.
+    pub built_axis: Option<Vec<DesignOffset>>,
 }
 
 impl AlignmentView {
@@ -419,7 +427,7 @@ fn registration(h: &mut String, input: &ReportInput) {
 
 fn alignment(h: &mut String, input: &ReportInput) {
     let a = &input.alignment;
-    if a.plan.is_empty() && a.road.is_empty() {
+    if a.plan.is_empty() && a.road.is_empty() && a.built_axis.is_none() {
         return;
     }
     h.push_str("<h2 id=\"alignment\">Alignment</h2>\n");
@@ -429,6 +437,33 @@ fn alignment(h: &mut String, input: &ReportInput) {
     if !a.road.is_empty() {
         let _ = writeln!(h, "<figure>{}</figure>", chart::long_section(a));
     }
+    if let Some(offsets) = &a.built_axis {
+        built_axis(h, offsets);
+    }
+}
+
+/// The as-built axis against the design: a note with the largest offsets
+/// and the station shift at the last slice, and the chart of `u` and `v`
+/// along the design station, millimetres.
+fn built_axis(h: &mut String, offsets: &[DesignOffset]) {
+    let largest = |f: fn(&DesignOffset) -> Real| offsets.iter().map(f).fold(0.0, |m: Real, x| if x.abs() > m.abs() { x } else { m });
+    let _ = writeln!(
+        h,
+        "<h3 id=\"built-axis\">As-built axis against the design</h3>\n<p class=\"note\">The axis derived from the scan (one point per slice, {} slices) located on the design alignment: u = lateral offset from the design axis (positive left), v = offset in the design's section plane (positive up), at the design station; station shift = the built axis's horizontal length from its first slice minus the design chainage covered. Largest u {} mm, largest v {} mm; station shift at the last slice {} mm.</p>",
+        offsets.len(),
+        mm(largest(|o| o.u)),
+        mm(largest(|o| o.v)),
+        offsets.last().map_or("–".into(), |o| mm(o.station_shift))
+    );
+    if offsets.is_empty() {
+        return;
+    }
+    let series = |f: fn(&DesignOffset) -> Real| -> Vec<Point2> { offsets.iter().map(|o| Point2::new(o.station, 1000.0 * f(o))).collect() };
+    let lines = [
+        chart::Series { label: "u (left +)", colour: "#1f4e9c", points: series(|o| o.u) },
+        chart::Series { label: "v (up +)", colour: "#e08000", points: series(|o| o.v) },
+    ];
+    let _ = writeln!(h, "<figure class=\"axis-chart\">{}</figure>", chart::along("As-built axis against the design", "offset from the design axis (mm)", &lines, &[]));
 }
 
 fn sections(h: &mut String, input: &ReportInput) {
@@ -795,5 +830,28 @@ mod tests {
         assert!(html.contains("<tr class=\"out\"><td><a href=\"#section-1\">260.000</a>"));
         assert!(html.contains("<td>-16.0</td>"));
         assert!(!html.contains("<script"));
+    }
+
+    #[test]
+    fn the_built_axis_against_the_design_is_charted_in_millimetres() {
+        // Planted offsets: u = 12.3 mm at station 20 (the largest), v = −4 mm
+        // throughout, the station shift growing to 2.5 mm.
+        let offsets: Vec<DesignOffset> = (0..=10)
+            .map(|k| {
+                let s = 10.0 * k as Real;
+                DesignOffset { station: s, u: 0.0123 * (1.0 - (s - 20.0).abs() / 80.0), v: -0.004, station_shift: 0.00025 * k as Real }
+            })
+            .collect();
+        let input = ReportInput { alignment: AlignmentView { built_axis: Some(offsets), ..AlignmentView::default() }, tolerance: 0.01, ..ReportInput::default() };
+        let html = render(&input);
+        assert!(html.contains("<h2 id=\"alignment\">") && html.contains("<h3 id=\"built-axis\">"));
+        assert!(html.contains("Largest u 12.3 mm, largest v -4.0 mm; station shift at the last slice 2.5 mm"), "{html}");
+        let chart = html.split("<figure class=\"axis-chart\">").nth(1).unwrap().split("</figure>").next().unwrap();
+        assert_eq!(chart.matches("<circle").count(), 22);
+        assert!(chart.contains("— u (left +)") && chart.contains("— v (up +)") && chart.contains("offset from the design axis (mm)"));
+        assert!(!chart.contains("class=\"limit\""));
+        // Without it, no chart and no alignment section of its own.
+        let plain = render(&ReportInput { tolerance: 0.01, ..ReportInput::default() });
+        assert!(!plain.contains("built-axis") && !plain.contains("axis-chart") && !plain.contains("id=\"alignment\""));
     }
 }

@@ -98,6 +98,7 @@ fn sample_input() -> ReportInput {
             road,
             crown,
             terrain,
+            built_axis: None,
         },
         sections,
         tolerance: 0.01,

@@ -1,6 +1,7 @@
 //! The report's drawings as inline SVG: the unrolled map (below, with a
 //! shield tunnel's ring faces and segment joints drawn over it), a value
-//! along the tunnel ([`along`]: the rings' ovality and centre offsets) and
+//! along the tunnel ([`along`]: the rings' ovality and centre offsets, the
+//! as-built axis's offsets from the design) and
 //! the two alignment drawings: the plan (equal
 //! scales, east to the right, north up, coordinates relative to a rounded
 //! local origin so georeferenced values stay readable) and the long section
