@@ -65,12 +65,35 @@
 //! # face_margin, joint_margin, joint_window, joint_gap, sector_deg,
 //! # joint_min_points, inlier_distance, ellipse_min_points,
 //! # ellipse_min_coverage_deg, seed
+//!
+//! [axis]                       # the centreline from the scan itself (optional)
+//! from_scan = true             # derive the axis from the scan: an old tunnel
+//!                              # or a mine without design data
+//! built_profile = true         # and the as-built profile, measured against
+//!                              # (default: true without `profile`)
+//! every = 1.0                  # slice spacing, metres (default 1)
+//! # without a design alignment: start_station = 0.0, reverse = false; and,
+//! # as `tunnelscan axis`' flags (same defaults): slice_thickness, reach,
+//! # band, bed_margin, bin_deg, min_coverage, min_contour_coverage, max_rms,
+//! # tolerance, contour_tolerance, max_iterations, track_step, max_points,
+//! # profile_window, profile_station, profile_thickness
 //! ```
+//!
+//! With `[axis] from_scan = true` the centreline is the axis derived from
+//! the scan ([`crate::axis`]), and `piles` and `pairs` become optional:
+//! `piles` is then the design alignment the axis is derived against (its
+//! seed, its stations, and the built axis against it in the report), and
+//! without `pairs` the scan is registered by the identity — it is already in
+//! the frame of the design or, with no design, of the axis derived from it.
+//! With `pairs` the scan is registered by them before its axis is derived.
+//! Without `[axis] from_scan` a project without `piles` or `pairs` is refused.
 //!
 //! Paths are relative to the directory holding the TOML file. Unknown keys are
 //! rejected, and every error names the file and the key.
 
 use crate::alignment::Plane;
+use crate::axis::workflow::FromScan;
+use crate::axis::AxisOptions;
 use crate::math::Real;
 use crate::rings::RingSettings;
 use crate::section::StationList;
@@ -82,14 +105,14 @@ use std::path::{Path, PathBuf};
 #[serde(deny_unknown_fields)]
 struct ProjectFile {
     #[serde(alias = "alignment")]
-    piles: PathBuf,
+    piles: Option<PathBuf>,
     alignment_name: Option<String>,
     #[serde(default)]
     strict_alignment: bool,
     profile: Option<PathBuf>,
     unit_length: Option<Real>,
     scan: PathBuf,
-    pairs: PathBuf,
+    pairs: Option<PathBuf>,
     terrain: Option<PathBuf>,
     truth: Option<PathBuf>,
     #[serde(default)]
@@ -106,6 +129,34 @@ struct ProjectFile {
     gauge: Option<GaugeFile>,
     unroll: Option<UnrollFile>,
     rings: Option<RingsFile>,
+    axis: Option<AxisFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AxisFile {
+    #[serde(default)]
+    from_scan: bool,
+    built_profile: Option<bool>,
+    every: Option<Real>,
+    slice_thickness: Option<Real>,
+    start_station: Option<Real>,
+    reverse: Option<bool>,
+    reach: Option<Real>,
+    band: Option<Real>,
+    bed_margin: Option<Real>,
+    bin_deg: Option<Real>,
+    min_coverage: Option<Real>,
+    min_contour_coverage: Option<Real>,
+    max_rms: Option<Real>,
+    tolerance: Option<Real>,
+    contour_tolerance: Option<Real>,
+    max_iterations: Option<usize>,
+    track_step: Option<Real>,
+    max_points: Option<usize>,
+    profile_window: Option<Real>,
+    profile_station: Option<Real>,
+    profile_thickness: Option<Real>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -302,8 +353,10 @@ pub struct Rings {
 pub struct Project {
     /// The TOML file itself.
     pub path: PathBuf,
-    /// Centreline file (`piles` or `alignment`): piles CSV, LandXML or IFC 4.3.
-    pub piles: PathBuf,
+    /// Centreline file (`piles` or `alignment`): piles CSV, LandXML or IFC
+    /// 4.3. `None` only with `[axis] from_scan`: the centreline is then the
+    /// scan's own axis, with no design to measure it against.
+    pub piles: Option<PathBuf>,
     /// The alignment to use in a design file holding several (`alignment_name`).
     pub alignment_name: Option<String>,
     /// Refuse a design file's discontinuities (`strict_alignment`, default
@@ -315,8 +368,10 @@ pub struct Project {
     pub unit_length: Real,
     /// The scan (LAS/LAZ).
     pub scan: PathBuf,
-    /// Control pairs CSV.
-    pub pairs: PathBuf,
+    /// Control pairs CSV. `None` only with `[axis] from_scan`: the scan is
+    /// then already in the frame of the design (with `piles`) or of the axis
+    /// derived from it (without), and registered by the identity.
+    pub pairs: Option<PathBuf>,
     /// Terrain TIN (OBJ/PLY).
     pub terrain: Option<PathBuf>,
     /// Ground truth JSON of a simulated scan.
@@ -339,6 +394,9 @@ pub struct Project {
     pub unroll: Option<Unroll>,
     /// The shield tunnel's rings (the profile must be a circle).
     pub rings: Option<Rings>,
+    /// The centreline (and the as-built profile) derived from the scan
+    /// (`[axis] from_scan = true`), with the axis's parameters.
+    pub axis: Option<FromScan>,
 }
 
 /// Default section slab thickness, metres.
@@ -366,7 +424,7 @@ impl Project {
     /// std::fs::write(&toml, "piles = \"piles.csv\"\nscan = \"scan.las\"\npairs = \"pairs.csv\"\n").unwrap();
     /// let p = tunnelscan::project::Project::load(&toml).unwrap();
     /// assert_eq!(p.unit_length, 5.0);
-    /// assert_eq!(p.piles, dir.path().join("piles.csv"));
+    /// assert_eq!(p.piles, Some(dir.path().join("piles.csv")));
     /// ```
     pub fn load(path: &Path) -> Result<Project> {
         let text = crate::io::read_text(path)?;
@@ -374,6 +432,15 @@ impl Project {
             let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() as u64 + 1);
             Error::parse(path, line, e.message().to_string())
         })?;
+        // Without the axis from the scan, the centreline and the pairs are
+        // required (the message serde gives a missing key).
+        if !file.axis.as_ref().is_some_and(|a| a.from_scan) {
+            for (key, there) in [("piles", file.piles.is_some()), ("pairs", file.pairs.is_some())] {
+                if !there {
+                    return Err(Error::parse(path, Some(1), format!("missing field `{key}`")));
+                }
+            }
+        }
         let bad = |key: &str, msg: String| Error::parse(path, None, format!("`{key}`: {msg}"));
         let dir = path.parent().unwrap_or(Path::new(""));
         let input = |key: &str, rel: &Path| -> Result<PathBuf> {
@@ -469,15 +536,17 @@ impl Project {
             }),
         };
         let rings = file.rings.as_ref().map(|r| rings_of(r, &bad, &input)).transpose()?;
+        let context = AxisContext { alignment: file.piles.is_some(), profile: file.profile.is_some(), rings: rings.is_some(), icp: file.registration.icp.unwrap_or(false) };
+        let axis = file.axis.as_ref().map(|a| axis_of(a, context, &bad)).transpose()?.flatten();
         Ok(Project {
             path: path.to_path_buf(),
-            piles: input("piles", &file.piles)?,
+            piles: file.piles.as_deref().map(|p| input("piles", p)).transpose()?,
             alignment_name: file.alignment_name.clone(),
             strict_alignment: file.strict_alignment,
             profile: file.profile.as_deref().map(|p| input("profile", p)).transpose()?,
             unit_length: positive("unit_length", file.unit_length.unwrap_or(5.0))?,
             scan: input("scan", &file.scan)?,
-            pairs: input("pairs", &file.pairs)?,
+            pairs: file.pairs.as_deref().map(|p| input("pairs", p)).transpose()?,
             terrain: file.terrain.as_deref().map(|p| input("terrain", p)).transpose()?,
             truth: file.truth.as_deref().map(|p| input("truth", p)).transpose()?,
             sections,
@@ -495,6 +564,7 @@ impl Project {
             gauge,
             unroll,
             rings,
+            axis,
         })
     }
 }
@@ -558,6 +628,87 @@ fn rings_of(r: &RingsFile, bad: &dyn Fn(&str, String) -> Error, input: &dyn Fn(&
     Ok(Rings { layout, joints_deg: r.joints_deg.clone(), settings })
 }
 
+/// What `[axis]` is checked against: whether the project gives a design
+/// alignment and a design profile, measures rings, refines by ICP.
+#[derive(Debug, Clone, Copy)]
+struct AxisContext {
+    alignment: bool,
+    profile: bool,
+    rings: bool,
+    icp: bool,
+}
+
+/// `[axis]` checked: every error names its key (`axis.every`, ...) through
+/// `bad`. `None`: the table is there but does not derive the axis.
+fn axis_of(a: &AxisFile, design: AxisContext, bad: &dyn Fn(&str, String) -> Error) -> Result<Option<FromScan>> {
+    // Each option is checked alone, by the axis's own rule, so that the
+    // error names its key.
+    let mut options = AxisOptions::default();
+    let mut given: Vec<&str> = Vec::new();
+    let mut set = |key: &'static str, apply: &dyn Fn(&mut AxisOptions)| -> Result<()> {
+        let mut one = AxisOptions::default();
+        apply(&mut one);
+        one.validate().map_err(|e| bad(key, e.to_string()))?;
+        apply(&mut options);
+        given.push(key);
+        Ok(())
+    };
+    macro_rules! option {
+        ($field:ident, |$o:ident, $v:ident| $apply:expr) => {
+            if let Some($v) = a.$field {
+                set(concat!("axis.", stringify!($field)), &|$o: &mut AxisOptions| $apply)?;
+            }
+        };
+    }
+    option!(every, |o, v| o.every = v);
+    option!(slice_thickness, |o, v| o.slice_thickness = v);
+    option!(start_station, |o, v| o.start_station = v);
+    option!(reverse, |o, v| o.reverse = v);
+    option!(reach, |o, v| o.reach = v);
+    option!(band, |o, v| o.band = v);
+    option!(bed_margin, |o, v| o.bed_margin = v);
+    option!(bin_deg, |o, v| o.bin_deg = v);
+    option!(min_coverage, |o, v| o.min_coverage_deg = v);
+    option!(min_contour_coverage, |o, v| o.min_contour_coverage_deg = v);
+    option!(max_rms, |o, v| o.max_rms = v);
+    option!(tolerance, |o, v| o.tolerance = v);
+    option!(contour_tolerance, |o, v| o.contour_tolerance = v);
+    option!(max_iterations, |o, v| o.max_iterations = v);
+    option!(track_step, |o, v| o.track_step = v);
+    option!(max_points, |o, v| o.max_points = v);
+    option!(profile_window, |o, v| o.profile_window = v);
+    option!(profile_station, |o, v| o.profile_station = Some(v));
+    option!(profile_thickness, |o, v| o.profile_thickness = v);
+    if a.built_profile.is_some() {
+        given.push("axis.built_profile");
+    }
+    if !a.from_scan {
+        return match given.first() {
+            Some(key) => Err(bad(key, "applies only to an axis derived from the scan: set `axis.from_scan = true`".into())),
+            None => Ok(None),
+        };
+    }
+    if design.alignment {
+        for (key, there) in [("axis.start_station", a.start_station.is_some()), ("axis.reverse", a.reverse.is_some())] {
+            if there {
+                return Err(bad(key, "with a design alignment (`piles`) the axis's stations are its chainage; give it only without one".into()));
+            }
+        }
+    }
+    let profile = a.built_profile.unwrap_or(!design.profile);
+    if profile && design.rings {
+        return Err(bad(
+            "axis.built_profile",
+            "`[rings]` fits the rings to the design circle (`profile`), and the as-built profile is a polyline: give the circle as `profile` and set `built_profile = false`".into(),
+        ));
+    }
+    if design.icp {
+        return Err(bad("registration.icp", "with `[axis] from_scan` the model is swept along the scan's own axis: ICP against it has nothing to refine".into()));
+    }
+    options.validate().map_err(|e| bad("axis", e.to_string()))?;
+    Ok(Some(FromScan { options, profile }))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -582,7 +733,7 @@ mod tests {
         let toml = dir.path().join("tunnel.toml");
         std::fs::write(&toml, "alignment = \"design.xml\"\nalignment_name = \"Main\"\nscan = \"scan.laz\"\npairs = \"pairs.csv\"\n").unwrap();
         let p = Project::load(&toml).unwrap();
-        assert_eq!(p.piles, dir.path().join("design.xml"));
+        assert_eq!(p.piles, Some(dir.path().join("design.xml")));
         assert_eq!(p.alignment_name.as_deref(), Some("Main"));
         assert!(!p.strict_alignment);
         std::fs::write(&toml, "alignment = \"design.xml\"\nstrict_alignment = true\nscan = \"scan.laz\"\npairs = \"pairs.csv\"\n").unwrap();
@@ -668,6 +819,69 @@ mod tests {
         assert!(e("[rings]\nwidth = 1\nfirst_station = 0\njoint_window = 0\n").contains("`rings.joint_window`"));
         assert!(e("[rings]\nwidth = 1\nfirst_station = 0\ninlier_distance = 0\n").contains("`rings.inlier_distance`"));
         assert!(e("[rings]\nwidth = 1\nfirst_station = 0\ncolour = 1\n").contains("unknown field `colour`"));
+    }
+
+    #[test]
+    fn the_axis_from_the_scan_is_read_with_defaults_and_checked_by_key() {
+        let (_d, p) = setup("[axis]\nfrom_scan = true\nevery = 2\nmax_points = 500000\nprofile_station = -5\nmin_coverage = 200\n");
+        let a = p.unwrap().axis.unwrap();
+        let want = AxisOptions { every: 2.0, max_points: 500_000, profile_station: Some(-5.0), min_coverage_deg: 200.0, ..AxisOptions::default() };
+        assert_eq!(a.options, want);
+        // Without a design profile the as-built one is derived and measured against.
+        assert!(a.profile);
+        let (_d, p) = setup("profile = \"terrain.obj\"\n[axis]\nfrom_scan = true\n");
+        assert_eq!(p.unwrap().axis, Some(FromScan { options: AxisOptions::default(), profile: false }));
+        let (_d, p) = setup("profile = \"terrain.obj\"\n[axis]\nfrom_scan = true\nbuilt_profile = true\n");
+        assert!(p.unwrap().axis.unwrap().profile);
+        assert!(setup("").1.unwrap().axis.is_none());
+        assert!(setup("[axis]\nfrom_scan = false\n").1.unwrap().axis.is_none());
+        let e = |extra: &str| setup(extra).1.unwrap_err().to_string();
+        let msg = e("[axis]\nevery = 2\n");
+        assert!(msg.contains("tunnel.toml") && msg.contains("`axis.every`") && msg.contains("from_scan = true"), "{msg}");
+        assert!(e("[axis]\nbuilt_profile = true\n").contains("`axis.built_profile`"));
+        assert!(e("[axis]\nfrom_scan = true\nevery = 0\n").contains("`axis.every`"));
+        assert!(e("[axis]\nfrom_scan = true\nbin_deg = 90\n").contains("`axis.bin_deg`"));
+        assert!(e("[axis]\nfrom_scan = true\nmin_coverage = 400\n").contains("`axis.min_coverage`"));
+        assert!(e("[axis]\nfrom_scan = true\nmax_iterations = 0\n").contains("`axis.max_iterations`"));
+        assert!(e("[axis]\nfrom_scan = true\nprofile_window = -1\n").contains("`axis.profile_window`"));
+        assert!(e("[axis]\nfrom_scan = true\ncolour = 1\n").contains("unknown field `colour`"));
+        assert!(e("[axis]\nfrom_scan = \"yes\"\n").contains("tunnel.toml"));
+        // With a design alignment the stations are its chainage.
+        assert!(e("[axis]\nfrom_scan = true\nstart_station = 100\n").contains("`axis.start_station`"));
+        assert!(e("[axis]\nfrom_scan = true\nreverse = true\n").contains("`axis.reverse`"));
+        // Rings fit the design circle, not a polyline; ICP has no independent model.
+        assert!(e("[axis]\nfrom_scan = true\n[rings]\nwidth = 1.2\nfirst_station = 0\n").contains("`axis.built_profile`"));
+        assert!(setup("profile = \"terrain.obj\"\n[axis]\nfrom_scan = true\n[rings]\nwidth = 1.2\nfirst_station = 0\n").1.is_ok());
+        assert!(e("[registration]\nicp = true\n[axis]\nfrom_scan = true\n").contains("`registration.icp`"));
+    }
+
+    #[test]
+    fn only_the_axis_from_the_scan_makes_piles_and_pairs_optional() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("scan.laz"), "").unwrap();
+        std::fs::write(dir.path().join("piles.csv"), "").unwrap();
+        let toml = dir.path().join("tunnel.toml");
+        let load = |text: &str| {
+            std::fs::write(&toml, text).unwrap();
+            Project::load(&toml)
+        };
+        let p = load("scan = \"scan.laz\"\n[axis]\nfrom_scan = true\nstart_station = 100\nreverse = true\n").unwrap();
+        assert_eq!((p.piles, p.pairs), (None, None));
+        let a = p.axis.unwrap();
+        assert_eq!((a.options.start_station, a.options.reverse, a.profile), (100.0, true, true));
+        // A design alignment without pairs: the scan is in its frame.
+        let p = load("piles = \"piles.csv\"\nscan = \"scan.laz\"\n[axis]\nfrom_scan = true\n").unwrap();
+        assert_eq!((p.piles, p.pairs), (Some(dir.path().join("piles.csv")), None));
+        // Without `[axis] from_scan` both stay required, with the message of old.
+        for text in ["scan = \"scan.laz\"\npairs = \"piles.csv\"\n", "scan = \"scan.laz\"\n[axis]\nfrom_scan = false\n", "scan = \"scan.laz\"\n"] {
+            let e = load(text).unwrap_err().to_string();
+            assert!(e.contains("tunnel.toml") && e.contains("missing field `piles`"), "{e}");
+        }
+        let e = load("piles = \"piles.csv\"\nscan = \"scan.laz\"\n").unwrap_err().to_string();
+        assert!(e.contains("missing field `pairs`"), "{e}");
+        // The scan is required all the same.
+        assert!(load("[axis]\nfrom_scan = true\n").unwrap_err().to_string().contains("missing field `scan`"));
+        assert!(load("scan = \"scan.laz\"\npairs = \"gone.csv\"\n[axis]\nfrom_scan = true\n").unwrap_err().to_string().contains("`pairs`"));
     }
 
     #[test]

@@ -12,7 +12,7 @@ fn demo_writes_a_loadable_project_with_its_truth() {
     let opts = DemoOptions { step_deg: 6.0, ..DemoOptions::default() };
     let files = generate(&dir, &opts).unwrap();
     let p = Project::load(&files.project).unwrap();
-    assert_eq!(p.piles, files.piles);
+    assert_eq!(p.piles.as_ref(), Some(&files.piles));
     assert_eq!(p.scan, files.scan);
     assert_eq!(p.terrain.as_ref(), Some(&files.terrain));
     assert_eq!(p.truth.as_ref(), Some(&files.truth));
@@ -37,7 +37,7 @@ fn demo_writes_a_loadable_project_with_its_truth() {
     assert_eq!((defs[0].from, defs[0].to, defs[0].amplitude), (240.0, 280.0, -0.015));
     // Setups every 10 m from 5 m: 5, 15, …, 515.
     assert_eq!(truth.setups.len(), 52);
-    assert_eq!(tunnelscan::io::pairs::read_pairs(&p.pairs).unwrap().len(), 9);
+    assert_eq!(tunnelscan::io::pairs::read_pairs(p.pairs.as_ref().unwrap()).unwrap().len(), 9);
     // The second epoch: its own scan and pairs in the project, the first
     // epoch's settlement plus the planted movement, setups every 11 m from
     // 5.5 m (5.5, 16.5, …, 511.5), another scanner frame.

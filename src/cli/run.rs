@@ -32,7 +32,18 @@ use tunnelscan::pipeline::{self, RunOptions};
 /// `first_ring`, or `log` = the ring build log), `joints_deg`, the
 /// tolerances `offset_tolerance` (m), `ovality_tolerance`, `step_tolerance`
 /// (m), and `tunnelscan rings`' options by their flag names with
-/// underscores (see `tunnelscan rings --help`). Displacements are later
+/// underscores (see `tunnelscan rings --help`). Old tunnels and mines
+/// without design data, optional: `[axis]` with `from_scan = true` makes the
+/// centreline the axis derived from the scan (as `tunnelscan axis` derives
+/// it; its options by their flag names with underscores, see `tunnelscan
+/// axis --help`) and, with `built_profile` (default: true when no `profile`
+/// is given), the design profile the scan's own median contour; `piles` and
+/// `pairs` are then optional: `piles` is the design the axis is derived
+/// against (its chainage; the report charts the built axis against it),
+/// and without `pairs` the scan is registered by the identity (it is
+/// already in the frame of the design or, without one, of its own axis);
+/// with `pairs` it is registered by them first (ICP is refused). Without
+/// `[axis] from_scan`, `piles` and `pairs` are required. Displacements are later
 /// minus first along the design normal, positive outward; chord and crown changes
 /// negative = closing / settling; clearance negative = intrusion (see
 /// `tunnelscan compare --help`, `gauge --help`, `unroll --help`).
@@ -55,7 +66,11 @@ use tunnelscan::pipeline::{self, RunOptions};
 /// change of each later epoch in diameters, ovality and centre offsets, per
 /// joint sector the step change; see `tunnelscan compare --help`),
 /// `summary.json` (the full record) and `report.html` (one self-contained
-/// page); with --registered also `registered.las` (the scan in the BIM frame
+/// page); with `[axis] from_scan` also `axis.csv` (the derived axis as
+/// piles, what every command takes as --alignment) and with an as-built
+/// profile `built_profile.toml` and `built_profile_vertices.txt`, and
+/// summary.json gains `axis` (as `tunnelscan axis` prints it, with the
+/// files); with --registered also `registered.las` (the scan in the BIM frame
 /// without the extra dimensions, a second pass). Prints a short JSON on
 /// stdout (paths and headline figures, metres: deviation RMS and largest,
 /// largest chord and crown change, least clearance) and the same for a

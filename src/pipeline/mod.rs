@@ -17,6 +17,8 @@ pub mod sections;
 mod staging;
 
 use crate::alignment::{Alignment, Plane};
+use crate::axis::workflow::Derived;
+use crate::axis::Design;
 use crate::io;
 use crate::math::{Point2, Real};
 use crate::model::{sweep, SweepOptions};
@@ -98,12 +100,28 @@ struct EpochInput {
     pairs: Option<(PathBuf, Vec<registration::ControlPair>)>,
 }
 
+/// A registration of the scan: the pairs' registration, the final
+/// transform and the ICP record ([`register_scan`]).
+type Registered = (Registration, Transform, Value);
+
+/// The axis derived from the scan (`[axis] from_scan`) and the registration
+/// of the scan it was derived from (with `pairs`).
+struct AxisStage {
+    derived: Derived,
+    registration: Option<Registered>,
+}
+
 /// Everything read and checked before any output is written.
 struct Inputs {
     project: Project,
+    /// The centreline: the design's, or the axis derived from the scan.
     alignment: Alignment,
     profiles: ProfileTable,
-    pairs: Vec<registration::ControlPair>,
+    /// The control pairs; `None` (only with `[axis] from_scan`): the scan
+    /// is registered by the identity.
+    pairs: Option<Vec<registration::ControlPair>>,
+    /// The axis derived from the scan, with `[axis] from_scan`.
+    axis: Option<AxisStage>,
     terrain: Option<Terrain>,
     truth: Option<Truth>,
     /// The section stations.
@@ -143,11 +161,50 @@ fn ring_stage(path: &Path, project: &Project, r: &Rings, alignment: &Alignment, 
     Ok(RingStage { collector, settings: r.settings })
 }
 
+/// The steps of a run of `project`: the axis from the scan (with `[axis]
+/// from_scan`), the model, the registration, the pass, the monitoring (with
+/// epochs, a gauge or a map), the drawings and the report.
+fn steps(project: &Project) -> usize {
+    let monitoring = !project.epochs.is_empty() || project.gauge.is_some() || project.unroll.is_some();
+    4 + usize::from(monitoring) + usize::from(project.axis.is_some())
+}
+
 fn load(path: &Path, observer: &dyn Observer) -> anyhow::Result<Inputs> {
     let project = Project::load(path)?;
-    let alignment = read_alignment(&project.piles, project.alignment_name.as_deref(), None, project.strict_alignment, observer)?.alignment;
-    let profiles = io::profile::read_profiles(project.profile.as_deref())?;
-    let pairs = io::pairs::read_pairs(&project.pairs)?;
+    let design = project
+        .piles
+        .as_ref()
+        .map(|p| read_alignment(p, project.alignment_name.as_deref(), None, project.strict_alignment, observer))
+        .transpose()?
+        .map(|a| a.alignment);
+    let design_profiles = io::profile::read_profiles(project.profile.as_deref())?;
+    let pairs = project.pairs.as_ref().map(|p| io::pairs::read_pairs(p)).transpose()?;
+    let axis = match &project.axis {
+        None => None,
+        Some(settings) => {
+            observer.step(1, steps(&project), "deriving the tunnel's axis from the scan");
+            // With pairs the axis is derived from the registered scan; ICP
+            // is refused with `[axis] from_scan` (crate::project).
+            let registration = project.pairs.as_ref().zip(pairs.as_ref()).map(|(pp, v)| register_scan(&project, v, pp, &project.scan, None)).transpose()?;
+            // The default profile (the paper's arch) is no template for a
+            // tunnel without design data: only a given one is.
+            let design = Design { alignment: design.as_ref(), profiles: project.profile.is_some().then_some(&design_profiles) };
+            let derived = io::axis::from_scan(&project.scan, &crate::io::formats::ReadOptions::default(), registration.as_ref().map(|r| &r.1), design, settings)
+                .with_context(|| format!("{}: `axis`: the axis of {}", path.display(), project.scan.display()))?;
+            let b = &derived.built;
+            if !b.converged {
+                observer.warn(&format!(
+                    "the axis still moved {:.4} m in the last of {} iterations (axis.tolerance {}, axis.contour_tolerance {})",
+                    b.moved, b.iterations, settings.options.tolerance, settings.options.contour_tolerance
+                ));
+            }
+            Some(AxisStage { derived, registration })
+        }
+    };
+    let (alignment, profiles) = match &axis {
+        Some(a) => (a.derived.alignment().clone(), a.derived.profiles().unwrap_or(design_profiles)),
+        None => (design.context("no centreline: `piles` is required without `[axis] from_scan`")?, design_profiles),
+    };
     let terrain = match &project.terrain {
         Some(p) => Some(Terrain::new(io::mesh::read_mesh(p)?).with_context(|| format!("terrain {}", p.display()))?),
         None => None,
@@ -198,7 +255,7 @@ fn load(path: &Path, observer: &dyn Observer) -> anyhow::Result<Inputs> {
     let slice = SliceOptions { plane: project.sections.plane, thickness, ..SliceOptions::default() };
     let cutter = SectionCutter::new(&alignment, &stations, &slice)?;
     let rings = project.rings.as_ref().map(|r| ring_stage(path, &project, r, &alignment, &profiles)).transpose()?;
-    Ok(Inputs { project, alignment, profiles, pairs, terrain, truth, stations, slice, cutter, epochs, gauge, map, rings })
+    Ok(Inputs { project, alignment, profiles, pairs, axis, terrain, truth, stations, slice, cutter, epochs, gauge, map, rings })
 }
 
 /// Bytes this process has read through `read(2)` and friends so far (Linux
@@ -210,7 +267,13 @@ fn process_read_bytes() -> Option<u64> {
 
 /// The outputs of `run` in DIR besides the monitoring writers' files
 /// (`sections/` is a directory).
-const OUTPUTS: &[&str] = &["model.ply", "deviation.las", "registered.las", "sections.csv", "summary.json", "report.html"];
+const OUTPUTS: &[&str] = &["model.ply", "deviation.las", "registered.las", "sections.csv", "summary.json", "report.html", AXIS_CSV, BUILT_PROFILE, BUILT_VERTICES];
+
+/// With `[axis] from_scan`: the derived axis as a piles CSV, and the
+/// as-built profile TOML and its vertex file ([`io::axis::profile_files`]).
+const AXIS_CSV: &str = "axis.csv";
+const BUILT_PROFILE: &str = "built_profile.toml";
+const BUILT_VERTICES: &str = "built_profile_vertices.txt";
 
 /// The unrolled maps' names: `NAME.png` and `NAME.csv` each.
 const MAPS: [&str; 2] = ["unrolled", "unrolled_displacement"];
@@ -260,7 +323,8 @@ pub struct Outcome {
 pub fn run(project: &Path, out: &Path, options: &RunOptions, observer: &dyn Observer) -> anyhow::Result<Outcome> {
     let path = project;
     let inp = load(path, observer)?;
-    let mut inputs: Vec<(&str, &Path)> = vec![("project", path), ("piles", &inp.project.piles), ("scan", &inp.project.scan), ("pairs", &inp.project.pairs)];
+    let mut inputs: Vec<(&str, &Path)> = vec![("project", path), ("scan", &inp.project.scan)];
+    inputs.extend([("piles", inp.project.piles.as_deref()), ("pairs", inp.project.pairs.as_deref())].into_iter().filter_map(|(k, p)| p.map(|p| (k, p))));
     inputs.extend(inp.project.epochs.iter().map(|e| ("epochs.scan", e.scan.as_path())));
     inputs.extend(inp.project.epochs.iter().filter_map(|e| e.pairs.as_deref().map(|p| ("epochs.pairs", p))));
     let log = inp.project.rings.as_ref().and_then(|r| match &r.layout {
@@ -360,14 +424,20 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     let plane = p.sections.plane;
     std::fs::create_dir_all(out.join("sections")).with_context(|| format!("creating {}", out.display()))?;
     let monitoring = !inp.epochs.is_empty() || inp.gauge.is_some() || inp.map.is_some();
-    let steps = if monitoring { 5 } else { 4 };
+    let steps = steps(p);
+    // The axis from the scan, if any, was step 1 (in `load`).
+    let before = usize::from(inp.axis.is_some());
+    let axis_json = inp.axis.as_ref().map(|a| write_axis(out, &a.derived)).transpose()?;
 
-    observer.step(1, steps, &format!("sweeping the BIM model in {} m units", p.unit_length));
+    observer.step(before + 1, steps, &format!("sweeping the BIM model in {} m units", p.unit_length));
     let model = sweep(&inp.alignment, &inp.profiles, &SweepOptions { unit_length: p.unit_length, ..SweepOptions::default() })?;
     let model_path = out.join("model.ply");
     io::mesh::write_model(&model_path, &model)?;
 
-    observer.step(2, steps, &format!("registering the scan from {} control pairs", inp.pairs.len()));
+    match &inp.pairs {
+        Some(pairs) => observer.step(before + 2, steps, &format!("registering the scan from {} control pairs", pairs.len())),
+        None => observer.step(before + 2, steps, "no control pairs: the scan is taken as it is (identity registration)"),
+    }
     // ICP matches against the design surface, not the S-unit model: a
     // unit lofted straight between sections on a curve of radius R sits
     // up to S²/8R inside it (4 mm for S = 5 m, R = 800 m), which would bias
@@ -377,7 +447,13 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     } else {
         None
     };
-    let (reg, transform, icp_json) = register_scan(p, &inp.pairs, &p.pairs, &p.scan, fine.as_ref())?;
+    let registered = match (inp.axis.as_ref().and_then(|a| a.registration.as_ref()), p.pairs.as_ref().zip(inp.pairs.as_ref())) {
+        (Some(r), _) => Some(r.clone()),
+        (None, Some((pp, pairs))) => Some(register_scan(p, pairs, pp, &p.scan, fine.as_ref())?),
+        (None, None) => None,
+    };
+    let transform = registered.as_ref().map_or_else(Transform::identity, |r| r.1);
+    let reg = registered.as_ref().map(|r| &r.0);
     let epoch_regs = inp
         .epochs
         .iter()
@@ -386,7 +462,7 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
 
     let ring_collector = inp.rings.as_ref().map(|r| &r.collector);
     let ring_note = ring_collector.map_or(String::new(), |c| format!(", {} segment rings", c.layout.rings().len()));
-    observer.step(3, steps, &format!("one pass over the scan: BIM frame, per-point deviation, {} sections{ring_note}", inp.stations.len()));
+    observer.step(before + 3, steps, &format!("one pass over the scan: BIM frame, per-point deviation, {} sections{ring_note}", inp.stations.len()));
     let deviation_path = out.join("deviation.las");
     // No distance limit: the deviation stage locates every point, the
     // design circle's included.
@@ -420,7 +496,7 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     let mut monitor_json = serde_json::Map::new();
     let mut report_monitor = report::Monitoring::default();
     if monitoring {
-        observer.step(4, steps, &format!("monitoring: {} later epoch(s), one pass over each", inp.epochs.len()));
+        observer.step(before + 4, steps, &format!("monitoring: {} later epoch(s), one pass over each", inp.epochs.len()));
         let mut data = vec![first];
         let reading = Reading {
             alignment: &inp.alignment,
@@ -544,16 +620,16 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
         ),
         None => None,
     };
-    let (pairs_error, registration_error) = match &inp.truth {
-        Some(t) => (
-            Some(registration_error(&inp.alignment, &inp.profiles, t, &reg.transform, &inp.pairs)?),
-            Some(registration_error(&inp.alignment, &inp.profiles, t, &transform, &inp.pairs)?),
+    let (pairs_error, registration_error) = match (&inp.truth, reg.zip(inp.pairs.as_ref())) {
+        (Some(t), Some((reg, pairs))) => (
+            Some(registration_error(&inp.alignment, &inp.profiles, t, &reg.transform, pairs)?),
+            Some(registration_error(&inp.alignment, &inp.profiles, t, &transform, pairs)?),
         ),
-        None => (None, None),
+        _ => (None, None),
     };
     let tolerance = p.deviation_tolerance;
     let report_path = out.join("report.html");
-    let mut input = report_input(inp, &reg, &transform, &rendered, truth_rows.as_deref(), registration_error.as_ref().zip(pairs_error.as_ref()), &deviation)?;
+    let mut input = report_input(inp, reg, &transform, &rendered, truth_rows.as_deref(), registration_error.as_ref().zip(pairs_error.as_ref()), &deviation)?;
     input.monitoring = report_monitor;
     input.rings = inp.rings.as_ref().zip(ring_results.first()).map(|(r, first)| report::RingsView {
         rings: first.rings.clone(),
@@ -564,11 +640,9 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     });
     report::write(&report_path, &input)?;
 
-    let mut summary = json!({
-        "project": path,
-        "model": {"path": model_path, "units": match &bim { Bim::Swept(m) => m.units.len(), Bim::Mesh(_) => 0 }},
-        "registration": {
-            "pairs": inp.pairs.len(),
+    let registration_json = match (reg, &registered) {
+        (Some(reg), Some((_, _, icp_json))) => json!({
+            "pairs": inp.pairs.as_ref().map_or(0, Vec::len),
             "rms": reg.rms,
             "sigma0": reg.sigma0,
             "max_residual": reg.max_residual,
@@ -580,7 +654,13 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
                 "max": e.max, "rms": e.rms,
                 "pairs_max": pe.max, "pairs_rms": pe.rms, "pairs_predicted_rms": pe.predicted_rms,
             })),
-        },
+        }),
+        _ => json!({"pairs": 0, "identity": true, "matrix": transform.to_pdal_matrix()}),
+    };
+    let mut summary = json!({
+        "project": path,
+        "model": {"path": model_path, "units": match &bim { Bim::Swept(m) => m.units.len(), Bim::Mesh(_) => 0 }},
+        "registration": registration_json,
         "deviation": deviation,
         "sections": rendered.iter().map(|r| {
             let mut v = r.json.clone();
@@ -611,12 +691,34 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     if let Some(r) = &inp.rings {
         summary["rings"] = rings_json(out, r, &ring_results, ring_epochs.as_ref())?;
     }
+    if let Some(a) = axis_json {
+        summary["axis"] = a;
+    }
     relocate(&mut summary, out, final_out);
     let headline = headline(&summary, &input);
     let summary_path = out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary)?;
     io::write_atomic(&summary_path, |w| w.write_all(text.as_bytes()).map_err(|e| crate::Error::io(&summary_path, e)))?;
     Ok(Outcome { summary, headline })
+}
+
+/// Writes the axis derived from the scan into `out` (`axis.csv`, and the
+/// as-built profile `built_profile.toml` with its vertices) and gives the
+/// summary's `axis` record ([`crate::axis::workflow::Record`]) with the
+/// files.
+fn write_axis(out: &Path, derived: &Derived) -> anyhow::Result<Value> {
+    let (csv, toml, vertices) = (out.join(AXIS_CSV), out.join(BUILT_PROFILE), out.join(BUILT_VERTICES));
+    let mut files = vec![(csv.as_path(), io::axis::piles_csv(derived.alignment()))];
+    if let Some(p) = &derived.profile {
+        let (t, v) = io::axis::profile_files(p, BUILT_VERTICES);
+        files.push((toml.as_path(), t));
+        files.push((vertices.as_path(), v));
+    }
+    io::axis::write_together(&files)?;
+    let mut v = serde_json::to_value(derived.record()?)?;
+    v["csv"] = json!(csv);
+    v["profile_toml"] = json!(derived.profile.as_ref().map(|_| &toml));
+    Ok(v)
 }
 
 /// Writes the ring tables (and with epochs their changes) into `out` and
@@ -693,6 +795,10 @@ fn headline(summary: &Value, input: &ReportInput) -> Value {
         "worst_clearance": clearance,
         "maps": mon["maps"]["files"].as_array().map(|a| a.iter().map(|f| f["png"].clone()).collect::<Vec<_>>()),
     });
+    let a = &summary["axis"];
+    if !a.is_null() {
+        h["axis"] = json!({"csv": a["csv"], "length": a["axis"]["length"], "slices": a["axis"]["slices"], "dropped": a["axis"]["dropped"], "converged": a["axis"]["converged"]});
+    }
     let r = &summary["rings"];
     if !r.is_null() {
         let rows = r["rings"].as_array().map_or(&[][..], Vec::as_slice);
@@ -726,7 +832,7 @@ fn headline(summary: &Value, input: &ReportInput) -> Value {
 
 fn report_input(
     inp: &Inputs,
-    reg: &Registration,
+    reg: Option<&Registration>,
     transform: &Transform,
     rendered: &[SectionOutput],
     truth: Option<&[TruthRow]>,
@@ -744,16 +850,22 @@ fn report_input(
             .filter_map(|(xy, sz)| t.height_at(xy.x, xy.y).map(|z| Point2::new(sz.x, z)))
             .collect();
     }
-    let mut registration = RegistrationSummary::from_registration(reg);
-    registration.matrix = transform.to_pdal_matrix();
+    alignment.built_axis = inp.axis.as_ref().and_then(|a| a.derived.against_design()).map(<[_]>::to_vec);
+    let registration = reg.map(|reg| RegistrationSummary { matrix: transform.to_pdal_matrix(), ..RegistrationSummary::from_registration(reg) });
     let fmt_mm = |v: Option<Real>| v.map_or("–".to_string(), |x| format!("{:+.1} mm", 1000.0 * x));
     let mut inputs = vec![
         ("Project".to_string(), p.path.display().to_string()),
-        ("Piles".to_string(), p.piles.display().to_string()),
+        ("Piles".to_string(), p.piles.as_ref().map_or("none (no design alignment)".into(), |x| x.display().to_string())),
         ("Profile".to_string(), p.profile.as_ref().map_or("paper's straight-wall arch".into(), |x| x.display().to_string())),
         ("Unit length S".to_string(), format!("{} m", p.unit_length)),
         ("Scan".to_string(), format!("{} ({} points)", p.scan.display(), deviation.points)),
-        ("Control pairs".to_string(), format!("{} ({} pairs)", p.pairs.display(), inp.pairs.len())),
+        (
+            "Control pairs".to_string(),
+            match (&p.pairs, &inp.pairs) {
+                (Some(pp), Some(v)) => format!("{} ({} pairs)", pp.display(), v.len()),
+                _ => "none: the scan is taken as it is (identity registration)".into(),
+            },
+        ),
         ("Alignment".to_string(), format!("stations {:.3} to {:.3}", inp.alignment.start(), inp.alignment.end())),
         (
             "Deviation, whole scan".to_string(),
@@ -768,6 +880,24 @@ fn report_input(
             ),
         ),
     ];
+    if let Some(a) = &inp.axis {
+        let b = &a.derived.built;
+        let every = p.axis.as_ref().map_or(0.0, |s| s.options.every);
+        inputs.push((
+            "Axis from the scan".to_string(),
+            format!(
+                "the centreline ({AXIS_CSV}): {} slices every {every} m, {} dropped, {} iterations{}; stations {}",
+                b.slices.len(),
+                b.dropped.len(),
+                b.iterations,
+                if b.converged { "" } else { " (not converged)" },
+                if p.piles.is_some() { "the design's chainage" } else { "from the first slice" }
+            ),
+        ));
+        if a.derived.profile.is_some() {
+            inputs.push(("As-built profile".to_string(), format!("the scan's median contour about the axis ({BUILT_PROFILE}), measured against")));
+        }
+    }
     if let Some((e, pe)) = error {
         inputs.push((
             "Registration error vs truth".to_string(),
@@ -805,7 +935,7 @@ fn report_input(
     Ok(ReportInput {
         title: format!("Tunnel scan vs BIM — {}", p.path.file_name().map_or("project".into(), |n| n.to_string_lossy().to_string())),
         inputs,
-        registration: Some(registration),
+        registration,
         alignment,
         sections,
         tolerance: p.deviation_tolerance,
