@@ -447,13 +447,13 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     } else {
         None
     };
-    let registered = match (inp.axis.as_ref().and_then(|a| a.registration.as_ref()), p.pairs.as_ref().zip(inp.pairs.as_ref())) {
+    let scan_registration = match (inp.axis.as_ref().and_then(|a| a.registration.as_ref()), p.pairs.as_ref().zip(inp.pairs.as_ref())) {
         (Some(r), _) => Some(r.clone()),
         (None, Some((pp, pairs))) => Some(register_scan(p, pairs, pp, &p.scan, fine.as_ref())?),
         (None, None) => None,
     };
-    let transform = registered.as_ref().map_or_else(Transform::identity, |r| r.1);
-    let reg = registered.as_ref().map(|r| &r.0);
+    let transform = scan_registration.as_ref().map_or_else(Transform::identity, |r| r.1);
+    let reg = scan_registration.as_ref().map(|r| &r.0);
     let epoch_regs = inp
         .epochs
         .iter()
@@ -640,7 +640,7 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
     });
     report::write(&report_path, &input)?;
 
-    let registration_json = match (reg, &registered) {
+    let registration_json = match (reg, &scan_registration) {
         (Some(reg), Some((_, _, icp_json))) => json!({
             "pairs": inp.pairs.as_ref().map_or(0, Vec::len),
             "rms": reg.rms,
