@@ -177,7 +177,8 @@ fn run_charts_the_built_axis_against_the_design() {
     let dv = |s: Real| 0.02 * (std::f64::consts::TAU * s / 45.0).cos() - 0.01;
     let built_truth = offset(&design, du, dv);
     let profile = arch();
-    support::write_las(&d.path().join("scan.las"), &occlude(scan(&built_truth, &profile, 35), &built_truth, &profile));
+    // No clutter: the deviations below are the lining's, not a pipe's.
+    support::write_las(&d.path().join("scan.las"), &scan(&built_truth, &profile, 35));
     std::fs::write(d.path().join("design.csv"), tunnelscan::io::axis::piles_csv(&design)).unwrap();
     std::fs::write(d.path().join("arch.toml"), "kind = \"straight-wall-arch\"\n").unwrap();
     let o = run(d.path(), "piles = \"design.csv\"\nprofile = \"arch.toml\"\nscan = \"scan.las\"\n[sections]\nevery = 10\n[axis]\nfrom_scan = true\n");

@@ -18,7 +18,7 @@ fn demo_writes_a_loadable_project_with_its_truth() {
     assert_eq!(p.truth.as_ref(), Some(&files.truth));
     assert_eq!(p.unit_length, 5.0);
     assert_eq!(p.deviation_tolerance, 0.01);
-    let a = tunnelscan::io::piles::read_alignment(&p.piles).unwrap();
+    let a = tunnelscan::io::piles::read_alignment(p.piles.as_ref().unwrap()).unwrap();
     assert_eq!((a.start(), a.end()), (0.0, 515.0));
     let table = tunnelscan::io::profile::read_profile(p.profile.as_ref().unwrap()).unwrap();
     assert_eq!(table.at(100.0), tunnelscan::profile::Profile::Arch(tunnelscan::profile::ArchParams::PAPER));
