@@ -72,7 +72,7 @@ pub use cut::{cut_mesh, cut_mesh_within, cut_model, Polyline2};
 pub use multi::{cut_scan, SectionCutter, SlabBuckets};
 pub use region::{Aabb, Region};
 pub use stations::StationList;
-pub use stats::{SectionStats, SectorStats, StatsOptions};
+pub use stats::{SectionStats, SectorStats, StatsOptions, DEFAULT_BAND};
 
 use crate::alignment::{Alignment, Frame, LocateOptions, Plane};
 use crate::math::{Point2, Point3, Real};
@@ -84,7 +84,9 @@ use crate::{Error, Result};
 pub struct SliceOptions {
     /// The cutting plane.
     pub plane: Plane,
-    /// Slab thickness across the plane, metres (default 0.05).
+    /// Slab thickness across the plane, metres (default 0.1: at a terrestrial
+    /// scanner's 1° steps from setups 10 m apart, twice the points of a 5 cm
+    /// slab, while a lining on a 300 m curve moves < 0.01 mm across it).
     pub thickness: Real,
     /// Largest distance from `C(s)` kept, metres (default 50).
     pub extent: Real,
@@ -92,7 +94,7 @@ pub struct SliceOptions {
 
 impl Default for SliceOptions {
     fn default() -> Self {
-        SliceOptions { plane: Plane::Normal, thickness: 0.05, extent: 50.0 }
+        SliceOptions { plane: Plane::Normal, thickness: 0.1, extent: 50.0 }
     }
 }
 
@@ -313,6 +315,14 @@ impl Design {
         }
     }
 }
+
+/// The default largest distance from the centreline of a point the
+/// per-point deviation locates, metres (`deviation --max-distance`, the PDAL
+/// stage's `max_distance`, Python's `deviation`): the reach of a tunnel
+/// scan. A point beyond it (the mountain over the portal, another tunnel of
+/// the project) is flagged instead of being given a far-away station.
+/// [`Deviator::new`] itself sets no limit until told ([`Deviator::with_max_distance`]).
+pub const DEFAULT_MAX_DISTANCE: Real = 50.0;
 
 /// Per-point station, offsets and deviation against an alignment and design,
 /// reusable across batches and threads (it is `Sync`). It borrows its

@@ -42,6 +42,8 @@ FILES = {
     "sectionindex.txt": "X,Y,Z,SectionIndex\n10,0,1,-7.5\n20,1,2,9.25\n",
 }
 
+LONG_PATH = "/".join(["d" * 250] * 5) + "/missing.csv"
+
 
 def faux(count=5):
     return {"type": "readers.faux", "mode": "ramp", "count": count, "bounds": "([1,99],[-3,3],[0,5])"}
@@ -77,6 +79,9 @@ CASES = [
     ("station one pile", faux(), station(piles="@one_pile.csv"), "one_pile.csv"),
     ("station NaN pile", faux(), station(piles="@nan_pile.csv"), "nan_pile.csv"),
     ("station 1e12 m of station", faux(), station(piles="@span.csv"), "span.csv"),
+    # The library's message is read in full (no fixed buffer): a 1300-character
+    # path is named to its end.
+    ("station piles path of 1300 characters", faux(), station(piles="@" + LONG_PATH), LONG_PATH),
     ("station alignment name absent", faux(), station(alignment="@piles.csv", alignment_name="Nope"), "Nope"),
     ("station profile missing", faux(), station(piles="@piles.csv", profile="@missing.toml"), "missing.toml"),
     ("station profile garbage", faux(), station(piles="@piles.csv", profile="@bad_profile.toml"), "bad_profile.toml"),
@@ -86,6 +91,8 @@ CASES = [
     ("station max_distance NaN", faux(), station(piles="@piles.csv", max_distance="nan"), "max_distance"),
     ("station max_distance inf", faux(), station(piles="@piles.csv", max_distance="inf"), "max_distance"),
     ("station max_distance negative", faux(), station(piles="@piles.csv", max_distance=-1), "max_distance"),
+    # 0 is no longer "no limit": the library refuses it (no limit = not given).
+    ("station max_distance 0", faux(), station(piles="@piles.csv", max_distance=0), "max_distance = 0: must be > 0"),
     ("station max_distance not a number", faux(), station(piles="@piles.csv", max_distance="far"), "max_distance"),
     ("station NaN and infinite points", text("@nan_points.txt"), station(piles="@piles.csv", profile="@profile.toml"), None),
     ("station empty cloud", faux(0), station(piles="@piles.csv", profile="@profile.toml"), None),
@@ -93,7 +100,8 @@ CASES = [
     ("station over an existing Station", text("@station_u8.txt"), station(piles="@piles.csv"), None),
     # filters.tunnelsection
     ("section without stations", faux(), section(piles="@piles.csv"), "every"),
-    ("section stations and every", faux(), section(piles="@piles.csv", stations=[10], every=5), "every"),
+    ("section stations and every", faux(), section(piles="@piles.csv", stations=[10], every=5), None),
+    ("section stations, every, from and to", faux(), section(piles="@piles.csv", stations=[10], every=5, **{"from": 20, "to": 40}), None),
     ("section stations outside", faux(), section(piles="@piles.csv", stations=[500]), "500"),
     ("section station NaN", faux(), section(piles="@piles.csv", stations=["nan"]), "stations"),
     ("section stations not numbers", faux(), section(piles="@piles.csv", stations=["ten"]), "stations"),
@@ -119,9 +127,12 @@ CASES = [
     ("register pairs empty file", faux(), register(pairs="@empty.csv"), "empty.csv"),
     ("register two pairs", faux(), register(pairs="@short_pairs.csv"), "pairs"),
     ("register collinear pairs", faux(), register(pairs="@collinear_pairs.csv"), "collinear"),
-    ("register inline with NaN", faux(), register(pairs="id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z;A,0,0,0,nan,0,0;B,1,0,0,1,0,0;C,0,1,0,0,1,0"), "<inline>"),
-    ("register inline header only", faux(), register(pairs="id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z"), "pairs"),
+    ("register pairs and pairs_text", faux(), register(pairs="@pairs.csv", pairs_text=PAIRS), "pairs_text"),
+    ("register inline CSV in pairs", faux(), register(pairs=PAIRS.replace("\n", ";")), "pairs"),
+    ("register inline with NaN", faux(), register(pairs_text="id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z;A,0,0,0,nan,0,0;B,1,0,0,1,0,0;C,0,1,0,0,1,0"), "<inline>"),
+    ("register inline header only", faux(), register(pairs_text="id,scan_x,scan_y,scan_z,bim_x,bim_y,bim_z"), "pairs"),
     ("register robust not a bool", faux(), register(pairs="@pairs.csv", robust="maybe"), "robust"),
+    ("register pairs_text with newlines", faux(), register(pairs_text=PAIRS), None),
     ("register NaN and infinite points", text("@nan_points.txt"), register(pairs="@pairs.csv"), None),
     ("register empty cloud", faux(0), register(pairs="@pairs.csv"), None),
 ]

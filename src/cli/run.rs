@@ -128,7 +128,7 @@ pub struct DemoArgs {
     #[arg(long, value_name = "DEG", default_value_t = DemoOptions::default().step_deg)]
     step_deg: Real,
     /// Seed of the simulated noise and transform.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = DemoOptions::default().seed)]
     seed: u64,
     /// The shield tunnel demo (segment rings) instead of the paper's road tunnel.
     #[arg(long)]
@@ -142,7 +142,7 @@ pub struct DemoArgs {
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let done = pipeline::run(&a.project, &a.out, &RunOptions { registered: a.registered }, &Terminal::new(a.quiet))?;
     print_summary(&done.headline);
-    super::print_json(&done.headline)
+    super::print_line(&done.headline_json())
 }
 
 /// Runs `tunnelscan demo`.
@@ -160,7 +160,7 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
     };
     let done = pipeline::run(&project, &a.out, &RunOptions::default(), &terminal)?;
     print_summary(&done.headline);
-    super::print_json(&done.headline)
+    super::print_line(&done.headline_json())
 }
 
 /// The headline for a person, on stderr.

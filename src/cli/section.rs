@@ -1,16 +1,17 @@
 //! `tunnelscan section | deviation`: cross-sections of a scan with the BIM cut
 //! and terrain, and the per-point deviation pass over a whole scan.
 
-use super::progress::progress_bar;
+use super::progress::{progress_bar, Terminal};
 use anyhow::Context;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use tunnelscan::alignment::Plane;
 use tunnelscan::io;
 use tunnelscan::model::{sweep, SweepOptions};
+use tunnelscan::pipeline::monitoring::Reading;
 use tunnelscan::pipeline::sections::{render_section, station_name, Bim, SectionRender};
 use tunnelscan::scan::{self, Stages};
-use tunnelscan::section::{self, Deviator, SectionCutter, SliceOptions, StatsOptions};
+use tunnelscan::section::{self, Deviator, SliceOptions, StatsOptions};
 use tunnelscan::svg::DeviationScale;
 use tunnelscan::terrain::Terrain;
 
@@ -44,10 +45,10 @@ pub struct SectionArgs {
     #[command(flatten)]
     read: super::ReadArgs,
     /// Slab thickness across the plane, metres.
-    #[arg(long, value_name = "T", default_value_t = 0.05)]
+    #[arg(long, value_name = "T", default_value_t = SliceOptions::default().thickness)]
     thickness: f64,
     /// Keep points within this distance of the centreline point, metres.
-    #[arg(long, value_name = "M", default_value_t = 50.0)]
+    #[arg(long, value_name = "M", default_value_t = SliceOptions::default().extent)]
     extent: f64,
     /// Cutting plane: `normal` (to the tangent, the paper's) or `vertical`.
     #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
@@ -59,13 +60,13 @@ pub struct SectionArgs {
     #[arg(long, value_name = "M.ply")]
     model: Option<PathBuf>,
     /// Unit length S of the swept model when --model is not given, metres.
-    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    #[arg(long, value_name = "S", default_value_t = SweepOptions::default().unit_length)]
     unit_length: f64,
     /// Statistics count points within this distance of the design intrados, metres.
-    #[arg(long, value_name = "M", default_value_t = 0.5)]
+    #[arg(long, value_name = "M", default_value_t = section::DEFAULT_BAND)]
     band: f64,
     /// Width of the reported angular sectors, degrees.
-    #[arg(long, value_name = "DEG", default_value_t = 10.0)]
+    #[arg(long, value_name = "DEG", default_value_t = StatsOptions::default().sector_deg)]
     sector: f64,
     /// Deviation tolerance, metres: the drawings colour deviations on ±2× it
     /// (saturating) and scale the whiskers to it.
@@ -115,10 +116,10 @@ pub struct DeviationArgs {
     #[arg(long, default_value = "normal", value_parser = ["normal", "vertical"])]
     plane: String,
     /// Flag points farther than this from the centreline, metres.
-    #[arg(long, value_name = "D", default_value_t = 50.0)]
+    #[arg(long, value_name = "D", default_value_t = section::DEFAULT_MAX_DISTANCE)]
     max_distance: f64,
     /// Summary statistics count points within this distance of the intrados, metres.
-    #[arg(long, value_name = "M", default_value_t = 0.5)]
+    #[arg(long, value_name = "M", default_value_t = section::DEFAULT_BAND)]
     band: f64,
     #[command(flatten)]
     range: super::RangeArgs,
@@ -141,7 +142,7 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
     stats_opts.validate().context("--sector/--band")?;
     stats_opts.check_sections(stations.len()).context("--sector")?;
     let slice = SliceOptions { plane, thickness: a.thickness, extent: a.extent };
-    let cutter = SectionCutter::new(&alignment, &stations, &slice)?;
+    slice.validate()?;
     let bim = match &a.model {
         Some(p) => Bim::Mesh(io::mesh::read_mesh(p)?),
         None => Bim::Swept(sweep(&alignment, &profiles, &SweepOptions { unit_length: a.unit_length, ..SweepOptions::default() })?),
@@ -164,11 +165,18 @@ pub fn section(a: SectionArgs) -> anyhow::Result<()> {
         ],
         &named,
     )?;
-    let bar = progress_bar(&a.scan, a.quiet)?;
-    let pass = scan::run(&a.scan, &Stages { sections: Some(&cutter), read: a.read.options(), ..Stages::default() }, None, &|n| bar.set_position(n))
-        .with_context(|| format!("cutting sections from {}", a.scan.display()))?;
-    bar.finish_and_clear();
-    let sections = cutter.sections(pass.slabs.unwrap_or_else(|| cutter.buckets()), &profiles);
+    let reading = Reading {
+        alignment: &alignment,
+        profiles: &profiles,
+        stations: &stations,
+        slice: &slice,
+        deviator: None,
+        map: None,
+        rings: None,
+        read: a.read.options(),
+        observer: &Terminal::new(a.quiet),
+    };
+    let sections = reading.read(&a.scan, None).with_context(|| format!("cutting sections from {}", a.scan.display()))?.sections;
     let render = SectionRender {
         bim: &bim,
         terrain: terrain.as_ref(),

@@ -21,16 +21,20 @@
 
 mod alignment;
 mod axis;
+mod defaults;
 mod model;
 mod registration;
 mod rings;
+mod run;
 mod section;
 
 pub use alignment::*;
 pub use axis::*;
+pub use defaults::*;
 pub use model::*;
 pub use registration::*;
 pub use rings::*;
+pub use run::*;
 pub use section::*;
 
 use crate::Error;

@@ -89,8 +89,6 @@ const ICP_OBSERVABILITY: Real = 1e-2;
 /// `run`, metres.
 const ICP_MAX_DISTANCE: Real = 0.01;
 
-/// Most scan points ICP matches in `run` (a strided sample of the scan).
-const ICP_SAMPLE: usize = 100_000;
 
 /// A later epoch, read and checked: its scan, label, and its registration
 /// when it has pairs.
@@ -311,6 +309,18 @@ pub struct Outcome {
     pub headline: Value,
 }
 
+impl Outcome {
+    /// The text of `summary.json` (pretty-printed, two-space indents).
+    pub fn summary_json(&self) -> String {
+        format!("{:#}", self.summary)
+    }
+
+    /// The headline as one line of JSON, as `tunnelscan run` prints it.
+    pub fn headline_json(&self) -> String {
+        self.headline.to_string()
+    }
+}
+
 /// Runs the workflow of the project file `project` into the directory `out`:
 /// checks every input first, writes every output into a staging directory
 /// beside `out` and moves them into `out` only when all succeeded (a failed
@@ -373,7 +383,7 @@ fn register_scan(
         let t = reg.transform;
         return Ok((reg, t, Value::Null));
     };
-    let points = scan::sample(scan_path, ICP_SAMPLE, &crate::io::formats::ReadOptions::default())?;
+    let points = scan::sample(scan_path, registration::DEFAULT_SAMPLE_POINTS, &crate::io::formats::ReadOptions::default())?;
     // Only motions the lining determines well are refined: on a gently
     // curved open tube the slide along the axis is observed only through
     // the curvature (eigenvalue ~1e-3 of the largest), where a lining
@@ -383,14 +393,7 @@ fn register_scan(
     let icp_options = IcpOptions { observability_threshold: ICP_OBSERVABILITY, max_distance: ICP_MAX_DISTANCE, ..IcpOptions::default() };
     let icp = registration::refine_icp(&points, fine, &reg.transform, &icp_options)
         .with_context(|| format!("ICP of {} against the model", scan_path.display()))?;
-    let json = json!({
-        "iterations": icp.iterations,
-        "correspondences": icp.correspondences,
-        "initial_rms": icp.initial_rms,
-        "rms": icp.rms,
-        "unobservable": icp.unobservable.len(),
-        "warnings": icp.warnings,
-    });
+    let json = icp.report_json(points.len());
     Ok((reg, icp.transform, json))
 }
 
@@ -695,11 +698,11 @@ fn work(inp: &Inputs, path: &Path, out: &Path, final_out: &Path, write_registere
         summary["axis"] = a;
     }
     relocate(&mut summary, out, final_out);
-    let headline = headline(&summary, &input);
+    let outcome = Outcome { headline: headline(&summary, &input), summary };
     let summary_path = out.join("summary.json");
-    let text = serde_json::to_string_pretty(&summary)?;
+    let text = outcome.summary_json();
     io::write_atomic(&summary_path, |w| w.write_all(text.as_bytes()).map_err(|e| crate::Error::io(&summary_path, e)))?;
-    Ok(Outcome { summary, headline })
+    Ok(outcome)
 }
 
 /// Writes the axis derived from the scan into `out` (`axis.csv`, and the
@@ -946,7 +949,7 @@ fn report_input(
 }
 
 /// Reads a centreline file, strictly or not, and warns `observer` about each
-/// discontinuity it read past ([`crate::layout::Discontinuity`]).
+/// discontinuity it read past ([`crate::alignment::design::Discontinuity`]).
 ///
 /// # Errors
 /// The file's, as [`io::alignment::read_alignment_with`] gives them.
