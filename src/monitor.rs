@@ -35,4 +35,4 @@ pub mod unroll;
 pub use compare::{compare_epochs, Change, CompareOptions, EpochComparison, SectorComparison, StationComparison, Trend};
 pub use gauge::{check_gauge, Gauge, GaugeCheck, GaugeOptions, Intrusion};
 pub use samples::{LiningPoint, Sample, StationSamples, DEFAULT_BAND, MONITORING_THICKNESS};
-pub use unroll::{Cell, ColourScale, Raster, UnrolledMap, DEFAULT_PIXELS};
+pub use unroll::{Cell, ColourScale, Raster, UnrolledMap, DEFAULT_CELL, DEFAULT_PIXELS};

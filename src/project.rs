@@ -399,8 +399,6 @@ pub struct Project {
     pub axis: Option<FromScan>,
 }
 
-/// Default section slab thickness, metres.
-pub const DEFAULT_THICKNESS: Real = 0.1;
 /// Default deviation tolerance, metres.
 pub const DEFAULT_TOLERANCE: Real = 0.01;
 
@@ -481,7 +479,7 @@ impl Project {
         };
         let sections = Sections {
             stations,
-            thickness: positive("sections.thickness", s.thickness.unwrap_or(DEFAULT_THICKNESS))?,
+            thickness: positive("sections.thickness", s.thickness.unwrap_or(crate::section::SliceOptions::default().thickness))?,
             plane,
         };
         let epochs = file
@@ -503,14 +501,14 @@ impl Project {
             return Err(bad("epochs.label", format!("`{}` labels two epochs; give each its own", w[0])));
         }
         let m = &file.monitoring;
-        let sector_deg = positive("monitoring.sector_deg", m.sector_deg.unwrap_or(10.0))?;
+        let sector_deg = positive("monitoring.sector_deg", m.sector_deg.unwrap_or(crate::monitor::CompareOptions::default().sector_deg))?;
         if sector_deg > 360.0 {
             return Err(bad("monitoring.sector_deg", format!("{sector_deg} must be at most 360 degrees")));
         }
         let monitoring = Monitoring {
-            thickness: positive("monitoring.thickness", m.thickness.unwrap_or(1.0))?,
+            thickness: positive("monitoring.thickness", m.thickness.unwrap_or(crate::monitor::MONITORING_THICKNESS))?,
             sector_deg,
-            min_points: m.min_points.unwrap_or(20).max(1),
+            min_points: m.min_points.unwrap_or(crate::monitor::CompareOptions::default().min_points).max(1),
         };
         let gauge = match &file.gauge {
             None => None,
@@ -526,10 +524,10 @@ impl Project {
         let unroll = match &file.unroll {
             None => None,
             Some(u) => Some(Unroll {
-                cell_station: positive("unroll.cell_station", u.cell_station.unwrap_or(1.0))?,
-                cell_arc: positive("unroll.cell_arc", u.cell_arc.unwrap_or(0.25))?,
+                cell_station: positive("unroll.cell_station", u.cell_station.unwrap_or(crate::monitor::DEFAULT_CELL.0))?,
+                cell_arc: positive("unroll.cell_arc", u.cell_arc.unwrap_or(crate::monitor::DEFAULT_CELL.1))?,
                 scale_mm: u.scale_mm.map(|v| positive("unroll.scale_mm", v)).transpose()?,
-                pixels: match u.pixels.unwrap_or(4) {
+                pixels: match u.pixels.unwrap_or(crate::monitor::DEFAULT_PIXELS) {
                     0 => return Err(bad("unroll.pixels", "0 must be at least 1".into())),
                     n => n,
                 },
@@ -544,7 +542,7 @@ impl Project {
             alignment_name: file.alignment_name.clone(),
             strict_alignment: file.strict_alignment,
             profile: file.profile.as_deref().map(|p| input("profile", p)).transpose()?,
-            unit_length: positive("unit_length", file.unit_length.unwrap_or(5.0))?,
+            unit_length: positive("unit_length", file.unit_length.unwrap_or(crate::model::SweepOptions::default().unit_length))?,
             scan: input("scan", &file.scan)?,
             pairs: file.pairs.as_deref().map(|p| input("pairs", p)).transpose()?,
             terrain: file.terrain.as_deref().map(|p| input("terrain", p)).transpose()?,
@@ -584,7 +582,7 @@ fn rings_of(r: &RingsFile, bad: &dyn Fn(&str, String) -> Error, input: &dyn Fn(&
             if !first_station.is_finite() {
                 return Err(bad("rings.first_station", format!("{first_station} must be a finite station")));
             }
-            RingsLayout::Regular { width, first_station, first_ring: r.first_ring.unwrap_or(1) }
+            RingsLayout::Regular { width, first_station, first_ring: r.first_ring.unwrap_or(crate::rings::DEFAULT_FIRST_RING) }
         }
         (Some(_), None, None) => return Err(bad("rings.first_station", "missing: a regular layout needs the start-face station of its first ring".into())),
         (None, _, None) => return Err(bad("rings", "no ring layout: give `width` and `first_station` (a regular layout) or `log` (the ring build log)".into())),

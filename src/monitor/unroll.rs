@@ -47,6 +47,10 @@ pub const MAX_CELLS: usize = 10_000_000;
 /// The most pixels of a map's image (4 bytes each before PNG encoding):
 /// 5·10⁷ is 200 MB, beside the 20 000 pixels a side ([`MAX_IMAGE_SIDE`]).
 pub const MAX_IMAGE_PIXELS: usize = 50_000_000;
+/// The default cell of a project's unrolled map (`[unroll] cell_station`,
+/// `cell_arc`), metres along the tunnel and of arc around the intrados.
+pub const DEFAULT_CELL: (Real, Real) = (1.0, 0.25);
+
 /// The default pixels per cell side of a map's image (`unroll --pixels`,
 /// the project file's `[unroll] pixels`).
 pub const DEFAULT_PIXELS: usize = 4;
