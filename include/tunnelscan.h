@@ -427,7 +427,8 @@ typedef struct tunnelscan_ring_options {
   // Most points a RANSAC hypothesis is scored on.
   size_t score_points;
   // Most points the robust rounds run on before the final refinement
-  // over all points.
+  // (itself on at most the larger of this and 4000 points; the ring's
+  // statistics are over all of its points).
   size_t refine_points;
   // Largest relative difference of a fitted axis from the design diameter
   // (and centre offset as a fraction of the radius) of a plausible fit.

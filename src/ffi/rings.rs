@@ -112,7 +112,8 @@ pub struct tunnelscan_ring_options {
     /// Most points a RANSAC hypothesis is scored on.
     pub score_points: usize,
     /// Most points the robust rounds run on before the final refinement
-    /// over all points.
+    /// (itself on at most the larger of this and 4000 points; the ring's
+    /// statistics are over all of its points).
     pub refine_points: usize,
     /// Largest relative difference of a fitted axis from the design diameter
     /// (and centre offset as a fraction of the radius) of a plausible fit.
