@@ -6,6 +6,12 @@
 
 /// The scalar used for all geometry.
 pub type Real = f64;
+
+/// The largest coordinate (or station) magnitude the library accepts, metres:
+/// far beyond any projected or geocentric coordinate, far below where f64
+/// arithmetic (squares, sums) overflows. Text inputs are checked against it
+/// when read (`io`), ring build logs when laid out.
+pub const MAX_COORDINATE: Real = 1e8;
 /// A point in world (or local) 3D coordinates, metres.
 pub type Point3 = nalgebra::Point3<Real>;
 /// A 3D vector, metres or unitless for directions.

@@ -316,6 +316,12 @@ impl Design {
     }
 }
 
+/// Points per parallel block of a batch of deviations (the scan pass's
+/// chunks, [`Deviator::batch`] callers, the ring stages): each block is
+/// warm-started from its own first point, so results do not depend on the
+/// number of threads.
+pub const BLOCK_POINTS: usize = 1 << 14;
+
 /// The default largest distance from the centreline of a point the
 /// per-point deviation locates, metres (`deviation --max-distance`, the PDAL
 /// stage's `max_distance`, Python's `deviation`): the reach of a tunnel

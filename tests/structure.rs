@@ -1,7 +1,7 @@
 //! The layering rules of the crate (ARCHITECTURE.md, DESIGN.md):
 //! - the geometry core — `alignment` (with the design alignment), `profile`,
 //!   `model`, `registration`, `section`, `terrain`, `monitor`, `axis`,
-//!   `mesh`, `svg`, `math` — reads no files. It may not name
+//!   `mesh`, `svg`, `math`, `rings` — reads no files. It may not name
 //!   `crate::io` (or reach it through `super::`), nor the file-reading scan
 //!   pass, nor `std::fs`; files come in and go out through `io`, `scan`, the
 //!   workflow (`pipeline`) and the front ends;
@@ -12,7 +12,7 @@
 
 use std::path::{Path, PathBuf};
 
-const CORE: [&str; 11] = ["alignment", "profile", "model", "registration", "section", "terrain", "monitor", "axis", "mesh", "svg", "math"];
+const CORE: [&str; 12] = ["alignment", "profile", "model", "registration", "section", "terrain", "monitor", "axis", "mesh", "svg", "math", "rings"];
 
 /// The module's file and every file of its submodules.
 fn sources(module: &str) -> Vec<PathBuf> {

@@ -138,7 +138,7 @@ pub unsafe extern "C" fn tunnelscan_alignment_from_arrays(
         let out = Out::required(out, "out")?;
         let points = read_points(xyz, count, 0, "xyz")?;
         let s = slice_arg(stations, count, "stations")?;
-        let limit = crate::io::MAX_COORDINATE;
+        let limit = crate::math::MAX_COORDINATE;
         if let Some(i) = (0..count).find(|&i| s[i].abs() > limit || points[i].coords.iter().any(|v| v.abs() > limit)) {
             let p = points[i];
             return Err(invalid(format!(

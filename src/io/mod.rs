@@ -27,6 +27,7 @@ pub mod sync_batch;
 
 pub use sync_batch::SyncBatch;
 
+use crate::math::MAX_COORDINATE;
 use crate::{Error, Result};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -68,10 +69,6 @@ pub fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
-/// The largest coordinate magnitude accepted from a text input, metres: far
-/// beyond any projected or geocentric coordinate, far below where f64
-/// arithmetic (squares, sums) overflows.
-pub const MAX_COORDINATE: f64 = 1e8;
 
 /// Refuses a CSV record with more fields than its header (a decimal comma
 /// such as `12,5` splits one value into two).

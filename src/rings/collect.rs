@@ -261,14 +261,14 @@ impl RingCollector {
     }
 
     /// Collects points given by their coordinates, located by `deviator`
-    /// in the scan pass's blocks ([`crate::scan::BLOCK_POINTS`], each
+    /// in the scan pass's blocks ([`crate::section::BLOCK_POINTS`], each
     /// warm-started from its own first point, in parallel) and appended in
     /// order: the buffers a pass over a file of these points, in this
     /// order, collects.
     pub fn collect_points(&self, deviator: &crate::section::Deviator<'_>, points: &[crate::math::Point3]) -> RingBuffers {
         use rayon::prelude::*;
         let batches: Vec<RingBatch> = points
-            .par_chunks(crate::scan::BLOCK_POINTS)
+            .par_chunks(crate::section::BLOCK_POINTS)
             .map(|block| {
                 let mut results = Vec::new();
                 deviator.batch(block, &mut results);

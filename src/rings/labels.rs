@@ -90,12 +90,12 @@ impl RingCollector {
     }
 
     /// The labels of `points`, located by `deviator` in the scan pass's
-    /// blocks ([`crate::scan::BLOCK_POINTS`], each warm-started from its own
+    /// blocks ([`crate::section::BLOCK_POINTS`], each warm-started from its own
     /// first point, in parallel), in their order.
     pub fn label_points(&self, deviator: &Deviator<'_>, points: &[Point3]) -> Vec<Label> {
         use rayon::prelude::*;
         points
-            .par_chunks(crate::scan::BLOCK_POINTS)
+            .par_chunks(crate::section::BLOCK_POINTS)
             .flat_map_iter(|block| {
                 let mut results = Vec::new();
                 deviator.batch(block, &mut results);

@@ -203,7 +203,7 @@ impl RingLayout {
             return Err(Error::invalid("ring log", "empty", "must list at least one ring"));
         }
         for r in log {
-            if !r.station.is_finite() || r.station.abs() > crate::io::MAX_COORDINATE {
+            if !r.station.is_finite() || r.station.abs() > crate::math::MAX_COORDINATE {
                 return Err(Error::invalid(format!("station of ring {}", r.number), r.station, "must be a finite station (metres)"));
             }
             if let Some(k) = r.key_deg.filter(|k| !k.is_finite()) {

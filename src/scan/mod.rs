@@ -128,8 +128,7 @@ use std::sync::mpsc::sync_channel;
 
 /// Points read per chunk.
 pub const CHUNK_POINTS: usize = 1 << 16;
-/// Points per parallel block within a chunk.
-pub const BLOCK_POINTS: usize = 1 << 14;
+use crate::section::BLOCK_POINTS;
 
 /// The result of each of `points`, in order, computed as the pass does
 /// (module doc, "Stages"): in parallel blocks of [`BLOCK_POINTS`], each
