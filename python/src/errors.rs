@@ -36,7 +36,7 @@ pub(crate) fn err_in(e: Error, context: impl std::fmt::Display) -> PyErr {
 /// its message.
 pub(crate) fn err_chain(e: &anyhow::Error) -> PyErr {
     let message = format!("{e:#}");
-    match e.chain().find_map(|c| c.downcast_ref::<Error>()) {
+    match tunnelscan::pipeline::cause(e) {
         Some(kind) => raise(kind, message),
         None => InvalidParameterError::new_err(message),
     }

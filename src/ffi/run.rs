@@ -114,7 +114,7 @@ impl Observer for Callback {
 /// `TUNNELSCAN_STATUS_INVALID_PARAMETER` (a project file's value); the
 /// message is the whole chain, outermost first.
 fn failure(e: &anyhow::Error) -> Failure {
-    let status = e.chain().find_map(|c| c.downcast_ref::<crate::Error>()).map_or(super::tunnelscan_status::TUNNELSCAN_STATUS_INVALID_PARAMETER, super::status_of);
+    let status = pipeline::cause(e).map_or(super::tunnelscan_status::TUNNELSCAN_STATUS_INVALID_PARAMETER, super::status_of);
     Failure(status, format!("{e:#}"))
 }
 

@@ -948,6 +948,13 @@ fn report_input(
     })
 }
 
+/// The library error that made a run fail: the first in its chain of what
+/// the run was doing. `None` when the run refused a value of the project
+/// file itself. What the C ABI and Python report the failure's kind by.
+pub fn cause(e: &anyhow::Error) -> Option<&crate::Error> {
+    e.chain().find_map(|c| c.downcast_ref::<crate::Error>())
+}
+
 /// Reads a centreline file, strictly or not, and warns `observer` about each
 /// discontinuity it read past ([`crate::alignment::design::Discontinuity`]).
 ///
